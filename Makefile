@@ -1,0 +1,35 @@
+# Two entry points: `make train` (set up, run the main job) and `make test` (set up, lint, test).
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: setup train test lint bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	# torch first, pinned: the CPU build on this disk (a bare `torch` would pull CUDA)
+	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+# Until training lands, the main job is the simulation demo of the field preset.
+train: $(STAMP)
+	$(BIN)/python -m drill_env simulate --preset field --wob 30000 --t-end 300 \
+		--summary out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
+
+lint: $(STAMP)
+	$(BIN)/ruff check drill_env tests
+	$(BIN)/ruff format --check drill_env tests
+
+test: $(STAMP) lint
+	$(BIN)/python -m pytest -n 2 -q
+
+bench: $(STAMP)
+	$(BIN)/python -m drill_env bench --json out/bench.json
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -1,0 +1,169 @@
+"""``python -m drill_env <command>``: a thin command-line face over the layers.
+
+Commands: ``simulate`` (one run, summary JSON, Fig.-3-style plot, CSV), ``bench`` (the
+simulator benchmark table), ``params`` (the parameter table with units and ranges).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from drill_env.params import ModelParams, atomic_write_text, field_table, load_yaml, parse_overrides, preset
+
+__all__ = ["main", "build_params", "add_model_arguments"]
+
+
+def add_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--preset``, ``--config`` and ``--set`` (shared by every model command)."""
+    parser.add_argument("--preset", default="field", help="base preset: field, rig-shaft1, rig-shaft2 (default field)")
+    parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (repeatable)"
+    )
+
+
+def build_params(args: argparse.Namespace) -> ModelParams:
+    """Parameters from ``--preset``, then ``--config``, then ``--set`` overrides."""
+    if args.config:
+        params = load_yaml(args.config)
+        if params.name == "custom":
+            params = params.replace(name=Path(args.config).stem)
+    else:
+        params = preset(args.preset)
+    overrides = parse_overrides(args.set)
+    return params.replace(**overrides) if overrides else params
+
+
+def _initial_state(spec: str | None, params: ModelParams, wob: float, command: float | None) -> np.ndarray | None:
+    from drill_env.dynamics.model import StateIndex, equilibrium_state
+
+    if spec in (None, "rest"):
+        return None
+    if spec == "rotation":
+        from drill_env.params import constant_rotation_speed
+
+        return equilibrium_state(params, constant_rotation_speed(params, wob, command), wob)
+    path = Path(spec)
+    if not path.exists():
+        raise ValueError(f"--initial must be 'rest', 'rotation' or a JSON file with a state list; {spec!r} not found")
+    values = np.asarray(json.loads(path.read_text()), dtype=float)
+    dim = StateIndex(params.n_disks).dim
+    if values.shape != (dim,):
+        raise ValueError(f"--initial {spec}: expected a list of {dim} numbers (StateIndex layout), got {values.shape}")
+    return values
+
+
+def _write_csv(traj: Any, path: str) -> None:
+    from drill_env.dynamics.model import MODE_NAMES
+
+    idx = traj.index
+    names = ["table"] + [f"pipe{i}" for i in range(1, traj.params.n_disks - 2)] + ["collar", "bit"]
+    cols = {"t_s": traj.t, "mode": traj.mode.astype(float)}
+    for i, n in enumerate(names):
+        cols[f"speed_{n}_rad_s"] = traj.states[:, idx.speed(i)]
+    for i in range(1, traj.params.n_disks):
+        cols[f"twist_{names[i]}_rad"] = traj.states[:, idx.twist(i)]
+    cols["current_A"] = traj.current
+    cols["table_angle_rad"] = traj.table_angle
+    cols["bit_angle_rad"] = traj.bit_angle
+    cols["bit_torque_Nm"] = traj.bit_torque
+    buf = io.StringIO()
+    buf.write(f"# modes: {', '.join(f'{k}={v}' for k, v in MODE_NAMES.items())}\n")
+    np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    atomic_write_text(path, buf.getvalue())
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run one simulation and write the requested outputs."""
+    from drill_env.dynamics.analysis import summarize
+    from drill_env.dynamics.model import simulate
+
+    params = build_params(args)
+    wob = params.wob if args.wob is None else args.wob
+    if not (np.isfinite(wob) and wob >= 0):
+        raise ValueError(f"--wob = {wob} N must be finite and >= 0")
+    if args.t_end is None or not (np.isfinite(args.t_end) and args.t_end > 0):
+        raise ValueError(f"--t-end = {args.t_end} s must be a finite time > 0")
+    params = params.replace(wob=wob)
+    h = params.time_step
+    t_end = round(args.t_end / h) * h
+    traj = simulate(params, t_end, initial=_initial_state(args.initial, params, wob, args.command), command=args.command)
+    summary = {"preset": params.name, "wob": wob, **summarize(traj, args.transient), "drive": params.drive}
+    summary["t_end"] = t_end
+    summary["drive_command"] = float(traj.ctrl[0])
+    summary["n_events"] = len(traj.events)
+    if args.summary:
+        atomic_write_text(args.summary, json.dumps(summary, indent=2) + "\n")
+    if args.csv:
+        _write_csv(traj, args.csv)
+    if args.plot:
+        from drill_env.plotting import plot_trajectory
+
+        plot_trajectory(traj, args.plot)
+    keys = ("stick_slip", "period_s", "stick_duration_s", "stick_fraction", "mean_bit_speed", "ssi", "n_stick_events")
+    print(" ".join(f"{k}={summary[k]:.6g}" if isinstance(summary[k], float) else f"{k}={summary[k]}" for k in keys))
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Run the simulator benchmark and print its table."""
+    from drill_env.bench import run_simulator_bench
+
+    run_simulator_bench(json_path=args.json, quick=args.quick)
+    return 0
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    """Print the parameters of a preset with units, ranges and descriptions."""
+    params = build_params(args)
+    values = params.to_dict()
+    for name, unit, rng, doc in field_table():
+        print(f"{name:22s} {values[name]!s:>22s}  {unit:10s} {rng:26s} {doc}")
+    return 0
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m drill_env``."""
+    parser = argparse.ArgumentParser(prog="drill-env", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command_name", required=True)
+    sim = sub.add_parser("simulate", help="simulate one string from rest (or --initial) under constant drive and WOB")
+    add_model_arguments(sim)
+    sim.add_argument("--wob", type=float, help="weight on bit (N); default the preset's")
+    sim.add_argument("--t-end", type=float, default=300.0, help="simulated time (s), default 300")
+    sim.add_argument("--command", type=float, help="drive command: table torque (N m) or voltage (V); default nominal")
+    sim.add_argument("--initial", help="'rest' (default), 'rotation' (constant-rotation equilibrium) or a JSON state")
+    sim.add_argument("--transient", type=float, help="seconds dropped before measuring (default half the run)")
+    sim.add_argument("--summary", help="write settled stick-slip measures as JSON")
+    sim.add_argument("--plot", help="write a Fig.-3-style PNG")
+    sim.add_argument("--csv", help="write the trajectory as CSV")
+    sim.set_defaults(func=cmd_simulate)
+    bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
+    bench.add_argument("--json", help="also write the figures as JSON")
+    bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
+    bench.set_defaults(func=cmd_bench)
+    par = sub.add_parser("params", help="print the parameters with units and allowed ranges")
+    add_model_arguments(par)
+    par.set_defaults(func=cmd_params)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; bad input prints one clear line and exits with status 2."""
+    parser = make_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        print(f"drill-env {args.command_name}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

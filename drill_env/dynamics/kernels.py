@@ -1,0 +1,562 @@
+"""Numba kernels of the lumped torsional drill-string with exact stick/slip switching.
+
+Everything here is a pure function over float64 arrays and floats, SI units, no hidden
+state. The same vector field and Jacobian serve the integrator and the continuation.
+
+Packed parameters ``p`` (see :func:`drill_env.dynamics.model.pack`) use the ``P_*``
+offsets below; the disk inertias, connection stiffnesses and dampings follow at
+``P_CHAIN``. Controls ``ctrl = [drive_command, wob]``: the drive command is the table
+torque (N m) for the torque drive or the armature voltage (V) for the DC motor.
+
+State layout for a chain of ``N`` disks (table 0, pipe disks, collar ``N-2``, bit ``N-1``)::
+
+    z[0]      y_0   table speed (rad/s)
+    z[2i-1]   x_i   twist phi_i - phi_{i-1} of connection i (rad), i = 1..N-1
+    z[2i]     y_i   speed of disk i (rad/s)
+    z[2N-1]   armature current (A); constant for the torque drive
+    z[2N]     table angle phi_t (rad); the bit angle is phi_t + sum(x_i)
+
+Modes: ``STICK`` (bit at rest, or inside the Karnopp band below break-away), ``SLIP``
+(``SLIP_POS``), and for the Karnopp law ``SLIP_NEG``, ``BAND_FWD``, ``BAND_BWD`` (inside the
+band but driven past the static torque).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+# packed-parameter offsets (kept in this file: numba freezes globals at compile time and
+# keys its cache on this file only)
+P_N = 0
+P_CRT = 1
+P_CRB = 2
+P_RB = 3
+P_LAMBDA = 4
+P_MUC = 5
+P_MUS = 6
+P_LAW = 7
+P_DV = 8
+P_DRIVE = 9
+P_VMAX = 10
+P_RA = 11
+P_LA = 12  # stored as 1/L
+P_KT = 13
+P_KE = 14
+P_GEAR = 15
+P_CHAIN = 16  # 1/J of each disk, then stiffnesses, then dampings
+
+LAW_PAPER = 0
+LAW_KARNOPP = 1
+DRIVE_TORQUE = 0
+DRIVE_DC_MOTOR = 1
+
+STICK = 0
+SLIP = 1
+SLIP_POS = 1
+SLIP_NEG = 2
+BAND_FWD = 3
+BAND_BWD = 4
+
+MAX_EVENTS_PER_STEP = 16
+
+# IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible
+_FAST = {"contract", "arcp", "nsz", "reassoc"}
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def state_dim(n_disks: int) -> int:
+    """Length of the state vector for a chain of ``n_disks`` disks."""
+    return 2 * n_disks + 1
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def reaction_torque(z: np.ndarray, p: np.ndarray) -> float:
+    """Torque the string applies to the bit, all but bit-rock friction (N m).
+
+    ``tau_r = -k_b x_b + c_b (y_r - y_b) - c_rb y_b``; with the bit at rest this is the
+    paper's ``T_ST = c_b y_r - k_b x_b``.
+    """
+    n = int(p[P_N])
+    kb = p[P_CHAIN + n + n - 2]
+    cb = p[P_CHAIN + n + (n - 1) + n - 2]
+    yb = z[2 * n - 2]
+    return -kb * z[2 * n - 3] + cb * (z[2 * n - 4] - yb) - p[P_CRB] * yb
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
+    """Magnitude of the sliding bit torque ``R_b W_b mu_b(|w|)`` (N m)."""
+    w = abs(speed)
+    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * np.exp(-p[P_LAMBDA] * w))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def drive_voltage(p: np.ndarray, command: float) -> float:
+    """Armature voltage after the drive's saturation (V)."""
+    vmax = p[P_VMAX]
+    return min(max(command, -vmax), vmax)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
+    """Write ``dz = f_mode(z)`` for the chain in relative coordinates."""
+    n = int(p[P_N])
+    j0 = P_CHAIN
+    k0 = P_CHAIN + n
+    c0 = P_CHAIN + 2 * n - 1
+    # torque transmitted by each connection: acts + on disk i-1, - on disk i
+    # (first pass stores it in dz's twist slots, which are overwritten below)
+    for i in range(1, n):
+        dz[2 * i - 1] = p[k0 + i - 1] * z[2 * i - 1] + p[c0 + i - 1] * (z[2 * i] - z[2 * i - 2])
+    if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
+        current = z[2 * n - 1]
+        gear = p[P_GEAR]
+        u = gear * p[P_KT] * current
+        dz[2 * n - 1] = (drive_voltage(p, ctrl[0]) - p[P_RA] * current - p[P_KE] * gear * z[0]) * p[P_LA]
+    else:
+        u = ctrl[0]
+        dz[2 * n - 1] = 0.0
+    dz[2 * n] = z[0]
+    # accelerations of the table and the inner disks (speed slots are even, torques odd)
+    dz[0] = (u - p[P_CRT] * z[0] + dz[1]) * p[j0]
+    for i in range(1, n - 1):
+        dz[2 * i] = (dz[2 * i + 1] - dz[2 * i - 1]) * p[j0 + i]
+    # bit
+    yb = z[2 * n - 2]
+    if mode == STICK:
+        dz[2 * n - 2] = 0.0
+    else:
+        tau_r = -dz[2 * n - 3] - p[P_CRB] * yb
+        if mode == SLIP_POS:
+            tb = slip_friction(yb, p, ctrl[1])
+        elif mode == SLIP_NEG:
+            tb = -slip_friction(yb, p, ctrl[1])
+        elif mode == BAND_FWD:
+            tb = p[P_MUS] * p[P_RB] * ctrl[1]
+        else:
+            tb = -p[P_MUS] * p[P_RB] * ctrl[1]
+        dz[2 * n - 2] = (tau_r - tb) * p[j0 + n - 1]
+    # twist rates last (they overwrite the connection torques)
+    for i in range(1, n):
+        dz[2 * i - 1] = z[2 * i] - z[2 * i - 2]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.ndarray) -> None:
+    """Write the Jacobian ``df_mode/dz`` (square, ``state_dim``) into ``jac``."""
+    n = int(p[P_N])
+    j0 = P_CHAIN
+    k0 = P_CHAIN + n
+    c0 = P_CHAIN + 2 * n - 1
+    jac[:, :] = 0.0
+    for i in range(1, n):
+        jac[2 * i - 1, 2 * i] = 1.0
+        jac[2 * i - 1, 2 * i - 2] = -1.0
+    # connection torque F_i = k x_i + c (y_i - y_{i-1}) adds +F_i/J to disk i-1, -F_i/J to disk i
+    for i in range(1, n):
+        k = p[k0 + i - 1]
+        c = p[c0 + i - 1]
+        # disk i-1 gains +F_i
+        jinv = p[j0 + i - 1]
+        jac[2 * i - 2, 2 * i - 1] += k * jinv
+        jac[2 * i - 2, 2 * i] += c * jinv
+        jac[2 * i - 2, 2 * i - 2] -= c * jinv
+        # disk i loses F_i, unless it is the stuck bit
+        if i == n - 1 and mode == STICK:
+            continue
+        jinv = 1.0 * p[j0 + i]
+        jac[2 * i, 2 * i - 1] -= k * jinv
+        jac[2 * i, 2 * i] -= c * jinv
+        jac[2 * i, 2 * i - 2] += c * jinv
+    jac[0, 0] -= p[P_CRT] * p[j0]
+    jac[2 * n, 0] = 1.0
+    if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
+        gear = p[P_GEAR]
+        jac[0, 2 * n - 1] = gear * p[P_KT] * p[j0]
+        jac[2 * n - 1, 2 * n - 1] = -p[P_RA] * p[P_LA]
+        jac[2 * n - 1, 0] = -p[P_KE] * gear * p[P_LA]
+    if mode != STICK:
+        jb_inv = p[j0 + n - 1]
+        jac[2 * n - 2, 2 * n - 2] -= p[P_CRB] * jb_inv
+        if mode == SLIP_POS or mode == SLIP_NEG:
+            w = abs(z[2 * n - 2])
+            dmu = -p[P_RB] * ctrl[1] * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * np.exp(-p[P_LAMBDA] * w)
+            # d|w|/dw = sign(w) cancels the sign of the torque: dT/dw = dmu in both modes
+            jac[2 * n - 2, 2 * n - 2] -= dmu * jb_inv
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def rk4_step(
+    z: np.ndarray,
+    mode: int,
+    h: float,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    out: np.ndarray,
+    k1: np.ndarray,
+    k2: np.ndarray,
+    k3: np.ndarray,
+    k4: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
+    """One classical Runge-Kutta step of size ``h`` within ``mode``; result in ``out``."""
+    d = z.shape[0]
+    vector_field(z, mode, p, ctrl, k1)
+    for i in range(d):
+        tmp[i] = z[i] + 0.5 * h * k1[i]
+    vector_field(tmp, mode, p, ctrl, k2)
+    for i in range(d):
+        tmp[i] = z[i] + 0.5 * h * k2[i]
+    vector_field(tmp, mode, p, ctrl, k3)
+    for i in range(d):
+        tmp[i] = z[i] + h * k3[i]
+    vector_field(tmp, mode, p, ctrl, k4)
+    h6 = h / 6.0
+    for i in range(d):
+        out[i] = z[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def guards(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, g: np.ndarray) -> int:
+    """Guard functions of ``mode`` (positive inside the mode); returns how many are active."""
+    n = int(p[P_N])
+    yb = z[2 * n - 2]
+    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
+    if int(p[P_LAW]) == LAW_PAPER:
+        if mode == STICK:
+            g[0] = tau_s - reaction_torque(z, p)
+        else:
+            g[0] = yb
+        return 1
+    dv = p[P_DV]
+    if mode == SLIP_POS:
+        g[0] = yb - dv
+        return 1
+    if mode == SLIP_NEG:
+        g[0] = -yb - dv
+        return 1
+    tau_r = reaction_torque(z, p)
+    if mode == STICK:
+        g[0] = tau_s - tau_r
+        g[1] = tau_s + tau_r
+    elif mode == BAND_FWD:
+        g[0] = dv - yb
+        g[1] = tau_r - tau_s
+    else:
+        g[0] = yb + dv
+        g[1] = -tau_r - tau_s
+    return 2
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _band_mode(z: np.ndarray, p: np.ndarray, ctrl: np.ndarray) -> int:
+    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
+    tau_r = reaction_torque(z, p)
+    if tau_r > tau_s:
+        return BAND_FWD
+    if tau_r < -tau_s:
+        return BAND_BWD
+    return STICK
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def transition(z: np.ndarray, mode: int, guard: int, p: np.ndarray, ctrl: np.ndarray) -> int:
+    """Mode after ``guard`` of ``mode`` fires at state ``z``; projects ``z`` onto the switch."""
+    n = int(p[P_N])
+    ib = 2 * n - 2
+    if int(p[P_LAW]) == LAW_PAPER:
+        if mode == STICK:
+            return SLIP
+        z[ib] = 0.0
+        if reaction_torque(z, p) < p[P_MUS] * p[P_RB] * ctrl[1]:
+            return STICK
+        return SLIP
+    dv = p[P_DV]
+    if mode == SLIP_POS:
+        z[ib] = dv
+        return _band_mode(z, p, ctrl)
+    if mode == SLIP_NEG:
+        z[ib] = -dv
+        return _band_mode(z, p, ctrl)
+    if mode == STICK:
+        return BAND_FWD if guard == 0 else BAND_BWD
+    if mode == BAND_FWD:
+        if guard == 0:
+            z[ib] = dv
+            return SLIP_POS
+        return STICK
+    if guard == 0:
+        z[ib] = -dv
+        return SLIP_NEG
+    return STICK
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def consistent_mode(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray) -> int:
+    """The mode the state must be in under the current controls.
+
+    Called when controls change (a new WOB can make a stuck bit break away at once).
+    A ``mode`` of -1 means unknown: it is inferred from the bit speed and torque.
+    """
+    n = int(p[P_N])
+    yb = z[2 * n - 2]
+    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
+    tau_r = reaction_torque(z, p)
+    if int(p[P_LAW]) == LAW_PAPER:
+        if yb > 0.0:
+            return SLIP
+        if mode == SLIP and yb == 0.0 and tau_r >= tau_s:
+            return SLIP
+        return SLIP if tau_r >= tau_s else STICK
+    dv = p[P_DV]
+    if yb >= dv:
+        return SLIP_POS
+    if yb <= -dv:
+        return SLIP_NEG
+    return _band_mode(z, p, ctrl)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _locate(
+    z: np.ndarray,
+    mode: int,
+    h: float,
+    which: int,
+    g_lo: float,
+    g_hi: float,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    out: np.ndarray,
+    k1: np.ndarray,
+    k2: np.ndarray,
+    k3: np.ndarray,
+    k4: np.ndarray,
+    tmp: np.ndarray,
+    g: np.ndarray,
+) -> float:
+    """Step fraction in ``(0, h]`` where guard ``which`` crosses zero (Illinois method).
+
+    ``g_lo >= 0`` at 0 and ``g_hi < 0`` at ``h``; the guard is evaluated on the RK4 step
+    itself, so the switch lies on the numerical solution and restarting from it keeps
+    the method's order.
+    """
+    a = 0.0
+    b = h
+    ga = g_lo
+    gb = g_hi
+    side = 0
+    theta = h
+    for _ in range(100):
+        theta = (a * gb - b * ga) / (gb - ga)
+        if not (a < theta < b):
+            theta = 0.5 * (a + b)
+        rk4_step(z, mode, theta, p, ctrl, out, k1, k2, k3, k4, tmp)
+        guards(out, mode, p, ctrl, g)
+        gt = g[which]
+        if gt >= 0.0:
+            a = theta
+            ga = gt
+            if side == 1:
+                gb *= 0.5
+            side = 1
+        else:
+            b = theta
+            gb = gt
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        if b - a <= 1e-14 * h + 1e-300 or gt == 0.0:
+            break
+    # the switch point is the one just before the crossing (guard >= 0), so the old
+    # mode's constraints hold up to it
+    theta = a if a > 0.0 else b
+    return theta
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def advance(
+    z: np.ndarray,
+    mode: int,
+    t: float,
+    h: float,
+    n_steps: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    work: np.ndarray,
+    acc: np.ndarray,
+    ev_t: np.ndarray,
+    ev_from: np.ndarray,
+    ev_to: np.ndarray,
+    ev_state: np.ndarray,
+    n_ev: int,
+    record_every: int,
+    rec_t: np.ndarray,
+    rec_state: np.ndarray,
+    rec_mode: np.ndarray,
+    rec_stuck: np.ndarray,
+) -> tuple[int, int]:
+    """Advance ``z`` (in place) by ``n_steps`` steps of ``h`` from time ``t``, locating switches.
+
+    Each switch inside a step is located on the RK4 solution, the state is moved to it
+    and projected onto the switching surface, and the rest of the step is taken in the
+    new mode: switches never wait for a step boundary.
+
+    * ``acc[0] += time stuck``, ``acc[1] += stick entries``, ``acc[2] += switches``.
+    * Switches are appended to ``ev_*`` from index ``n_ev`` while room remains; the
+      returned count goes on past the room, so callers can tell.
+    * When ``record_every > 0`` the state after every ``record_every``-th step goes to
+      ``rec_*[1 + step // record_every]`` (``rec_stuck`` gets the stuck time since the
+      previous record).
+    * ``work`` is scratch of shape ``(9, dim)``.
+
+    Returns ``(mode, n_ev)``. The whole step loop lives in this one function on purpose:
+    calls that pass arrays pay for reference counting, and the small kernels it uses are
+    inlined.
+    """
+    out = work[0]
+    k1 = work[1]
+    k2 = work[2]
+    k3 = work[3]
+    k4 = work[4]
+    tmp = work[5]
+    gsc = work[6]
+    g_old = work[7]
+    g_new = work[8]
+    d = z.shape[0]
+    stuck_since_record = 0.0
+    for step in range(n_steps):
+        remaining = h
+        n_switch = 0
+        t_step = t + step * h
+        while True:
+            rk4_step(z, mode, remaining, p, ctrl, out, k1, k2, k3, k4, tmp)
+            n_g = guards(z, mode, p, ctrl, g_old)
+            guards(out, mode, p, ctrl, g_new)
+            best = -1
+            best_theta = remaining
+            for j in range(n_g):
+                if g_old[j] >= 0.0 and g_new[j] < 0.0:
+                    theta = _locate(z, mode, remaining, j, g_old[j], g_new[j], p, ctrl, out, k1, k2, k3, k4, tmp, gsc)
+                    if best < 0 or theta < best_theta:
+                        best = j
+                        best_theta = theta
+            if best < 0 or n_switch >= MAX_EVENTS_PER_STEP:
+                for i in range(d):
+                    z[i] = out[i]
+                if mode == STICK:
+                    acc[0] += remaining
+                    stuck_since_record += remaining
+                break
+            rk4_step(z, mode, best_theta, p, ctrl, out, k1, k2, k3, k4, tmp)
+            for i in range(d):
+                z[i] = out[i]
+            if mode == STICK:
+                acc[0] += best_theta
+                stuck_since_record += best_theta
+            new_mode = transition(z, mode, best, p, ctrl)
+            t_step += best_theta
+            remaining -= best_theta
+            if new_mode != mode:
+                if new_mode == STICK:
+                    acc[1] += 1.0
+                acc[2] += 1.0
+                if n_ev < ev_t.shape[0]:
+                    ev_t[n_ev] = t_step
+                    ev_from[n_ev] = mode
+                    ev_to[n_ev] = new_mode
+                    for i in range(d):
+                        ev_state[n_ev, i] = z[i]
+                n_ev += 1
+            mode = new_mode
+            n_switch += 1
+            if remaining <= 1e-15 * h:
+                break
+        if record_every > 0 and (step + 1) % record_every == 0:
+            r = 1 + step // record_every
+            rec_t[r] = t + (step + 1) * h
+            for i in range(d):
+                rec_state[r, i] = z[i]
+            rec_mode[r] = mode
+            rec_stuck[r] = stuck_since_record
+            stuck_since_record = 0.0
+    return mode, n_ev
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def simulate_recorded(
+    z0: np.ndarray,
+    mode0: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    h: float,
+    n_steps: int,
+    record_every: int,
+    max_events: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]:
+    """Integrate ``n_steps`` steps of ``h`` and record every ``record_every``-th state.
+
+    Returns ``(t, states, modes, stuck_time_per_record, ev_t, ev_from, ev_to, n_events,
+    ev_states)``; ``n_events`` may exceed ``max_events`` (then only the first are kept).
+    """
+    d = z0.shape[0]
+    n_rec = n_steps // record_every + 1
+    ts = np.empty(n_rec)
+    states = np.empty((n_rec, d))
+    modes = np.empty(n_rec, dtype=np.int8)
+    stuck = np.zeros(n_rec)
+    ev_t = np.empty(max_events)
+    ev_from = np.empty(max_events, dtype=np.int8)
+    ev_to = np.empty(max_events, dtype=np.int8)
+    ev_state = np.empty((max_events, d))
+    work = np.empty((9, d))
+    acc = np.zeros(3)
+    z = z0.copy()
+    mode = consistent_mode(z, mode0, p, ctrl)
+    ts[0] = 0.0
+    states[0] = z
+    modes[0] = mode
+    mode, n_ev = advance(
+        z, mode, 0.0, h, n_steps, p, ctrl, work, acc, ev_t, ev_from, ev_to, ev_state, 0,
+        record_every, ts, states, modes, stuck,
+    )
+    return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
+def advance_batch(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    n_steps: int,
+    stats: np.ndarray,
+) -> None:
+    """Advance many independent strings by ``n_steps`` steps of ``h``, in parallel.
+
+    ``states (B, dim)`` and ``modes (B,)`` are updated in place; each string has its own
+    packed parameters ``params (B, n_p)`` and constant controls ``ctrls (B, 2)``.
+    ``stats (B, 3)`` is overwritten with the stuck time (s), stick entries and switches
+    of the call. Mode is re-checked first, so a stuck bit breaks away at once if a new
+    WOB lowers its static torque below the reaction torque.
+    """
+    n_b = states.shape[0]
+    d = states.shape[1]
+    for b in prange(n_b):
+        z = states[b]
+        p = params[b]
+        ctrl = ctrls[b]
+        work = np.empty((9, d))
+        acc = np.zeros(3)
+        no_t = np.empty(0)
+        no_i = np.empty(0, dtype=np.int8)
+        no_s = np.empty((0, d))
+        mode = consistent_mode(z, int(modes[b]), p, ctrl)
+        mode, _ = advance(
+            z, mode, 0.0, h, n_steps, p, ctrl, work, acc, no_t, no_i, no_i, no_s, 0, 0, no_t, no_s, no_i, no_t
+        )
+        modes[b] = mode
+        stats[b, 0] = acc[0]
+        stats[b, 1] = acc[1]
+        stats[b, 2] = acc[2]

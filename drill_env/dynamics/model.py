@@ -1,0 +1,316 @@
+"""Python face of the kernels: packing parameters, initial states, simulation results.
+
+``simulate`` runs one string and returns a :class:`Trajectory` with its switching
+events; ``simulate_batch`` advances many strings (each with its own parameters) in one
+parallel compiled call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from drill_env.dynamics import kernels as K
+from drill_env.params import ModelParams
+
+__all__ = [
+    "pack",
+    "controls",
+    "StateIndex",
+    "initial_state",
+    "equilibrium_state",
+    "SwitchEvent",
+    "Trajectory",
+    "simulate",
+    "simulate_batch",
+    "MODE_NAMES",
+]
+
+MODE_NAMES = {K.STICK: "stick", K.SLIP_POS: "slip", K.SLIP_NEG: "slip-", K.BAND_FWD: "band+", K.BAND_BWD: "band-"}
+
+
+def pack(params: ModelParams) -> np.ndarray:
+    """Packed float64 parameter vector for the kernels (layout ``kernels.P_*``)."""
+    n = params.n_disks
+    head = np.zeros(K.P_CHAIN)
+    head[K.P_N] = n
+    head[K.P_CRT] = params.c_rt
+    head[K.P_CRB] = params.c_rb
+    head[K.P_RB] = params.R_b
+    head[K.P_LAMBDA] = params.lambda_b
+    head[K.P_MUC] = params.mu_cb
+    head[K.P_MUS] = params.mu_sb
+    head[K.P_LAW] = K.LAW_PAPER if params.bit_law == "paper" else K.LAW_KARNOPP
+    head[K.P_DV] = params.velocity_band
+    head[K.P_DRIVE] = K.DRIVE_TORQUE if params.drive == "torque" else K.DRIVE_DC_MOTOR
+    head[K.P_VMAX] = params.voltage_max
+    head[K.P_RA] = params.armature_resistance
+    head[K.P_LA] = 1.0 / params.armature_inductance
+    head[K.P_KT] = params.torque_constant
+    head[K.P_KE] = params.emf_constant
+    head[K.P_GEAR] = params.gear_ratio
+    inertia = [params.J_t] + [params.J_p] * params.n_pipe + [params.J_r, params.J_b]
+    stiffness = [params.k_p] * params.n_pipe + [params.k_r, params.k_b]
+    damping = [params.c_p] * params.n_pipe + [params.c_r, params.c_b]
+    return np.concatenate([head, 1.0 / np.asarray(inertia), stiffness, damping]).astype(np.float64)
+
+
+def controls(params: ModelParams, wob: float | None = None, command: float | None = None) -> np.ndarray:
+    """Control vector ``[drive command, wob]`` (defaults: the parameters' nominal values)."""
+    return np.array(
+        [params.drive_command if command is None else command, params.wob if wob is None else wob],
+        dtype=np.float64,
+    )
+
+
+@dataclass(frozen=True)
+class StateIndex:
+    """Where each physical quantity sits in the state vector of an ``n_disks`` chain."""
+
+    n_disks: int
+
+    @property
+    def dim(self) -> int:
+        """State dimension ``2 N + 1``."""
+        return 2 * self.n_disks + 1
+
+    def speed(self, disk: int) -> int:
+        """Index of the angular speed of ``disk`` (0 = table, -1 = bit)."""
+        return 2 * (disk % self.n_disks)
+
+    def twist(self, connection: int) -> int:
+        """Index of the twist of ``connection`` (1 = table to first pipe disk, -1 = collar to bit)."""
+        c = connection % self.n_disks if connection < 0 else connection
+        if c < 0 or not 1 <= c <= self.n_disks - 1:
+            raise ValueError(f"connection must be in 1..{self.n_disks - 1} or negative, got {connection}")
+        return 2 * c - 1
+
+    @property
+    def table_speed(self) -> int:
+        return 0
+
+    @property
+    def bit_speed(self) -> int:
+        return 2 * self.n_disks - 2
+
+    @property
+    def collar_speed(self) -> int:
+        return 2 * self.n_disks - 4
+
+    @property
+    def bit_twist(self) -> int:
+        return 2 * self.n_disks - 3
+
+    @property
+    def current(self) -> int:
+        return 2 * self.n_disks - 1
+
+    @property
+    def table_angle(self) -> int:
+        return 2 * self.n_disks
+
+    def twists(self) -> slice:
+        """Slice of all twists (use with step 2)."""
+        return slice(1, 2 * self.n_disks - 2, 2)
+
+    def speeds(self) -> slice:
+        """Slice of all disk speeds (use with step 2)."""
+        return slice(0, 2 * self.n_disks - 1, 2)
+
+
+def initial_state(params: ModelParams) -> np.ndarray:
+    """The state at rest: all speeds, twists, current and angles zero (bit stuck)."""
+    return np.zeros(2 * params.n_disks + 1)
+
+
+def equilibrium_state(params: ModelParams, speed: float, wob: float | None = None) -> np.ndarray:
+    """Constant rotation of the whole string at ``speed`` (rad/s) under sliding friction.
+
+    Each connection carries the torque of everything below it, so the twist of connection
+    ``i`` is ``(c_rb + T_SL(speed) + ...)/k_i`` with the viscous losses of the disks below.
+    Only the table torque/voltage that sustains it is implied; it is not a check that the
+    drive delivers it.
+    """
+    wob = params.wob if wob is None else wob
+    idx = StateIndex(params.n_disks)
+    z = np.zeros(idx.dim)
+    p = pack(params)
+    n = params.n_disks
+    t_sl = K.slip_friction(speed, p, wob)
+    z[idx.speeds()] = speed
+    torque_below = params.c_rb * speed + t_sl
+    stiff = p[K.P_CHAIN + n : K.P_CHAIN + 2 * n - 1]
+    # connection N-1 (to the bit) carries the bit load, the rest carry it as well: only
+    # the bit and table have viscous ground losses
+    for i in range(n - 1, 0, -1):
+        z[2 * i - 1] = -torque_below / stiff[i - 1]
+    if params.drive == "dc_motor":
+        z[idx.current] = (torque_below + params.c_rt * speed) / (params.gear_ratio * params.torque_constant)
+    return z
+
+
+@dataclass(frozen=True)
+class SwitchEvent:
+    """A located mode switch: time (s), modes before/after, and the state at the switch."""
+
+    t: float
+    from_mode: str
+    to_mode: str
+    state: np.ndarray = field(repr=False)
+
+    @property
+    def kind(self) -> str:
+        """``"slip->stick"`` style label."""
+        return f"{self.from_mode}->{self.to_mode}"
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A recorded simulation: uniform samples plus every located switch.
+
+    ``states[k]`` is the state at ``t[k]`` (layout: :class:`StateIndex`), ``mode[k]`` the
+    mode there, ``stuck_time[k]`` the time spent stuck during ``(t[k-1], t[k]]``.
+    """
+
+    params: ModelParams
+    ctrl: np.ndarray
+    t: np.ndarray
+    states: np.ndarray
+    mode: np.ndarray
+    stuck_time: np.ndarray
+    events: list[SwitchEvent]
+
+    @property
+    def index(self) -> StateIndex:
+        return StateIndex(self.params.n_disks)
+
+    @property
+    def bit_speed(self) -> np.ndarray:
+        """Bit angular speed (rad/s)."""
+        return self.states[:, self.index.bit_speed]
+
+    @property
+    def table_speed(self) -> np.ndarray:
+        """Table (top) angular speed (rad/s)."""
+        return self.states[:, 0]
+
+    @property
+    def bit_angle(self) -> np.ndarray:
+        """Bit angle ``phi_b = phi_t + sum of twists`` (rad)."""
+        idx = self.index
+        return self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
+
+    @property
+    def table_angle(self) -> np.ndarray:
+        """Table angle (rad)."""
+        return self.states[:, self.index.table_angle]
+
+    @property
+    def current(self) -> np.ndarray:
+        """Armature current (A); zero for the torque drive."""
+        return self.states[:, self.index.current]
+
+    @property
+    def bit_torque(self) -> np.ndarray:
+        """Bit-rock torque T_b (N m): reaction torque while stuck, sliding friction otherwise."""
+        p = pack(self.params)
+        out = np.empty(len(self.t))
+        for k, z in enumerate(self.states):
+            if self.mode[k] == K.STICK:
+                out[k] = K.reaction_torque(z, p)
+            else:
+                out[k] = np.sign(z[self.index.bit_speed]) * K.slip_friction(z[self.index.bit_speed], p, self.ctrl[1])
+                if self.mode[k] in (K.BAND_FWD, K.BAND_BWD):
+                    out[k] = (1 if self.mode[k] == K.BAND_FWD else -1) * self.params.mu_sb * self.params.R_b * self.ctrl[1]
+        return out
+
+    def events_of(self, kind: str) -> list[SwitchEvent]:
+        """Events of one kind, e.g. ``"slip->stick"``."""
+        return [e for e in self.events if e.kind == kind]
+
+
+def simulate(
+    params: ModelParams,
+    t_end: float,
+    *,
+    wob: float | None = None,
+    command: float | None = None,
+    initial: np.ndarray | None = None,
+    time_step: float | None = None,
+    record_every: int = 1,
+    max_events: int = 200_000,
+) -> Trajectory:
+    """Simulate one string for ``t_end`` seconds under constant controls.
+
+    ``wob`` (N) and ``command`` (table torque in N m, or armature voltage in V) default to
+    the parameters' nominal values; ``initial`` defaults to rest with the bit stuck.
+    """
+    h = params.time_step if time_step is None else float(time_step)
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end = {t_end} must be a finite time > 0 s")
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"time_step = {h} must be a finite step > 0 s")
+    if record_every < 1:
+        raise ValueError(f"record_every = {record_every} must be >= 1")
+    n_steps = int(round(t_end / h))
+    if abs(n_steps * h - t_end) > 1e-9 * max(t_end, 1.0):
+        raise ValueError(f"t_end = {t_end} s must be a whole number of time steps ({h} s)")
+    ctrl = controls(params, wob, command)
+    if ctrl[1] < 0 or not np.isfinite(ctrl).all():
+        raise ValueError(f"wob = {ctrl[1]} N must be finite and >= 0; command = {ctrl[0]} must be finite")
+    z0 = initial_state(params) if initial is None else np.asarray(initial, dtype=np.float64).copy()
+    idx = StateIndex(params.n_disks)
+    if z0.shape != (idx.dim,) or not np.isfinite(z0).all():
+        raise ValueError(f"initial state must be {idx.dim} finite numbers, got shape {z0.shape}")
+    if params.bit_law == "paper" and z0[idx.bit_speed] < 0:
+        raise ValueError(f"initial bit speed {z0[idx.bit_speed]} rad/s must be >= 0 for bit_law='paper'")
+    p = pack(params)
+    ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state = K.simulate_recorded(
+        z0, -1, p, ctrl, h, n_steps, record_every, max_events
+    )
+    if n_ev > max_events:
+        raise RuntimeError(f"{n_ev} mode switches exceed max_events = {max_events}: raise it or shorten the run")
+    events = [
+        SwitchEvent(float(ev_t[i]), MODE_NAMES[int(ev_from[i])], MODE_NAMES[int(ev_to[i])], ev_state[i].copy())
+        for i in range(n_ev)
+    ]
+    return Trajectory(params, ctrl, ts, states, modes, stuck, events)
+
+
+def simulate_batch(
+    params: Sequence[ModelParams] | ModelParams,
+    states: np.ndarray,
+    t_span: float,
+    *,
+    modes: np.ndarray | None = None,
+    ctrls: np.ndarray | None = None,
+    time_step: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Advance a batch of strings by ``t_span`` seconds in one parallel compiled call.
+
+    ``params`` is one parameter set for all strings or one per string (all with the same
+    ``n_pipe``); ``states (B, dim)``; ``ctrls (B, 2)`` defaults to each string's nominal
+    ``[command, wob]``. Returns new ``(states, modes, stats)`` where ``stats[:, 0]`` is
+    the time stuck (s), ``stats[:, 1]`` the stick entries and ``stats[:, 2]`` the switches.
+    """
+    states = np.array(states, dtype=np.float64, copy=True)
+    n_b = states.shape[0]
+    plist = [params] * n_b if isinstance(params, ModelParams) else list(params)
+    if len(plist) != n_b:
+        raise ValueError(f"got {len(plist)} parameter sets for {n_b} states")
+    if len({q.n_pipe for q in plist}) != 1:
+        raise ValueError("all strings of a batch must have the same n_pipe")
+    packed = np.stack([pack(q) for q in plist])
+    h = plist[0].time_step if time_step is None else float(time_step)
+    n_steps = int(round(t_span / h))
+    if n_steps < 1 or abs(n_steps * h - t_span) > 1e-9 * max(t_span, 1.0):
+        raise ValueError(f"t_span = {t_span} s must be a positive whole number of time steps ({h} s)")
+    if ctrls is None:
+        ctrls = np.stack([controls(q) for q in plist])
+    ctrls = np.ascontiguousarray(ctrls, dtype=np.float64)
+    modes = np.full(n_b, -1, dtype=np.int64) if modes is None else np.array(modes, dtype=np.int64, copy=True)
+    stats = np.zeros((n_b, 3))
+    K.advance_batch(states, modes, packed, ctrls, h, n_steps, stats)
+    return states, modes, stats

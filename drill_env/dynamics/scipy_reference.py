@@ -1,0 +1,139 @@
+"""An independent SciPy implementation of the paper's four-disk model, for checking.
+
+Written straight from the equations of MODEL.md section 2 (``f_SL``, ``f_ST`` and the
+switching rules), sharing no code with the numba kernels. ``solve_ivp`` integrates one
+mode at a time and stops at the located switch (``events`` with a direction), where the
+state is projected and integration restarts in the other mode. Torque drive only.
+
+State: ``z = (y_t, x_p, y_p, x_r, y_r, x_b, y_b)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from drill_env.params import ModelParams
+
+__all__ = ["ReferenceRun", "simulate_reference", "settled_period"]
+
+
+def _f_slip(q: ModelParams, wob: float, u: float):  # noqa: ANN202 - closures for solve_ivp
+    def f(_t: float, z: np.ndarray) -> list[float]:
+        y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
+        t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * y_b))
+        return [
+            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
+            y_p - y_t,
+            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
+            y_r - y_p,
+            (q.k_b * x_b - q.k_r * x_r + q.c_b * (y_b - y_r) + q.c_r * (y_p - y_r)) / q.J_r,
+            y_b - y_r,
+            (q.c_b * (y_r - y_b) - q.c_rb * y_b - q.k_b * x_b - t_sl) / q.J_b,
+        ]
+
+    return f
+
+
+def _f_stick(q: ModelParams, u: float):  # noqa: ANN202
+    def f(_t: float, z: np.ndarray) -> list[float]:
+        y_t, x_p, y_p, x_r, y_r, x_b, _y_b = z
+        return [
+            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
+            y_p - y_t,
+            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
+            y_r - y_p,
+            (q.k_b * x_b - q.k_r * x_r - q.c_b * y_r + q.c_r * (y_p - y_r)) / q.J_r,
+            -y_r,
+            0.0,
+        ]
+
+    return f
+
+
+@dataclass(frozen=True)
+class ReferenceRun:
+    """Switch times and kinds (``"slip->stick"`` / ``"stick->slip"``) and the final state."""
+
+    event_t: np.ndarray
+    event_kind: list[str]
+    final_state: np.ndarray
+    n_rhs: int
+
+
+def simulate_reference(
+    q: ModelParams,
+    t_end: float,
+    wob: float | None = None,
+    rtol: float = 1e-11,
+    atol: float = 1e-11,
+    method: str = "DOP853",
+) -> ReferenceRun:
+    """Integrate the four-disk torque-driven model from rest for ``t_end`` seconds."""
+    if q.n_pipe != 1 or q.drive != "torque" or q.bit_law != "paper":
+        raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, drive='torque', bit_law='paper'")
+    wob = q.wob if wob is None else wob
+    u = q.torque
+    t0_break = q.mu_sb * q.R_b * wob
+    f_sl, f_st = _f_slip(q, wob, u), _f_stick(q, u)
+
+    def to_stick(_t: float, z: np.ndarray) -> float:
+        return z[6]
+
+    to_stick.terminal = True  # type: ignore[attr-defined]
+    to_stick.direction = -1  # type: ignore[attr-defined]
+
+    def to_slip(_t: float, z: np.ndarray) -> float:
+        return (q.c_b * z[4] - q.k_b * z[5]) - t0_break
+
+    to_slip.terminal = True  # type: ignore[attr-defined]
+    to_slip.direction = 1  # type: ignore[attr-defined]
+
+    z = np.zeros(7)
+    t = 0.0
+    stuck = True
+    times: list[float] = []
+    kinds: list[str] = []
+    n_rhs = 0
+    while t < t_end:
+        sol = solve_ivp(
+            f_st if stuck else f_sl,
+            (t, t_end),
+            z,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            events=to_slip if stuck else to_stick,
+        )
+        n_rhs += sol.nfev
+        if sol.status == 1 and len(sol.t_events[0]):
+            t = float(sol.t_events[0][0])
+            z = np.array(sol.y_events[0][0], dtype=float)
+            if stuck:
+                stuck = False
+                times.append(t)
+                kinds.append("stick->slip")
+            else:
+                z[6] = 0.0
+                if q.c_b * z[4] - q.k_b * z[5] < t0_break:
+                    stuck = True
+                    times.append(t)
+                    kinds.append("slip->stick")
+                else:
+                    # grazing with enough torque to keep sliding: step past the touch point
+                    z[6] = 1e-300
+        else:
+            t = t_end
+            z = sol.y[:, -1]
+    return ReferenceRun(np.array(times), kinds, z, n_rhs)
+
+
+def settled_period(event_t: np.ndarray, event_kind: list[str], t_from: float) -> float:
+    """Mean time between break-aways after ``t_from`` (s)."""
+    breaks = np.array([t for t, k in zip(event_t, event_kind) if k == "stick->slip" and t >= t_from])
+    if len(breaks) < 2:
+        raise ValueError("fewer than two break-aways after t_from: no settled stick-slip period")
+    return float((breaks[-1] - breaks[0]) / (len(breaks) - 1))

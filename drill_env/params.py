@@ -1,0 +1,464 @@
+"""Validated model parameters, presets and YAML I/O.
+
+One frozen dataclass, :class:`ModelParams`, holds every number the simulator needs, in
+SI units. Every field carries its unit, allowed range and a one-line description in its
+metadata; construction validates all of them, so a bad value fails early with an error
+naming the field and the allowed range.
+
+Presets (:func:`preset`):
+
+``field``
+    The paper's four-disk drill-string (Liu et al. 2017, Fig. 3), constant table torque
+    ``u = 3200 N m`` by default, with a DC top drive described for ``drive="dc_motor"``.
+``rig-shaft1`` / ``rig-shaft2``
+    The paper's lab rig with flexible shaft 1 or 2 and a 12 V gear motor. Values the paper
+    does not give are assumptions, documented in :data:`RIG_ASSUMPTIONS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = [
+    "ModelParams",
+    "PRESETS",
+    "RIG_ASSUMPTIONS",
+    "preset",
+    "load_yaml",
+    "save_yaml",
+    "parse_overrides",
+    "field_table",
+    "rig_torsion_stiffness",
+    "field_top_drive_voltage",
+    "constant_rotation_speed",
+    "atomic_write_text",
+]
+
+INF = math.inf
+
+
+def _num(
+    default: float,
+    unit: str,
+    doc: str,
+    lo: float = 0.0,
+    hi: float = INF,
+    lo_open: bool = True,
+) -> Any:
+    """A float field with its unit, range ``(lo, hi]`` or ``[lo, hi]`` and description."""
+    return field(
+        default=default,
+        metadata={"unit": unit, "doc": doc, "lo": lo, "hi": hi, "lo_open": lo_open, "type": float},
+    )
+
+
+def _int(default: int, doc: str, lo: int, hi: int) -> Any:
+    return field(
+        default=default,
+        metadata={"unit": "-", "doc": doc, "lo": lo, "hi": hi, "lo_open": False, "type": int},
+    )
+
+
+def _choice(default: str, doc: str, choices: tuple[str, ...]) -> Any:
+    return field(default=default, metadata={"unit": "-", "doc": doc, "choices": choices, "type": str})
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """All parameters of the torsional drill-string model (SI units).
+
+    The chain is rotary table ``t``, ``n_pipe`` drill-pipe disks, drill-collar ``r`` and
+    bit ``b``. Each pipe segment (table to first pipe disk, and between pipe disks) has
+    stiffness ``k_p`` and damping ``c_p``, as in the paper's general model; the last pipe
+    disk joins the collar through ``k_r, c_r`` and the collar joins the bit through
+    ``k_b, c_b``. With ``n_pipe = 1`` this is the paper's four-disk model.
+
+    Build with keywords, from :func:`preset`, or from YAML with :func:`load_yaml`; derive
+    variants with :meth:`replace`. Invalid values raise ``ValueError`` naming the field
+    and its allowed range.
+    """
+
+    name: str = field(default="custom", metadata={"unit": "-", "doc": "label of this parameter set", "type": str})
+    n_pipe: int = _int(1, "number of drill-pipe disks in the lumped chain", 1, 200)
+    J_t: float = _num(910.0, "kg m^2", "rotary table (top drive) inertia")
+    J_p: float = _num(2800.0, "kg m^2", "inertia of each drill-pipe disk")
+    J_r: float = _num(750.0, "kg m^2", "drill-collar inertia")
+    J_b: float = _num(450.0, "kg m^2", "drill-bit inertia")
+    c_rt: float = _num(410.0, "N m s/rad", "viscous loss of the table to ground", lo_open=False)
+    c_p: float = _num(150.0, "N m s/rad", "damping of each drill-pipe segment", lo_open=False)
+    c_r: float = _num(190.0, "N m s/rad", "damping between last pipe disk and collar", lo_open=False)
+    c_b: float = _num(180.0, "N m s/rad", "damping between collar and bit", lo_open=False)
+    c_rb: float = _num(80.0, "N m s/rad", "viscous loss of the bit to ground", lo_open=False)
+    k_p: float = _num(700.0, "N m/rad", "torsional stiffness of each drill-pipe segment")
+    k_r: float = _num(1080.0, "N m/rad", "stiffness between last pipe disk and collar")
+    k_b: float = _num(910.0, "N m/rad", "stiffness between collar and bit")
+    R_b: float = _num(0.15, "m", "bit radius")
+    wob: float = _num(3.0e4, "N", "weight on bit W_b (nominal; simulations may override it)", lo_open=False)
+    lambda_b: float = _num(0.85, "s/rad", "Stribeck decay rate gamma_b / v_f of bit friction", lo_open=False)
+    mu_cb: float = _num(0.45, "-", "Coulomb (kinetic) friction coefficient of the bit", lo_open=False)
+    mu_sb: float = _num(0.8, "-", "static friction coefficient of the bit", lo_open=False)
+    bit_law: str = _choice(
+        "paper",
+        "bit-rock law: 'paper' (exact one-sided stick/slip, bit speed >= 0) or 'karnopp' "
+        "(two-sided with sign and a velocity band)",
+        ("paper", "karnopp"),
+    )
+    velocity_band: float = _num(1.0e-3, "rad/s", "Karnopp band D_v (used by bit_law='karnopp')", hi=1.0)
+    drive: str = _choice(
+        "torque",
+        "drive model: 'torque' (constant table torque, the paper) or 'dc_motor' (armature circuit)",
+        ("torque", "dc_motor"),
+    )
+    torque: float = _num(3200.0, "N m", "table torque u for drive='torque'", lo=-INF, lo_open=True)
+    voltage: float = _num(0.0, "V", "nominal armature voltage for drive='dc_motor'", lo=-INF, lo_open=True)
+    voltage_max: float = _num(1000.0, "V", "armature voltage saturation of the drive")
+    armature_resistance: float = _num(1.0, "ohm", "armature resistance R")
+    armature_inductance: float = _num(0.05, "H", "armature inductance L")
+    torque_constant: float = _num(5.0, "N m/A", "motor torque constant K_t (motor shaft)")
+    emf_constant: float = _num(5.0, "V s/rad", "motor back-EMF constant K_e (motor shaft)")
+    gear_ratio: float = _num(1.0, "-", "motor speed / table speed")
+    encoder_cpr: int = _int(4096, "encoder counts per revolution (after quadrature decoding)", 1, 10**9)
+    sample_period: float = _num(0.01, "s", "sensor sample period")
+    current_noise_std: float = _num(0.0, "A", "standard deviation of current-sensor noise", lo_open=False)
+    measurement_delay: float = _num(0.0, "s", "delay of all measurements", lo_open=False, hi=10.0)
+    time_step: float = _num(0.01, "s", "integrator step (mode switches are located inside steps)", hi=10.0)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            _validate_field(f, getattr(self, f.name))
+        if self.mu_cb > self.mu_sb:
+            raise ValueError(
+                f"mu_cb = {self.mu_cb:g} must not exceed mu_sb = {self.mu_sb:g}: allowed range is "
+                f"0 <= mu_cb <= mu_sb (kinetic friction cannot exceed static friction)"
+            )
+        if self.drive == "dc_motor" and abs(self.voltage) > self.voltage_max:
+            raise ValueError(
+                f"voltage = {self.voltage:g} V is outside the drive's range "
+                f"[-voltage_max, voltage_max] = [{-self.voltage_max:g}, {self.voltage_max:g}] V"
+            )
+        if self.measurement_delay > 0 and self.measurement_delay < self.sample_period * 0.999999:
+            raise ValueError(
+                f"measurement_delay = {self.measurement_delay} s must be 0 or at least one "
+                f"sample_period ({self.sample_period} s)"
+            )
+
+    # -- derived quantities -------------------------------------------------------------
+    @property
+    def n_disks(self) -> int:
+        """Number of disks: table, ``n_pipe`` pipe disks, collar, bit."""
+        return self.n_pipe + 3
+
+    @property
+    def breakaway_torque(self) -> float:
+        """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m)."""
+        return self.mu_sb * self.R_b * self.wob
+
+    @property
+    def motor_damping(self) -> float:
+        """Back-EMF damping ``c_m = K_t K_e N^2 / R`` seen at the table (N m s/rad)."""
+        return self.torque_constant * self.emf_constant * self.gear_ratio**2 / self.armature_resistance
+
+    @property
+    def drive_command(self) -> float:
+        """Nominal drive command: the table torque (N m) or the armature voltage (V)."""
+        return self.torque if self.drive == "torque" else self.voltage
+
+    def replace(self, **changes: Any) -> ModelParams:
+        """Return a copy with ``changes`` applied (validated again)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {sorted(unknown)}; known: {sorted(_FIELD_NAMES)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict of all fields (YAML/JSON friendly)."""
+        return dataclasses.asdict(self)
+
+
+_FIELD_NAMES = frozenset(f.name for f in fields(ModelParams))
+
+
+def _range_text(meta: dict[str, Any]) -> str:
+    if "choices" in meta:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo, hi = meta["lo"], meta["hi"]
+    left = "(" if meta["lo_open"] else "["
+    lo_s = "-inf" if lo == -INF else f"{lo:g}"
+    hi_s = "inf" if hi == INF else f"{hi:g}"
+    right = ")" if hi == INF else "]"
+    return f"{left}{lo_s}, {hi_s}{right} {meta['unit']}".rstrip(" -")
+
+
+def _validate_field(f: dataclasses.Field, value: Any) -> None:
+    meta = f.metadata
+    kind = meta["type"]
+    if kind is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{f.name} must be a string, got {value!r}")
+        if "choices" in meta and value not in meta["choices"]:
+            raise ValueError(f"{f.name} = {value!r} is not allowed: {_range_text(meta)}")
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{f.name} must be a number in {_range_text(meta)}, got {value!r}")
+    if kind is int and int(value) != value:
+        raise ValueError(f"{f.name} must be an integer in {_range_text(meta)}, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{f.name} = {value} is not finite: allowed range {_range_text(meta)}")
+    lo, hi = meta["lo"], meta["hi"]
+    if value < lo or (meta["lo_open"] and value == lo) or value > hi:
+        raise ValueError(f"{f.name} = {value:g} is out of range: allowed {_range_text(meta)}")
+
+
+def field_table() -> list[tuple[str, str, str, str]]:
+    """(name, unit, allowed range, description) for every parameter, for docs and ``--help``."""
+    return [
+        (f.name, f.metadata["unit"], _range_text(f.metadata) if f.name != "name" else "any", f.metadata["doc"])
+        for f in fields(ModelParams)
+    ]
+
+
+# -- presets ----------------------------------------------------------------------------
+
+FIELD_TOP_DRIVE = dict(
+    armature_resistance=1.0,
+    armature_inductance=0.05,
+    torque_constant=0.5,
+    emf_constant=0.5,
+    gear_ratio=10.0,
+    voltage_max=1000.0,
+)
+"""The field preset's DC top drive (used with ``drive="dc_motor"``).
+
+A soft drive: back-EMF damping ``c_m = K_t K_e N^2 / R = 25 N m s/rad`` at the table. It
+stands for a top drive under an inner current (torque) loop, which is how the paper's
+constant-torque drive is realised; with ``c_m`` of a few hundred N m s/rad the
+multistable window closes (MODEL.md, drive note). Its nominal voltage is chosen by
+:func:`field_top_drive_voltage` so that the constant-rotation equilibrium at 30 kN is the
+paper's one (table torque 3200 N m at the equilibrium speed).
+"""
+
+
+def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: float | None = None) -> float:
+    """Fastest constant-rotation equilibrium speed (rad/s) of the whole string.
+
+    Solves ``u(w) = (c_rt + c_rb) w + T_SL(w)``, where ``u`` is the constant table torque
+    or, for the DC motor at armature voltage ``V``, ``u(w) = N K_t (V - K_e N w) / R``.
+    There may be up to three roots (the fold of equilibria); this is the upper one.
+    Raises ``ValueError`` when the drive cannot sustain rotation.
+    """
+    wob = p.wob if wob is None else wob
+    command = p.drive_command if command is None else command
+    if p.drive == "dc_motor":
+        gain = p.gear_ratio * p.torque_constant / p.armature_resistance
+        volts = min(max(command, -p.voltage_max), p.voltage_max)
+        u0, c_drive = gain * volts, gain * p.emf_constant * p.gear_ratio
+    else:
+        u0, c_drive = command, 0.0
+    c_total = p.c_rt + p.c_rb + c_drive
+
+    def residual(w: float) -> float:
+        t_sl = p.R_b * wob * (p.mu_cb + (p.mu_sb - p.mu_cb) * math.exp(-p.lambda_b * w))
+        return u0 - c_total * w - t_sl
+
+    hi = max(u0 / c_total, 0.0)
+    if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
+        raise ValueError(f"no constant-rotation equilibrium at wob={wob} N and drive command={command}")
+    # residual(hi) < 0 and it is positive just below the upper root: scan down, then bisect
+    lo = hi
+    step = hi / 400.0
+    while residual(lo) < 0.0:
+        lo -= step
+    hi = lo + step
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if residual(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def field_top_drive_voltage(p: ModelParams, wob: float = 3.0e4, torque: float = 3200.0) -> float:
+    """Armature voltage at which the DC drive delivers ``torque`` at the equilibrium speed.
+
+    At steady state ``i = u / (N K_t)`` and ``V = R i + K_e N w``, where ``w`` is the
+    paper's constant-rotation equilibrium speed for constant torque ``u`` at ``wob``.
+    """
+    w = constant_rotation_speed(p.replace(drive="torque"), wob, torque)
+    current = torque / (p.gear_ratio * p.torque_constant)
+    return p.armature_resistance * current + p.emf_constant * p.gear_ratio * w
+
+
+def rig_torsion_stiffness(kappa_per_degree: float) -> float:
+    """Torsional stiffness in N m/rad from the paper's torsion constant (N m per degree).
+
+    The paper's friction torques equal ``kappa * twist`` with the twist in degrees
+    (1.28e-2 x 180 = 2.30 N m), so ``kappa`` is read as N m/degree: ``k = kappa * 180/pi``.
+    """
+    return kappa_per_degree * 180.0 / math.pi
+
+
+RIG_ASSUMPTIONS: dict[str, str] = {
+    "kappa unit": "the paper's torsion constant is read as N m per degree of twist (see rig_torsion_stiffness)",
+    "shaft as two springs": "the flexible shaft is the pipe disk between two half-shafts: k_p = k_r = 2 k_shaft, "
+    "c_p = c_r = 2 zeta, so table-to-collar stiffness and damping are the measured ones",
+    "J_t": "2.0e-3 kg m^2: motor rotor and gearbox reflected to the output shaft",
+    "J_p": "2.0e-4 kg m^2: shaft coils, couplings and the 1:1 encoder gear",
+    "J_r": "1.0e-2 kg m^2: BHA steel cylinders (about 5 kg at 6 cm radius)",
+    "J_b": "5.0e-4 kg m^2: tri-blade bit",
+    "k_b, c_b": "20 N m/rad, 1e-2 N m s/rad: BHA-to-bit coupling (much stiffer than the shaft)",
+    "c_rt, c_rb": "1e-3 N m s/rad: bearing losses at the top and viscous loss at the bit",
+    "R_b": "12.5 mm tri-blade bit radius; WOB for a friction level is T_0 / (mu_sb R_b)",
+    "friction": "mu_sb = 0.8, mu_cb = 0.5, lambda_b = 0.5 s/rad (dry rock contact), chosen to reproduce "
+    "the six experimental trends",
+    "motor": "12 V gear motor, gear ratio 30, K_t = K_e = 0.0318 (motor shaft), R = 1 ohm, L = 1 mH: "
+    "120 rpm at 12 V unloaded, about 11 N m stall torque at the output",
+    "encoders": "2048 counts/rev after quadrature decoding, sampled at 1 kHz; current sensor noise 20 mA",
+}
+"""Assumed rig values the paper does not give (all configurable)."""
+
+_RIG_SHAFTS = {
+    1: dict(kappa=1.28e-2, zeta=1.91e-2),
+    2: dict(kappa=2.46e-2, zeta=1.32e-2),
+}
+
+RIG_FRICTION_LEVELS: dict[int, float] = {1: 2.305, 2: 5.885, 3: 9.225}
+"""Break-away torque T_0 (N m) of the three friction levels (mean of the paper's two shafts)."""
+
+RIG_TESTS: tuple[tuple[int, int, float], ...] = tuple(
+    (shaft, level, speed)
+    for shaft in (1, 2)
+    for level in (1, 2, 3)
+    for speed in ((2.7, 5.3) if level < 3 else (2.7, 4.6))
+)
+"""The paper's twelve rig tests: (shaft, friction level, motor speed in rad/s)."""
+
+
+def _rig(shaft: int) -> ModelParams:
+    s = _RIG_SHAFTS[shaft]
+    k_shaft = rig_torsion_stiffness(s["kappa"])
+    mu_sb, r_b = 0.8, 0.0125
+    return ModelParams(
+        name=f"rig-shaft{shaft}",
+        n_pipe=1,
+        J_t=2.0e-3,
+        J_p=2.0e-4,
+        J_r=1.0e-2,
+        J_b=5.0e-4,
+        c_rt=1.0e-3,
+        c_p=2.0 * s["zeta"],
+        c_r=2.0 * s["zeta"],
+        c_b=1.0e-2,
+        c_rb=1.0e-3,
+        k_p=2.0 * k_shaft,
+        k_r=2.0 * k_shaft,
+        k_b=20.0,
+        R_b=r_b,
+        wob=RIG_FRICTION_LEVELS[1] / (mu_sb * r_b),
+        lambda_b=0.5,
+        mu_cb=0.5,
+        mu_sb=mu_sb,
+        drive="dc_motor",
+        torque=0.0,
+        voltage=6.0,
+        voltage_max=12.0,
+        armature_resistance=1.0,
+        armature_inductance=1.0e-3,
+        torque_constant=0.0318,
+        emf_constant=0.0318,
+        gear_ratio=30.0,
+        encoder_cpr=2048,
+        sample_period=1.0e-3,
+        current_noise_std=0.02,
+        time_step=1.0e-4,
+    )
+
+
+def _field() -> ModelParams:
+    base = ModelParams(name="field", **FIELD_TOP_DRIVE)
+    return base.replace(voltage=field_top_drive_voltage(base))
+
+
+PRESETS: dict[str, Any] = {
+    "field": _field,
+    "rig-shaft1": lambda: _rig(1),
+    "rig-shaft2": lambda: _rig(2),
+}
+
+
+def preset(name: str) -> ModelParams:
+    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``)."""
+    try:
+        return PRESETS[name]()
+    except KeyError:
+        raise ValueError(f"preset = {name!r} is unknown: allowed {sorted(PRESETS)}") from None
+
+
+def _coerce(name: str, text: Any) -> Any:
+    f = next(f for f in fields(ModelParams) if f.name == name)
+    kind = f.metadata["type"]
+    if kind is str:
+        return str(text)
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
+        return kind(text) if kind is int and float(text).is_integer() else text
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in {_range_text(f.metadata)}, got {text!r}") from None
+    return int(value) if kind is int and value.is_integer() else value
+
+
+def parse_overrides(items: list[str] | None) -> dict[str, Any]:
+    """Parse ``NAME=VALUE`` strings (``--set``) into typed field values."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set expects NAME=VALUE, got {item!r}")
+        name, text = item.split("=", 1)
+        name = name.strip()
+        if name not in _FIELD_NAMES:
+            raise ValueError(f"unknown parameter {name!r} in --set; known: {', '.join(sorted(_FIELD_NAMES))}")
+        out[name] = _coerce(name, text.strip())
+    return out
+
+
+def load_yaml(path: str | os.PathLike[str]) -> ModelParams:
+    """Load parameters from YAML: an optional ``preset:`` base plus field overrides.
+
+    Unknown keys raise ``ValueError`` naming the key and the known ones.
+    """
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of parameter names to values")
+    base = preset(str(data.pop("preset"))) if "preset" in data else ModelParams()
+    unknown = set(data) - _FIELD_NAMES
+    if unknown:
+        raise ValueError(f"{path}: unknown key(s) {sorted(unknown)}; known: {', '.join(sorted(_FIELD_NAMES))}")
+    return base.replace(**{k: _coerce(k, v) for k, v in data.items()})
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_yaml(params: ModelParams, path: str | os.PathLike[str]) -> None:
+    """Write all fields of ``params`` to a YAML file (atomically)."""
+    atomic_write_text(path, yaml.safe_dump(params.to_dict(), sort_keys=False))

@@ -1,0 +1,153 @@
+"""The kernels' vector field against the paper's equations written out by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack
+from drill_env.params import constant_rotation_speed, preset
+
+
+def paper_slip(q, wob, u, z):
+    y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
+    t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * y_b))
+    return np.array(
+        [
+            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
+            y_p - y_t,
+            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
+            y_r - y_p,
+            (q.k_b * x_b - q.k_r * x_r + q.c_b * (y_b - y_r) + q.c_r * (y_p - y_r)) / q.J_r,
+            y_b - y_r,
+            (q.c_b * (y_r - y_b) - q.c_rb * y_b - q.k_b * x_b - t_sl) / q.J_b,
+        ]
+    )
+
+
+def paper_stick(q, u, z):
+    y_t, x_p, y_p, x_r, y_r, x_b, _ = z
+    return np.array(
+        [
+            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
+            y_p - y_t,
+            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
+            y_r - y_p,
+            (q.k_b * x_b - q.k_r * x_r - q.c_b * y_r + q.c_r * (y_p - y_r)) / q.J_r,
+            -y_r,
+            0.0,
+        ]
+    )
+
+
+def field(z, mode, q, ctrl):
+    dz = np.empty_like(z)
+    K.vector_field(z, mode, pack(q), ctrl, dz)
+    return dz
+
+
+@pytest.fixture(scope="module")
+def rng():
+    return np.random.default_rng(1)
+
+
+def test_four_disk_model_matches_the_paper_in_slip_and_stick(rng):
+    q = preset("field")
+    for _ in range(20):
+        z = np.zeros(9)
+        z[:7] = rng.normal(size=7) * [1, 3, 1, 3, 1, 3, 1]
+        z[6] = abs(z[6])
+        wob = rng.uniform(0, 6e4)
+        u = rng.uniform(0, 6000)
+        ctrl = np.array([u, wob])
+        assert field(z, K.SLIP, q, ctrl)[:7] == pytest.approx(paper_slip(q, wob, u, z[:7]), rel=1e-12, abs=1e-12)
+        z[6] = 0.0
+        assert field(z, K.STICK, q, ctrl)[:7] == pytest.approx(paper_stick(q, u, z[:7]), rel=1e-12, abs=1e-12)
+        assert K.reaction_torque(z, pack(q)) == pytest.approx(q.c_b * z[4] - q.k_b * z[5])
+
+
+def test_general_chain_matches_the_matrix_form(rng):
+    """J Phi'' + C Phi' + K Phi + T = U with the tridiagonal C and K of MODEL.md section 1."""
+    n_pipe = 3
+    q = preset("field").replace(n_pipe=n_pipe)
+    n = n_pipe + 3
+    J = np.diag([q.J_t] + [q.J_p] * n_pipe + [q.J_r, q.J_b])
+    kc = [q.k_p] * n_pipe + [q.k_r, q.k_b]
+    cc = [q.c_p] * n_pipe + [q.c_r, q.c_b]
+    Km = np.zeros((n, n))
+    Cm = np.zeros((n, n))
+    for i, (k, c) in enumerate(zip(kc, cc)):
+        for M, v in ((Km, k), (Cm, c)):
+            M[i, i] += v
+            M[i + 1, i + 1] += v
+            M[i, i + 1] -= v
+            M[i + 1, i] -= v
+    Cm[0, 0] += q.c_rt
+    Cm[-1, -1] += q.c_rb
+    idx = StateIndex(n)
+    for _ in range(10):
+        phi = rng.normal(size=n)
+        omega = rng.normal(size=n)
+        omega[-1] = abs(omega[-1]) + 0.1
+        wob, u = 2e4, 3000.0
+        z = np.zeros(idx.dim)
+        z[idx.speeds()] = omega
+        z[idx.twists()] = np.diff(phi)
+        t_b = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * omega[-1]))
+        acc = np.linalg.solve(J, np.r_[u, np.zeros(n - 1)] - Cm @ omega - Km @ phi - np.r_[np.zeros(n - 1), t_b])
+        dz = field(z, K.SLIP, q, np.array([u, wob]))
+        assert dz[idx.speeds()] == pytest.approx(acc, rel=1e-10, abs=1e-10)
+        assert dz[idx.twists()] == pytest.approx(np.diff(omega))
+        assert dz[idx.table_angle] == omega[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "changes", "mode"),
+    [
+        ("field", {}, K.SLIP),
+        ("field", {}, K.STICK),
+        ("field", {"drive": "dc_motor"}, K.SLIP),
+        ("field", {"n_pipe": 4}, K.SLIP),
+        ("field", {"bit_law": "karnopp"}, K.SLIP_NEG),
+        ("field", {"bit_law": "karnopp"}, K.BAND_FWD),
+        ("rig-shaft1", {}, K.SLIP),
+    ],
+)
+def test_jacobian_matches_finite_differences(rng, name, changes, mode):
+    q = preset(name).replace(**changes)
+    p = pack(q)
+    ctrl = controls(q)
+    d = StateIndex(q.n_disks).dim
+    z = rng.normal(size=d) * 0.5
+    z[2 * q.n_disks - 2] = -0.7 if mode == K.SLIP_NEG else 0.8
+    jac = np.empty((d, d))
+    K.jacobian(z, mode, p, ctrl, jac)
+    fd = np.empty((d, d))
+    for j in range(d):
+        e = np.zeros(d)
+        e[j] = 1e-6 * max(1.0, abs(z[j]))
+        fp, fm = field(z + e, mode, q, ctrl), field(z - e, mode, q, ctrl)
+        fd[:, j] = (fp - fm) / (2 * e[j])
+    assert jac == pytest.approx(fd, rel=1e-6, abs=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("changes", [{}, {"n_pipe": 5}, {"drive": "dc_motor"}])
+def test_constant_rotation_equilibrium_is_a_fixed_point(changes):
+    q = preset("field").replace(**changes)
+    w = constant_rotation_speed(q, 2.0e4)
+    z = equilibrium_state(q, w, 2.0e4)
+    dz = field(z, K.SLIP, q, controls(q, wob=2.0e4))
+    dz[StateIndex(q.n_disks).table_angle] -= w  # the angle keeps turning
+    assert np.abs(dz).max() < 1e-9
+
+
+def test_dc_motor_saturates_the_voltage():
+    q = preset("rig-shaft1")
+    p = pack(q)
+    assert K.drive_voltage(p, 50.0) == 12.0
+    assert K.drive_voltage(p, -50.0) == -12.0
+    z = np.zeros(9)
+    dz_sat = field(z, K.STICK, q, np.array([50.0, 100.0]))
+    dz_max = field(z, K.STICK, q, np.array([12.0, 100.0]))
+    assert dz_sat[StateIndex(4).current] == dz_max[StateIndex(4).current] == pytest.approx(12.0 / q.armature_inductance)

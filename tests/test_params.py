@@ -1,0 +1,104 @@
+import math
+
+import pytest
+
+from drill_env.params import (
+    ModelParams,
+    constant_rotation_speed,
+    field_top_drive_voltage,
+    load_yaml,
+    parse_overrides,
+    preset,
+    rig_torsion_stiffness,
+    save_yaml,
+)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [
+        ("J_t", 0.0, "J_t = 0 is out of range: allowed (0, inf) kg m^2"),
+        ("J_b", -1.0, "J_b = -1 is out of range"),
+        ("k_p", math.nan, "k_p = nan is not finite"),
+        ("c_p", math.inf, "c_p = inf is not finite"),
+        ("velocity_band", 0.0, "velocity_band = 0 is out of range: allowed (0, 1] rad/s"),
+        ("velocity_band", 2.0, "velocity_band = 2 is out of range"),
+        ("n_pipe", 0, "n_pipe = 0 is out of range: allowed [1, 200]"),
+        ("n_pipe", 1.5, "n_pipe must be an integer"),
+        ("bit_law", "coulomb", "bit_law = 'coulomb' is not allowed: one of 'paper', 'karnopp'"),
+        ("mu_cb", -0.1, "mu_cb = -0.1 is out of range: allowed [0, inf)"),
+    ],
+)
+def test_bad_values_name_field_and_range(field, value, needle):
+    with pytest.raises(ValueError) as err:
+        ModelParams(**{field: value})
+    assert needle in str(err.value)
+
+
+def test_kinetic_friction_above_static_is_rejected():
+    with pytest.raises(ValueError, match=r"mu_cb = 0.9 must not exceed mu_sb = 0.8"):
+        ModelParams(mu_cb=0.9, mu_sb=0.8)
+
+
+def test_voltage_beyond_saturation_is_rejected():
+    with pytest.raises(ValueError, match=r"voltage = 20 V is outside .* \[-12, 12\] V"):
+        preset("rig-shaft1").replace(voltage=20.0)
+
+
+def test_params_are_frozen():
+    p = preset("field")
+    with pytest.raises(AttributeError):
+        p.J_t = 1.0  # type: ignore[misc]
+
+
+def test_yaml_round_trip_and_unknown_keys(tmp_path):
+    p = preset("rig-shaft2").replace(mu_cb=0.4)
+    path = tmp_path / "p.yaml"
+    save_yaml(p, path)
+    assert load_yaml(path) == p
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preset: field\nJ_tt: 3\n")
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['J_tt'\]"):
+        load_yaml(bad)
+
+
+def test_shipped_configs_load():
+    from pathlib import Path
+
+    for path in sorted(Path(__file__).parents[1].glob("configs/models/*.yaml")):
+        assert isinstance(load_yaml(path), ModelParams)
+
+
+def test_overrides_are_typed_and_checked():
+    assert parse_overrides(["n_pipe=3", "mu_sb=0.9", "drive=dc_motor"]) == {"n_pipe": 3, "mu_sb": 0.9, "drive": "dc_motor"}
+    with pytest.raises(ValueError, match="unknown parameter 'foo'"):
+        parse_overrides(["foo=1"])
+    with pytest.raises(ValueError, match="J_t must be a number"):
+        parse_overrides(["J_t=heavy"])
+
+
+def test_rig_torsion_constant_is_read_per_degree():
+    # the paper's level-1 friction torque of shaft 1: 1.28e-2 per degree times 180 degrees
+    k = rig_torsion_stiffness(1.28e-2)
+    assert k * math.pi == pytest.approx(2.304, rel=1e-3)
+    p = preset("rig-shaft1")
+    # two half-shafts in series give back the shaft's own stiffness
+    assert 1.0 / (1.0 / p.k_p + 1.0 / p.k_r) == pytest.approx(k)
+
+
+def test_field_equilibrium_speed_solves_the_torque_balance():
+    p = preset("field").replace(drive="torque")
+    w = constant_rotation_speed(p, 3.0e4, 3200.0)
+    t_sl = p.R_b * 3.0e4 * (p.mu_cb + (p.mu_sb - p.mu_cb) * math.exp(-p.lambda_b * w))
+    assert 3200.0 == pytest.approx((p.c_rt + p.c_rb) * w + t_sl, rel=1e-12)
+    # the upper of the two roots at 30 kN (hand check: about 1.5 rad/s)
+    assert 1.3 < w < 1.7
+
+
+def test_field_top_drive_voltage_reproduces_the_paper_operating_point():
+    p = preset("field")
+    assert p.motor_damping == pytest.approx(25.0)
+    w_paper = constant_rotation_speed(p.replace(drive="torque"), 3.0e4, 3200.0)
+    w_motor = constant_rotation_speed(p.replace(drive="dc_motor"), 3.0e4, p.voltage)
+    assert w_motor == pytest.approx(w_paper, rel=1e-9)
+    assert p.voltage == pytest.approx(field_top_drive_voltage(p))
