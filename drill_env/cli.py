@@ -76,7 +76,9 @@ def _write_csv(traj: Any, path: str) -> None:
     cols["bit_torque_Nm"] = traj.bit_torque
     buf = io.StringIO()
     buf.write(f"# modes: {', '.join(f'{k}={v}' for k, v in MODE_NAMES.items())}\n")
-    np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    np.savetxt(
+        buf, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.10g"
+    )
     atomic_write_text(path, buf.getvalue())
 
 
@@ -94,7 +96,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     params = params.replace(wob=wob)
     h = params.time_step
     t_end = round(args.t_end / h) * h
-    traj = simulate(params, t_end, initial=_initial_state(args.initial, params, wob, args.command), command=args.command)
+    traj = simulate(
+        params, t_end, initial=_initial_state(args.initial, params, wob, args.command), command=args.command
+    )
     summary = {"preset": params.name, "wob": wob, **summarize(traj, args.transient), "drive": params.drive}
     summary["t_end"] = t_end
     summary["drive_command"] = float(traj.ctrl[0])

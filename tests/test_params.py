@@ -70,7 +70,11 @@ def test_shipped_configs_load():
 
 
 def test_overrides_are_typed_and_checked():
-    assert parse_overrides(["n_pipe=3", "mu_sb=0.9", "drive=dc_motor"]) == {"n_pipe": 3, "mu_sb": 0.9, "drive": "dc_motor"}
+    assert parse_overrides(["n_pipe=3", "mu_sb=0.9", "drive=dc_motor"]) == {
+        "n_pipe": 3,
+        "mu_sb": 0.9,
+        "drive": "dc_motor",
+    }
     with pytest.raises(ValueError, match="unknown parameter 'foo'"):
         parse_overrides(["foo=1"])
     with pytest.raises(ValueError, match="J_t must be a number"):

@@ -348,13 +348,16 @@ def _locate(
     side = 0
     theta = h
     for _ in range(100):
+        previous = theta
         theta = (a * gb - b * ga) / (gb - ga)
         if not (a < theta < b):
             theta = 0.5 * (a + b)
         rk4_step(z, mode, theta, p, ctrl, out, k1, k2, k3, k4, tmp)
         guards(out, mode, p, ctrl, g)
         gt = g[which]
-        if gt >= 0.0:
+        if gt == 0.0 or abs(theta - previous) <= 1e-13 * h:
+            break
+        if gt > 0.0:
             a = theta
             ga = gt
             if side == 1:
@@ -366,11 +369,10 @@ def _locate(
             if side == -1:
                 ga *= 0.5
             side = -1
-        if b - a <= 1e-14 * h + 1e-300 or gt == 0.0:
+        if b - a <= 1e-14 * h:
             break
-    # the switch point is the one just before the crossing (guard >= 0), so the old
-    # mode's constraints hold up to it
-    theta = a if a > 0.0 else b
+    # converged to within 1e-13 of the step: the caller projects the state onto the
+    # switching surface, so which side of the root it lands on does not matter
     return theta
 
 
@@ -517,8 +519,25 @@ def simulate_recorded(
     states[0] = z
     modes[0] = mode
     mode, n_ev = advance(
-        z, mode, 0.0, h, n_steps, p, ctrl, work, acc, ev_t, ev_from, ev_to, ev_state, 0,
-        record_every, ts, states, modes, stuck,
+        z,
+        mode,
+        0.0,
+        h,
+        n_steps,
+        p,
+        ctrl,
+        work,
+        acc,
+        ev_t,
+        ev_from,
+        ev_to,
+        ev_state,
+        0,
+        record_every,
+        ts,
+        states,
+        modes,
+        stuck,
     )
     return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
 

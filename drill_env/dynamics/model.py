@@ -89,26 +89,32 @@ class StateIndex:
 
     @property
     def table_speed(self) -> int:
+        """Index of the table speed."""
         return 0
 
     @property
     def bit_speed(self) -> int:
+        """Index of the bit speed."""
         return 2 * self.n_disks - 2
 
     @property
     def collar_speed(self) -> int:
+        """Index of the collar speed."""
         return 2 * self.n_disks - 4
 
     @property
     def bit_twist(self) -> int:
+        """Index of the collar-to-bit twist x_b."""
         return 2 * self.n_disks - 3
 
     @property
     def current(self) -> int:
+        """Index of the armature current."""
         return 2 * self.n_disks - 1
 
     @property
     def table_angle(self) -> int:
+        """Index of the table angle."""
         return 2 * self.n_disks
 
     def twists(self) -> slice:
@@ -184,6 +190,7 @@ class Trajectory:
 
     @property
     def index(self) -> StateIndex:
+        """State layout of this trajectory."""
         return StateIndex(self.params.n_disks)
 
     @property
@@ -223,7 +230,9 @@ class Trajectory:
             else:
                 out[k] = np.sign(z[self.index.bit_speed]) * K.slip_friction(z[self.index.bit_speed], p, self.ctrl[1])
                 if self.mode[k] in (K.BAND_FWD, K.BAND_BWD):
-                    out[k] = (1 if self.mode[k] == K.BAND_FWD else -1) * self.params.mu_sb * self.params.R_b * self.ctrl[1]
+                    out[k] = (
+                        (1 if self.mode[k] == K.BAND_FWD else -1) * self.params.mu_sb * self.params.R_b * self.ctrl[1]
+                    )
         return out
 
     def events_of(self, kind: str) -> list[SwitchEvent]:

@@ -1,0 +1,180 @@
+"""Simulator benchmark: our kernel against SciPy at matched accuracy, batched throughput.
+
+Everything is measured in one run on this machine and printed side by side as ratios;
+``--json`` writes the same figures. Times are the best of several repeats (the machines
+are shared and noisy), after a warm-up call so JIT compilation is not counted.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import controls, initial_state, pack, simulate, simulate_batch
+from drill_env.dynamics.scipy_reference import settled_period, simulate_reference
+from drill_env.params import atomic_write_text, preset
+
+__all__ = ["run_simulator_bench"]
+
+PERIOD_RTOL = 1e-4
+WOB = 3.0e4
+
+
+def _best_time(fn: Callable[[], Any], repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return float(best)
+
+
+def _our_period(t_end: float, h: float) -> float:
+    traj = simulate(preset("field"), t_end, wob=WOB, time_step=h)
+    return settled_period(np.array([e.t for e in traj.events]), [e.kind for e in traj.events], t_end / 2)
+
+
+def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> dict[str, Any]:
+    """Measure, print the table and optionally write JSON; returns the figures."""
+    t_end = 200.0 if quick else 1000.0
+    repeats = 1 if quick else 3
+    field = preset("field")
+    ref = simulate_reference(field, t_end, wob=WOB, rtol=1e-11, atol=1e-11)
+    period_ref = settled_period(ref.event_t, ref.event_kind, t_end / 2)
+
+    # SciPy: the loosest tolerance whose settled period is within PERIOD_RTOL of the reference
+    scipy_choice = None
+    for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+        try:
+            run = simulate_reference(field, t_end, wob=WOB, rtol=rtol, atol=rtol * 1e-2, method="RK45")
+            err = abs(settled_period(run.event_t, run.event_kind, t_end / 2) / period_ref - 1)
+        except (ValueError, OverflowError):  # too loose: steps overshoot the switch wildly
+            continue
+        if err <= PERIOD_RTOL:
+            scipy_choice = (rtol, err, run.n_rhs)
+            break
+    if scipy_choice is None:
+        raise RuntimeError("no SciPy tolerance reached the period accuracy")
+    rtol = scipy_choice[0]
+    scipy_time = _best_time(
+        lambda: simulate_reference(field, t_end, wob=WOB, rtol=rtol, atol=rtol * 1e-2, method="RK45"), repeats
+    )
+
+    # ours: the largest step with the same accuracy
+    our_choice = None
+    for h in (0.25, 0.2, 0.125, 0.1, 0.08, 0.05, 0.04, 0.025, 0.02, 0.01):
+        try:
+            err = abs(_our_period(t_end, h) / period_ref - 1)
+        except ValueError:
+            continue
+        if err <= PERIOD_RTOL:
+            our_choice = (h, err)
+            break
+    if our_choice is None:
+        raise RuntimeError("no step reached the period accuracy")
+    h = our_choice[0]
+    our_time = _best_time(lambda: simulate(field, t_end, wob=WOB, time_step=h), repeats * 3)
+
+    # batched throughput on a spread of WOBs (a mix of rotation, stick-slip and sticking)
+    rng = np.random.default_rng(0)
+    throughput = {}
+    dt = 0.01
+    for n_b in (1, 64, 1024):
+        plist = [field.replace(wob=float(w)) for w in rng.uniform(1.0e4, 5.0e4, n_b)]
+        z0 = np.tile(initial_state(field), (n_b, 1))
+        steps = max(200, int((2e5 if quick else 2e7) / n_b))
+        simulate_batch(plist, z0, dt * 2, time_step=dt)
+        secs = _best_time(
+            lambda plist=plist, z0=z0, steps=steps: simulate_batch(plist, z0, steps * dt, time_step=dt), repeats
+        )
+        throughput[n_b] = n_b * steps / secs
+
+    # overhead of one compiled call (no work): raw kernel and the Python wrapper
+    p = pack(field)[None, :]
+    ctrl = controls(field)[None, :]
+    z = initial_state(field)[None, :].copy()
+    modes = np.zeros(1, dtype=np.int64)
+    stats = np.zeros((1, 3))
+    n_calls = 2000 if quick else 20000
+    t0 = time.perf_counter()
+    for _ in range(n_calls):
+        K.advance_batch(z, modes, p, ctrl, dt, 0, stats)
+    raw_overhead = (time.perf_counter() - t0) / n_calls
+    t0 = time.perf_counter()
+    for _ in range(n_calls // 10):
+        simulate_batch(field, z, dt, time_step=dt)
+    wrapper_overhead = (time.perf_counter() - t0) / (n_calls // 10)
+
+    figures = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "numba_threads": _numba_threads()},
+        "t_end_s": t_end,
+        "period_reference_s": period_ref,
+        "reference": {"method": "DOP853", "rtol": 1e-11, "n_rhs": ref.n_rhs},
+        "scipy": {"method": "RK45", "rtol": rtol, "period_rel_error": scipy_choice[1], "wall_s": scipy_time},
+        "ours": {
+            "method": "RK4 + located switches",
+            "time_step_s": h,
+            "period_rel_error": our_choice[1],
+            "wall_s": our_time,
+        },
+        "speedup_vs_scipy": scipy_time / our_time,
+        "throughput_substeps_per_s": {str(k): v for k, v in throughput.items()},
+        "call_overhead_us": {"kernel": raw_overhead * 1e6, "simulate_batch": wrapper_overhead * 1e6},
+    }
+    _print_table(figures)
+    if json_path:
+        atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
+    return figures
+
+
+def _numba_threads() -> int:
+    import numba
+
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
+def _print_table(f: dict[str, Any]) -> None:
+    t_end = f["t_end_s"]
+    rows = [
+        ("settled period, field 30 kN (s)", f"{f['period_reference_s']:.6f} (DOP853 rtol 1e-11)", "", ""),
+        (
+            f"SciPy solve_ivp RK45, rtol {f['scipy']['rtol']:.0e}: {t_end:.0f} s",
+            f"{f['scipy']['wall_s'] * 1e3:.1f} ms",
+            f"period err {f['scipy']['period_rel_error']:.1e}",
+            "1x",
+        ),
+        (
+            f"drill_env RK4, step {f['ours']['time_step_s']:g} s: {t_end:.0f} s",
+            f"{f['ours']['wall_s'] * 1e3:.2f} ms",
+            f"period err {f['ours']['period_rel_error']:.1e}",
+            f"{f['speedup_vs_scipy']:.0f}x (target >= 300x)",
+        ),
+    ]
+    for n_b, v in f["throughput_substeps_per_s"].items():
+        target = " (target >= 20 M/s)" if n_b == "1024" else ""
+        rows.append(
+            (
+                f"batched, {n_b} strings",
+                f"{v / 1e6:.2f} M substeps/s",
+                "",
+                f"{v / f['throughput_substeps_per_s']['1']:.1f}x one string{target}",
+            )
+        )
+    rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
+    rows.append(("simulate_batch wrapper, 1 step", f"{f['call_overhead_us']['simulate_batch']:.1f} us", "", ""))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    header = ("measure", "value", "accuracy", "ratio")
+    widths = [max(w, len(h)) for w, h in zip(widths, header)]
+    line = "| " + " | ".join(h.ljust(w) for h, w in zip(header, widths)) + " |"
+    print(line)
+    print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    for r in rows:
+        print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
+    m = f["machine"]
+    print(f"\n{m['cpus']} CPUs, numba threads {m['numba_threads']}, Python {m['python']}")

@@ -1,0 +1,120 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from drill_env.cli import main
+
+ROOT = Path(__file__).parents[1]
+REQUIRED = {
+    "preset",
+    "wob",
+    "t_end",
+    "stick_slip",
+    "period_s",
+    "stick_duration_s",
+    "stick_fraction",
+    "mean_bit_speed",
+    "ssi",
+    "n_stick_events",
+}
+
+
+def test_simulate_writes_summary_plot_and_csv(tmp_path):
+    out = tmp_path / "out"
+    cmd = [
+        sys.executable,
+        "-m",
+        "drill_env",
+        "simulate",
+        "--preset",
+        "field",
+        "--wob",
+        "30000",
+        "--t-end",
+        "300",
+        "--summary",
+        str(out / "s.json"),
+        "--plot",
+        str(out / "p.png"),
+        "--csv",
+        str(out / "c.csv"),
+    ]
+    res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, check=True)
+    assert "stick_slip=True" in res.stdout
+    summary = json.loads((out / "s.json").read_text())
+    assert REQUIRED <= set(summary)
+    assert summary["preset"] == "field" and summary["wob"] == 30000.0
+    assert summary["stick_slip"] is True
+    assert 6.5 < summary["period_s"] < 7.5
+    assert 0 < summary["stick_fraction"] < 1
+    assert (out / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    header = (out / "c.csv").read_text().splitlines()[1]
+    assert header.startswith("t_s,mode,speed_table_rad_s")
+    assert sorted(p.name for p in out.iterdir()) == ["c.csv", "p.png", "s.json"]  # no temporary files left
+
+
+def test_set_config_and_initial_rotation(tmp_path, capsys):
+    summary = tmp_path / "s.json"
+    rc = main(
+        [
+            "simulate",
+            "--config",
+            str(ROOT / "configs/models/field.yaml"),
+            "--set",
+            "wob=10000",
+            "--initial",
+            "rotation",
+            "--t-end",
+            "100",
+            "--summary",
+            str(summary),
+        ]
+    )
+    assert rc == 0
+    s = json.loads(summary.read_text())
+    assert s["preset"] == "field" and s["wob"] == 10000.0
+    assert s["stick_slip"] is False and s["period_s"] is None and s["stick_fraction"] == 0.0
+    assert s["n_stick_events"] == 0
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--set", "J_t=-5"], "J_t = -5 is out of range: allowed (0, inf) kg m^2"),
+        (["--set", "mu_cb=0.95"], "mu_cb = 0.95 must not exceed mu_sb = 0.8"),
+        (["--set", "nonsense=1"], "unknown parameter 'nonsense'"),
+        (["--wob", "-3"], "--wob = -3.0 N must be finite and >= 0"),
+        (["--preset", "moon"], "preset = 'moon' is unknown"),
+    ],
+)
+def test_bad_input_is_named_and_writes_nothing(tmp_path, capsys, args, needle):
+    summary = tmp_path / "s.json"
+    rc = main(["simulate", "--t-end", "10", "--summary", str(summary), *args])
+    assert rc == 2
+    assert needle in capsys.readouterr().err
+    assert not summary.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_params_command_lists_units_and_ranges(capsys):
+    assert main(["params", "--preset", "rig-shaft1"]) == 0
+    text = capsys.readouterr().out
+    assert "k_p" in text and "N m/rad" in text and "(0, inf)" in text
+
+
+def test_bench_quick_runs_and_writes_json(tmp_path):
+    path = tmp_path / "bench.json"
+    res = subprocess.run(
+        [sys.executable, "-m", "drill_env", "bench", "--quick", "--json", str(path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=True,
+    )
+    figures = json.loads(path.read_text())
+    assert figures["speedup_vs_scipy"] > 1.0
+    assert set(figures["throughput_substeps_per_s"]) == {"1", "64", "1024"}
+    assert "SciPy solve_ivp" in res.stdout
