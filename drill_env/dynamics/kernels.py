@@ -86,9 +86,13 @@ def reaction_torque(z: np.ndarray, p: np.ndarray) -> float:
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
-    """Magnitude of the sliding bit torque ``R_b W_b mu_b(|w|)`` (N m)."""
-    w = abs(speed)
-    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * np.exp(-p[P_LAMBDA] * w))
+    """Sliding bit torque ``R_b W_b mu_b(w)`` for forward sliding at speed ``w`` (N m).
+
+    ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-lambda_b w)`` as in the paper, without an
+    absolute value: the forward law is then smooth through ``w = 0``, which the
+    continuation's flows need at break-away. Backward sliding uses ``-slip_friction(-w)``.
+    """
+    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * np.exp(-p[P_LAMBDA] * speed))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -131,7 +135,7 @@ def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: 
         if mode == SLIP_POS:
             tb = slip_friction(yb, p, ctrl[1])
         elif mode == SLIP_NEG:
-            tb = -slip_friction(yb, p, ctrl[1])
+            tb = -slip_friction(-yb, p, ctrl[1])
         elif mode == BAND_FWD:
             tb = p[P_MUS] * p[P_RB] * ctrl[1]
         else:
@@ -180,9 +184,9 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         jb_inv = p[j0 + n - 1]
         jac[2 * n - 2, 2 * n - 2] -= p[P_CRB] * jb_inv
         if mode == SLIP_POS or mode == SLIP_NEG:
-            w = abs(z[2 * n - 2])
+            # forward: T = S(w); backward: T = -S(-w); both give dT/dw = S'(+-w)
+            w = z[2 * n - 2] if mode == SLIP_POS else -z[2 * n - 2]
             dmu = -p[P_RB] * ctrl[1] * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * np.exp(-p[P_LAMBDA] * w)
-            # d|w|/dw = sign(w) cancels the sign of the torque: dT/dw = dmu in both modes
             jac[2 * n - 2, 2 * n - 2] -= dmu * jb_inv
 
 
@@ -579,3 +583,72 @@ def advance_batch(
         stats[b, 0] = acc[0]
         stats[b, 1] = acc[1]
         stats[b, 2] = acc[2]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def flow_with_sensitivity(
+    z0: np.ndarray,
+    mode: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    duration: float,
+    n_steps: int,
+    phi: np.ndarray,
+) -> np.ndarray:
+    """Flow of one mode for ``duration`` (no switching) and its state sensitivity.
+
+    Integrates ``z' = f(z)`` with ``Phi' = Df(z) Phi``, ``Phi(0) = I``, by RK4 with
+    ``n_steps`` equal steps; writes ``Phi(duration)`` into ``phi`` and returns
+    ``z(duration)``. Used by the continuation's shooting and segment conditions.
+    """
+    d = z0.shape[0]
+    h = duration / n_steps
+    z = z0.copy()
+    for i in range(d):
+        for j in range(d):
+            phi[i, j] = 1.0 if i == j else 0.0
+    jac = np.empty((d, d))
+    kz = np.empty((4, d))
+    kp = np.empty((4, d, d))
+    zt = np.empty(d)
+    pt = np.empty((d, d))
+    dz = np.empty(d)
+    weights = (0.0, 0.5, 0.5, 1.0)
+    for _ in range(n_steps):
+        for s in range(4):
+            c = weights[s] * h
+            if s == 0:
+                zt[:] = z
+                pt[:, :] = phi
+            else:
+                for i in range(d):
+                    zt[i] = z[i] + c * kz[s - 1, i]
+                for i in range(d):
+                    for j in range(d):
+                        pt[i, j] = phi[i, j] + c * kp[s - 1, i, j]
+            vector_field(zt, mode, p, ctrl, dz)
+            jacobian(zt, mode, p, ctrl, jac)
+            kz[s] = dz
+            kp[s] = jac @ pt
+        for i in range(d):
+            z[i] += h / 6.0 * (kz[0, i] + 2.0 * kz[1, i] + 2.0 * kz[2, i] + kz[3, i])
+        for i in range(d):
+            for j in range(d):
+                phi[i, j] += h / 6.0 * (kp[0, i, j] + 2.0 * kp[1, i, j] + 2.0 * kp[2, i, j] + kp[3, i, j])
+    return z
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def flow_samples(z0: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, duration: float, n_steps: int) -> np.ndarray:
+    """States along one mode's flow at ``n_steps + 1`` equally spaced times (RK4, no switching)."""
+    d = z0.shape[0]
+    h = duration / n_steps
+    out = np.empty((n_steps + 1, d))
+    out[0] = z0
+    work = np.empty((6, d))
+    z = z0.copy()
+    for k in range(n_steps):
+        rk4_step(z, mode, h, p, ctrl, work[0], work[1], work[2], work[3], work[4], work[5])
+        z[:] = work[0]
+        out[k + 1] = z
+    return out

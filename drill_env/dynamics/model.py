@@ -144,7 +144,7 @@ def equilibrium_state(params: ModelParams, speed: float, wob: float | None = Non
     z = np.zeros(idx.dim)
     p = pack(params)
     n = params.n_disks
-    t_sl = K.slip_friction(speed, p, wob)
+    t_sl = K.slip_friction(speed, p, wob) if speed >= 0 else -K.slip_friction(-speed, p, wob)
     z[idx.speeds()] = speed
     torque_below = params.c_rb * speed + t_sl
     stiff = p[K.P_CHAIN + n : K.P_CHAIN + 2 * n - 1]
@@ -228,7 +228,10 @@ class Trajectory:
             if self.mode[k] == K.STICK:
                 out[k] = K.reaction_torque(z, p)
             else:
-                out[k] = np.sign(z[self.index.bit_speed]) * K.slip_friction(z[self.index.bit_speed], p, self.ctrl[1])
+                w = z[self.index.bit_speed]
+                out[k] = K.slip_friction(w, p, self.ctrl[1]) if self.mode[k] == K.SLIP_POS else 0.0
+                if self.mode[k] == K.SLIP_NEG:
+                    out[k] = -K.slip_friction(-w, p, self.ctrl[1])
                 if self.mode[k] in (K.BAND_FWD, K.BAND_BWD):
                     out[k] = (
                         (1 if self.mode[k] == K.BAND_FWD else -1) * self.params.mu_sb * self.params.R_b * self.ctrl[1]

@@ -1,0 +1,146 @@
+"""The model as the continuation sees it: reduced state, one free parameter, flows.
+
+The continuation works on the *reduced* state: the kernels' state without the table
+angle (it never feeds back) and, for the torque drive, without the armature current
+(constant there). Vector field, Jacobian and flows are the simulator's own kernels.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, fields
+from functools import lru_cache
+
+import numpy as np
+
+from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import StateIndex, controls, pack
+from drill_env.params import ModelParams
+
+__all__ = ["ContinuationSystem", "CONTROL_PARAMETERS"]
+
+# parameters that reach the kernels as controls rather than packed parameters
+CONTROL_PARAMETERS = ("wob", "torque", "voltage")
+
+
+@dataclass(frozen=True)
+class ContinuationSystem:
+    """``params`` with ``parameter`` free; maps reduced states to and from kernel states."""
+
+    params: ModelParams
+    parameter: str
+
+    def __post_init__(self) -> None:
+        floats = [f.name for f in fields(ModelParams) if f.metadata.get("type") is float]
+        if self.parameter not in floats:
+            raise ValueError(f"parameter = {self.parameter!r} cannot be continued: allowed {', '.join(floats)}")
+
+    # -- layout ------------------------------------------------------------------------
+    @property
+    def index(self) -> StateIndex:
+        """Kernel state layout."""
+        return StateIndex(self.params.n_disks)
+
+    @property
+    def keep(self) -> np.ndarray:
+        """Kernel-state indices that form the reduced state."""
+        idx = self.index
+        n_mech = 2 * self.params.n_disks - 1
+        extra = [idx.current] if self.params.drive == "dc_motor" else []
+        return np.array(list(range(n_mech)) + extra)
+
+    @property
+    def dim(self) -> int:
+        """Reduced state dimension."""
+        return len(self.keep)
+
+    @property
+    def bit_speed(self) -> int:
+        """Reduced-state index of the bit speed (same as the kernel's)."""
+        return self.index.bit_speed
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        """Kernel state from a reduced state (table angle zero)."""
+        z = np.zeros(self.index.dim)
+        z[self.keep] = x
+        return z
+
+    # -- parameter ---------------------------------------------------------------------
+    def at(self, value: float) -> ModelParams:
+        """Parameters with the free parameter set to ``value`` (not re-validated)."""
+        return _with_value(self.params, self.parameter, float(value))
+
+    def packed(self, value: float) -> tuple[np.ndarray, np.ndarray]:
+        """Packed parameters and controls at ``value``."""
+        q = self.at(value)
+        return pack(q), controls(q)
+
+    @property
+    def value(self) -> float:
+        """The free parameter's value in ``params``."""
+        return float(getattr(self.params, self.parameter))
+
+    # -- vector field --------------------------------------------------------------------
+    def f(self, x: np.ndarray, value: float, mode: int = K.SLIP) -> np.ndarray:
+        """Reduced vector field."""
+        p, c = self.packed(value)
+        dz = np.empty(self.index.dim)
+        K.vector_field(self.full(x), mode, p, c, dz)
+        return dz[self.keep]
+
+    def jac(self, x: np.ndarray, value: float, mode: int = K.SLIP) -> np.ndarray:
+        """Reduced Jacobian ``df/dx``."""
+        p, c = self.packed(value)
+        d = self.index.dim
+        jac = np.empty((d, d))
+        K.jacobian(self.full(x), mode, p, c, jac)
+        return jac[np.ix_(self.keep, self.keep)]
+
+    def f_param(self, x: np.ndarray, value: float, mode: int = K.SLIP) -> np.ndarray:
+        """``df/dparameter`` by central differences."""
+        h = 1e-6 * max(abs(value), 1.0)
+        return (self.f(x, value + h, mode) - self.f(x, value - h, mode)) / (2 * h)
+
+    def flow(
+        self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """State after ``duration`` in one mode, and its sensitivity ``dx(T)/dx(0)``."""
+        p, c = self.packed(value)
+        d = self.index.dim
+        phi = np.empty((d, d))
+        z = K.flow_with_sensitivity(self.full(x), mode, p, c, float(duration), int(n_steps), phi)
+        return z[self.keep], phi[np.ix_(self.keep, self.keep)]
+
+    def samples(self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400) -> np.ndarray:
+        """Reduced states along one mode's flow at ``n_steps + 1`` equal times."""
+        p, c = self.packed(value)
+        return K.flow_samples(self.full(x), mode, p, c, float(duration), int(n_steps))[:, self.keep]
+
+    def reaction_torque(self, x: np.ndarray) -> float:
+        """Torque the string applies to the bit at reduced state ``x`` (N m)."""
+        p, _ = self.packed(self.value)
+        return float(K.reaction_torque(self.full(x), p))
+
+    def reaction_torque_gradient(self, value: float) -> np.ndarray:
+        """Gradient of the reaction torque at ``value`` (it is linear in the state)."""
+        q = self.at(value)
+        g = np.zeros(self.dim)
+        idx = self.index
+        g[idx.bit_twist] = -q.k_b
+        g[idx.collar_speed] = q.c_b
+        g[idx.bit_speed] = -q.c_b - q.c_rb
+        return g
+
+    def breakaway_torque(self, value: float) -> float:
+        """Static torque ``mu_sb R_b W_b`` at ``value`` (N m)."""
+        q = self.at(value)
+        return q.mu_sb * q.R_b * q.wob
+
+
+@lru_cache(maxsize=4096)
+def _with_value(params: ModelParams, name: str, value: float) -> ModelParams:
+    # unchecked on purpose: predictors and finite differences step briefly outside the
+    # physical range (a WOB of -1e-6 N next to 0); the branch's own points are checked
+    q = copy.copy(params)
+    object.__setattr__(q, name, value)
+    return q
