@@ -26,7 +26,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check drill_env tests
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 -q --durations=10
 
 bench: $(STAMP)
 	$(BIN)/python -m drill_env bench --json out/bench.json

@@ -1,7 +1,8 @@
 """``python -m drill_env <command>``: a thin command-line face over the layers.
 
-Commands: ``simulate`` (one run, summary JSON, Fig.-3-style plot, CSV), ``bench`` (the
-simulator benchmark table), ``params`` (the parameter table with units and ranges).
+Commands: ``simulate`` (one run, summary JSON, Fig.-3-style plot, CSV), ``continuation``
+(bifurcation diagram JSON and plot), ``bench`` (benchmark tables), ``params`` (the
+parameter table with units and ranges).
 """
 
 from __future__ import annotations
@@ -124,6 +125,34 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_continuation(args: argparse.Namespace) -> int:
+    """Compute a bifurcation diagram and write its JSON and plot."""
+    from drill_env.continuation import compute_diagram
+
+    params = build_params(args)
+    if args.from_ is None or args.to is None:
+        raise ValueError("--from and --to are required (the continuation parameter's range)")
+    diagram = compute_diagram(
+        params, args.param, args.from_, args.to, progress=None if args.quiet else lambda m: print(f"  {m}", flush=True)
+    )
+    if args.out:
+        diagram.save(args.out)
+    if args.plot:
+        diagram.plot(args.plot)
+    print(f"{'label':6s} {args.param:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after")
+    for s in diagram.special_points:
+        period = f"{s.period_s:11.4f}" if s.period_s is not None else f"{'-':>11s}"
+        print(f"{s.label:6s} {s.value:14.6g} {s.mean_bit_speed:15.5f} {period}  {s.stable_before}/{s.stable_after}")
+    w = diagram.multistable_window
+    print(f"multistable window: {w['min']:.6g} .. {w['max']:.6g}" if w else "multistable window: none")
+    for b in diagram.branches:
+        print(f"branch {b.kind}: {len(b.points)} points, stopped: {b.stop_reason}")
+    for warning in diagram.warnings:
+        print(f"warning: {warning}")
+    print(f"computed in {diagram.timings_s['total']:.1f} s")
+    return 0
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     """Print the parameters of a preset with units, ranges and descriptions."""
     params = build_params(args)
@@ -152,6 +181,15 @@ def make_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
     bench.set_defaults(func=cmd_bench)
+    cont = sub.add_parser("continuation", help="bifurcation diagram: equilibria, Hopf, folds, cycles, window")
+    add_model_arguments(cont)
+    cont.add_argument("--param", default="wob", help="continuation parameter: any float model parameter (default wob)")
+    cont.add_argument("--from", dest="from_", type=float, default=0.0, help="start value (default 0)")
+    cont.add_argument("--to", type=float, default=40000.0, help="end value (default 40000)")
+    cont.add_argument("--out", help="write the diagram as JSON")
+    cont.add_argument("--plot", help="write the diagram as PNG")
+    cont.add_argument("--quiet", action="store_true", help="no progress lines")
+    cont.set_defaults(func=cmd_continuation)
     par = sub.add_parser("params", help="print the parameters with units and allowed ranges")
     add_model_arguments(par)
     par.set_defaults(func=cmd_params)

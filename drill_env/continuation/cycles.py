@@ -98,7 +98,10 @@ def smooth_cycles_from_hopf(
     Test functions: fold (parameter tangent), grazing (minimum bit speed along the
     orbit), and a stability change (largest non-trivial multiplier modulus minus 1).
     """
-    settings = settings or Settings(ds=0.01, ds_max=0.08, max_points=300, newton_tol=1e-9)
+    # a generous turn limit: next to the Hopf point the tangent swings from the
+    # amplitude direction towards the parameter, and a DC drive's current (hundreds of
+    # amperes) dominates the unscaled amplitude direction
+    settings = settings or Settings(ds=0.01, ds_max=0.08, max_points=300, newton_tol=1e-9, max_turn=1.0)
     n = system.dim
     scale = max(abs(bounds[0]), abs(bounds[1]), 1.0)
     eig, vecs = np.linalg.eig(system.jac(x_hopf, value_hopf))
@@ -252,10 +255,12 @@ def stick_slip_cycles(
     direction: float,
     bounds: tuple[float, float],
     settings: Settings | None = None,
+    start_direction_stick: bool = False,
 ) -> StickSlipBranch:
     """Continue stick-slip cycles from ``guess`` (see :func:`stick_slip_guess_from_simulation`).
 
-    ``direction`` (+1/-1) is the initial sense of the parameter. Test functions: fold
+    ``direction`` (+1/-1) is the initial sense of the parameter, or, with
+    ``start_direction_stick``, of the stick duration (to leave a grazing orbit). Test functions: fold
     (parameter tangent), the stick duration (zero at grazing-sliding), and a stability
     change. Stops at grazing-sliding (stick segment gone), when the slip segment
     vanishes, or at the bounds.
@@ -318,7 +323,7 @@ def stick_slip_cycles(
         raise RuntimeError(f"stick-slip cycle did not converge at {system.parameter} = {value}")
     out = StickSlipBranch(system, scale, Branch([], [], ""))
     t0 = np.zeros_like(u0)
-    t0[-1] = direction
+    t0[m + 1 if start_direction_stick else -1] = direction
 
     def tests(u: np.ndarray, t: np.ndarray) -> np.ndarray:
         point = BranchPoint(u, t)

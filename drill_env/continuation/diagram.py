@@ -1,0 +1,494 @@
+"""The whole bifurcation diagram in one parameter: branches, special points, window.
+
+:func:`compute_diagram` runs, in order,
+
+1. the constant-rotation (slip) equilibria from the start value, locating the Hopf
+   points ``H`` (with the first Lyapunov coefficient), folds ``F1`` and the boundary
+   equilibrium ``BEB`` where the bit speed reaches 0;
+2. the permanent-sticking equilibria and their own ``BEB`` (resting reaction torque
+   equal to the break-away torque);
+3. the cycles without sticking born at each ``H``, up to grazing ``GR-SL``;
+4. the stick-slip cycles started at that grazing orbit (stick duration 0), through
+   the fold of cycles ``F2``, until they shrink onto the boundary equilibrium.
+
+It then reads off the **multistable window**, where rotation (S1), stick-slip (S2) and
+permanent sticking (S3) are all stable. Branches that stop early say why.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from drill_env.continuation.cycles import (
+    StickSlipBranch,
+    min_bit_speed,
+    smooth_cycles_from_hopf,
+    stick_slip_cycles,
+    stick_slip_guess_from_simulation,
+)
+from drill_env.continuation.equilibria import (
+    TEST_BEB,
+    TEST_FOLD,
+    TEST_HOPF,
+    boundary_equilibrium_value,
+    first_lyapunov_coefficient,
+    slip_equilibria,
+    stick_equilibria,
+)
+from drill_env.continuation.palc import BranchPoint
+from drill_env.continuation.system import ContinuationSystem
+from drill_env.params import ModelParams, atomic_write_text
+
+__all__ = ["SpecialPoint", "DiagramBranch", "Diagram", "compute_diagram", "load_diagram"]
+
+KINDS = ("equilibrium-slip", "equilibrium-stick", "periodic-smooth", "periodic-stick-slip")
+
+
+def _complex_list(values: np.ndarray) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in values]
+
+
+@dataclass
+class SpecialPoint:
+    """A located special point. ``stable_before/after`` refer to the branch order."""
+
+    label: str
+    value: float
+    mean_bit_speed: float
+    period_s: float | None
+    stable_before: bool | None
+    stable_after: bool | None
+    branch: str
+    extra: dict[str, Any] = field(default_factory=dict)
+    state: np.ndarray | None = None
+
+    def to_json(self, parameter: str) -> dict[str, Any]:
+        """JSON form; the parameter value is keyed by the parameter's name."""
+        out = {
+            "label": self.label,
+            parameter: self.value,
+            "mean_bit_speed": self.mean_bit_speed,
+            "period_s": self.period_s,
+            "stable_before": self.stable_before,
+            "stable_after": self.stable_after,
+            "branch": self.branch,
+        }
+        out.update(self.extra)
+        if self.state is not None:
+            out["state"] = [float(v) for v in self.state]
+        return out
+
+
+@dataclass
+class DiagramBranch:
+    """One branch: kind, points (dicts in JSON form but for the parameter key), stop reason."""
+
+    kind: str
+    points: list[dict[str, Any]]
+    stop_reason: str
+
+    def values(self) -> np.ndarray:
+        """Parameter values of the points."""
+        return np.array([p["value"] for p in self.points])
+
+    def to_json(self, parameter: str) -> dict[str, Any]:
+        """JSON form with the parameter keyed by name."""
+        pts = []
+        for p in self.points:
+            q = {parameter: p["value"], **{k: v for k, v in p.items() if k != "value"}}
+            pts.append(q)
+        return {"kind": self.kind, "stop_reason": self.stop_reason, "n_points": len(pts), "points": pts}
+
+
+@dataclass
+class Diagram:
+    """A one-parameter bifurcation diagram of a drill-string model."""
+
+    parameter: str
+    params: ModelParams
+    start: float
+    stop: float
+    branches: list[DiagramBranch]
+    special_points: list[SpecialPoint]
+    multistable_window: dict[str, Any] | None
+    timings_s: dict[str, float]
+    warnings: list[str] = field(default_factory=list)
+
+    def special(self, label: str) -> list[SpecialPoint]:
+        """Special points with ``label``."""
+        return [s for s in self.special_points if s.label == label]
+
+    def branch(self, kind: str) -> list[DiagramBranch]:
+        """Branches of ``kind``."""
+        return [b for b in self.branches if b.kind == kind]
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON document written by ``--out``."""
+        return {
+            "format": "drill_env.diagram",
+            "version": 1,
+            "parameter": self.parameter,
+            "range": [self.start, self.stop],
+            "model": self.params.to_dict(),
+            "special_points": [s.to_json(self.parameter) for s in self.special_points],
+            "branches": [b.to_json(self.parameter) for b in self.branches],
+            "multistable_window": self.multistable_window,
+            "timings_s": self.timings_s,
+            "warnings": self.warnings,
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the JSON document atomically."""
+        atomic_write_text(path, json.dumps(self.to_json(), indent=1) + "\n")
+
+    def plot(self, path: str | os.PathLike[str]) -> None:
+        """Mean bit speed against the parameter, in the style of the paper's Fig. 4a."""
+        from drill_env.continuation.plotting import plot_diagram
+
+        plot_diagram(self, path)
+
+
+def load_diagram(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read a diagram JSON document."""
+    with open(path) as fh:
+        return json.load(fh)
+
+
+# -- the computation ----------------------------------------------------------------------
+
+
+def _stable_eq(eig: np.ndarray) -> bool:
+    return bool(eig.real.max() < 0)
+
+
+def _stable_cycle(mults: np.ndarray, drop_zero: bool) -> tuple[bool, float]:
+    k = int(np.argmin(np.abs(mults - 1.0)))
+    trivial_error = float(abs(mults[k] - 1.0))
+    rest = np.delete(mults, k)
+    if drop_zero and len(rest):
+        rest = np.delete(rest, int(np.argmin(np.abs(rest))))
+    return bool(np.abs(rest).max() < 1.0) if len(rest) else True, trivial_error
+
+
+def _neighbour_stability(points: list[dict[str, Any]], value: float, index: int) -> tuple[bool | None, bool | None]:
+    before = points[index]["stable"] if 0 <= index < len(points) else None
+    after = points[index + 1]["stable"] if 0 <= index + 1 < len(points) else None
+    return before, after
+
+
+def compute_diagram(
+    params: ModelParams,
+    parameter: str = "wob",
+    start: float = 0.0,
+    stop: float = 40000.0,
+    progress: Callable[[str], None] | None = None,
+) -> Diagram:
+    """Compute the diagram of ``params`` in ``parameter`` over ``[start, stop]``."""
+    if not (math.isfinite(start) and math.isfinite(stop)) or start == stop:
+        raise ValueError(f"--from/--to must be two different finite values, got {start}, {stop}")
+    say = progress or (lambda _msg: None)
+    system = ContinuationSystem(params, parameter)
+    lo, hi = sorted((start, stop))
+    timings: dict[str, float] = {}
+    branches: list[DiagramBranch] = []
+    specials: list[SpecialPoint] = []
+    warnings: list[str] = []
+
+    # 1. slip equilibria
+    t0 = time.perf_counter()
+    say("equilibria (constant rotation)")
+    eq = slip_equilibria(system, start, stop)
+    eq_points = []
+    # the branch's last point overshoots the boundary (bit speed < 0): end it at the
+    # located boundary-equilibrium point instead
+    beb_located = [pt for k, pt in eq.branch.special if k == TEST_BEB]
+    eq_accepted = [pt for pt in eq.branch.points if pt.u[system.bit_speed] >= 0] + beb_located[:1]
+    eq.branch.points = eq_accepted
+    for pt in eq_accepted:
+        x, v = eq.state(pt), eq.value(pt)
+        eig = eq.eigenvalues(pt)
+        eq_points.append(
+            {
+                "value": v,
+                "mean_bit_speed": float(x[system.bit_speed]),
+                "stable": _stable_eq(eig),
+                "period_s": None,
+                "eigenvalues": _complex_list(eig),
+            }
+        )
+    branches.append(DiagramBranch("equilibrium-slip", eq_points, eq.branch.stop_reason))
+    hopfs: list[tuple[np.ndarray, float, float]] = []
+    for k, pt in eq.branch.special:
+        x, v = eq.state(pt), eq.value(pt)
+        idx = _branch_index(eq.branch.points, pt, eq.scale)
+        before, after = _neighbour_stability(eq_points, v, idx)
+        if k == TEST_HOPF:
+            l1, omega = first_lyapunov_coefficient(system, x, v)
+            hopfs.append((x, v, omega))
+            extra = {"lyapunov_coefficient": l1, "subcritical": bool(l1 > 0), "frequency_rad_s": omega}
+            specials.append(
+                SpecialPoint("H", v, float(x[system.bit_speed]), 2 * np.pi / omega, before, after, KINDS[0], extra, x)
+            )
+        elif k == TEST_FOLD:
+            specials.append(SpecialPoint("F1", v, float(x[system.bit_speed]), None, before, after, KINDS[0], {}, x))
+        elif k == TEST_BEB:
+            pass  # reported once, from the sticking equilibria below (same point, exact)
+    timings["equilibria"] = time.perf_counter() - t0
+
+    # 2. sticking equilibria and the boundary equilibrium
+    t0 = time.perf_counter()
+    say("equilibria (permanent sticking)")
+    beb = boundary_equilibrium_value(system, lo, hi)
+    grid = np.linspace(lo, hi, 161)
+    sticks = stick_equilibria(system, grid if beb is None else np.unique(np.r_[grid, beb]))
+    st_points = [
+        {
+            "value": s["value"],
+            "mean_bit_speed": 0.0,
+            "stable": s["stable"],
+            "period_s": None,
+            "eigenvalues": _complex_list(s["eigenvalues"]),
+        }
+        for s in sticks
+    ]
+    branches.append(
+        DiagramBranch(
+            "equilibrium-stick",
+            st_points,
+            "sticking holds wherever the resting reaction torque is below break-away"
+            if st_points
+            else "no sticking equilibrium in range",
+        )
+    )
+    if beb is not None:
+        x_beb = next((s["state"] for s in sticks if s["value"] == beb), None)
+        specials.append(
+            SpecialPoint(
+                "BEB",
+                beb,
+                0.0,
+                None,
+                None,
+                bool(st_points[0]["stable"]) if st_points else None,
+                KINDS[1],
+                {"meets": "slip equilibria reach bit speed 0 where sticking equilibria begin"},
+                x_beb,
+            )
+        )
+    timings["sticking"] = time.perf_counter() - t0
+
+    # 3. cycles without sticking from each Hopf point
+    t0 = time.perf_counter()
+    grazing: list[tuple[np.ndarray, float, float]] = []
+    for x_h, v_h, omega in hopfs:
+        say(f"cycles without sticking from H at {v_h:.6g}")
+        try:
+            sc = smooth_cycles_from_hopf(system, x_h, v_h, omega, (lo, hi))
+        except RuntimeError as exc:
+            warnings.append(f"cycles from H at {v_h:.6g}: {exc}")
+            continue
+        pts = []
+        graze_located = [pt for k, pt in sc.branch.special if k == 1]
+        kept = []
+        for pt in sc.branch.points + graze_located[:1]:
+            orbit = sc.orbit(pt)
+            if min_bit_speed(orbit, system.bit_speed) < -1e-9:
+                continue  # past grazing: the bit would stick, not a cycle of this kind
+            kept.append(pt)
+            mults = sc.multipliers(pt)
+            stable, err = _stable_cycle(mults, drop_zero=False)
+            pts.append(
+                {
+                    "value": sc.value(pt),
+                    "mean_bit_speed": float(np.mean(orbit[:-1, system.bit_speed])),
+                    "min_bit_speed": min_bit_speed(orbit, system.bit_speed),
+                    "stable": stable,
+                    "period_s": sc.period(pt),
+                    "multipliers": _complex_list(mults),
+                    "trivial_multiplier_error": err,
+                    "start_state": [float(v) for v in pt.u[: system.dim]],
+                }
+            )
+        sc.branch.points = kept
+        branches.append(DiagramBranch("periodic-smooth", pts, sc.branch.stop_reason))
+        for k, pt in sc.branch.special:
+            if k == 1:  # grazing: the orbit touches bit speed 0
+                orbit = sc.orbit(pt)
+                j = int(np.argmin(orbit[:, system.bit_speed]))
+                grazing.append((orbit[j], sc.value(pt), sc.period(pt)))
+            elif k == 0:
+                idx = _branch_index(sc.branch.points, pt, sc.scale)
+                before, after = _neighbour_stability(pts, sc.value(pt), idx)
+                orbit = sc.orbit(pt)
+                specials.append(
+                    SpecialPoint(
+                        "F-smooth",
+                        sc.value(pt),
+                        float(np.mean(orbit[:-1, system.bit_speed])),
+                        sc.period(pt),
+                        before,
+                        after,
+                        KINDS[2],
+                    )
+                )
+    timings["smooth_cycles"] = time.perf_counter() - t0
+
+    # 4. stick-slip cycles, from the grazing orbit (or a simulation if there is none)
+    t0 = time.perf_counter()
+    say("stick-slip cycles")
+    ss = None
+    try:
+        if grazing:
+            touch, v_gr, period = grazing[0]
+            free = [i for i in range(system.dim) if i != system.bit_speed]
+            guess = np.concatenate([touch[free], [period, 1e-6]])
+            try:
+                ss = stick_slip_cycles(system, guess, v_gr, +1.0, (lo, hi), start_direction_stick=True)
+            except RuntimeError as exc:
+                warnings.append(f"stick-slip cycles from the grazing orbit: {exc}; started from a simulation")
+                grazing = []
+        if not grazing:
+            # no grazing orbit to start from: a settled simulation, continued both ways
+            v0 = float(np.clip(system.value, lo, hi))
+            guess = stick_slip_guess_from_simulation(system, v0)
+            down = stick_slip_cycles(system, guess, v0, -1.0, (lo, hi))
+            ss = stick_slip_cycles(system, guess, v0, +1.0, (lo, hi))
+            ss.branch.points = down.branch.points[::-1] + ss.branch.points[1:]
+            ss.branch.special = down.branch.special + ss.branch.special
+            ss.branch.stop_reason = f"{down.branch.stop_reason} / {ss.branch.stop_reason}"
+    except RuntimeError as exc:
+        warnings.append(f"stick-slip cycles: {exc}")
+    if ss is not None:
+        pts = _stick_slip_points(ss)
+        branches.append(DiagramBranch("periodic-stick-slip", pts, ss.branch.stop_reason))
+        first = ss.branch.points[0]
+        if grazing:
+            t_sl, _ = ss.durations(first)
+            specials.append(
+                SpecialPoint(
+                    "GR-SL",
+                    ss.value(first),
+                    pts[0]["mean_bit_speed"],
+                    t_sl,
+                    False,
+                    pts[1]["stable"] if len(pts) > 1 else None,
+                    KINDS[3],
+                    {"meets": "cycles without sticking graze bit speed 0 where stick-slip cycles begin"},
+                )
+            )
+        for k, pt in ss.branch.special:
+            idx = _branch_index(ss.branch.points, pt, ss.scale)
+            before, after = _neighbour_stability(pts, ss.value(pt), idx)
+            t_sl, t_st = ss.durations(pt)
+            if k == 0 and t_st > 1e-6:
+                specials.append(
+                    SpecialPoint(
+                        "F2",
+                        ss.value(pt),
+                        ss.mean_bit_speed(pt),
+                        t_sl + t_st,
+                        before,
+                        after,
+                        KINDS[3],
+                        {"stick_duration_s": t_st},
+                    )
+                )
+            elif k == 1 and not grazing:
+                specials.append(
+                    SpecialPoint("GR-SL", ss.value(pt), ss.mean_bit_speed(pt), t_sl, before, after, KINDS[3])
+                )
+    timings["stick_slip_cycles"] = time.perf_counter() - t0
+    timings["total"] = float(sum(timings.values()))
+    specials.sort(key=lambda s: s.value)
+    window = multistable_window(branches, specials)
+    return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings)
+
+
+def _branch_index(points: list[BranchPoint], located: BranchPoint, scale: float) -> int:
+    """Index of the accepted point just before ``located`` along the branch."""
+    best = 0
+    for i in range(len(points) - 1):
+        a, b = points[i].u, points[i + 1].u
+        seg = b - a
+        s = float(np.dot(located.u - a, seg) / max(np.dot(seg, seg), 1e-300))
+        if -1e-9 <= s <= 1 + 1e-9:
+            return i
+        if np.linalg.norm(located.u - a) < np.linalg.norm(located.u - points[best].u):
+            best = i
+    return best
+
+
+def _stick_slip_points(ss: StickSlipBranch) -> list[dict[str, Any]]:
+    pts = []
+    kept = []
+    for pt in ss.branch.points:
+        t_sl, t_st = ss.durations(pt)
+        if t_st < 0 or ss.mean_bit_speed(pt) < 0:
+            continue  # overshoot past grazing-sliding or the boundary equilibrium
+        kept.append(pt)
+        mults = ss.multipliers(pt)
+        stable, err = _stable_cycle(mults, drop_zero=True)
+        t_sl, t_st = ss.durations(pt)
+        pts.append(
+            {
+                "value": ss.value(pt),
+                "mean_bit_speed": ss.mean_bit_speed(pt),
+                "stable": stable,
+                "period_s": t_sl + t_st,
+                "slip_duration_s": t_sl,
+                "stick_duration_s": t_st,
+                "multipliers": _complex_list(mults),
+                "trivial_multiplier_error": err,
+                "start_state": [float(v) for v in ss.start_state(pt.u)],
+            }
+        )
+    ss.branch.points = kept
+    return pts
+
+
+def _stable_interval(branches: list[DiagramBranch], kind: str) -> tuple[float, float] | None:
+    values = [p["value"] for b in branches if b.kind == kind for p in b.points if p["stable"]]
+    return (min(values), max(values)) if values else None
+
+
+def multistable_window(branches: list[DiagramBranch], specials: list[SpecialPoint]) -> dict[str, Any] | None:
+    """Where S1 (rotation), S2 (stick-slip) and S3 (sticking) are all stable.
+
+    Each attractor's stable interval comes from the sampled branches; its ends are
+    moved onto the located special point that bounds it (H for S1, GR-SL/F2 for S2,
+    BEB for S3) when one lies within the sampling gap.
+    """
+    s1 = _stable_interval(branches, "equilibrium-slip")
+    s2 = _stable_interval(branches, "periodic-stick-slip")
+    s3 = _stable_interval(branches, "equilibrium-stick")
+    if not (s1 and s2 and s3):
+        return None
+
+    def snap(v: float, labels: tuple[str, ...]) -> float:
+        cands = [s.value for s in specials if s.label in labels]
+        if not cands:
+            return v
+        c = min(cands, key=lambda c: abs(c - v))
+        return c if abs(c - v) < 0.02 * max(abs(v), 1.0) else v
+
+    s1 = (s1[0], snap(s1[1], ("H",)))
+    s2 = (snap(s2[0], ("GR-SL", "F2")), snap(s2[1], ("F2", "GR-SL")))
+    s3 = (snap(s3[0], ("BEB",)), s3[1])
+    lo_w = max(s1[0], s2[0], s3[0])
+    hi_w = min(s1[1], s2[1], s3[1])
+    if lo_w >= hi_w:
+        return None
+    return {
+        "min": lo_w,
+        "max": hi_w,
+        "attractors": ["S1", "S2", "S3"],
+        "stable_intervals": {"S1": list(s1), "S2": list(s2), "S3": list(s3)},
+    }
+
