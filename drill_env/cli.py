@@ -119,9 +119,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the simulator benchmark and print its table."""
-    from drill_env.bench import run_simulator_bench
+    figures = {}
+    if args.suite in ("simulator", "all"):
+        from drill_env.bench import run_simulator_bench
 
-    run_simulator_bench(json_path=args.json, quick=args.quick)
+        print("## simulator\n")
+        figures["simulator"] = run_simulator_bench(quick=args.quick)
+    if args.suite in ("continuation", "all"):
+        from drill_env.continuation.bench import run_continuation_bench
+
+        print("\n## continuation\n")
+        figures["continuation"] = run_continuation_bench(quick=args.quick)
+    if args.json:
+        atomic_write_text(args.json, json.dumps(figures, indent=2) + "\n")
     return 0
 
 
@@ -153,6 +163,27 @@ def cmd_continuation(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_attractors(args: argparse.Namespace) -> int:
+    """Build attractor libraries: the shipped ones (``--all``/``--name``) or one of a model."""
+    from drill_env.continuation.library import SHIPPED, build_library, save_library, shipped_path
+
+    say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
+    if args.all or args.name:
+        names = sorted(SHIPPED) if args.all else [args.name]
+        for name in names:
+            if name not in SHIPPED:
+                raise ValueError(f"--name {name!r} is unknown: allowed {', '.join(sorted(SHIPPED))}")
+            out = args.out if (args.out and not args.all) else shipped_path(name)
+            save_library(build_library(SHIPPED[name](), n_wob=args.n_wob, progress=say), out)
+            print(f"wrote {out}")
+        return 0
+    if not args.out:
+        raise ValueError("--out is required unless --all or --name is given")
+    save_library(build_library(build_params(args), n_wob=args.n_wob, progress=say), args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     """Print the parameters of a preset with units, ranges and descriptions."""
     params = build_params(args)
@@ -178,6 +209,7 @@ def make_parser() -> argparse.ArgumentParser:
     sim.add_argument("--csv", help="write the trajectory as CSV")
     sim.set_defaults(func=cmd_simulate)
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
+    bench.add_argument("--suite", choices=("simulator", "continuation", "all"), default="all", help="which tables")
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
     bench.set_defaults(func=cmd_bench)
@@ -190,6 +222,14 @@ def make_parser() -> argparse.ArgumentParser:
     cont.add_argument("--plot", help="write the diagram as PNG")
     cont.add_argument("--quiet", action="store_true", help="no progress lines")
     cont.set_defaults(func=cmd_continuation)
+    att = sub.add_parser("attractors", help="attractor library (S1, S2, S3 across the multistable window)")
+    add_model_arguments(att)
+    att.add_argument("--all", action="store_true", help="regenerate every library shipped in drill_env/data")
+    att.add_argument("--name", help="regenerate one shipped library (field-dc-motor, field-torque)")
+    att.add_argument("--n-wob", type=int, default=9, help="WOB grid points inside the window (default 9)")
+    att.add_argument("--out", help="output file (default: the packaged file for --name/--all)")
+    att.add_argument("--quiet", action="store_true", help="no progress lines")
+    att.set_defaults(func=cmd_attractors)
     par = sub.add_parser("params", help="print the parameters with units and allowed ranges")
     add_model_arguments(par)
     par.set_defaults(func=cmd_params)

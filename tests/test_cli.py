@@ -115,6 +115,11 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
         check=True,
     )
     figures = json.loads(path.read_text())
-    assert figures["speedup_vs_scipy"] > 1.0
-    assert set(figures["throughput_substeps_per_s"]) == {"1", "64", "1024"}
+    assert figures["simulator"]["speedup_vs_scipy"] > 1.0
+    assert set(figures["simulator"]["throughput_substeps_per_s"]) == {"1", "64", "1024"}
     assert "SciPy solve_ivp" in res.stdout
+    cont = figures["continuation"]
+    assert set(cont["special_points"]) == {"H", "F1", "BEB", "F2", "GR-SL"}
+    # the sweep's window agrees with the continuation's to its grid spacing
+    assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=cont["brute_force"]["spacing_N"])
+    assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=cont["brute_force"]["spacing_N"])

@@ -99,8 +99,7 @@ def smooth_cycles_from_hopf(
     orbit), and a stability change (largest non-trivial multiplier modulus minus 1).
     """
     # a generous turn limit: next to the Hopf point the tangent swings from the
-    # amplitude direction towards the parameter, and a DC drive's current (hundreds of
-    # amperes) dominates the unscaled amplitude direction
+    # amplitude direction towards the parameter within a few steps
     settings = settings or Settings(ds=0.01, ds_max=0.08, max_points=300, newton_tol=1e-9, max_turn=1.0)
     n = system.dim
     scale = max(abs(bounds[0]), abs(bounds[1]), 1.0)
@@ -157,7 +156,9 @@ def smooth_cycles_from_hopf(
         ref["x"] = point.u[:n].copy()
         ref["f"] = system.f(point.u[:n], point.u[n + 1] * scale)
 
-    branch = continue_branch(residual, jacobian, u0, direction, settings, tests=tests, stop=stop_fn, progress=update_phase)
+    branch = continue_branch(
+        residual, jacobian, u0, direction, settings, tests=tests, stop=stop_fn, progress=update_phase
+    )
     return SmoothCycleBranch(system, scale, branch)
 
 
@@ -243,7 +244,7 @@ def stick_slip_guess_from_simulation(system: ContinuationSystem, value: float, t
         raise RuntimeError(f"no settled stick-slip at {system.parameter} = {value} to start from")
     last, prev = breaks[-1], breaks[-2]
     stick_entry = next(e for e in traj.events if e.kind == "slip->stick" and prev.t < e.t < last.t)
-    x = prev.state[system.keep]
+    x = system.reduce(prev.state)
     free = [i for i in range(system.dim) if i != system.bit_speed]
     return np.concatenate([x[free], [stick_entry.t - prev.t, last.t - stick_entry.t]])
 
@@ -322,6 +323,7 @@ def stick_slip_cycles(
     if u0 is None:
         raise RuntimeError(f"stick-slip cycle did not converge at {system.parameter} = {value}")
     out = StickSlipBranch(system, scale, Branch([], [], ""))
+    m_ref = out.mean_bit_speed(BranchPoint(u0, np.zeros_like(u0)))
     t0 = np.zeros_like(u0)
     t0[m + 1 if start_direction_stick else -1] = direction
 
@@ -338,7 +340,8 @@ def stick_slip_cycles(
             return "stick duration reached 0: grazing-sliding (GR-SL)"
         if u[m] <= 0:
             return "slip duration reached 0"
-        if out.mean_bit_speed(point) <= 0:
+        if out.mean_bit_speed(point) <= 1e-3 * m_ref:
+            # the cycle collapses onto the resting string; steps would crawl from here
             return "cycle shrank onto the resting string: boundary equilibrium (BEB)"
         if out.slip_margin(point) < 0:
             return "slip segment reaches bit speed 0 before its end (cycle no longer admissible)"

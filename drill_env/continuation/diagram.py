@@ -57,7 +57,10 @@ def _complex_list(values: np.ndarray) -> list[list[float]]:
 
 @dataclass
 class SpecialPoint:
-    """A located special point. ``stable_before/after`` refer to the branch order."""
+    """A located special point. ``stable_before/after`` refer to the branch order.
+
+    ``state`` (where known) is a full kernel state (:class:`~drill_env.dynamics.model.StateIndex`).
+    """
 
     label: str
     value: float
@@ -234,10 +237,22 @@ def compute_diagram(
             hopfs.append((x, v, omega))
             extra = {"lyapunov_coefficient": l1, "subcritical": bool(l1 > 0), "frequency_rad_s": omega}
             specials.append(
-                SpecialPoint("H", v, float(x[system.bit_speed]), 2 * np.pi / omega, before, after, KINDS[0], extra, x)
+                SpecialPoint(
+                    "H",
+                    v,
+                    float(x[system.bit_speed]),
+                    2 * np.pi / omega,
+                    before,
+                    after,
+                    KINDS[0],
+                    extra,
+                    system.full(x),
+                )
             )
         elif k == TEST_FOLD:
-            specials.append(SpecialPoint("F1", v, float(x[system.bit_speed]), None, before, after, KINDS[0], {}, x))
+            specials.append(
+                SpecialPoint("F1", v, float(x[system.bit_speed]), None, before, after, KINDS[0], {}, system.full(x))
+            )
         elif k == TEST_BEB:
             pass  # reported once, from the sticking equilibria below (same point, exact)
     timings["equilibria"] = time.perf_counter() - t0
@@ -268,7 +283,7 @@ def compute_diagram(
         )
     )
     if beb is not None:
-        x_beb = next((s["state"] for s in sticks if s["value"] == beb), None)
+        x_beb = next((system.full(s["state"]) for s in sticks if s["value"] == beb), None)
         specials.append(
             SpecialPoint(
                 "BEB",
@@ -313,7 +328,7 @@ def compute_diagram(
                     "period_s": sc.period(pt),
                     "multipliers": _complex_list(mults),
                     "trivial_multiplier_error": err,
-                    "start_state": [float(v) for v in pt.u[: system.dim]],
+                    "start_state": [float(v) for v in system.full(pt.u[: system.dim])],
                 }
             )
         sc.branch.points = kept
@@ -446,7 +461,7 @@ def _stick_slip_points(ss: StickSlipBranch) -> list[dict[str, Any]]:
                 "stick_duration_s": t_st,
                 "multipliers": _complex_list(mults),
                 "trivial_multiplier_error": err,
-                "start_state": [float(v) for v in ss.start_state(pt.u)],
+                "start_state": [float(v) for v in ss.system.full(ss.start_state(pt.u))],
             }
         )
     ss.branch.points = kept
@@ -491,4 +506,3 @@ def multistable_window(branches: list[DiagramBranch], specials: list[SpecialPoin
         "attractors": ["S1", "S2", "S3"],
         "stable_intervals": {"S1": list(s1), "S2": list(s2), "S3": list(s3)},
     }
-

@@ -1,5 +1,7 @@
-"""Equilibria: the constant-rotation (slip) branch, its Hopf and fold points, the first
-Lyapunov coefficient, the permanent-sticking branch and the boundary equilibrium.
+"""Equilibria of the drill-string, for continuation.
+
+The constant-rotation (slip) branch with its Hopf and fold points and the first Lyapunov
+coefficient, the permanent-sticking branch, and the boundary equilibrium between them.
 """
 
 from __future__ import annotations
@@ -66,7 +68,7 @@ def slip_equilibria(
     settings = settings or Settings(ds=0.02, ds_max=0.05, max_points=2000)
     scale = max(abs(start), abs(stop), 1.0)
     q0 = system.at(start)
-    x0 = equilibrium_state(q0, constant_rotation_speed(q0), q0.wob)[system.keep]
+    x0 = system.reduce(equilibrium_state(q0, constant_rotation_speed(q0), q0.wob))
 
     def residual(u: np.ndarray) -> np.ndarray:
         return system.f(u[:-1], u[-1] * scale)

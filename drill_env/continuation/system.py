@@ -59,11 +59,29 @@ class ContinuationSystem:
         """Reduced-state index of the bit speed (same as the kernel's)."""
         return self.index.bit_speed
 
+    @property
+    def scales(self) -> np.ndarray:
+        """Reduced coordinate = kernel coordinate times this.
+
+        The armature current is carried as the twist of the first pipe segment its
+        torque would hold, ``N K_t i / k_p`` (rad): a field drive's hundreds of amperes
+        would otherwise dominate every step length and tangent of the continuation.
+        """
+        s = np.ones(self.dim)
+        if self.params.drive == "dc_motor":
+            q = self.params
+            s[-1] = q.gear_ratio * q.torque_constant / q.k_p
+        return s
+
     def full(self, x: np.ndarray) -> np.ndarray:
         """Kernel state from a reduced state (table angle zero)."""
         z = np.zeros(self.index.dim)
-        z[self.keep] = x
+        z[self.keep] = x / self.scales
         return z
+
+    def reduce(self, z: np.ndarray) -> np.ndarray:
+        """Reduced state from a kernel state."""
+        return z[self.keep] * self.scales
 
     # -- parameter ---------------------------------------------------------------------
     def at(self, value: float) -> ModelParams:
@@ -86,7 +104,7 @@ class ContinuationSystem:
         p, c = self.packed(value)
         dz = np.empty(self.index.dim)
         K.vector_field(self.full(x), mode, p, c, dz)
-        return dz[self.keep]
+        return dz[self.keep] * self.scales
 
     def jac(self, x: np.ndarray, value: float, mode: int = K.SLIP) -> np.ndarray:
         """Reduced Jacobian ``df/dx``."""
@@ -94,7 +112,8 @@ class ContinuationSystem:
         d = self.index.dim
         jac = np.empty((d, d))
         K.jacobian(self.full(x), mode, p, c, jac)
-        return jac[np.ix_(self.keep, self.keep)]
+        sc = self.scales
+        return jac[np.ix_(self.keep, self.keep)] * sc[:, None] / sc[None, :]
 
     def f_param(self, x: np.ndarray, value: float, mode: int = K.SLIP) -> np.ndarray:
         """``df/dparameter`` by central differences."""
@@ -109,12 +128,15 @@ class ContinuationSystem:
         d = self.index.dim
         phi = np.empty((d, d))
         z = K.flow_with_sensitivity(self.full(x), mode, p, c, float(duration), int(n_steps), phi)
-        return z[self.keep], phi[np.ix_(self.keep, self.keep)]
+        sc = self.scales
+        return self.reduce(z), phi[np.ix_(self.keep, self.keep)] * sc[:, None] / sc[None, :]
 
-    def samples(self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400) -> np.ndarray:
+    def samples(
+        self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400
+    ) -> np.ndarray:
         """Reduced states along one mode's flow at ``n_steps + 1`` equal times."""
         p, c = self.packed(value)
-        return K.flow_samples(self.full(x), mode, p, c, float(duration), int(n_steps))[:, self.keep]
+        return K.flow_samples(self.full(x), mode, p, c, float(duration), int(n_steps))[:, self.keep] * self.scales
 
     def reaction_torque(self, x: np.ndarray) -> float:
         """Torque the string applies to the bit at reduced state ``x`` (N m)."""

@@ -639,7 +639,9 @@ def flow_with_sensitivity(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
-def flow_samples(z0: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, duration: float, n_steps: int) -> np.ndarray:
+def flow_samples(
+    z0: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, duration: float, n_steps: int
+) -> np.ndarray:
     """States along one mode's flow at ``n_steps + 1`` equally spaced times (RK4, no switching)."""
     d = z0.shape[0]
     h = duration / n_steps

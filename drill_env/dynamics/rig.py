@@ -106,7 +106,11 @@ def run_rig_test(shaft: int, level: int, speed: float, params: ModelParams | Non
         else:
             (va, wa), (vb, wb) = history[-2], history[-1]
             slope = (wb - wa) / (vb - va) if vb != va else 0.0
-            new = vb + (speed - wb) / slope if slope > 1e-9 else vb + (speed - wb) * params.gear_ratio * params.emf_constant
+            new = (
+                vb + (speed - wb) / slope
+                if slope > 1e-9
+                else vb + (speed - wb) * params.gear_ratio * params.emf_constant
+            )
         if lo is not None and hi is not None and not min(lo, hi) < new < max(lo, hi):
             new = 0.5 * (lo + hi)
         volts = min(new, params.voltage_max)

@@ -60,7 +60,7 @@ def test_boundary_equilibrium_is_where_the_resting_torque_reaches_breakaway(diag
 def test_hopf_is_subcritical_with_a_pair_on_the_imaginary_axis(diagram):
     h = one(diagram, "H")
     system = ContinuationSystem(FIELD, "wob")
-    eig = np.linalg.eigvals(system.jac(h.state, h.value))
+    eig = np.linalg.eigvals(system.jac(system.reduce(h.state), h.value))
     pair = eig[np.argmin(np.abs(eig.real) + (np.abs(eig.imag) < 1e-6))]
     assert abs(pair.real) < 1e-7 and abs(pair.imag) == pytest.approx(h.extra["frequency_rad_s"], rel=1e-9)
     assert h.extra["lyapunov_coefficient"] > 0 and h.extra["subcritical"] is True
@@ -93,7 +93,7 @@ def test_unstable_cycle_separates_rotation_from_stick_slip(diagram):
     p = smooth.points[len(smooth.points) // 2]
     system = ContinuationSystem(FIELD, "wob")
     q, z_eq = _perturbed_equilibrium(p["value"], 0.0)
-    on_cycle = system.full(np.array(p["start_state"]))
+    on_cycle = np.array(p["start_state"])
     for factor, sticks in ((0.9, False), (1.1, True)):
         z = z_eq + factor * (on_cycle - z_eq)
         z[system.index.table_angle] = 0.0
@@ -110,11 +110,10 @@ def test_stick_slip_cycle_matches_the_settled_simulation(diagram):
 
 def test_cycle_stability_claims_hold_in_simulation(diagram):
     (branch,) = diagram.branch("periodic-stick-slip")
-    system = ContinuationSystem(FIELD, "wob")
     stable = [p for p in branch.points if p["stable"] and p["stick_duration_s"] > 0.5]
     unstable = [p for p in branch.points if not p["stable"] and p["mean_bit_speed"] > 0.2]
     for p, should_stay in ((stable[len(stable) // 2], True), (unstable[len(unstable) // 3], False)):
-        z = system.full(np.array(p["start_state"]))
+        z = np.array(p["start_state"])
         traj = simulate(FIELD.replace(wob=p["value"]), 40 * p["period_s"] // 0.005 * 0.005, initial=z, time_step=0.005)
         breaks = np.array([e.t for e in traj.events if e.kind == "stick->slip"])
         periods = np.diff(np.r_[0.0, breaks])
@@ -159,8 +158,25 @@ def test_window_holds_three_attractors_in_simulation(diagram):
 
 def test_json_and_plot_from_the_cli(tmp_path, capsys):
     out, png = tmp_path / "d.json", tmp_path / "d.png"
-    assert main(["continuation", "--preset", "field", "--from", "0", "--to", "40000", "--out", str(out),
-                 "--plot", str(png), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "continuation",
+                "--preset",
+                "field",
+                "--from",
+                "0",
+                "--to",
+                "40000",
+                "--out",
+                str(out),
+                "--plot",
+                str(png),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     doc = json.loads(out.read_text())
     assert doc["parameter"] == "wob"
     labels = {s["label"] for s in doc["special_points"]}

@@ -1,0 +1,94 @@
+"""Continuation benchmark: the whole field diagram against a brute-force simulation sweep.
+
+The sweep is what one would do without continuation: for each WOB on a grid, simulate
+from a slightly perturbed constant rotation (does S1 survive?) and from rest (does the
+string settle into stick-slip?), with the batched kernel on all cores, and call the
+window the WOBs where both hold and the resting string is stuck (S3). Its resolution
+is the grid spacing; the continuation locates the window's ends to Newton tolerance.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+import numpy as np
+
+from drill_env.continuation.diagram import compute_diagram
+from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_batch
+from drill_env.params import atomic_write_text, constant_rotation_speed, preset
+
+__all__ = ["run_continuation_bench", "brute_force_window"]
+
+
+def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_settle: float = 300.0) -> dict[str, Any]:
+    """The multistable window of the field preset by simulation on a WOB grid."""
+    field = preset("field")
+    wobs = np.arange(lo, hi + 0.5 * spacing, spacing)
+    plist = [field.replace(wob=float(w)) for w in wobs]
+    rotating = []
+    for q in plist:
+        try:
+            z = equilibrium_state(q, constant_rotation_speed(q), q.wob)
+        except ValueError:
+            z = initial_state(q)
+        z[0] += 0.01
+        rotating.append(z)
+    z0 = np.vstack([np.array(rotating), np.tile(initial_state(field), (len(wobs), 1))])
+    both = plist + plist
+    h = 0.02
+    states, modes, _ = simulate_batch(both, z0, t_settle, time_step=h)
+    states, modes, stats = simulate_batch(both, states, t_settle, modes=modes, time_step=h)
+    n = len(wobs)
+    s1 = (stats[:n, 1] == 0) & (modes[:n] != K.STICK)
+    s2 = stats[n:, 1] > 0
+    s3 = np.array([q.torque < q.mu_sb * q.R_b * q.wob for q in plist])  # resting string stays stuck
+    inside = s1 & s2 & s3
+    if not inside.any():
+        return {"window": None, "n_wob": n, "simulations": 2 * n}
+    return {"window": [float(wobs[inside].min()), float(wobs[inside].max())], "n_wob": n, "simulations": 2 * n}
+
+
+def run_continuation_bench(json_path: str | None = None, quick: bool = False) -> dict[str, Any]:
+    """Time the diagram and the sweep, print the table, optionally write JSON."""
+    field = preset("field")
+    # the sweep runs first: OpenBLAS worker threads left spinning by the continuation's
+    # many small linear solves would otherwise compete with the batched kernel's threads
+    spacing = 400.0 if quick else 10.0
+    simulate_batch(field, initial_state(field)[None, :], 0.04, time_step=0.02)
+    t0 = time.perf_counter()
+    brute = brute_force_window(spacing, 20000.0 if quick else 0.0, 32000.0 if quick else 40000.0)
+    t_brute = time.perf_counter() - t0
+    if not quick:
+        compute_diagram(field, "wob", 0.0, 40000.0)  # warm caches, as the sweep's kernel was
+    t0 = time.perf_counter()
+    diagram = compute_diagram(field, "wob", 0.0, 40000.0)
+    t_cont = time.perf_counter() - t0
+    w = diagram.multistable_window
+    figures = {
+        "continuation_s": t_cont,
+        "special_points": {s.label: s.value for s in diagram.special_points},
+        "window": [w["min"], w["max"]] if w else None,
+        "brute_force": {**brute, "spacing_N": spacing, "wall_s": t_brute},
+        "speedup": t_brute / t_cont,
+    }
+    print("| method | wall time | window (N) | resolution |")
+    print("|---|---|---|---|")
+    print(
+        f"| continuation, whole diagram (5 special points) | {t_cont:.1f} s (target < 60 s) | "
+        f"{w['min']:.2f} .. {w['max']:.2f} | Newton tolerance |"
+        if w
+        else f"| continuation | {t_cont:.1f} s | none | - |"
+    )
+    bw = brute["window"]
+    window_text = f"{bw[0]:.0f} .. {bw[1]:.0f}" if bw else "none"
+    print(
+        f"| brute-force sweep, {brute['simulations']} batched 600 s simulations | {t_brute:.1f} s "
+        f"({figures['speedup']:.1f}x the continuation) | {window_text} | {spacing:g} N |"
+    )
+    print("\nspecial points: " + ", ".join(f"{k} {v:.2f} N" for k, v in figures["special_points"].items()))
+    if json_path:
+        atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
+    return figures
