@@ -96,12 +96,13 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         throughput[n_b] = n_b * steps / secs
 
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
-    p = pack(field)[None, :]
-    ctrl = controls(field)[None, :]
+    p = np.ascontiguousarray(pack(field)[None, :])
+    ctrl = np.ascontiguousarray(controls(field)[None, :])
     z = initial_state(field)[None, :].copy()
     modes = np.zeros(1, dtype=np.int64)
     stats = np.zeros((1, 3))
     n_calls = 2000 if quick else 20000
+    K.advance_batch(z, modes, p, ctrl, dt, 0, stats)  # compile for these array types first
     t0 = time.perf_counter()
     for _ in range(n_calls):
         K.advance_batch(z, modes, p, ctrl, dt, 0, stats)
@@ -111,7 +112,10 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         simulate_batch(field, z, dt, time_step=dt)
     wrapper_overhead = (time.perf_counter() - t0) / (n_calls // 10)
 
+    jit = _first_call_times()
+
     figures = {
+        "first_call_s": jit,
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "numba_threads": _numba_threads()},
         "t_end_s": t_end,
         "period_reference_s": period_ref,
@@ -131,6 +135,25 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
+
+
+def _first_call_times() -> dict[str, float]:
+    """Import plus a first simulation in a new process: empty JIT cache, then the cache just written."""
+    import subprocess
+    import sys
+    import tempfile
+
+    code = (
+        "import time; t0 = time.perf_counter(); from drill_env import preset, simulate; "
+        "simulate(preset('field'), 10.0); print(time.perf_counter() - t0)"
+    )
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold_cache", "warm_cache"):
+            res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            out[label] = float(res.stdout.strip().splitlines()[-1])
+    return out
 
 
 def _numba_threads() -> int:
@@ -167,6 +190,11 @@ def _print_table(f: dict[str, Any]) -> None:
             )
         )
     rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
+    jit = f["first_call_s"]
+    rows.append(("first simulate, empty JIT cache", f"{jit['cold_cache']:.1f} s", "", ""))
+    rows.append(
+        ("first simulate, cache written", f"{jit['warm_cache']:.2f} s", "", f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster")
+    )
     rows.append(("simulate_batch wrapper, 1 step", f"{f['call_overhead_us']['simulate_batch']:.1f} us", "", ""))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     header = ("measure", "value", "accuracy", "ratio")
