@@ -138,3 +138,23 @@ def test_karnopp_law_with_thin_band_follows_the_paper(field):
     t_k = [e.t for e in karnopp.events if e.to_mode == "stick"]
     assert len(t_p) == len(t_k)
     np.testing.assert_allclose(t_k, t_p, rtol=1e-3)
+
+
+def test_plain_python_kernels_match_the_compiled_ones(field):
+    """NUMBA_DISABLE_JIT=1 (coverage, debugging) runs the same kernels to the same numbers."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json; from drill_env import preset, simulate; "
+        "t = simulate(preset('field'), 30.0, time_step=0.05); "
+        "print(json.dumps([[e.t for e in t.events], t.states[-1].tolist()]))"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    events, final = json.loads(out.stdout)
+    traj = simulate(field, 30.0, time_step=0.05)
+    np.testing.assert_allclose(events, [e.t for e in traj.events], rtol=1e-12)
+    np.testing.assert_allclose(final, traj.states[-1], rtol=1e-10, atol=1e-12)
