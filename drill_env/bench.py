@@ -193,7 +193,12 @@ def _print_table(f: dict[str, Any]) -> None:
     jit = f["first_call_s"]
     rows.append(("first simulate, empty JIT cache", f"{jit['cold_cache']:.1f} s", "", ""))
     rows.append(
-        ("first simulate, cache written", f"{jit['warm_cache']:.2f} s", "", f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster")
+        (
+            "first simulate, cache written",
+            f"{jit['warm_cache']:.2f} s",
+            "",
+            f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster",
+        )
     )
     rows.append(("simulate_batch wrapper, 1 step", f"{f['call_overhead_us']['simulate_batch']:.1f} us", "", ""))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]

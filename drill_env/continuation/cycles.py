@@ -52,11 +52,12 @@ def min_bit_speed(samples: np.ndarray, bit: int) -> float:
 
 @dataclass
 class SmoothCycleBranch:
-    """Cycles without sticking: ``u = (x0, T, parameter/scale)``."""
+    """Cycles without sticking: ``u = (x0, T, parameter/scale)``; ``steps`` RK4 steps per period."""
 
     system: ContinuationSystem
     scale: float
     branch: Branch
+    steps: int = N_STEPS
 
     def value(self, point: BranchPoint) -> float:
         """Parameter value (unscaled)."""
@@ -69,13 +70,13 @@ class SmoothCycleBranch:
     def multipliers(self, point: BranchPoint) -> np.ndarray:
         """Floquet multipliers (eigenvalues of the monodromy matrix)."""
         n = self.system.dim
-        _, phi = self.system.flow(point.u[:n], self.value(point), point.u[n], K.SLIP, N_STEPS)
+        _, phi = self.system.flow(point.u[:n], self.value(point), point.u[n], K.SLIP, self.steps)
         return np.linalg.eigvals(phi)
 
-    def orbit(self, point: BranchPoint, n: int = N_STEPS) -> np.ndarray:
-        """Reduced states along the cycle."""
+    def orbit(self, point: BranchPoint) -> np.ndarray:
+        """Reduced states along the cycle (``steps + 1`` of them)."""
         d = self.system.dim
-        return self.system.samples(point.u[:d], self.value(point), point.u[d], K.SLIP, n)
+        return self.system.samples(point.u[:d], self.value(point), point.u[d], K.SLIP, self.steps)
 
 
 def _nontrivial(mults: np.ndarray) -> tuple[np.ndarray, float]:
@@ -107,18 +108,20 @@ def smooth_cycles_from_hopf(
     k = int(np.argmin(np.abs(eig - 1j * omega)))
     q = vecs[:, k] / np.linalg.norm(vecs[:, k])
     ref = {"x": x_hopf.copy(), "f": -omega * q.imag}
+    # one step count for the whole branch keeps the discrete flow map smooth in the unknowns
+    steps = system.stable_steps(1.5 * 2 * np.pi / omega)
 
     def residual(u: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
-        x1, _ = system.flow(x0, v, period, K.SLIP, N_STEPS)
+        x1, _ = system.flow(x0, v, period, K.SLIP, steps)
         return np.append(x1 - x0, (x0 - ref["x"]) @ ref["f"])
 
     def jacobian(u: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
-        x1, phi = system.flow(x0, v, period, K.SLIP, N_STEPS)
+        x1, phi = system.flow(x0, v, period, K.SLIP, steps)
         h = 1e-6 * scale
-        xp, _ = system.flow(x0, v + h, period, K.SLIP, N_STEPS)
-        xm, _ = system.flow(x0, v - h, period, K.SLIP, N_STEPS)
+        xp, _ = system.flow(x0, v + h, period, K.SLIP, steps)
+        xm, _ = system.flow(x0, v - h, period, K.SLIP, steps)
         jac = np.zeros((n + 1, n + 2))
         jac[:n, :n] = phi - np.eye(n)
         jac[:n, n] = system.f(x1, v)
@@ -138,14 +141,14 @@ def smooth_cycles_from_hopf(
 
     def tests(u: np.ndarray, t: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
-        _, phi = system.flow(x0, v, period, K.SLIP, N_STEPS)
+        _, phi = system.flow(x0, v, period, K.SLIP, steps)
         rest, _ = _nontrivial(np.linalg.eigvals(phi))
-        orbit = system.samples(x0, v, period, K.SLIP, N_STEPS)
+        orbit = system.samples(x0, v, period, K.SLIP, steps)
         return np.array([t[-1], min_bit_speed(orbit, system.bit_speed), np.abs(rest).max() - 1.0])
 
     def stop_fn(u: np.ndarray) -> str | None:
         v = u[n + 1] * scale
-        orbit = system.samples(u[:n], v, u[n], K.SLIP, N_STEPS)
+        orbit = system.samples(u[:n], v, u[n], K.SLIP, steps)
         if min_bit_speed(orbit, system.bit_speed) < 0:
             return "minimum bit speed reached 0: grazing (the cycle would stick)"
         if not bounds[0] <= v <= bounds[1]:
@@ -159,16 +162,20 @@ def smooth_cycles_from_hopf(
     branch = continue_branch(
         residual, jacobian, u0, direction, settings, tests=tests, stop=stop_fn, progress=update_phase
     )
-    return SmoothCycleBranch(system, scale, branch)
+    return SmoothCycleBranch(system, scale, branch, steps)
 
 
 @dataclass
 class StickSlipBranch:
-    """Stick-slip cycles: ``u = (start state without bit speed, T_slip, T_stick, parameter/scale)``."""
+    """Stick-slip cycles: ``u = (start state without bit speed, T_slip, T_stick, parameter/scale)``.
+
+    ``steps`` RK4 steps per segment.
+    """
 
     system: ContinuationSystem
     scale: float
     branch: Branch
+    steps: int = N_STEPS
 
     @property
     def free(self) -> np.ndarray:
@@ -194,9 +201,9 @@ class StickSlipBranch:
         """``Phi_stick P Phi_slip`` at the cycle."""
         v = self.value(point)
         t_sl, t_st = self.durations(point)
-        x1, phi1 = self.system.flow(self.start_state(point.u), v, t_sl, K.SLIP, N_STEPS)
+        x1, phi1 = self.system.flow(self.start_state(point.u), v, t_sl, K.SLIP, self.steps)
         x1[self.system.bit_speed] = 0.0
-        _, phi2 = self.system.flow(x1, v, t_st, K.STICK, N_STEPS)
+        _, phi2 = self.system.flow(x1, v, t_st, K.STICK, self.steps)
         proj = np.eye(self.system.dim)
         proj[self.system.bit_speed, self.system.bit_speed] = 0.0
         return phi2 @ proj @ phi1
@@ -205,23 +212,26 @@ class StickSlipBranch:
         """Multipliers of the cycle (one is 0 from the projection, one is the trivial 1)."""
         return np.linalg.eigvals(self.monodromy(point))
 
-    def mean_bit_speed(self, point: BranchPoint, n: int = 400) -> float:
+    def mean_bit_speed(self, point: BranchPoint, n: int | None = None) -> float:
         """Mean bit speed over one period (rad/s); the bit is at rest while stuck."""
+        n = self.steps if n is None else n
         v = self.value(point)
         t_sl, t_st = self.durations(point)
         slip = self.system.samples(self.start_state(point.u), v, t_sl, K.SLIP, n)
         return float(np.trapezoid(slip[:, self.system.bit_speed], dx=t_sl / n) / (t_sl + t_st))
 
-    def slip_margin(self, point: BranchPoint, n: int = 400) -> float:
+    def slip_margin(self, point: BranchPoint, n: int | None = None) -> float:
         """Least bit speed inside the slip segment (away from its two ends, where it is 0)."""
+        n = self.steps if n is None else n
         v = self.value(point)
         t_sl, _ = self.durations(point)
         y = self.system.samples(self.start_state(point.u), v, t_sl, K.SLIP, n)[:, self.system.bit_speed]
         k = max(2, n // 50)
         return float(y[k:-k].min())
 
-    def orbit(self, point: BranchPoint, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    def orbit(self, point: BranchPoint, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Times and reduced states along one cycle (slip segment then stick segment)."""
+        n = self.steps if n is None else n
         v = self.value(point)
         t_sl, t_st = self.durations(point)
         slip = self.system.samples(self.start_state(point.u), v, t_sl, K.SLIP, n)
@@ -274,6 +284,9 @@ def stick_slip_cycles(
     scale = max(abs(bounds[0]), abs(bounds[1]), 1.0)
     proj = np.eye(n)
     proj[bit, bit] = 0.0
+    # one step count per segment for the whole branch (smooth discrete maps); sized for
+    # the longest segment the branch is likely to meet
+    steps = system.stable_steps(1.5 * (guess[-1] + guess[-2]))
 
     def unpack(u: np.ndarray) -> tuple[np.ndarray, float, float, float]:
         x = np.zeros(n)
@@ -282,10 +295,10 @@ def stick_slip_cycles(
 
     def segments(u: np.ndarray, with_jac: bool) -> tuple:
         xs, t_sl, t_st, v = unpack(u)
-        x1, phi1 = system.flow(xs, v, t_sl, K.SLIP, N_STEPS)
+        x1, phi1 = system.flow(xs, v, t_sl, K.SLIP, steps)
         x1p = x1.copy()
         x1p[bit] = 0.0
-        x2, phi2 = system.flow(x1p, v, t_st, K.STICK, N_STEPS)
+        x2, phi2 = system.flow(x1p, v, t_st, K.STICK, steps)
         # the torque condition is scaled by the break-away torque, so every row is O(1)
         t0 = system.breakaway_torque(v)
         grad = system.reaction_torque_gradient(v) / t0
@@ -322,7 +335,7 @@ def stick_slip_cycles(
     u0, _ = newton(residual, jacobian, u0, fixed, u0, settings)
     if u0 is None:
         raise RuntimeError(f"stick-slip cycle did not converge at {system.parameter} = {value}")
-    out = StickSlipBranch(system, scale, Branch([], [], ""))
+    out = StickSlipBranch(system, scale, Branch([], [], ""), steps)
     m_ref = out.mean_bit_speed(BranchPoint(u0, np.zeros_like(u0)))
     t0 = np.zeros_like(u0)
     t0[m + 1 if start_direction_stick else -1] = direction

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -137,6 +137,20 @@ class ContinuationSystem:
         """Reduced states along one mode's flow at ``n_steps + 1`` equal times."""
         p, c = self.packed(value)
         return K.flow_samples(self.full(x), mode, p, c, float(duration), int(n_steps))[:, self.keep] * self.scales
+
+    @cached_property
+    def fastest_rate(self) -> float:
+        """Largest eigenvalue modulus of the slip and stick Jacobians at rest (1/s)."""
+        x = np.zeros(self.dim)
+        return float(max(np.abs(np.linalg.eigvals(self.jac(x, self.value, mode))).max() for mode in (K.SLIP, K.STICK)))
+
+    def stable_steps(self, duration: float, minimum: int = 500) -> int:
+        """RK4 steps for a flow of ``duration``: at least ``minimum``, and ``h |lambda|max <= 0.7``.
+
+        RK4 is stable to ``h |lambda| ~ 2.8`` on the negative axis; a quarter of that keeps
+        the stiff modes of a rig (bit coupling, armature circuit) accurate as well.
+        """
+        return int(max(minimum, np.ceil(abs(duration) * self.fastest_rate / 0.7)))
 
     def reaction_torque(self, x: np.ndarray) -> float:
         """Torque the string applies to the bit at reduced state ``x`` (N m)."""
