@@ -546,6 +546,37 @@ def simulate_recorded(
     return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def advance_string(
+    b: int,
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    n_steps: int,
+    stats: np.ndarray,
+) -> None:
+    """Advance string ``b`` of a batch (the body shared by the batch kernels)."""
+    d = states.shape[1]
+    z = states[b]
+    p = params[b]
+    ctrl = ctrls[b]
+    work = np.empty((9, d))
+    acc = np.zeros(3)
+    no_t = np.empty(0)
+    no_i = np.empty(0, dtype=np.int8)
+    no_s = np.empty((0, d))
+    mode = consistent_mode(z, int(modes[b]), p, ctrl)
+    mode, _ = advance(
+        z, mode, 0.0, h, n_steps, p, ctrl, work, acc, no_t, no_i, no_i, no_s, 0, 0, no_t, no_s, no_i, no_t
+    )
+    modes[b] = mode
+    stats[b, 0] = acc[0]
+    stats[b, 1] = acc[1]
+    stats[b, 2] = acc[2]
+
+
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
 def advance_batch(
     states: np.ndarray,
@@ -564,25 +595,27 @@ def advance_batch(
     of the call. Mode is re-checked first, so a stuck bit breaks away at once if a new
     WOB lowers its static torque below the reaction torque.
     """
-    n_b = states.shape[0]
-    d = states.shape[1]
-    for b in prange(n_b):
-        z = states[b]
-        p = params[b]
-        ctrl = ctrls[b]
-        work = np.empty((9, d))
-        acc = np.zeros(3)
-        no_t = np.empty(0)
-        no_i = np.empty(0, dtype=np.int8)
-        no_s = np.empty((0, d))
-        mode = consistent_mode(z, int(modes[b]), p, ctrl)
-        mode, _ = advance(
-            z, mode, 0.0, h, n_steps, p, ctrl, work, acc, no_t, no_i, no_i, no_s, 0, 0, no_t, no_s, no_i, no_t
-        )
-        modes[b] = mode
-        stats[b, 0] = acc[0]
-        stats[b, 1] = acc[1]
-        stats[b, 2] = acc[2]
+    for b in prange(states.shape[0]):
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def advance_batch_serial(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    n_steps: int,
+    stats: np.ndarray,
+) -> None:
+    """:func:`advance_batch` on one thread.
+
+    For small batches (a single env): a parallel launch waits on the thread pool, which
+    costs milliseconds on a loaded machine, more than the work itself.
+    """
+    for b in range(states.shape[0]):
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)

@@ -324,5 +324,6 @@ def simulate_batch(
     ctrls = np.ascontiguousarray(ctrls, dtype=np.float64)
     modes = np.full(n_b, -1, dtype=np.int64) if modes is None else np.array(modes, dtype=np.int64, copy=True)
     stats = np.zeros((n_b, 3))
-    K.advance_batch(states, modes, packed, ctrls, h, n_steps, stats)
+    kernel = K.advance_batch if n_b >= 16 else K.advance_batch_serial
+    kernel(states, modes, packed, ctrls, h, n_steps, stats)
     return states, modes, stats

@@ -1,0 +1,31 @@
+"""Gymnasium environments on the simulator kernels and the continuation's attractor library."""
+
+from drill_env.envs.config import EnvConfig, RewardWeights, env_config
+from drill_env.envs.drill_rig import DrillRigEnv
+from drill_env.envs.drill_string import DrillStringEnv
+from drill_env.envs.vector import DrillRigVectorEnv, DrillStringVectorEnv
+
+__all__ = [
+    "DrillRigEnv",
+    "DrillRigVectorEnv",
+    "DrillStringEnv",
+    "DrillStringVectorEnv",
+    "EnvConfig",
+    "RewardWeights",
+    "env_config",
+    "register_envs",
+]
+
+
+def register_envs() -> None:
+    """Register ``drill_env/DrillString-v0`` and ``drill_env/DrillRig-v0`` (idempotent)."""
+    import gymnasium as gym
+
+    for name, single, vector in (
+        ("DrillString", "drill_env.envs.drill_string:DrillStringEnv", "drill_env.envs.vector:DrillStringVectorEnv"),
+        ("DrillRig", "drill_env.envs.drill_rig:DrillRigEnv", "drill_env.envs.vector:DrillRigVectorEnv"),
+    ):
+        env_id = f"drill_env/{name}-v0"
+        if env_id in gym.registry:
+            continue
+        gym.register(id=env_id, entry_point=single, vector_entry_point=vector, max_episode_steps=1200)

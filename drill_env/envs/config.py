@@ -1,0 +1,163 @@
+"""Environment configuration: model, control rate, action ranges, actuator, reward weights.
+
+One frozen dataclass, :class:`EnvConfig`, validated on construction; YAML files in
+``configs/envs/`` hold the shipped defaults (``env_config`` loads them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from drill_env.params import ModelParams, load_yaml, parse_overrides, preset
+
+__all__ = ["RewardWeights", "EnvConfig", "env_config", "ENV_DEFAULTS"]
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the reward terms (see the environment docstring for the formula)."""
+
+    stick: float = 2.0
+    wob_tracking: float = 2.0
+    bit_speed_tracking: float = 0.5
+    rop: float = 1.0
+    effort: float = 0.05
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"reward.{f.name} = {v!r} must be a finite number >= 0")
+
+
+def _positive(name: str, value: float, hi: float = math.inf) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= hi):
+        raise ValueError(f"{name} = {value!r} is out of range: allowed (0, {hi:g}]")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything an environment needs besides its random state.
+
+    Actions in ``[-1, 1]`` map to a drive command ``nominal * (1 + a0 * drive_span)`` and a
+    WOB command ``target + a1 * wob_span`` (clipped to ``[0, wob_max]``): ranges centred on
+    the episode's target WOB, wide enough to leave the multistable window on either side.
+    """
+
+    model: ModelParams = field(default_factory=lambda: preset("field").replace(drive="dc_motor"))
+    library: str | None = "field-dc-motor"
+    control_period: float = 0.25
+    time_step: float = 0.025
+    episode_seconds: float = 300.0
+    drive_span: float = 0.3
+    wob_span: float = 8000.0
+    wob_max: float = 60000.0
+    wob_rate_limit: float = 2000.0
+    wob_lag: float = 1.0
+    wob_noise_std: float = 50.0
+    speed_bound: float = 20.0
+    surface_only: bool = False
+    curriculum_level: int = 0
+    reward: RewardWeights = field(default_factory=RewardWeights)
+
+    def __post_init__(self) -> None:
+        _positive("control_period", self.control_period, 60.0)
+        _positive("time_step", self.time_step, self.control_period)
+        n = self.control_period / self.time_step
+        if abs(n - round(n)) > 1e-9:
+            raise ValueError(
+                f"control_period = {self.control_period} s must be a whole number of time_step = {self.time_step} s"
+            )
+        _positive("episode_seconds", self.episode_seconds, 86400.0)
+        _positive("drive_span", self.drive_span, 1.0)
+        _positive("wob_span", self.wob_span)
+        _positive("wob_max", self.wob_max)
+        _positive("wob_rate_limit", self.wob_rate_limit)
+        _positive("wob_lag", self.wob_lag, 3600.0)
+        _positive("speed_bound", self.speed_bound, 1e4)
+        if not (math.isfinite(self.wob_noise_std) and self.wob_noise_std >= 0):
+            raise ValueError(f"wob_noise_std = {self.wob_noise_std} must be finite and >= 0")
+        if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):
+            raise ValueError(f"curriculum_level = {self.curriculum_level!r} is out of range: allowed 0..4")
+
+    @property
+    def substeps(self) -> int:
+        """Integrator steps per control step."""
+        return int(round(self.control_period / self.time_step))
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Control steps per episode."""
+        return int(round(self.episode_seconds / self.control_period))
+
+    @property
+    def delay_steps(self) -> int:
+        """Measurement delay in whole control periods."""
+        return int(round(self.model.measurement_delay / self.control_period))
+
+    @property
+    def nominal_command(self) -> float:
+        """The drive's nominal command: voltage (V) or table torque (N m)."""
+        return self.model.drive_command
+
+    @property
+    def current_bound(self) -> float:
+        """Largest armature current the drive can carry (A), for the observation bounds."""
+        m = self.model
+        return 2.0 * m.voltage_max / m.armature_resistance
+
+    def replace(self, **changes: Any) -> EnvConfig:
+        """Copy with changes (validated)."""
+        return dataclasses.replace(self, **changes)
+
+
+def _config_dir() -> Path:
+    return Path(str(resources.files("drill_env") / "envs" / "configs"))
+
+
+ENV_DEFAULTS = {"DrillString": "drill_string.yaml", "DrillRig": "drill_rig.yaml"}
+
+
+def env_config(
+    name: str = "DrillString",
+    *,
+    config: str | None = None,
+    preset_name: str | None = None,
+    model_config: str | None = None,
+    overrides: dict[str, Any] | list[str] | None = None,
+    **env_changes: Any,
+) -> EnvConfig:
+    """Build an :class:`EnvConfig`: the shipped YAML of ``name`` (or ``config``), then changes.
+
+    ``preset_name``/``model_config`` replace the model, ``overrides`` change model
+    parameters (a dict or ``NAME=VALUE`` strings), other keywords change env fields.
+    """
+    path = Path(config) if config else _config_dir() / ENV_DEFAULTS[name]
+    data = yaml.safe_load(path.read_text()) or {}
+    model_spec = data.pop("model", {}) or {}
+    reward = RewardWeights(**(data.pop("reward", {}) or {}))
+    known = {f.name for f in fields(EnvConfig)} - {"model", "reward"}
+    unknown = set(data) - known
+    if unknown:
+        raise ValueError(f"{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known)}")
+    base_preset = model_spec.pop("preset", "field")
+    model = preset(preset_name or base_preset)
+    if model_config:
+        model = load_yaml(model_config)  # a whole model file: the env YAML's model changes do not apply
+    elif model_spec:
+        model = model.replace(**model_spec)
+    if isinstance(overrides, list):
+        overrides = parse_overrides(overrides)
+    if overrides:
+        model = model.replace(**overrides)
+    if "reward" in env_changes and isinstance(env_changes["reward"], dict):
+        env_changes["reward"] = dataclasses.replace(reward, **env_changes["reward"])
+    cfg = EnvConfig(model=model, reward=reward, **data)
+    return cfg.replace(**env_changes) if env_changes else cfg

@@ -1,0 +1,26 @@
+# DrillString-v0: the paper's field string driven by its soft DC top drive at the nominal
+# voltage (647.5 V); multistable window 27.20 - 29.90 kN (continuation, see README).
+model:
+  preset: field
+  drive: dc_motor
+  encoder_cpr: 4096          # counts/rev after quadrature decoding, top and bottom
+  current_noise_std: 2.0     # A
+library: field-dc-motor      # attractor library the curriculum samples initial states from
+control_period: 0.25         # s (4 Hz)
+time_step: 0.025             # s, integrator step (switches located inside steps)
+episode_seconds: 300.0       # 1200 control steps: room to leave the window and come back
+drive_span: 0.3              # voltage = nominal * (1 + 0.3 a0)
+wob_span: 8000.0             # N: WOB command = target + 8000 a1
+wob_max: 60000.0             # N
+wob_rate_limit: 2000.0       # N/s: hook load cannot jump
+wob_lag: 1.0                 # s: first-order lag of the WOB actuator
+wob_noise_std: 50.0          # N: hook-load sensor noise
+speed_bound: 20.0            # rad/s: encoder speed range in the observation
+surface_only: false
+curriculum_level: 0
+reward:
+  stick: 2.0                 # per unit fraction of the interval stuck
+  wob_tracking: 2.0          # per unit relative WOB error
+  bit_speed_tracking: 0.5    # per unit relative error to the rotation speed at the target WOB
+  rop: 1.0                   # per unit of (WOB x bit speed) relative to its target value
+  effort: 0.05               # per unit squared change of the action

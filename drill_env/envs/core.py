@@ -1,0 +1,284 @@
+"""The environments' engine: a batch of strings stepped by the numba kernel.
+
+:class:`DrillBatch` holds ``n`` strings, each with its own parameters, state, WOB
+actuator, sensors and random generator. The single environment is the batch with
+``n = 1`` and the vector environment is the batch with ``n = num_envs``, so the two
+share every line of physics, sensing and reward and cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from drill_env.continuation.library import AttractorLibrary, shipped_library
+from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import StateIndex, equilibrium_state, initial_state, pack
+from drill_env.envs.config import EnvConfig
+from drill_env.params import ModelParams, constant_rotation_speed
+
+__all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
+
+ATTRACTORS = ("S1", "S2", "S3")
+PARALLEL_FROM = 16  # batches at least this large use the parallel kernel
+
+# curriculum levels: (attractor choices, window fraction range of the target WOB);
+# easy = stick-slip just above the window's lower edge (a small WOB cut leaves it),
+# hard = permanent sticking deep in the window
+LEVELS: dict[int, tuple[tuple[str, ...], tuple[float, float]]] = {
+    0: (("S2",), (0.05, 0.3)),
+    1: (("S2",), (0.05, 0.6)),
+    2: (("S2",), (0.05, 0.95)),
+    3: (("S2", "S3"), (0.05, 0.95)),
+    4: (("S3",), (0.5, 0.95)),
+}
+
+
+def observation_names(surface_only: bool) -> list[str]:
+    """Names of the observation entries, in order."""
+    names = ["top_speed", "bottom_speed", "motor_current", "wob_measured", "wob_target", "prev_drive", "prev_wob"]
+    return [n for n in names if not (surface_only and n == "bottom_speed")]
+
+
+class DrillBatch:
+    """``n`` independent strings under one :class:`EnvConfig`."""
+
+    def __init__(self, cfg: EnvConfig, n: int) -> None:
+        if n < 1:
+            raise ValueError(f"num_envs = {n} must be >= 1")
+        self.cfg = cfg
+        self.n = n
+        self.index = StateIndex(cfg.model.n_disks)
+        self.base = cfg.model.replace(time_step=cfg.time_step)
+        self.library: AttractorLibrary | None = shipped_library(cfg.library) if cfg.library else None
+        self.obs_names = observation_names(cfg.surface_only)
+        self.obs_dim = len(self.obs_names)
+        self._bounds()
+        d = self.index.dim
+        base_row = pack(self.base)
+        self.params: list[ModelParams] = [self.base] * n
+        self.packed = np.tile(base_row, (n, 1))
+        self.states = np.tile(initial_state(self.base), (n, 1))
+        self.modes = np.full(n, K.STICK, dtype=np.int64)
+        self.ctrls = np.zeros((n, 2))
+        self.stats = np.zeros((n, 3))
+        self.wob = np.zeros(n)
+        self.target_wob = np.zeros(n)
+        self.target_speed = np.ones(n)
+        self.prev_action = np.zeros((n, 2))
+        self.counts = np.zeros((n, 2))
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.delay = cfg.delay_steps
+        self.history = np.zeros((n, self.delay + 1, 4))
+        self.rngs: list[np.random.Generator] = [np.random.default_rng(0) for _ in range(n)]
+        self.clipped = np.zeros(n, dtype=np.int64)
+        self._work = np.zeros(d)
+
+    # -- spaces ------------------------------------------------------------------------
+    def _bounds(self) -> None:
+        c = self.cfg
+        s, i, w = c.speed_bound, c.current_bound, c.wob_max
+        table = {
+            "top_speed": (-s, s),
+            "bottom_speed": (-s, s),
+            "motor_current": (-i, i) if self.base.drive == "dc_motor" else (-1.0, 1.0),
+            "wob_measured": (0.0, w),
+            "wob_target": (0.0, w),
+            "prev_drive": (-1.0, 1.0),
+            "prev_wob": (-1.0, 1.0),
+        }
+        self.obs_low = np.array([table[k][0] for k in self.obs_names], dtype=np.float32)
+        self.obs_high = np.array([table[k][1] for k in self.obs_names], dtype=np.float32)
+
+    # -- reset -------------------------------------------------------------------------
+    def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
+        """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps)."""
+        options = dict(options or {})
+        unknown = set(options) - {"wob", "attractor", "level", "params"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: wob, attractor, level, params")
+        self.rngs[i] = rng
+        level = options.get("level", self.cfg.curriculum_level)
+        if level not in LEVELS:
+            raise ValueError(f"level = {level!r} is out of range: allowed 0..{max(LEVELS)}")
+        choices, (f_lo, f_hi) = LEVELS[int(level)]
+        attractor = options.get("attractor")
+        if attractor is None:
+            attractor = choices[int(rng.integers(len(choices)))]
+        elif attractor == "random":
+            attractor = ATTRACTORS[int(rng.integers(3))]
+        elif attractor not in ATTRACTORS:
+            raise ValueError(f"attractor = {attractor!r} is not allowed: one of 'S1', 'S2', 'S3', 'random'")
+        lib = self.library
+        if "wob" in options:
+            wob = float(options["wob"])
+            if not (math.isfinite(wob) and 0 < wob <= self.cfg.wob_max):
+                raise ValueError(f"wob = {wob} N is out of range: allowed (0, {self.cfg.wob_max:g}] N")
+        elif lib is not None:
+            lo, hi = lib.window
+            wob = lo + (hi - lo) * rng.uniform(f_lo, f_hi)
+        else:
+            wob = self.base.wob
+        params = self._randomised(options.get("params"), rng)
+        self.params[i] = params.replace(wob=wob)
+        self.packed[i] = pack(self.params[i])
+        self.target_wob[i] = wob
+        self.target_speed[i] = constant_rotation_speed(self.params[i], wob, self.cfg.nominal_command)
+        if lib is not None:
+            z, mode = lib.sample(rng, lib.nearest(wob), attractor)
+        else:
+            z, mode = self._fallback_state(attractor, self.params[i], wob)
+        self.states[i] = z
+        self.modes[i] = mode
+        self.wob[i] = wob
+        self.prev_action[i] = 0.0
+        self.steps[i] = 0
+        self.clipped[i] = 0
+        rows = np.array([i])
+        self.counts[i] = self._counts(rows)[0]
+        self.history[i, :] = self._read(rows, self.counts[rows], None)[0]
+
+    def _fallback_state(self, attractor: str, params: ModelParams, wob: float) -> tuple[np.ndarray, int]:
+        """Without a library: rest (stuck) for S2/S3, the rotation equilibrium for S1."""
+        if attractor == "S1":
+            return equilibrium_state(params, constant_rotation_speed(params, wob), wob), K.SLIP
+        return initial_state(params), K.STICK
+
+    def _randomised(self, spec: dict[str, Any] | None, rng: np.random.Generator) -> ModelParams:
+        """Domain randomisation: exact values or ``[lo, hi]`` ranges for model parameters."""
+        if not spec:
+            return self.base
+        changes = {}
+        for name, value in spec.items():
+            if isinstance(value, (list, tuple)):
+                if len(value) != 2 or not value[0] <= value[1]:
+                    raise ValueError(f"params.{name} range {value!r} must be [lo, hi] with lo <= hi")
+                changes[name] = float(rng.uniform(value[0], value[1]))
+            else:
+                changes[name] = value
+        if "n_pipe" in changes or "drive" in changes:
+            raise ValueError("params may not change n_pipe or drive (the state layout and actions depend on them)")
+        return self.base.replace(**changes)
+
+    # -- sensing -----------------------------------------------------------------------
+    def _counts(self, rows: np.ndarray) -> np.ndarray:
+        """Encoder edge counts (top, bottom) of strings ``rows``."""
+        idx = self.index
+        z = self.states[rows]
+        top = z[:, idx.table_angle]
+        bottom = top + z[:, idx.twists()].sum(axis=1)
+        scale = self.base.encoder_cpr / (2 * np.pi)
+        return np.floor(np.stack([top, bottom], axis=1) * scale)
+
+    def _read(self, rows: np.ndarray, counts: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
+        """Readings ``(top speed, bottom speed, current, wob)`` of strings ``rows``.
+
+        Speeds come from encoder counts over the control period (at reset, from the true
+        speeds quantised to the encoder resolution); noise from each string's own rng.
+        """
+        res = 2 * np.pi / (self.base.encoder_cpr * self.cfg.control_period)
+        if prev is None:
+            speeds = np.round(self.states[rows][:, [0, self.index.bit_speed]] / res) * res
+        else:
+            speeds = (counts - prev) * res
+        noise = np.array([self.rngs[i].normal(0.0, 1.0, 2) for i in rows]).reshape(len(rows), 2)
+        current = self.states[rows, self.index.current] + self.base.current_noise_std * noise[:, 0]
+        wob = self.wob[rows] + self.cfg.wob_noise_std * noise[:, 1]
+        return np.column_stack([speeds, current, wob])
+
+    def observations(self) -> np.ndarray:
+        """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
+        r = self.history[:, 0]
+        columns = {
+            "top_speed": r[:, 0],
+            "bottom_speed": r[:, 1],
+            "motor_current": r[:, 2],
+            "wob_measured": r[:, 3],
+            "wob_target": self.target_wob,
+            "prev_drive": self.prev_action[:, 0],
+            "prev_wob": self.prev_action[:, 1],
+        }
+        obs = np.column_stack([columns[k] for k in self.obs_names]).astype(np.float32)
+        return np.clip(obs, self.obs_low, self.obs_high)
+
+    def observation(self, i: int) -> np.ndarray:
+        """Observation of string ``i``."""
+        return self.observations()[i]
+
+    # -- step --------------------------------------------------------------------------
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Advance the strings (all, or ``active``) by one control period.
+
+        Returns rewards and an info dict of per-string arrays. Non-finite actions raise
+        ``ValueError``; finite ones outside ``[-1, 1]`` are clipped and counted.
+        """
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
+        if not np.all(np.isfinite(actions)):
+            raise ValueError("action must be finite: allowed range [-1, 1] for both entries (drive, wob)")
+        clipped = np.any((actions < -1.0) | (actions > 1.0), axis=1)
+        self.clipped += clipped
+        a = np.clip(actions, -1.0, 1.0)
+        cfg = self.cfg
+        dt = cfg.control_period
+        command = cfg.nominal_command * (1.0 + cfg.drive_span * a[:, 0])
+        wob_cmd = np.clip(self.target_wob + cfg.wob_span * a[:, 1], 0.0, cfg.wob_max)
+        # actuator: first-order lag towards the command, then the hook's rate limit
+        lagged = wob_cmd + (self.wob - wob_cmd) * math.exp(-dt / cfg.wob_lag)
+        step = np.clip(lagged - self.wob, -cfg.wob_rate_limit * dt, cfg.wob_rate_limit * dt)
+        mask = np.ones(self.n, dtype=bool) if active is None else active
+        self.wob = np.where(mask, self.wob + step, self.wob)
+        self.ctrls[:, 0] = command
+        self.ctrls[:, 1] = self.wob
+        idx = self.index
+        bit_angle_before = self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
+        kernel = K.advance_batch if self.n >= PARALLEL_FROM else K.advance_batch_serial
+        if active is None:
+            kernel(self.states, self.modes, self.packed, self.ctrls, cfg.time_step, cfg.substeps, self.stats)
+            stats = self.stats
+        else:
+            sel = np.nonzero(active)[0]
+            sub_z, sub_m, sub_s = self.states[sel], self.modes[sel], np.zeros((len(sel), 3))
+            kernel(sub_z, sub_m, self.packed[sel], self.ctrls[sel], cfg.time_step, cfg.substeps, sub_s)
+            self.states[sel], self.modes[sel] = sub_z, sub_m
+            stats = np.zeros((self.n, 3))
+            stats[sel] = sub_s
+        bit_angle_after = self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
+        mean_bit_speed = (bit_angle_after - bit_angle_before) / dt
+        stick_fraction = stats[:, 0] / dt
+        w = cfg.reward
+        rel_wob = np.abs(self.wob - self.target_wob) / self.target_wob
+        rel_speed = np.abs(mean_bit_speed - self.target_speed) / self.target_speed
+        rop = np.maximum(self.wob * mean_bit_speed, 0.0) / (self.target_wob * self.target_speed)
+        effort = np.sum((a - self.prev_action) ** 2, axis=1)
+        terms = {
+            "reward_stick": -w.stick * stick_fraction,
+            "reward_wob_tracking": -w.wob_tracking * rel_wob,
+            "reward_bit_speed_tracking": -w.bit_speed_tracking * rel_speed,
+            "reward_rop": w.rop * rop,
+            "reward_effort": -w.effort * effort,
+        }
+        reward = sum(terms.values())
+        rows = np.nonzero(mask)[0]
+        new_counts = self._counts(rows)
+        readings = self._read(rows, new_counts, self.counts[rows])
+        self.counts[rows] = new_counts
+        self.history[rows, :-1] = self.history[rows, 1:]
+        self.history[rows, -1] = readings
+        self.prev_action = np.where(mask[:, None], a, self.prev_action)
+        self.steps += mask
+        info = {
+            **terms,
+            "stick_fraction": stick_fraction,
+            "mean_bit_speed": mean_bit_speed,
+            "wob": self.wob.copy(),
+            "wob_target": self.target_wob.copy(),
+            "bit_speed_target": self.target_speed.copy(),
+            "rop_proxy": rop,
+            "drive_command": command,
+            "action_clipped": clipped,
+            "clipped_actions": self.clipped.copy(),
+            "stuck": self.modes == K.STICK,
+        }
+        return np.where(mask, reward, 0.0), info

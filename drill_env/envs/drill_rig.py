@@ -1,0 +1,44 @@
+"""The lab-rig environment: the paper's small-scale rig with shaft 1 or 2."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from drill_env.continuation.library import SHIPPED
+from drill_env.envs.drill_string import DrillStringEnv
+
+__all__ = ["DrillRigEnv", "rig_kwargs"]
+
+
+def rig_kwargs(shaft: int, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Constructor keywords for the rig with ``shaft`` (1 or 2)."""
+    if shaft not in (1, 2):
+        raise ValueError(f"shaft = {shaft!r} is out of range: allowed 1 or 2")
+    out = dict(kwargs)
+    out.setdefault("preset", f"rig-shaft{shaft}")
+    name = f"rig-shaft{shaft}"
+    out.setdefault("library", name if name in SHIPPED else None)
+    return out
+
+
+class DrillRigEnv(DrillStringEnv):
+    """The paper's lab rig as an environment (same API as :class:`DrillStringEnv`).
+
+    ## Description
+
+    The small-scale rig of Liu et al. (2017): a 12 V DC gear motor, a flexible steel
+    shaft (``shaft=1`` the softer, more damped one, ``shaft=2`` the stiffer), a BHA of
+    steel cylinders and a tri-blade bit on rock; quadrature encoders top and bottom and
+    a motor-current sensor. Actions, observations, rewards, starting states, episode end
+    and arguments are as in :class:`DrillStringEnv`, with the rig's own ranges (see
+    ``drill_env/envs/configs/drill_rig.yaml``).
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    family = "DrillRig"
+
+    def __init__(self, shaft: int = 1, **kwargs: Any) -> None:
+        super().__init__(**rig_kwargs(shaft, kwargs))

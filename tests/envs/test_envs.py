@@ -1,0 +1,200 @@
+"""Gymnasium environments: API contracts, determinism, vector equivalence, robustness."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import drill_env  # noqa: F401  (registers the ids)
+from drill_env.envs import DrillStringEnv, DrillStringVectorEnv
+from drill_env.envs.sb3 import SB3VecEnv, make_sb3_vec_env
+
+ENV_ID = "drill_env/DrillString-v0"
+
+
+def test_gymnasium_env_checker_passes_without_warnings():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(ENV_ID).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+
+
+def test_sb3_env_checker_passes_without_warnings():
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(DrillStringEnv(), warn=True)
+
+
+def test_spaces_and_registration():
+    env = gym.make(ENV_ID)
+    assert env.spec.max_episode_steps == 1200
+    assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
+    assert env.observation_space.shape == (7,) and np.all(np.isfinite(env.observation_space.high))
+    surface = gym.make(ENV_ID, surface_only=True)
+    assert surface.observation_space.shape == (6,)
+    assert env.metadata["render_fps"] == 4
+
+
+def rollout(env, seed, n, options=None, action_seed=0):
+    rng = np.random.default_rng(action_seed)
+    obs, _ = env.reset(seed=seed, options=options)
+    out = [obs]
+    rewards = []
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        out.append(obs)
+        rewards.append(r)
+    return np.array(out), np.array(rewards)
+
+
+def test_seeded_rollouts_are_bit_identical():
+    a = rollout(gym.make(ENV_ID), 7, 200)
+    b = rollout(gym.make(ENV_ID), 7, 200)
+    c = rollout(gym.make(ENV_ID), 8, 200)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_vector_env_reproduces_single_envs_exactly():
+    n, steps, seed = 4, 120, 11
+    venv = gym.make_vec(ENV_ID, num_envs=n)
+    assert isinstance(venv.unwrapped, DrillStringVectorEnv)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, (steps, n, 2)).astype(np.float32)
+    obs_v = [venv.reset(seed=seed)[0]]
+    rew_v = []
+    for t in range(steps):
+        o, r, *_ = venv.step(actions[t])
+        obs_v.append(o)
+        rew_v.append(r)
+    obs_v, rew_v = np.array(obs_v), np.array(rew_v)
+    for i in range(n):
+        env = gym.make(ENV_ID)
+        obs = [env.reset(seed=seed + i)[0]]
+        rew = []
+        for t in range(steps):
+            o, r, *_ = env.step(actions[t, i])
+            obs.append(o)
+            rew.append(r)
+        np.testing.assert_array_equal(np.array(obs), obs_v[:, i])
+        np.testing.assert_array_equal(np.array(rew), rew_v[:, i])
+
+
+def test_vector_env_truncates_itself_and_autoresets_next_step():
+    venv = DrillStringVectorEnv(num_envs=3, max_episode_steps=5)
+    venv.reset(seed=0)
+    for _ in range(4):
+        _, _, term, trunc, _ = venv.step(np.zeros((3, 2)))
+        assert not trunc.any() and not term.any()
+    _, _, _, trunc, _ = venv.step(np.zeros((3, 2)))
+    assert trunc.all()
+    obs, rew, _, trunc, _ = venv.step(np.zeros((3, 2)))
+    assert not trunc.any() and np.all(rew == 0.0)
+    assert np.all(venv.batch.steps == 0)
+
+
+def test_per_env_options_and_seeds():
+    venv = DrillStringVectorEnv(num_envs=3)
+    venv.reset(seed=[1, 2, 3], options={"wob": [27500.0, 28500.0, 29500.0], "attractor": ["S1", "S2", "S3"]})
+    np.testing.assert_array_equal(venv.batch.target_wob, [27500.0, 28500.0, 29500.0])
+    assert venv.batch.modes[0] == 1 and venv.batch.modes[2] == 0
+
+
+def test_non_finite_actions_raise_and_out_of_range_are_clipped():
+    env = DrillStringEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must be finite: allowed range \[-1, 1\]"):
+        env.step(np.array([np.nan, 0.0]))
+    _, _, _, _, info = env.step(np.array([3.0, -7.0]))
+    assert info["action_clipped"] and info["clipped_actions"] == 1
+    assert info["drive_command"] == pytest.approx(env.cfg.nominal_command * 1.3)
+
+
+def test_reset_options_are_validated():
+    env = DrillStringEnv()
+    with pytest.raises(ValueError, match="attractor = 'S9' is not allowed"):
+        env.reset(seed=0, options={"attractor": "S9"})
+    with pytest.raises(ValueError, match="level = 7 is out of range: allowed 0..4"):
+        env.reset(seed=0, options={"level": 7})
+    with pytest.raises(ValueError, match=r"unknown reset option\(s\) \['speed'\]"):
+        env.reset(seed=0, options={"speed": 1})
+    with pytest.raises(ValueError, match="mu_cb = 0.95 must not exceed"):
+        env.reset(seed=0, options={"params": {"mu_cb": 0.95}})
+
+
+def test_domain_randomisation_draws_inside_the_range():
+    env = DrillStringEnv()
+    seen = []
+    for seed in range(10):
+        env.reset(seed=seed, options={"params": {"mu_cb": [0.42, 0.47], "c_b": 200.0}})
+        seen.append(env.batch.params[0].mu_cb)
+        assert env.batch.params[0].c_b == 200.0
+    assert 0.42 <= min(seen) < max(seen) <= 0.47
+
+
+def test_curriculum_levels_start_where_they_say():
+    env = DrillStringEnv()
+    lo, hi = env.batch.library.window
+    for level, attractors, (f_lo, f_hi) in ((0, {"S2"}, (0.05, 0.3)), (4, {"S3"}, (0.5, 0.95))):
+        for seed in range(8):
+            _, info = env.reset(seed=seed, options={"level": level})
+            frac = (info["wob_target"] - lo) / (hi - lo)
+            assert f_lo <= frac <= f_hi
+            assert info["stuck"] == (attractors == {"S3"}) or "S2" in attractors
+
+
+def test_render_returns_a_picture():
+    env = gym.make(ENV_ID, render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(env.action_space.sample())
+    img = env.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
+
+
+def test_million_random_and_extreme_actions_stay_finite_and_in_bounds():
+    n, steps = 250, 4000
+    venv = DrillStringVectorEnv(num_envs=n, max_episode_steps=400)
+    space = venv.single_observation_space
+    venv.reset(seed=0, options={"level": [i % 5 for i in range(n)]})
+    rng = np.random.default_rng(0)
+    corners = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], dtype=float)
+    for t in range(steps):
+        kind = t % 4
+        if kind == 0:
+            a = rng.uniform(-1, 1, (n, 2))
+        elif kind == 1:
+            a = corners[rng.integers(4, size=n)]
+        elif kind == 2:
+            a = rng.uniform(-1e6, 1e6, (n, 2))
+        else:
+            a = np.sign(rng.normal(size=(n, 2))) * 1e300
+        obs, rew, term, trunc, info = venv.step(a)
+        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
+        assert np.all(obs >= space.low) and np.all(obs <= space.high)
+        assert np.all(np.isfinite(venv.batch.states))
+
+
+def test_sb3_adapter_resets_with_terminal_observation():
+    from stable_baselines3.common.vec_env import VecEnv
+
+    venv = make_sb3_vec_env(ENV_ID, num_envs=2, max_episode_steps=3)
+    assert isinstance(venv, VecEnv) and isinstance(venv, SB3VecEnv)
+    venv.seed(0)
+    obs = venv.reset()
+    assert obs.shape == (2, 7)
+    for _ in range(2):
+        obs, rew, dones, infos = venv.step(np.zeros((2, 2)))
+        assert not dones.any()
+    obs, rew, dones, infos = venv.step(np.zeros((2, 2)))
+    assert dones.all()
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True and info["terminal_observation"].shape == (7,)
+    assert np.all(venv.vec.batch.steps == 0)
