@@ -130,6 +130,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## continuation\n")
         figures["continuation"] = run_continuation_bench(quick=args.quick)
+    if args.suite in ("envs", "all"):
+        from drill_env.envs.bench import run_env_bench
+
+        print("\n## environments\n")
+        figures["envs"] = run_env_bench(quick=args.quick)
     if args.json:
         atomic_write_text(args.json, json.dumps(figures, indent=2) + "\n")
     return 0
@@ -209,7 +214,7 @@ def make_parser() -> argparse.ArgumentParser:
     sim.add_argument("--csv", help="write the trajectory as CSV")
     sim.set_defaults(func=cmd_simulate)
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
-    bench.add_argument("--suite", choices=("simulator", "continuation", "all"), default="all", help="which tables")
+    bench.add_argument("--suite", choices=("simulator", "continuation", "envs", "all"), default="all", help="which tables")
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
     bench.set_defaults(func=cmd_bench)

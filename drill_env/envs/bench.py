@@ -1,0 +1,73 @@
+"""Environment benchmark: API overhead, native vector env against SyncVectorEnv, throughput."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from drill_env.dynamics import kernels as K
+from drill_env.envs.core import DrillBatch
+from drill_env.envs.config import env_config
+
+__all__ = ["run_env_bench"]
+
+ENV_ID = "drill_env/DrillString-v0"
+
+
+def _rate(fn: Any, n: int, repeats: int = 3) -> float:
+    """Best calls-per-second of ``fn`` over ``repeats`` runs of ``n`` calls."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, time.perf_counter() - t0)
+    return n / best
+
+
+def run_env_bench(quick: bool = False) -> dict[str, Any]:
+    """Measure and print the environment table; returns the figures."""
+    import drill_env  # noqa: F401  (registration)
+
+    n_steps = 300 if quick else 3000
+    cfg = env_config("DrillString")
+    rng = np.random.default_rng(0)
+
+    env = gym.make(ENV_ID)
+    env.reset(seed=0)
+    action = np.zeros(2, np.float32)
+    single = _rate(lambda: env.step(action), n_steps)
+
+    # the bare kernel for the same simulated time: one string, one control period a call
+    batch = DrillBatch(cfg, 1)
+    batch.reset_index(0, np.random.default_rng(0), None)
+    z, m, p, c, s = batch.states, batch.modes, batch.packed, batch.ctrls, batch.stats
+    c[:, 0], c[:, 1] = cfg.nominal_command, batch.target_wob
+    h, sub = cfg.time_step, cfg.substeps
+    bare = _rate(lambda: K.advance_batch_serial(z, m, p, c, h, sub, s), n_steps)
+
+    rows = [("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)")]
+    rows.append(("bare kernel, same simulated time", bare, ""))
+    figures: dict[str, Any] = {"single_env_steps_per_s": single, "bare_kernel_steps_per_s": bare, "vector": {}}
+    for n in (64, 256):
+        native = gym.make_vec(ENV_ID, num_envs=n)
+        native.reset(seed=0)
+        acts = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        native_rate = _rate(lambda native=native, acts=acts: native.step(acts), max(20, n_steps // 10)) * n
+        sync = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="sync")
+        sync.reset(seed=0)
+        sync_rate = _rate(lambda sync=sync, acts=acts: sync.step(acts), max(5, n_steps // 100), repeats=1) * n
+        figures["vector"][str(n)] = {"native_env_steps_per_s": native_rate, "sync_env_steps_per_s": sync_rate}
+        rows.append((f"native vector env, {n} envs", native_rate, f"{native_rate / sync_rate:.0f}x SyncVectorEnv (target >= 30x)"))
+        rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
+    figures["throughput_256"] = figures["vector"]["256"]["native_env_steps_per_s"]
+    print(f"control period {cfg.control_period} s = {cfg.substeps} integrator steps of {cfg.time_step} s")
+    print("| measure | env-steps/s | ratio |")
+    print("|---|---|---|")
+    for name, rate, ratio in rows:
+        print(f"| {name} | {rate:,.0f} | {ratio} |")
+    print(f"\nnative vector env at 256 envs: {figures['throughput_256']:,.0f} env-steps/s (target >= 200,000)")
+    return figures
