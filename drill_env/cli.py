@@ -214,7 +214,9 @@ def make_parser() -> argparse.ArgumentParser:
     sim.add_argument("--csv", help="write the trajectory as CSV")
     sim.set_defaults(func=cmd_simulate)
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
-    bench.add_argument("--suite", choices=("simulator", "continuation", "envs", "all"), default="all", help="which tables")
+    bench.add_argument(
+        "--suite", choices=("simulator", "continuation", "envs", "all"), default="all", help="which tables"
+    )
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
     bench.set_defaults(func=cmd_bench)

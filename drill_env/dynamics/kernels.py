@@ -23,6 +23,8 @@ band but driven past the static torque).
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit, prange
 
@@ -102,48 +104,245 @@ def drive_voltage(p: np.ndarray, command: float) -> float:
     return min(max(command, -vmax), vmax)
 
 
+# ---------------------------------------------------------------------------------------
+# Private cores of the hot path (the public kernels further down are thin wrappers).
+#
+# Why they look the way they do (measured with perf on the 4-disk ``field`` preset):
+#
+# * Reference counting dominated the step loop (~60 % of the time, 270 -> 110 ns/step
+#   once gone). Every array argument of an ``inline="always"`` helper becomes a fresh IR
+#   variable: an ``NRT_incref`` where it is bound and an ``NRT_decref`` after its last use.
+#   Numba's refcount pruning removes such a pair only within one basic block or a simple
+#   diamond; when the helper touches an array inside a branch (``if mode == ...:
+#   g[0] = ...``, ``if drive: ... p[...]``) the decrefs land in several branches and the
+#   pair stays: dozens of atomic ``lock inc/dec`` per RK4 step. In ``advance_batch`` all
+#   threads also hit the same counters (``params[b]`` etc. share the parent's meminfo),
+#   so that cache line bounced between the cores and the batch hardly scaled.
+#   Rule kept below: inside these cores arrays are read or written outside branches
+#   only, and branches work on scalars. Dispatching to differently specialised inlined
+#   copies (``if mode == STICK: _rk4(z, STICK, ...)``) breaks the rule and doubled the
+#   step time again, so the mode stays a (well predicted) runtime branch on scalars.
+#   Check: ``perf`` shows no ``lock incq/decq`` samples (NRT_incref/decref) in a run.
+# * Packed-parameter loads and ``int(p[P_N])`` are hoisted into :class:`_Consts`, a named
+#   tuple of scalars (registers, no refcount). LLVM must assume that stores to ``dz`` may
+#   alias ``p``, so loading parameters inside the field meant reloading them.
+# * The chain length: :func:`advance` calls the step loop with a literal ``n = 4`` for
+#   the paper's string, so numba compiles a copy where every index is a constant and the
+#   loops over the disks and over the state (``d = 2 n + 1``) unroll. Besides saving the
+#   index arithmetic, this keeps LLVM from vectorising the length-``d`` RK4 loops: there
+#   the 4-wide loads of ``k1..k4``, written a moment earlier by scalar stores, cannot be
+#   store-forwarded and each stalls (the hottest instructions in the profile before).
+# * ``exp`` is a libm call and all xmm registers are caller-saved: it is evaluated at the
+#   top of the field, before the chain's values are live, which avoids spilling them.
+# * The guards are returned as scalars instead of going through a scratch array, and the
+#   step loop reuses the guards at the end of a step as those at the start of the next.
+#
+# The expressions are the old ones; the constants only pre-evaluate the leftmost factors
+# of the same left-to-right products (``R_b W_b``, ``mu_s R_b W_b``, ``gear K_t``,
+# ``K_e gear``, ``mu_s - mu_c``). The ``reassoc``/``contract`` fast-math flags (unchanged)
+# let LLVM re-associate and fuse differently depending on the surrounding code, so
+# results can differ from the previous build in the last bits (about one ulp per step).
+
+_Consts = namedtuple(
+    "_Consts",
+    [
+        "n",  # disks in the chain
+        "ib",  # index of the bit speed, 2 n - 2
+        "j0",  # offset of 1/J_0 in p (1/J_i at j0 + i)
+        "k0",  # offset of k_1 in p (k_i at k0 + i - 1)
+        "c0",  # offset of c_1 in p (c_i at c0 + i - 1)
+        "jt",  # 1/J of the table
+        "jb",  # 1/J of the bit
+        "kb",  # stiffness collar-bit
+        "cb",  # damping collar-bit
+        "crt",  # table viscous loss
+        "crb",  # bit viscous loss
+        "dc",  # True for the DC-motor drive
+        "u0",  # table torque command (torque drive)
+        "vsat",  # saturated armature voltage (DC motor)
+        "gkt",  # gear * K_t
+        "keg",  # K_e * gear
+        "ra",  # armature resistance
+        "la",  # 1/L
+        "paper",  # True for the paper's bit law
+        "rbw",  # R_b * W_b
+        "muc",  # mu_c
+        "dmu",  # mu_s - mu_c
+        "lam",  # Stribeck decay
+        "tau_s",  # static torque mu_s R_b W_b
+        "dv",  # Karnopp velocity band
+    ],
+)
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
-    """Write ``dz = f_mode(z)`` for the chain in relative coordinates."""
-    n = int(p[P_N])
-    j0 = P_CHAIN
-    k0 = P_CHAIN + n
-    c0 = P_CHAIN + 2 * n - 1
+def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
+    """Scalars of ``p`` and ``ctrl`` for a chain of ``n`` disks (see :class:`_Consts`).
+
+    ``n`` must be ``int(p[P_N])``; it is an argument so that a compile-time constant can
+    be passed (then all offsets fold and the loops over the chain unroll).
+    """
+    gear = p[P_GEAR]
+    vmax = p[P_VMAX]
+    wob = ctrl[1]
+    return _Consts(
+        n,
+        2 * n - 2,
+        P_CHAIN,
+        P_CHAIN + n,
+        P_CHAIN + 2 * n - 1,
+        p[P_CHAIN],
+        p[P_CHAIN + n - 1],
+        p[P_CHAIN + n + n - 2],
+        p[P_CHAIN + n + (n - 1) + n - 2],
+        p[P_CRT],
+        p[P_CRB],
+        int(p[P_DRIVE]) == DRIVE_DC_MOTOR,
+        ctrl[0],
+        min(max(ctrl[0], -vmax), vmax),
+        gear * p[P_KT],
+        p[P_KE] * gear,
+        p[P_RA],
+        p[P_LA],
+        int(p[P_LAW]) == LAW_PAPER,
+        p[P_RB] * wob,
+        p[P_MUC],
+        p[P_MUS] - p[P_MUC],
+        p[P_LAMBDA],
+        p[P_MUS] * p[P_RB] * wob,
+        p[P_DV],
+    )
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _consts(p: np.ndarray, ctrl: np.ndarray) -> _Consts:
+    """Scalars of ``p`` and ``ctrl`` that the field and guards use (see :class:`_Consts`)."""
+    return _consts_n(p, ctrl, int(p[P_N]))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) -> None:
+    """:func:`vector_field` on hoisted constants; arrays are touched outside branches only."""
+    n = c.n
+    ib = c.ib
+    yb = z[ib]
+    # the Stribeck exponential first: exp is a call, and every xmm register is
+    # caller-saved, so calling it before the chain's values are live avoids spills
+    if mode == SLIP_POS:
+        e = np.exp(-c.lam * yb)
+    elif mode == SLIP_NEG:
+        e = np.exp(-c.lam * -yb)
+    else:
+        e = 0.0
     # torque transmitted by each connection: acts + on disk i-1, - on disk i
     # (first pass stores it in dz's twist slots, which are overwritten below)
     for i in range(1, n):
-        dz[2 * i - 1] = p[k0 + i - 1] * z[2 * i - 1] + p[c0 + i - 1] * (z[2 * i] - z[2 * i - 2])
-    if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
-        current = z[2 * n - 1]
-        gear = p[P_GEAR]
-        u = gear * p[P_KT] * current
-        dz[2 * n - 1] = (drive_voltage(p, ctrl[0]) - p[P_RA] * current - p[P_KE] * gear * z[0]) * p[P_LA]
+        dz[2 * i - 1] = p[c.k0 + i - 1] * z[2 * i - 1] + p[c.c0 + i - 1] * (z[2 * i] - z[2 * i - 2])
+    y0 = z[0]
+    current = z[2 * n - 1]
+    if c.dc:
+        u = c.gkt * current
+        di = (c.vsat - c.ra * current - c.keg * y0) * c.la
     else:
-        u = ctrl[0]
-        dz[2 * n - 1] = 0.0
-    dz[2 * n] = z[0]
+        u = c.u0
+        di = 0.0
+    dz[2 * n - 1] = di
+    dz[2 * n] = y0
     # accelerations of the table and the inner disks (speed slots are even, torques odd)
-    dz[0] = (u - p[P_CRT] * z[0] + dz[1]) * p[j0]
+    dz[0] = (u - c.crt * y0 + dz[1]) * c.jt
     for i in range(1, n - 1):
-        dz[2 * i] = (dz[2 * i + 1] - dz[2 * i - 1]) * p[j0 + i]
-    # bit
-    yb = z[2 * n - 2]
+        dz[2 * i] = (dz[2 * i + 1] - dz[2 * i - 1]) * p[c.j0 + i]
+    # bit: connection torque read before the branch, acceleration written after it
+    fb = dz[2 * n - 3]
     if mode == STICK:
-        dz[2 * n - 2] = 0.0
+        ab = 0.0
     else:
-        tau_r = -dz[2 * n - 3] - p[P_CRB] * yb
+        tau_r = -fb - c.crb * yb
         if mode == SLIP_POS:
-            tb = slip_friction(yb, p, ctrl[1])
+            tb = c.rbw * (c.muc + c.dmu * e)
         elif mode == SLIP_NEG:
-            tb = -slip_friction(-yb, p, ctrl[1])
+            tb = -(c.rbw * (c.muc + c.dmu * e))
         elif mode == BAND_FWD:
-            tb = p[P_MUS] * p[P_RB] * ctrl[1]
+            tb = c.tau_s
         else:
-            tb = -p[P_MUS] * p[P_RB] * ctrl[1]
-        dz[2 * n - 2] = (tau_r - tb) * p[j0 + n - 1]
+            tb = -c.tau_s
+        ab = (tau_r - tb) * c.jb
+    dz[ib] = ab
     # twist rates last (they overwrite the connection torques)
     for i in range(1, n):
         dz[2 * i - 1] = z[2 * i] - z[2 * i - 2]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _rk4(
+    z: np.ndarray,
+    mode: int,
+    h: float,
+    p: np.ndarray,
+    c: _Consts,
+    out: np.ndarray,
+    k1: np.ndarray,
+    k2: np.ndarray,
+    k3: np.ndarray,
+    k4: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
+    """:func:`rk4_step` on hoisted constants."""
+    # state_dim, not z.shape[0]: with a literal n the trip count is a constant (see above)
+    d = 2 * c.n + 1
+    _field(z, mode, p, c, k1)
+    for i in range(d):
+        tmp[i] = z[i] + 0.5 * h * k1[i]
+    _field(tmp, mode, p, c, k2)
+    for i in range(d):
+        tmp[i] = z[i] + 0.5 * h * k2[i]
+    _field(tmp, mode, p, c, k3)
+    for i in range(d):
+        tmp[i] = z[i] + h * k3[i]
+    _field(tmp, mode, p, c, k4)
+    h6 = h / 6.0
+    for i in range(d):
+        out[i] = z[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, float]:
+    """:func:`guards` as scalars: ``(count, g0, g1)`` (``g1`` is 0 when unused).
+
+    The state is read up front so that the branches below work on scalars only.
+    """
+    ib = c.ib
+    yb = z[ib]
+    # reaction_torque: -k_b x_b + c_b (y_r - y_b) - c_rb y_b
+    tau_r = -c.kb * z[ib - 1] + c.cb * (z[ib - 2] - yb) - c.crb * yb
+    tau_s = c.tau_s
+    dv = c.dv
+    n_g = 1
+    g1 = 0.0
+    if c.paper:
+        g0 = tau_s - tau_r if mode == STICK else yb
+    elif mode == SLIP_POS:
+        g0 = yb - dv
+    elif mode == SLIP_NEG:
+        g0 = -yb - dv
+    else:
+        n_g = 2
+        if mode == STICK:
+            g0 = tau_s - tau_r
+            g1 = tau_s + tau_r
+        elif mode == BAND_FWD:
+            g0 = dv - yb
+            g1 = tau_r - tau_s
+        else:
+            g0 = yb + dv
+            g1 = -tau_r - tau_s
+    return n_g, g0, g1
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
+    """Write ``dz = f_mode(z)`` for the chain in relative coordinates."""
+    _field(z, mode, p, _consts(p, ctrl), dz)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -205,52 +404,17 @@ def rk4_step(
     tmp: np.ndarray,
 ) -> None:
     """One classical Runge-Kutta step of size ``h`` within ``mode``; result in ``out``."""
-    d = z.shape[0]
-    vector_field(z, mode, p, ctrl, k1)
-    for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k1[i]
-    vector_field(tmp, mode, p, ctrl, k2)
-    for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k2[i]
-    vector_field(tmp, mode, p, ctrl, k3)
-    for i in range(d):
-        tmp[i] = z[i] + h * k3[i]
-    vector_field(tmp, mode, p, ctrl, k4)
-    h6 = h / 6.0
-    for i in range(d):
-        out[i] = z[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    _rk4(z, mode, h, p, _consts(p, ctrl), out, k1, k2, k3, k4, tmp)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def guards(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, g: np.ndarray) -> int:
     """Guard functions of ``mode`` (positive inside the mode); returns how many are active."""
-    n = int(p[P_N])
-    yb = z[2 * n - 2]
-    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
-    if int(p[P_LAW]) == LAW_PAPER:
-        if mode == STICK:
-            g[0] = tau_s - reaction_torque(z, p)
-        else:
-            g[0] = yb
-        return 1
-    dv = p[P_DV]
-    if mode == SLIP_POS:
-        g[0] = yb - dv
-        return 1
-    if mode == SLIP_NEG:
-        g[0] = -yb - dv
-        return 1
-    tau_r = reaction_torque(z, p)
-    if mode == STICK:
-        g[0] = tau_s - tau_r
-        g[1] = tau_s + tau_r
-    elif mode == BAND_FWD:
-        g[0] = dv - yb
-        g[1] = tau_r - tau_s
-    else:
-        g[0] = yb + dv
-        g[1] = -tau_r - tau_s
-    return 2
+    n_g, g0, g1 = _guard_values(z, mode, _consts(p, ctrl))
+    g[0] = g0
+    if n_g == 2:
+        g[1] = g1
+    return n_g
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -330,20 +494,20 @@ def _locate(
     g_lo: float,
     g_hi: float,
     p: np.ndarray,
-    ctrl: np.ndarray,
+    c: _Consts,
     out: np.ndarray,
     k1: np.ndarray,
     k2: np.ndarray,
     k3: np.ndarray,
     k4: np.ndarray,
     tmp: np.ndarray,
-    g: np.ndarray,
 ) -> float:
     """Step fraction in ``(0, h]`` where guard ``which`` crosses zero (Illinois method).
 
     ``g_lo >= 0`` at 0 and ``g_hi < 0`` at ``h``; the guard is evaluated on the RK4 step
     itself, so the switch lies on the numerical solution and restarting from it keeps
-    the method's order.
+    the method's order. Leaves the last trial step in ``out``. Runs only at switches, so
+    it stays a real (non-inlined) call.
     """
     a = 0.0
     b = h
@@ -356,9 +520,9 @@ def _locate(
         theta = (a * gb - b * ga) / (gb - ga)
         if not (a < theta < b):
             theta = 0.5 * (a + b)
-        rk4_step(z, mode, theta, p, ctrl, out, k1, k2, k3, k4, tmp)
-        guards(out, mode, p, ctrl, g)
-        gt = g[which]
+        _rk4(z, mode, theta, p, c, out, k1, k2, k3, k4, tmp)
+        _, g0, g1 = _guard_values(out, mode, c)
+        gt = g0 if which == 0 else g1
         if gt == 0.0 or abs(theta - previous) <= 1e-13 * h:
             break
         if gt > 0.0:
@@ -378,6 +542,123 @@ def _locate(
     # converged to within 1e-13 of the step: the caller projects the state onto the
     # switching surface, so which side of the root it lands on does not matter
     return theta
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _advance_steps(
+    z: np.ndarray,
+    mode: int,
+    t: float,
+    h: float,
+    n_steps: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    n: int,
+    work: np.ndarray,
+    acc: np.ndarray,
+    ev_t: np.ndarray,
+    ev_from: np.ndarray,
+    ev_to: np.ndarray,
+    ev_state: np.ndarray,
+    n_ev: int,
+    record_every: int,
+    rec_t: np.ndarray,
+    rec_state: np.ndarray,
+    rec_mode: np.ndarray,
+    rec_stuck: np.ndarray,
+) -> tuple[int, int]:
+    """The step loop of :func:`advance` for a chain of ``n == int(p[P_N])`` disks.
+
+    A real (not inlined) call: its array arguments are bound once per call, so the loop
+    itself does no reference counting. ``n`` may be a literal (see :func:`advance`).
+    """
+    out = work[0]
+    k1 = work[1]
+    k2 = work[2]
+    k3 = work[3]
+    k4 = work[4]
+    tmp = work[5]
+    c = _consts_n(p, ctrl, n)
+    d = 2 * n + 1  # state_dim (a constant in the n = 4 copy)
+    stuck_since_record = 0.0
+    stuck_time = acc[0]  # accumulated in a register, same sums in the same order
+    n_rec = 0
+    until_record = record_every  # countdown instead of a modulo per step
+    # guards at the start of the step; after a step without a switch they are the guards
+    # at its end (z is a copy of out), so each step evaluates them once
+    n_g, g0_old, g1_old = _guard_values(z, mode, c)
+    for step in range(n_steps):
+        remaining = h
+        n_switch = 0
+        t_step = t + step * h
+        while True:
+            _rk4(z, mode, remaining, p, c, out, k1, k2, k3, k4, tmp)
+            _, g0_new, g1_new = _guard_values(out, mode, c)
+            best = -1
+            best_theta = remaining
+            if g0_old >= 0.0 and g0_new < 0.0:
+                best_theta = _locate(z, mode, remaining, 0, g0_old, g0_new, p, c, out, k1, k2, k3, k4, tmp)
+                best = 0
+            if n_g == 2 and g1_old >= 0.0 and g1_new < 0.0:
+                theta = _locate(z, mode, remaining, 1, g1_old, g1_new, p, c, out, k1, k2, k3, k4, tmp)
+                if best < 0 or theta < best_theta:
+                    best = 1
+                    best_theta = theta
+            if best < 0 or n_switch >= MAX_EVENTS_PER_STEP:
+                if best >= 0:
+                    # chattering cut-off: _locate left a trial state in out; take the
+                    # rest of the step in the current mode instead
+                    _rk4(z, mode, remaining, p, c, out, k1, k2, k3, k4, tmp)
+                for i in range(d):
+                    z[i] = out[i]
+                if best < 0:
+                    g0_old = g0_new
+                    g1_old = g1_new
+                else:
+                    n_g, g0_old, g1_old = _guard_values(z, mode, c)
+                if mode == STICK:
+                    stuck_time += remaining
+                    stuck_since_record += remaining
+                break
+            _rk4(z, mode, best_theta, p, c, out, k1, k2, k3, k4, tmp)
+            for i in range(d):
+                z[i] = out[i]
+            if mode == STICK:
+                stuck_time += best_theta
+                stuck_since_record += best_theta
+            new_mode = transition(z, mode, best, p, ctrl)
+            t_step += best_theta
+            remaining -= best_theta
+            if new_mode != mode:
+                if new_mode == STICK:
+                    acc[1] += 1.0
+                acc[2] += 1.0
+                if n_ev < ev_t.shape[0]:
+                    ev_t[n_ev] = t_step
+                    ev_from[n_ev] = mode
+                    ev_to[n_ev] = new_mode
+                    for i in range(d):
+                        ev_state[n_ev, i] = z[i]
+                n_ev += 1
+            mode = new_mode
+            n_switch += 1
+            # the state was projected and the mode changed: fresh guards
+            n_g, g0_old, g1_old = _guard_values(z, mode, c)
+            if remaining <= 1e-15 * h:
+                break
+        if record_every > 0:
+            until_record -= 1
+            if until_record == 0:
+                until_record = record_every
+                n_rec += 1
+                rec_t[n_rec] = t + (step + 1) * h
+                for i in range(d):
+                    rec_state[n_rec, i] = z[i]
+                rec_mode[n_rec] = mode
+                rec_stuck[n_rec] = stuck_since_record
+                stuck_since_record = 0.0
+    acc[0] = stuck_time
+    return mode, n_ev
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -414,79 +695,61 @@ def advance(
     * When ``record_every > 0`` the state after every ``record_every``-th step goes to
       ``rec_*[1 + step // record_every]`` (``rec_stuck`` gets the stuck time since the
       previous record).
-    * ``work`` is scratch of shape ``(9, dim)``.
+    * ``work`` is scratch of shape ``(k, dim)`` with ``k >= 6`` (callers pass 9).
 
-    Returns ``(mode, n_ev)``. The whole step loop lives in this one function on purpose:
-    calls that pass arrays pay for reference counting, and the small kernels it uses are
-    inlined.
+    Returns ``(mode, n_ev)``. The step loop is :func:`_advance_steps`, called once: the
+    small kernels it uses are inlined into it and written so that no refcount operation
+    is left in the loop (see the note above :class:`_Consts`).
     """
-    out = work[0]
-    k1 = work[1]
-    k2 = work[2]
-    k3 = work[3]
-    k4 = work[4]
-    tmp = work[5]
-    gsc = work[6]
-    g_old = work[7]
-    g_new = work[8]
-    d = z.shape[0]
-    stuck_since_record = 0.0
-    for step in range(n_steps):
-        remaining = h
-        n_switch = 0
-        t_step = t + step * h
-        while True:
-            rk4_step(z, mode, remaining, p, ctrl, out, k1, k2, k3, k4, tmp)
-            n_g = guards(z, mode, p, ctrl, g_old)
-            guards(out, mode, p, ctrl, g_new)
-            best = -1
-            best_theta = remaining
-            for j in range(n_g):
-                if g_old[j] >= 0.0 and g_new[j] < 0.0:
-                    theta = _locate(z, mode, remaining, j, g_old[j], g_new[j], p, ctrl, out, k1, k2, k3, k4, tmp, gsc)
-                    if best < 0 or theta < best_theta:
-                        best = j
-                        best_theta = theta
-            if best < 0 or n_switch >= MAX_EVENTS_PER_STEP:
-                for i in range(d):
-                    z[i] = out[i]
-                if mode == STICK:
-                    acc[0] += remaining
-                    stuck_since_record += remaining
-                break
-            rk4_step(z, mode, best_theta, p, ctrl, out, k1, k2, k3, k4, tmp)
-            for i in range(d):
-                z[i] = out[i]
-            if mode == STICK:
-                acc[0] += best_theta
-                stuck_since_record += best_theta
-            new_mode = transition(z, mode, best, p, ctrl)
-            t_step += best_theta
-            remaining -= best_theta
-            if new_mode != mode:
-                if new_mode == STICK:
-                    acc[1] += 1.0
-                acc[2] += 1.0
-                if n_ev < ev_t.shape[0]:
-                    ev_t[n_ev] = t_step
-                    ev_from[n_ev] = mode
-                    ev_to[n_ev] = new_mode
-                    for i in range(d):
-                        ev_state[n_ev, i] = z[i]
-                n_ev += 1
-            mode = new_mode
-            n_switch += 1
-            if remaining <= 1e-15 * h:
-                break
-        if record_every > 0 and (step + 1) % record_every == 0:
-            r = 1 + step // record_every
-            rec_t[r] = t + (step + 1) * h
-            for i in range(d):
-                rec_state[r, i] = z[i]
-            rec_mode[r] = mode
-            rec_stuck[r] = stuck_since_record
-            stuck_since_record = 0.0
-    return mode, n_ev
+    n = int(p[P_N])
+    if n == 4:
+        # the paper's four-disk string (n_pipe = 1): the literal 4 makes numba compile a
+        # copy of the loop with the chain length known (all indices constant, loops
+        # unrolled, no vectorised loops that stall on store forwarding): ~2x per step
+        return _advance_steps(
+            z,
+            mode,
+            t,
+            h,
+            n_steps,
+            p,
+            ctrl,
+            4,
+            work,
+            acc,
+            ev_t,
+            ev_from,
+            ev_to,
+            ev_state,
+            n_ev,
+            record_every,
+            rec_t,
+            rec_state,
+            rec_mode,
+            rec_stuck,
+        )
+    return _advance_steps(
+        z,
+        mode,
+        t,
+        h,
+        n_steps,
+        p,
+        ctrl,
+        n,
+        work,
+        acc,
+        ev_t,
+        ev_from,
+        ev_to,
+        ev_state,
+        n_ev,
+        record_every,
+        rec_t,
+        rec_state,
+        rec_mode,
+        rec_stuck,
+    )
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)

@@ -9,8 +9,8 @@ import gymnasium as gym
 import numpy as np
 
 from drill_env.dynamics import kernels as K
-from drill_env.envs.core import DrillBatch
 from drill_env.envs.config import env_config
+from drill_env.envs.core import DrillBatch
 
 __all__ = ["run_env_bench"]
 
@@ -49,7 +49,9 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
     h, sub = cfg.time_step, cfg.substeps
     bare = _rate(lambda: K.advance_batch_serial(z, m, p, c, h, sub, s), n_steps)
 
-    rows = [("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)")]
+    rows = [
+        ("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)")
+    ]
     rows.append(("bare kernel, same simulated time", bare, ""))
     figures: dict[str, Any] = {"single_env_steps_per_s": single, "bare_kernel_steps_per_s": bare, "vector": {}}
     for n in (64, 256):
@@ -61,7 +63,13 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
         sync.reset(seed=0)
         sync_rate = _rate(lambda sync=sync, acts=acts: sync.step(acts), max(5, n_steps // 100), repeats=1) * n
         figures["vector"][str(n)] = {"native_env_steps_per_s": native_rate, "sync_env_steps_per_s": sync_rate}
-        rows.append((f"native vector env, {n} envs", native_rate, f"{native_rate / sync_rate:.0f}x SyncVectorEnv (target >= 30x)"))
+        rows.append(
+            (
+                f"native vector env, {n} envs",
+                native_rate,
+                f"{native_rate / sync_rate:.0f}x SyncVectorEnv (target >= 30x)",
+            )
+        )
         rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
     figures["throughput_256"] = figures["vector"]["256"]["native_env_steps_per_s"]
     print(f"control period {cfg.control_period} s = {cfg.substeps} integrator steps of {cfg.time_step} s")
