@@ -22,8 +22,8 @@ train: $(STAMP)
 		--summary out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
 
 lint: $(STAMP)
-	$(BIN)/ruff check drill_env tests
-	$(BIN)/ruff format --check drill_env tests
+	$(BIN)/ruff check drill_env agents tests
+	$(BIN)/ruff format --check drill_env agents tests
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -n 2 -q --durations=10

@@ -1,0 +1,1 @@
+"""Agents: classical baselines, evaluation with stick-slip metrics, and (next) training."""

@@ -1,0 +1,201 @@
+r"""Evaluate a trained policy or a classical controller on a drill_env environment.
+
+    python -m agents.evaluate --env drill_env/DrillString-v0 --controller soft-torque \\
+        --episodes 20 --seed 0 --json out.json --plot out.png
+    python -m agents.evaluate --policy runs/ppo/best_model.zip --episodes 20
+
+Episodes start in stick-slip (S2) or permanent sticking (S3), alternating, at target
+WOBs drawn across the multistable window from fixed seeds, so every method meets the
+same starts. Per-episode and aggregate metrics (:mod:`agents.metrics`) go to JSON; the
+plot shows the first episode the way the paper's Fig. 10 does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import drill_env  # noqa: F401  (registers the ids)
+from agents.baselines import CONTROLLERS, make_controller
+from agents.metrics import EpisodeTrace, episode_metrics
+from drill_env.params import atomic_write_text
+
+__all__ = ["evaluate", "run_episode", "main"]
+
+
+def _load_policy(path: str, env: gym.Env) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"--policy {path!r} not found")
+    algo = SAC if "sac" in p.as_posix().lower() else PPO
+    model = algo.load(p, device="cpu")
+    norm = p.parent / "vecnormalize.pkl"
+    stats = None
+    if norm.exists():
+        import pickle
+
+        with open(norm, "rb") as fh:
+            stats = pickle.load(fh)
+    return model, stats
+
+
+def run_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any], norm: Any = None) -> dict[str, Any]:
+    """One episode; returns metrics and the trace arrays for plotting."""
+    obs, info = env.reset(seed=seed, options=options)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    base = env.unwrapped
+    rec: dict[str, list[float]] = {
+        k: [] for k in ("stick", "bit", "top", "wob", "rop", "power", "reward", "current", "a0", "a1", "bit_angle")
+    }
+    idx = base.batch.index
+    done = False
+    while not done:
+        o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
+        action, _ = policy.predict(o, deterministic=True)
+        obs, reward, term, trunc, info = env.step(action)
+        done = term or trunc
+        z = base.batch.states[0]
+        rec["stick"].append(info["stick_fraction"])
+        rec["bit"].append(info["mean_bit_speed"])
+        rec["top"].append(z[0])
+        rec["wob"].append(info["wob"])
+        rec["rop"].append(info["rop_proxy"])
+        current = z[idx.current]
+        rec["power"].append(info["drive_command"] * current if base.cfg.model.drive == "dc_motor" else 0.0)
+        rec["reward"].append(reward)
+        rec["current"].append(current)
+        rec["a0"].append(float(np.clip(action[0], -1, 1)))
+        rec["a1"].append(float(np.clip(action[1], -1, 1)))
+        rec["bit_angle"].append(z[idx.table_angle] + z[idx.twists()].sum())
+    arrays = {k: np.array(v) for k, v in rec.items()}
+    trace = EpisodeTrace(
+        dt=base.cfg.control_period,
+        stick_fraction=arrays["stick"],
+        bit_speed=arrays["bit"],
+        top_speed=arrays["top"],
+        wob=arrays["wob"],
+        wob_target=float(base.batch.target_wob[0]),
+        bit_speed_target=float(base.batch.target_speed[0]),
+        rop_proxy=arrays["rop"],
+        power=arrays["power"],
+        reward=arrays["reward"],
+    )
+    return {
+        "metrics": episode_metrics(trace),
+        "options": options,
+        "seed": seed,
+        "trace": arrays,
+        "wob_target": trace.wob_target,
+    }
+
+
+def evaluate(
+    env_id: str,
+    policy_name: str,
+    episodes: int,
+    seed: int,
+    env_kwargs: dict[str, Any] | None = None,
+    policy_path: str | None = None,
+) -> dict[str, Any]:
+    """Run ``episodes`` evaluation episodes; returns per-episode and aggregate metrics."""
+    if episodes < 1:
+        raise ValueError(f"--episodes = {episodes} must be >= 1")
+    env = gym.make(env_id, **(env_kwargs or {}))
+    norm = None
+    if policy_path:
+        policy, norm = _load_policy(policy_path, env)
+    else:
+        policy = make_controller(policy_name, env)
+    rng = np.random.default_rng(seed)
+    lib = env.unwrapped.batch.library
+    lo, hi = lib.window if lib is not None else (env.unwrapped.cfg.model.wob, env.unwrapped.cfg.model.wob)
+    results = []
+    for k in range(episodes):
+        options = {"attractor": "S2" if k % 2 == 0 else "S3", "wob": float(lo + (hi - lo) * rng.uniform(0.05, 0.95))}
+        results.append(run_episode(env, policy, seed + k, options, norm))
+    keys = [k for k in results[0]["metrics"] if k != "success"]
+    aggregate = {k: float(np.mean([r["metrics"][k] for r in results])) for k in keys}
+    aggregate["success_rate"] = float(np.mean([r["metrics"]["success"] for r in results]))
+    return {
+        "env": env_id,
+        "policy": policy_path or policy_name,
+        "episodes": episodes,
+        "seed": seed,
+        "aggregate": aggregate,
+        "per_episode": [{**r["metrics"], "seed": r["seed"], **r["options"]} for r in results],
+        "_first_trace": results[0]["trace"],
+        "_first_target": results[0]["wob_target"],
+        "_dt": env.unwrapped.cfg.control_period,
+    }
+
+
+def plot_episode(result: dict[str, Any], path: str) -> None:
+    """Top and bottom speed, bottom angle, motor current, WOB and drive actions (Fig. 10 style)."""
+    from drill_env.plotting import plt, save_figure
+
+    tr = result["_first_trace"]
+    t = np.arange(len(tr["top"])) * result["_dt"]
+    fig, ax = plt.subplots(5, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
+    ax[0].plot(t, tr["top"], label="top")
+    ax[0].plot(t, tr["bit"], label="bottom (bit)")
+    ax[0].set_ylabel("speed (rad/s)")
+    ax[0].legend(loc="upper right")
+    ax[1].plot(t, tr["bit_angle"], color="tab:purple")
+    ax[1].set_ylabel("bottom angle (rad)")
+    ax[2].plot(t, tr["current"], color="tab:green")
+    ax[2].set_ylabel("motor current (A)")
+    ax[3].plot(t, tr["wob"] / 1e3, color="tab:brown", label="WOB at the bit")
+    ax[3].axhline(result["_first_target"] / 1e3, color="k", ls=":", label="target")
+    ax[3].set_ylabel("WOB (kN)")
+    ax[3].legend(loc="upper right")
+    ax[4].plot(t, tr["a0"], label="drive action")
+    ax[4].plot(t, tr["a1"], label="WOB action")
+    ax[4].set(ylabel="action", xlabel="time (s)", ylim=(-1.1, 1.1))
+    ax[4].legend(loc="upper right")
+    fig.suptitle(f"{result['policy']} on {result['env']} (episode 1)")
+    save_figure(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line; bad input prints one line naming the problem and exits 2."""
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--policy", help="trained model zip (vecnormalize.pkl beside it is used)")
+    group.add_argument("--controller", choices=sorted(CONTROLLERS), default=None, help="classical controller")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--surface-only", action="store_true", help="evaluate on surface measurements only")
+    parser.add_argument("--json", help="write metrics as JSON")
+    parser.add_argument("--plot", help="write the first episode's plot")
+    args = parser.parse_args(argv)
+    try:
+        env_kwargs = {"surface_only": True} if args.surface_only else {}
+        result = evaluate(args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy)
+    except ValueError as exc:
+        print(f"agents.evaluate: error: {exc}", file=sys.stderr)
+        return 2
+    public = {k: v for k, v in result.items() if not k.startswith("_")}
+    if args.json:
+        atomic_write_text(args.json, json.dumps(public, indent=2) + "\n")
+    if args.plot:
+        plot_episode(result, args.plot)
+    agg = result["aggregate"]
+    print(
+        f"{public['policy']}: success {agg['success_rate']:.0%}, stick time {agg['stick_time_fraction']:.4f}, "
+        f"SSI {agg['ssi_mean']:.3f}, ROP proxy {agg['rop_proxy']:.3f}, WOB error {agg['wob_tracking_error']:.4f}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Episode metrics for stick-slip control, computed from per-step traces.
+
+All functions take plain arrays sampled at the control period ``dt`` so they can be
+checked on synthetic signals with known answers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["EpisodeTrace", "ssi_windows", "episode_metrics"]
+
+
+@dataclass
+class EpisodeTrace:
+    """Per-step records of one episode (control period ``dt`` seconds)."""
+
+    dt: float
+    stick_fraction: np.ndarray  # fraction of each step stuck
+    bit_speed: np.ndarray  # mean bit speed over each step (rad/s)
+    top_speed: np.ndarray  # table speed at the end of each step (rad/s)
+    wob: np.ndarray  # WOB at the bit (N)
+    wob_target: float  # N
+    bit_speed_target: float  # rotation speed at the target WOB (rad/s)
+    rop_proxy: np.ndarray  # per step
+    power: np.ndarray  # drive electrical power (W)
+    reward: np.ndarray
+
+
+def ssi_windows(bit_speed: np.ndarray, dt: float, window_s: float = 20.0) -> np.ndarray:
+    """Stick-slip index ``(max - min) / (2 mean)`` over consecutive windows of ``window_s``.
+
+    A window whose mean speed is not positive (the bit stuck throughout) gets ``inf``.
+    """
+    n = int(round(window_s / dt))
+    if n < 1:
+        raise ValueError(f"window_s = {window_s} s is shorter than one step ({dt} s)")
+    out = []
+    for k in range(len(bit_speed) // n):
+        w = bit_speed[k * n : (k + 1) * n]
+        mean = w.mean()
+        out.append((w.max() - w.min()) / (2 * mean) if mean > 0 else np.inf)
+    return np.array(out)
+
+
+def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, float | bool]:
+    """Stick time, SSI, success, WOB tracking, ROP proxy and energy of one episode.
+
+    Success (in the last ``tail_s``): no sticking, mean WOB within 2 % of the target and
+    mean bit speed within 5 % of the constant-rotation speed at the target WOB.
+    """
+    dt = trace.dt
+    n_tail = int(round(tail_s / dt))
+    tail = slice(len(trace.stick_fraction) - n_tail, None)
+    ssi = ssi_windows(trace.bit_speed, dt)
+    wob_tail = float(trace.wob[tail].mean())
+    speed_tail = float(trace.bit_speed[tail].mean())
+    success = bool(
+        trace.stick_fraction[tail].max() == 0.0
+        and abs(wob_tail - trace.wob_target) <= 0.02 * trace.wob_target
+        and abs(speed_tail - trace.bit_speed_target) <= 0.05 * trace.bit_speed_target
+    )
+    finite_ssi = ssi[np.isfinite(ssi)]
+    return {
+        "success": success,
+        "stick_time_fraction": float(trace.stick_fraction.mean()),
+        "ssi_mean": float(finite_ssi.mean()) if len(finite_ssi) else float("inf"),
+        "ssi_last": float(ssi[-1]) if len(ssi) else float("nan"),
+        "wob_tracking_error": float(np.mean(np.abs(trace.wob - trace.wob_target)) / trace.wob_target),
+        "rop_proxy": float(trace.rop_proxy.mean()),
+        "energy_MJ": float(np.sum(trace.power) * dt / 1e6),
+        "return": float(trace.reward.sum()),
+        "tail_wob": wob_tail,
+        "tail_bit_speed": speed_tail,
+    }

@@ -1,0 +1,114 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.baselines import CONTROLLERS, make_controller
+from agents.metrics import EpisodeTrace, episode_metrics, ssi_windows
+from drill_env.envs import DrillStringEnv
+
+ROOT = Path(__file__).parents[2]
+
+
+def test_ssi_of_a_known_waveform():
+    dt = 0.25
+    t = np.arange(0, 60, dt)
+    speed = 2.0 + 1.5 * np.sin(2 * np.pi * t / 5.0)  # whole periods in each 20 s window
+    ssi = ssi_windows(speed, dt)
+    assert len(ssi) == 3
+    np.testing.assert_allclose(ssi, 1.5 / 2.0, rtol=1e-3)
+    assert np.isinf(ssi_windows(np.zeros(80), dt)).all()
+
+
+def synthetic(stick, wob, bit, target_wob=28000.0, target_speed=2.0):
+    n = len(stick)
+    return EpisodeTrace(
+        0.25,
+        np.asarray(stick, float),
+        np.asarray(bit, float),
+        np.asarray(bit, float),
+        np.asarray(wob, float),
+        target_wob,
+        target_speed,
+        np.ones(n),
+        np.zeros(n),
+        np.zeros(n),
+    )
+
+
+def test_stick_fraction_and_success_of_constructed_traces():
+    n = 400
+    stick = np.zeros(n)
+    stick[:100] = 1.0  # stuck for the first 25 s, then smooth
+    ok = episode_metrics(synthetic(stick, np.full(n, 28100.0), np.full(n, 2.05)))
+    assert ok["stick_time_fraction"] == pytest.approx(0.25)
+    assert ok["success"] is True
+    late = stick.copy()
+    late[-3] = 0.2  # a stick inside the last 30 s
+    assert episode_metrics(synthetic(late, np.full(n, 28100.0), np.full(n, 2.05)))["success"] is False
+    off_wob = episode_metrics(synthetic(stick, np.full(n, 27000.0), np.full(n, 2.05)))
+    assert off_wob["success"] is False and off_wob["wob_tracking_error"] == pytest.approx(1000 / 28000)
+    slow = episode_metrics(synthetic(stick, np.full(n, 28000.0), np.full(n, 1.85)))
+    assert slow["success"] is False
+
+
+def test_steering_heuristic_leaves_stick_slip_at_a_wob_inside_the_window():
+    env = DrillStringEnv()
+    lo, hi = env.batch.library.window
+    wob = 0.5 * (lo + hi)
+    obs, _ = env.reset(seed=3, options={"wob": wob, "attractor": "S2"})
+    ctl = make_controller("steer", env)
+    ctl.reset()
+    stick_tail = []
+    for t in range(env.cfg.max_episode_steps):
+        obs, _, _, _, info = env.step(ctl.predict(obs)[0])
+        if t >= env.cfg.max_episode_steps - 120:
+            stick_tail.append(info["stick_fraction"])
+    assert max(stick_tail) == 0.0 and info["wob"] == pytest.approx(wob)
+
+
+def test_every_controller_acts_within_bounds():
+    env = DrillStringEnv()
+    obs, _ = env.reset(seed=0)
+    for name in CONTROLLERS:
+        ctl = make_controller(name, env)
+        a, _ = ctl.predict(obs)
+        assert a.shape == (2,) and np.all(np.abs(a) <= 1)
+    with pytest.raises(ValueError, match="needs the bottom speed"):
+        make_controller("d-oskil", DrillStringEnv(surface_only=True))
+
+
+def test_evaluate_cli_smoke(tmp_path):
+    out, png = tmp_path / "e.json", tmp_path / "e.png"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "agents.evaluate",
+            "--controller",
+            "steer",
+            "--episodes",
+            "2",
+            "--seed",
+            "0",
+            "--json",
+            str(out),
+            "--plot",
+            str(png),
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    doc = json.loads(out.read_text())
+    assert len(doc["per_episode"]) == 2 and 0.0 <= doc["aggregate"]["success_rate"] <= 1.0
+    assert {"stick_time_fraction", "ssi_mean", "wob_tracking_error", "rop_proxy", "energy_MJ"} <= set(doc["aggregate"])
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    bad = subprocess.run(
+        [sys.executable, "-m", "agents.evaluate", "--episodes", "0"], cwd=ROOT, capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and "--episodes = 0 must be >= 1" in bad.stderr
