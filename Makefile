@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train test lint bench clean
+.PHONY: setup train demo test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m venv $(VENV)
@@ -16,14 +16,19 @@ $(STAMP): pyproject.toml constraints.txt
 
 setup: $(STAMP)
 
-# Until training lands, the main job is the simulation demo of the field preset.
+# The main job: train the default agent (PPO on DrillString-v0), then compare it with
+# every classical baseline on the same fixed evaluation episodes.
 train: $(STAMP)
+	$(BIN)/python train.py --algo ppo --seed 0 --out runs/ppo-default
+	$(BIN)/python -m agents.compare --runs runs/ppo-default --episodes 20 --json runs/ppo-default/compare.json
+
+demo: $(STAMP)
 	$(BIN)/python -m drill_env simulate --preset field --wob 30000 --t-end 300 \
 		--summary out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
 
 lint: $(STAMP)
-	$(BIN)/ruff check drill_env agents tests
-	$(BIN)/ruff format --check drill_env agents tests
+	$(BIN)/ruff check drill_env agents tests train.py
+	$(BIN)/ruff format --check drill_env agents tests train.py
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -n 2 -q --durations=10

@@ -1,0 +1,17 @@
+# PPO hyperparameters, rl-zoo format: one entry per env id, plus a default.
+drill_env/DrillString-v0: &drill
+  n_envs: 16
+  n_timesteps: !!float 3e5
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 256
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
+drill_env/DrillRig-v0: *drill
+default: *drill

@@ -1,0 +1,217 @@
+"""Train PPO or SAC on a drill_env environment (Stable-Baselines3, rl-zoo-style configs).
+
+    python train.py                                   # PPO on DrillString-v0, configs/ppo.yml
+    python train.py --algo sac --timesteps 200000 --seed 1 --out runs/sac-1
+    python train.py --resume runs/ppo                 # continue a run where it stopped
+
+The run folder holds, as the rl-zoo's do: ``model.zip`` (latest), ``best_model.zip``
+(best periodic evaluation), ``vecnormalize.pkl``, ``config.yml`` (the hyperparameters
+used), ``args.yml``, ``checkpoints/``, ``evaluations.npz`` and TensorBoard logs in
+``tb/``. Every file is written atomically; Ctrl-C leaves a loadable ``model.zip``.
+Training steps the native batched environment through the SB3 ``VecEnv`` adapter, and a
+curriculum callback raises the reset level as the training success rate rises.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+import drill_env  # noqa: F401  (registers the ids)
+from drill_env.params import atomic_write_text
+
+ALGOS = ("ppo", "sac")
+
+
+@dataclass
+class TrainArgs:
+    """Command-line arguments (also written to ``args.yml``)."""
+
+    algo: str = "ppo"  # ppo or sac
+    env: str = "drill_env/DrillString-v0"  # registered environment id
+    config: str | None = None  # zoo-style YAML; default configs/<algo>.yml
+    timesteps: int | None = None  # total env steps; default the config's n_timesteps
+    seed: int = 0  # seeds the policy and the training envs
+    out: str | None = None  # run folder; default runs/<algo>-<seed>
+    resume: str | None = None  # run folder to continue
+    eval_freq: int = 20_000  # env steps between evaluations
+    eval_episodes: int = 8  # episodes per evaluation
+    progress: bool = True  # progress bar
+
+
+def load_hyperparams(path: str, env_id: str) -> dict[str, Any]:
+    """The config entry for ``env_id`` (or ``default``), rl-zoo style."""
+    data = yaml.safe_load(Path(path).read_text()) or {}
+    if env_id in data:
+        return dict(data[env_id])
+    if "default" in data:
+        return dict(data["default"])
+    raise ValueError(f"{path}: no entry for {env_id!r} and no 'default:' entry")
+
+
+def _atomic_save(save: Any, path: Path) -> None:
+    """Save through ``save(tmp)`` then rename (a half-written model never replaces a good one)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
+    """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    hp = dict(hp)
+    n_envs = int(hp.pop("n_envs", 16))
+    hp.pop("n_timesteps", None)
+    normalize = hp.pop("normalize", True)
+    env_kwargs = dict(hp.pop("env_kwargs", {}) or {})
+    policy = hp.pop("policy", "MlpPolicy")
+    policy_kwargs = hp.pop("policy_kwargs", None)
+    if isinstance(policy_kwargs, str):
+        # zoo files write policy_kwargs as a Python expression such as "dict(net_arch=[64, 64])"
+        policy_kwargs = eval(policy_kwargs, {"dict": dict, "__builtins__": {}})  # noqa: S307
+    venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_envs, **env_kwargs))
+    venv.seed(args.seed)
+    eval_venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=1, **{**env_kwargs, "curriculum_level": 3}))
+    eval_venv.seed(10_000 + args.seed)
+    norm_path = run / "vecnormalize.pkl"
+    if normalize:
+        norm_kwargs = normalize if isinstance(normalize, dict) else {}
+        if args.resume and norm_path.exists():
+            venv = VecNormalize.load(str(norm_path), venv)
+        else:
+            venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm_kwargs)
+        eval_venv = VecNormalize(eval_venv, training=False, norm_reward=False, **norm_kwargs)
+    algo = {"ppo": PPO, "sac": SAC}[args.algo]
+    if args.resume:
+        model = algo.load(run / "model.zip", env=venv, device="cpu", tensorboard_log=str(run / "tb"))
+    else:
+        model = algo(
+            policy,
+            venv,
+            seed=args.seed,
+            device="cpu",
+            tensorboard_log=str(run / "tb"),
+            verbose=0,
+            policy_kwargs=policy_kwargs,
+            **hp,
+        )
+    return model, venv, eval_venv
+
+
+def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> Any:
+    """Evaluation (best model), checkpoints and the curriculum; frequencies in env steps."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    from agents.curriculum import CurriculumCallback
+
+    eval_cb = EvalCallback(
+        eval_venv,
+        best_model_save_path=str(run),
+        log_path=str(run),
+        eval_freq=max(1, args.eval_freq // max(n_envs, 1)),
+        n_eval_episodes=args.eval_episodes,
+        deterministic=True,
+        verbose=0,
+    )
+    ckpt_cb = CheckpointCallback(
+        save_freq=max(1, args.eval_freq // n_envs), save_path=str(run / "checkpoints"), save_vecnormalize=True
+    )
+    return CallbackList([eval_cb, ckpt_cb, CurriculumCallback()])
+
+
+def save_run(model: Any, run: Path) -> None:
+    """Latest model and normalisation statistics, atomically."""
+    _atomic_save(lambda tmp: model.save(tmp), run / "model.zip")
+    venv = model.get_env()
+    if hasattr(venv, "obs_rms"):
+        _atomic_save(lambda tmp: venv.save(tmp), run / "vecnormalize.pkl")
+
+
+def train(args: TrainArgs) -> Path:
+    """Train and return the run folder."""
+    if args.algo not in ALGOS:
+        raise ValueError(f"--algo {args.algo!r} is unknown: allowed {', '.join(ALGOS)}")
+    run = Path(args.resume or args.out or f"runs/{args.algo}-{args.seed}")
+    if args.resume:
+        if not (run / "model.zip").exists():
+            raise ValueError(f"--resume {run}: no model.zip to continue from")
+        saved = yaml.safe_load((run / "args.yml").read_text())
+        args = TrainArgs(**{**saved, "resume": str(run), "timesteps": args.timesteps or saved.get("timesteps")})
+    config = args.config or str(Path(__file__).parent / "configs" / f"{args.algo}.yml")
+    hp = load_hyperparams(config, args.env)
+    total = int(args.timesteps or hp.get("n_timesteps", 200_000))
+    if total < 1:
+        raise ValueError(f"--timesteps = {total} must be >= 1")
+    run.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(run / "config.yml", yaml.safe_dump({args.env: hp}, sort_keys=False))
+    atomic_write_text(run / "args.yml", yaml.safe_dump(asdict(args), sort_keys=False))
+    model, venv, eval_venv = build(args, hp, run)
+    callbacks = make_callbacks(args, run, eval_venv, venv.num_envs)
+    remaining = total - model.num_timesteps if args.resume else total
+    try:
+        if remaining > 0:
+            model.learn(
+                total_timesteps=remaining,
+                callback=callbacks,
+                progress_bar=args.progress,
+                reset_num_timesteps=not args.resume,
+                tb_log_name=args.algo,
+            )
+    except KeyboardInterrupt:
+        print("\ninterrupted: saving a loadable model", file=sys.stderr)
+    finally:
+        save_run(model, run)
+    if not (run / "best_model.zip").exists():
+        _atomic_save(lambda tmp: model.save(tmp), run / "best_model.zip")
+    print(f"run folder: {run} ({model.num_timesteps} steps)")
+    return run
+
+
+def parse_args(argv: list[str] | None = None) -> TrainArgs:
+    """Parse the command line into :class:`TrainArgs`."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    d = TrainArgs()
+    parser.add_argument("--algo", default=d.algo, choices=ALGOS)
+    parser.add_argument("--env", default=d.env)
+    parser.add_argument("--config", default=d.config, help="zoo-style YAML (default configs/<algo>.yml)")
+    parser.add_argument("--timesteps", type=int, default=d.timesteps)
+    parser.add_argument("--seed", type=int, default=d.seed)
+    parser.add_argument("--out", default=d.out, help="run folder (default runs/<algo>-<seed>)")
+    parser.add_argument("--resume", default=d.resume, help="run folder to continue")
+    parser.add_argument("--eval-freq", type=int, default=d.eval_freq)
+    parser.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
+    parser.add_argument("--no-progress", dest="progress", action="store_false")
+    ns = parser.parse_args(argv)
+    return TrainArgs(**vars(ns))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; bad input prints one line and exits 2."""
+    try:
+        train(parse_args(argv))
+    except ValueError as exc:
+        print(f"train.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    np.set_printoptions(precision=4)
+    sys.exit(main())
