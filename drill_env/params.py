@@ -39,6 +39,7 @@ __all__ = [
     "rig_torsion_stiffness",
     "field_top_drive_voltage",
     "constant_rotation_speed",
+    "drive_command_for_rotation",
     "atomic_write_text",
 ]
 
@@ -284,6 +285,19 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
         else:
             hi = mid
     return 0.5 * (lo + hi)
+
+
+def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> float:
+    """Drive command (V for the DC motor, N m for the torque drive) that holds ``speed``.
+
+    The inverse of :func:`constant_rotation_speed`: at constant rotation the table
+    delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
+    """
+    t_sl = p.R_b * wob * (p.mu_cb + (p.mu_sb - p.mu_cb) * math.exp(-p.lambda_b * speed))
+    torque = (p.c_rt + p.c_rb) * speed + t_sl
+    if p.drive == "torque":
+        return torque
+    return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed
 
 
 def field_top_drive_voltage(p: ModelParams, wob: float = 3.0e4, torque: float = 3200.0) -> float:

@@ -26,7 +26,7 @@ class RewardWeights:
 
     stick: float = 2.0
     wob_tracking: float = 2.0
-    bit_speed_tracking: float = 0.5
+    bit_speed_tracking: float = 1.0
     rop: float = 1.0
     effort: float = 0.05
 
@@ -65,6 +65,8 @@ class EnvConfig:
     speed_bound: float = 20.0
     surface_only: bool = False
     curriculum_level: int = 0
+    wob_levels: tuple[float, ...] | None = None
+    target_speed: float | None = None
     reward: RewardWeights = field(default_factory=RewardWeights)
 
     def __post_init__(self) -> None:
@@ -84,6 +86,12 @@ class EnvConfig:
         _positive("speed_bound", self.speed_bound, 1e4)
         if not (math.isfinite(self.wob_noise_std) and self.wob_noise_std >= 0):
             raise ValueError(f"wob_noise_std = {self.wob_noise_std} must be finite and >= 0")
+        if self.target_speed is not None:
+            _positive("target_speed", self.target_speed, self.speed_bound)
+        if self.wob_levels is not None:
+            object.__setattr__(self, "wob_levels", tuple(float(w) for w in self.wob_levels))
+            if not self.wob_levels or not all(0 < w <= self.wob_max for w in self.wob_levels):
+                raise ValueError(f"wob_levels = {self.wob_levels} must be WOBs in (0, wob_max = {self.wob_max:g}] N")
         if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):
             raise ValueError(f"curriculum_level = {self.curriculum_level!r} is out of range: allowed 0..4")
 

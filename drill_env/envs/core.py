@@ -17,7 +17,7 @@ from drill_env.continuation.library import AttractorLibrary, shipped_library
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, equilibrium_state, initial_state, pack
 from drill_env.envs.config import EnvConfig
-from drill_env.params import ModelParams, constant_rotation_speed
+from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
 
@@ -67,6 +67,7 @@ class DrillBatch:
         self.wob = np.zeros(n)
         self.target_wob = np.zeros(n)
         self.target_speed = np.ones(n)
+        self.nominal = np.full(n, cfg.nominal_command)
         self.prev_action = np.zeros((n, 2))
         self.counts = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
@@ -119,13 +120,23 @@ class DrillBatch:
         elif lib is not None:
             lo, hi = lib.window
             wob = lo + (hi - lo) * rng.uniform(f_lo, f_hi)
+        elif self.cfg.wob_levels:
+            # no window (the rig): levels 0-1, 2-3 and 4 use the first, middle and last WOB
+            levels = self.cfg.wob_levels
+            wob = levels[min(int(level) * len(levels) // 5, len(levels) - 1)]
         else:
             wob = self.base.wob
         params = self._randomised(options.get("params"), rng)
         self.params[i] = params.replace(wob=wob)
         self.packed[i] = pack(self.params[i])
         self.target_wob[i] = wob
-        self.target_speed[i] = constant_rotation_speed(self.params[i], wob, self.cfg.nominal_command)
+        if self.cfg.target_speed is not None:
+            # the episode's nominal drive is the one that holds the target speed at this WOB
+            self.target_speed[i] = self.cfg.target_speed
+            self.nominal[i] = drive_command_for_rotation(self.params[i], wob, self.cfg.target_speed)
+        else:
+            self.nominal[i] = self.cfg.nominal_command
+            self.target_speed[i] = constant_rotation_speed(self.params[i], wob, self.cfg.nominal_command)
         if lib is not None:
             z, mode = lib.sample(rng, lib.nearest(wob), attractor)
         else:
@@ -141,7 +152,10 @@ class DrillBatch:
         self.history[i, :] = self._read(rows, self.counts[rows], None)[0]
 
     def _fallback_state(self, attractor: str, params: ModelParams, wob: float) -> tuple[np.ndarray, int]:
-        """Without a library: rest (stuck) for S2/S3, the rotation equilibrium for S1."""
+        """Without a library: rest with the bit stuck for S2/S3, rotation for S1.
+
+        Rest is how the rig's tests start.
+        """
         if attractor == "S1":
             return equilibrium_state(params, constant_rotation_speed(params, wob), wob), K.SLIP
         return initial_state(params), K.STICK
@@ -222,7 +236,7 @@ class DrillBatch:
         a = np.clip(actions, -1.0, 1.0)
         cfg = self.cfg
         dt = cfg.control_period
-        command = cfg.nominal_command * (1.0 + cfg.drive_span * a[:, 0])
+        command = self.nominal * (1.0 + cfg.drive_span * a[:, 0])
         wob_cmd = np.clip(self.target_wob + cfg.wob_span * a[:, 1], 0.0, cfg.wob_max)
         # actuator: first-order lag towards the command, then the hook's rate limit
         lagged = wob_cmd + (self.wob - wob_cmd) * math.exp(-dt / cfg.wob_lag)
@@ -256,7 +270,9 @@ class DrillBatch:
             "reward_stick": -w.stick * stick_fraction,
             "reward_wob_tracking": -w.wob_tracking * rel_wob,
             "reward_bit_speed_tracking": -w.bit_speed_tracking * rel_speed,
-            "reward_rop": w.rop * rop,
+            # capped at the target: drilling faster than rotation at the target WOB and
+            # nominal drive is not what the driller asked for (and would pay for over-speed)
+            "reward_rop": w.rop * np.minimum(rop, 1.0),
             "reward_effort": -w.effort * effort,
         }
         reward = sum(terms.values())

@@ -64,13 +64,15 @@ class DrillStringEnv(gym.Env):
         r = - k_stick f_stick
             - k_wob |W - W*| / W*
             - k_speed |w - w*| / w*
-            + k_rop max(W w, 0) / (W* w*)
+            + k_rop min(max(W w, 0) / (W* w*), 1)
             - k_effort |a - a_prev|^2
 
-    Defaults `k_stick = 2, k_wob = 2, k_speed = 0.5, k_rop = 1, k_effort = 0.05` (YAML
+    Defaults `k_stick = 2, k_wob = 2, k_speed = 1, k_rop = 1, k_effort = 0.05` (YAML
     `reward:`). Lifting the bit off the rock is no way out: it costs WOB tracking and
-    rate of penetration. Every term is in `info` (`reward_stick`, `reward_wob_tracking`,
-    `reward_bit_speed_tracking`, `reward_rop`, `reward_effort`).
+    rate of penetration; over-driving is no way up: the rate-of-penetration term is
+    capped at its target and the speed term charges for the excess. Every term is in
+    `info` (`reward_stick`, `reward_wob_tracking`, `reward_bit_speed_tracking`,
+    `reward_rop`, `reward_effort`).
 
     ## Starting State
 

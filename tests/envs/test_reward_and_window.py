@@ -78,3 +78,33 @@ def test_default_drill_string_model_has_a_multistable_window():
     env = DrillStringEnv()
     np.testing.assert_array_equal(pack(env.batch.library.model), pack(cfg.model))
     assert env.batch.library.window == pytest.approx((w["min"], w["max"]), rel=1e-6)
+
+
+def test_rig_has_no_multistable_window_so_its_episodes_start_from_rest():
+    """Continuation: the rig's rotation loses stability (H) below where sticking begins (BEB)."""
+    from drill_env.continuation import ContinuationSystem
+    from drill_env.continuation.equilibria import TEST_HOPF, boundary_equilibrium_value, slip_equilibria
+
+    cfg = env_config("DrillRig")
+    system = ContinuationSystem(cfg.model, "wob")
+    eq = slip_equilibria(system, 0.0, 1500.0)
+    first_hopf = min(eq.value(p) for k, p in eq.branch.special if k == TEST_HOPF)
+    beb = boundary_equilibrium_value(system, 0.0, 1500.0)
+    assert first_hopf < beb  # no WOB where rotation and permanent sticking are both stable
+    from drill_env.envs import DrillRigEnv
+
+    env = DrillRigEnv(shaft=2)
+    _, info = env.reset(seed=0, options={"level": 4})
+    assert info["stuck"] and info["wob_target"] == pytest.approx(922.5)
+
+
+def test_rig_env_passes_the_checkers():
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from drill_env.envs import DrillRigEnv
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(DrillRigEnv(shaft=1), skip_render_check=True)

@@ -1,26 +1,27 @@
-# DrillString-v0: the paper's field string driven by its soft DC top drive at the nominal
-# voltage (647.5 V); multistable window 27.20 - 29.90 kN (continuation, see README).
+# DrillRig-v0: the paper's lab rig (12 V gear motor, shaft 1 or 2). The rig has
+# no multistable window (continuation: constant rotation loses stability at H ~ 197 N, before
+# permanent sticking begins at BEB ~ 572 N), so episodes start as the paper's tests do: from
+# rest with the bit stuck, at the WOB of one of the three friction levels.
 model:
-  preset: field
-  drive: dc_motor
-  encoder_cpr: 4096          # counts/rev after quadrature decoding, top and bottom
-  current_noise_std: 2.0     # A
-library: field-dc-motor      # attractor library the curriculum samples initial states from
-control_period: 0.25         # s (4 Hz)
-time_step: 0.025             # s, integrator step (switches located inside steps)
-episode_seconds: 300.0       # 1200 control steps: room to leave the window and come back
-drive_span: 0.3              # voltage = nominal * (1 + 0.3 a0)
-wob_span: 8000.0             # N: WOB command = target + 8000 a1
-wob_max: 60000.0             # N
-wob_rate_limit: 2000.0       # N/s: hook load cannot jump
-wob_lag: 1.0                 # s: first-order lag of the WOB actuator
-wob_noise_std: 50.0          # N: hook-load sensor noise
-speed_bound: 20.0            # rad/s: encoder speed range in the observation
+  preset: rig-shaft1
+library: null
+wob_levels: [230.5, 588.5, 922.5]   # N: break-away torque 2.305, 5.885, 9.225 N m
+control_period: 0.05         # s (20 Hz)
+time_step: 0.0001            # s
+episode_seconds: 60.0        # 1200 control steps
+target_speed: 4.0            # rad/s: the episode's nominal voltage holds this speed at its WOB
+drive_span: 0.9              # voltage = V_nom (1 + 0.9 a0), saturating at 12 V
+wob_span: 300.0              # N
+wob_max: 1500.0              # N
+wob_rate_limit: 200.0        # N/s: the rotary handle under the rock sample
+wob_lag: 0.5                 # s
+wob_noise_std: 2.0           # N
+speed_bound: 40.0            # rad/s
 surface_only: false
 curriculum_level: 0
 reward:
-  stick: 2.0                 # per unit fraction of the interval stuck
-  wob_tracking: 2.0          # per unit relative WOB error
-  bit_speed_tracking: 0.5    # per unit relative error to the rotation speed at the target WOB
-  rop: 1.0                   # per unit of (WOB x bit speed) relative to its target value
-  effort: 0.05               # per unit squared change of the action
+  stick: 2.0
+  wob_tracking: 2.0
+  bit_speed_tracking: 1.0
+  rop: 1.0
+  effort: 0.05

@@ -21,6 +21,6 @@ curriculum_level: 0
 reward:
   stick: 2.0                 # per unit fraction of the interval stuck
   wob_tracking: 2.0          # per unit relative WOB error
-  bit_speed_tracking: 0.5    # per unit relative error to the rotation speed at the target WOB
-  rop: 1.0                   # per unit of (WOB x bit speed) relative to its target value
+  bit_speed_tracking: 1.0    # per unit relative error to the rotation speed at the target WOB
+  rop: 1.0                   # per unit of (WOB x bit speed) relative to its target value, capped at 1
   effort: 0.05               # per unit squared change of the action
