@@ -112,7 +112,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         simulate_batch(field, z, dt, time_step=dt)
     wrapper_overhead = (time.perf_counter() - t0) / (n_calls // 10)
 
-    jit = _first_call_times()
+    jit = _first_call_times(cold=not quick)
 
     figures = {
         "first_call_s": jit,
@@ -137,8 +137,12 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     return figures
 
 
-def _first_call_times() -> dict[str, float]:
-    """Import plus a first simulation in a new process: empty JIT cache, then the cache just written."""
+def _first_call_times(cold: bool = True) -> dict[str, float | None]:
+    """Import plus a first simulation in a new process: empty JIT cache, then the cache just written.
+
+    Without ``cold`` only the second (cached) figure is measured, against the project's
+    own cache (a cold compile takes most of a minute).
+    """
     import subprocess
     import sys
     import tempfile
@@ -147,10 +151,10 @@ def _first_call_times() -> dict[str, float]:
         "import time; t0 = time.perf_counter(); from drill_env import preset, simulate; "
         "simulate(preset('field'), 10.0); print(time.perf_counter() - t0)"
     )
-    out = {}
+    out: dict[str, float | None] = {"cold_cache": None}
     with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for label in ("cold_cache", "warm_cache"):
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache} if cold else dict(os.environ)
+        for label in ("cold_cache", "warm_cache") if cold else ("warm_cache",):
             res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
             out[label] = float(res.stdout.strip().splitlines()[-1])
     return out
@@ -191,15 +195,10 @@ def _print_table(f: dict[str, Any]) -> None:
         )
     rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
     jit = f["first_call_s"]
-    rows.append(("first simulate, empty JIT cache", f"{jit['cold_cache']:.1f} s", "", ""))
-    rows.append(
-        (
-            "first simulate, cache written",
-            f"{jit['warm_cache']:.2f} s",
-            "",
-            f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster",
-        )
-    )
+    if jit["cold_cache"] is not None:
+        rows.append(("first simulate, empty JIT cache", f"{jit['cold_cache']:.1f} s", "", ""))
+    ratio = f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster" if jit["cold_cache"] is not None else ""
+    rows.append(("first simulate, cache written", f"{jit['warm_cache']:.2f} s", "", ratio))
     rows.append(("simulate_batch wrapper, 1 step", f"{f['call_overhead_us']['simulate_batch']:.1f} us", "", ""))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     header = ("measure", "value", "accuracy", "ratio")

@@ -142,6 +142,8 @@ def build_library(
         )
         states = traj.states[:-1].copy()
         states[:, system.index.table_angle] = 0.0
+        modes = traj.mode[:-1].copy()
+        modes[0] = K.SLIP  # the cycle starts at break-away: on the surface, the bit is leaving stick
         closure = float(np.abs(system.reduce(traj.states[-1]) - xs).max())
         entries.append(
             {
@@ -153,7 +155,7 @@ def build_library(
                     "slip_duration_s": t_sl,
                     "stick_duration_s": t_st,
                     "closure_error": closure,
-                    "modes": [int(m) for m in traj.mode[:-1]],
+                    "modes": [int(m) for m in modes],
                     "states": [[float(v) for v in z] for z in states],
                 },
             }

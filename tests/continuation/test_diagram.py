@@ -115,8 +115,10 @@ def test_cycle_stability_claims_hold_in_simulation(diagram):
     for p, should_stay in ((stable[len(stable) // 2], True), (unstable[len(unstable) // 3], False)):
         z = np.array(p["start_state"])
         traj = simulate(FIELD.replace(wob=p["value"]), 40 * p["period_s"] // 0.005 * 0.005, initial=z, time_step=0.005)
-        breaks = np.array([e.t for e in traj.events if e.kind == "stick->slip"])
-        periods = np.diff(np.r_[0.0, breaks])
+        # the start state sits on the break-away surface, so whether t = 0 itself counts as
+        # a break-away is a matter of rounding: measure between later break-aways only
+        breaks = np.array([e.t for e in traj.events if e.kind == "stick->slip" and e.t > 1.0])
+        periods = np.diff(breaks)
         stays = len(periods) > 30 and np.allclose(periods, p["period_s"], rtol=1e-3)
         assert stays is should_stay, (p["value"], p["stable"], periods[-5:])
 
