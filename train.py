@@ -45,6 +45,7 @@ class TrainArgs:
     eval_freq: int = 20_000  # env steps between evaluations
     eval_episodes: int = 8  # episodes per evaluation
     progress: bool = True  # progress bar
+    env_kwargs: dict[str, Any] | None = None  # extra env keywords (zoo style --env-kwargs key:value)
 
 
 def load_hyperparams(path: str, env_id: str) -> dict[str, Any]:
@@ -80,7 +81,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     n_envs = int(hp.pop("n_envs", 16))
     hp.pop("n_timesteps", None)
     normalize = hp.pop("normalize", True)
-    env_kwargs = dict(hp.pop("env_kwargs", {}) or {})
+    env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
     if isinstance(policy_kwargs, str):
@@ -198,8 +199,18 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     parser.add_argument("--eval-freq", type=int, default=d.eval_freq)
     parser.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
     parser.add_argument("--no-progress", dest="progress", action="store_false")
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     ns = parser.parse_args(argv)
-    return TrainArgs(**vars(ns))
+    values = vars(ns)
+    if ns.env_kwargs:
+        pairs = {}
+        for item in ns.env_kwargs:
+            if ":" not in item:
+                raise SystemExit(f"train.py: error: --env-kwargs expects KEY:VALUE, got {item!r}")
+            key, text = item.split(":", 1)
+            pairs[key] = yaml.safe_load(text)
+        values["env_kwargs"] = pairs
+    return TrainArgs(**values)
 
 
 def main(argv: list[str] | None = None) -> int:
