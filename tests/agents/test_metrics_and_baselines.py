@@ -112,3 +112,13 @@ def test_evaluate_cli_smoke(tmp_path):
         [sys.executable, "-m", "agents.evaluate", "--episodes", "0"], cwd=ROOT, capture_output=True, text=True
     )
     assert bad.returncode == 2 and "--episodes = 0 must be >= 1" in bad.stderr
+
+
+def test_compare_table_lists_every_baseline(capsys):
+    from agents.compare import main as compare_main
+
+    assert compare_main(["--episodes", "1", "--seed", "0"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("| method | success |")
+    for name in CONTROLLERS:
+        assert f"| {name} |" in out
