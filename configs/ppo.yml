@@ -1,7 +1,7 @@
 # PPO hyperparameters, rl-zoo format: one entry per env id, plus a default.
 drill_env/DrillString-v0: &drill
   n_envs: 16
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 1e6
   policy: MlpPolicy
   normalize: true
   n_steps: 256
