@@ -22,7 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drill_env.continuation.palc import Branch, BranchPoint, Settings, continue_branch, newton
+from drill_env.continuation.palc import (
+    Branch,
+    BranchPoint,
+    Settings,
+    continue_branch,
+    correct_at_fixed_parameter,
+    newton,
+)
 from drill_env.continuation.system import ContinuationSystem
 from drill_env.dynamics import kernels as K
 
@@ -33,6 +40,7 @@ __all__ = [
     "stick_slip_cycles",
     "stick_slip_guess_from_simulation",
     "min_bit_speed",
+    "nontrivial_multipliers",
 ]
 
 N_STEPS = 500
@@ -79,7 +87,7 @@ class SmoothCycleBranch:
         return self.system.samples(point.u[:d], self.value(point), point.u[d], K.SLIP, self.steps)
 
 
-def _nontrivial(mults: np.ndarray) -> tuple[np.ndarray, float]:
+def nontrivial_multipliers(mults: np.ndarray) -> tuple[np.ndarray, float]:
     """Multipliers without the one closest to 1, and that one's distance from 1."""
     k = int(np.argmin(np.abs(mults - 1.0)))
     return np.delete(mults, k), float(abs(mults[k] - 1.0))
@@ -142,7 +150,7 @@ def smooth_cycles_from_hopf(
     def tests(u: np.ndarray, t: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
         _, phi = system.flow(x0, v, period, K.SLIP, steps)
-        rest, _ = _nontrivial(np.linalg.eigvals(phi))
+        rest, _ = nontrivial_multipliers(np.linalg.eigvals(phi))
         orbit = system.samples(x0, v, period, K.SLIP, steps)
         return np.array([t[-1], min_bit_speed(orbit, system.bit_speed), np.abs(rest).max() - 1.0])
 
@@ -330,9 +338,7 @@ def stick_slip_cycles(
         return segments(u, True)[1]
 
     u0 = np.append(guess, value / scale)
-    fixed = np.zeros_like(u0)
-    fixed[-1] = 1.0
-    u0, _ = newton(residual, jacobian, u0, fixed, u0, settings)
+    u0 = correct_at_fixed_parameter(residual, jacobian, u0, settings)
     if u0 is None:
         raise RuntimeError(f"stick-slip cycle did not converge at {system.parameter} = {value}")
     out = StickSlipBranch(system, scale, Branch([], [], ""), steps)
@@ -342,7 +348,7 @@ def stick_slip_cycles(
 
     def tests(u: np.ndarray, t: np.ndarray) -> np.ndarray:
         point = BranchPoint(u, t)
-        rest, _ = _nontrivial(out.multipliers(point))
+        rest, _ = nontrivial_multipliers(out.multipliers(point))
         rest = rest[np.argsort(np.abs(rest))][1:]  # drop the projection's zero multiplier
         return np.array([t[-1], u[m + 1], np.abs(rest).max() - 1.0, out.mean_bit_speed(point)])
 

@@ -29,6 +29,7 @@ import numpy as np
 from drill_env.continuation.cycles import (
     StickSlipBranch,
     min_bit_speed,
+    nontrivial_multipliers,
     smooth_cycles_from_hopf,
     stick_slip_cycles,
     stick_slip_guess_from_simulation,
@@ -172,15 +173,13 @@ def _stable_eq(eig: np.ndarray) -> bool:
 
 
 def _stable_cycle(mults: np.ndarray, drop_zero: bool) -> tuple[bool, float]:
-    k = int(np.argmin(np.abs(mults - 1.0)))
-    trivial_error = float(abs(mults[k] - 1.0))
-    rest = np.delete(mults, k)
+    rest, trivial_error = nontrivial_multipliers(mults)
     if drop_zero and len(rest):
         rest = np.delete(rest, int(np.argmin(np.abs(rest))))
     return bool(np.abs(rest).max() < 1.0) if len(rest) else True, trivial_error
 
 
-def _neighbour_stability(points: list[dict[str, Any]], value: float, index: int) -> tuple[bool | None, bool | None]:
+def _neighbour_stability(points: list[dict[str, Any]], index: int) -> tuple[bool | None, bool | None]:
     before = points[index]["stable"] if 0 <= index < len(points) else None
     after = points[index + 1]["stable"] if 0 <= index + 1 < len(points) else None
     return before, after
@@ -230,8 +229,8 @@ def compute_diagram(
     hopfs: list[tuple[np.ndarray, float, float]] = []
     for k, pt in eq.branch.special:
         x, v = eq.state(pt), eq.value(pt)
-        idx = _branch_index(eq.branch.points, pt, eq.scale)
-        before, after = _neighbour_stability(eq_points, v, idx)
+        idx = _branch_index(eq.branch.points, pt)
+        before, after = _neighbour_stability(eq_points, idx)
         if k == TEST_HOPF:
             l1, omega = first_lyapunov_coefficient(system, x, v)
             hopfs.append((x, v, omega))
@@ -339,8 +338,8 @@ def compute_diagram(
                 j = int(np.argmin(orbit[:, system.bit_speed]))
                 grazing.append((orbit[j], sc.value(pt), sc.period(pt)))
             elif k == 0:
-                idx = _branch_index(sc.branch.points, pt, sc.scale)
-                before, after = _neighbour_stability(pts, sc.value(pt), idx)
+                idx = _branch_index(sc.branch.points, pt)
+                before, after = _neighbour_stability(pts, idx)
                 orbit = sc.orbit(pt)
                 specials.append(
                     SpecialPoint(
@@ -399,8 +398,8 @@ def compute_diagram(
                 )
             )
         for k, pt in ss.branch.special:
-            idx = _branch_index(ss.branch.points, pt, ss.scale)
-            before, after = _neighbour_stability(pts, ss.value(pt), idx)
+            idx = _branch_index(ss.branch.points, pt)
+            before, after = _neighbour_stability(pts, idx)
             t_sl, t_st = ss.durations(pt)
             if k == 0 and t_st > 1e-6:
                 specials.append(
@@ -426,7 +425,7 @@ def compute_diagram(
     return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings)
 
 
-def _branch_index(points: list[BranchPoint], located: BranchPoint, scale: float) -> int:
+def _branch_index(points: list[BranchPoint], located: BranchPoint) -> int:
     """Index of the accepted point just before ``located`` along the branch."""
     best = 0
     for i in range(len(points) - 1):

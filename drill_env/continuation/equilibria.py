@@ -10,7 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drill_env.continuation.palc import Branch, BranchPoint, Settings, continue_branch, newton, tangent
+from drill_env.continuation.palc import (
+    Branch,
+    BranchPoint,
+    Settings,
+    continue_branch,
+    correct_at_fixed_parameter,
+    tangent,
+)
 from drill_env.continuation.system import ContinuationSystem
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import equilibrium_state
@@ -78,9 +85,7 @@ def slip_equilibria(
         return np.hstack([system.jac(x, v), system.f_param(x, v)[:, None] * scale])
 
     u0 = np.append(x0, start / scale)
-    fixed = np.zeros_like(u0)
-    fixed[-1] = 1.0
-    u0, _ = newton(residual, jacobian, u0, fixed, u0, settings)
+    u0 = correct_at_fixed_parameter(residual, jacobian, u0, settings)
     if u0 is None:
         raise RuntimeError(f"no slip equilibrium found at {system.parameter} = {start}")
     direction = np.zeros_like(u0)

@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["Settings", "BranchPoint", "Branch", "continue_branch", "newton", "tangent"]
+__all__ = ["Settings", "BranchPoint", "Branch", "continue_branch", "correct_at_fixed_parameter", "newton", "tangent"]
 
 Residual = Callable[[np.ndarray], np.ndarray]
 Jacobian = Callable[[np.ndarray], np.ndarray]
@@ -76,6 +76,15 @@ def newton(
             if np.linalg.norm(residual(u)) < 1e-6 * (1.0 + np.linalg.norm(r)):
                 return u, it
     return None, settings.newton_max_iter
+
+
+def correct_at_fixed_parameter(
+    residual: Residual, jacobian: Jacobian, u: np.ndarray, settings: Settings
+) -> np.ndarray | None:
+    """Newton on ``R(u) = 0`` with the parameter (last unknown) held at ``u[-1]``."""
+    fixed = np.zeros_like(u)
+    fixed[-1] = 1.0
+    return newton(residual, jacobian, u, fixed, u, settings)[0]
 
 
 def tangent(jac: np.ndarray, previous: np.ndarray) -> np.ndarray:

@@ -7,7 +7,6 @@ using the located event times and states rather than the sampled grid.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -113,6 +112,4 @@ def summarize(traj: Trajectory, transient: float | None = None) -> dict[str, Any
     if out["stick_slip"] is None:
         out["stick_slip"] = True
         out["note"] = "sticking seen but fewer than two break-aways after the transient: lengthen t_end"
-    if out["ssi"] is not None and math.isnan(out["ssi"]):
-        out["ssi"] = None
     return out

@@ -25,6 +25,7 @@ __all__ = [
     "Trajectory",
     "simulate",
     "simulate_batch",
+    "batch_kernel",
     "MODE_NAMES",
 ]
 
@@ -223,19 +224,19 @@ class Trajectory:
     def bit_torque(self) -> np.ndarray:
         """Bit-rock torque T_b (N m): reaction torque while stuck, sliding friction otherwise."""
         p = pack(self.params)
+        wob = self.ctrl[1]
+        static = self.params.mu_sb * self.params.R_b * wob
         out = np.empty(len(self.t))
         for k, z in enumerate(self.states):
-            if self.mode[k] == K.STICK:
+            mode, w = self.mode[k], z[self.index.bit_speed]
+            if mode == K.STICK:
                 out[k] = K.reaction_torque(z, p)
+            elif mode == K.SLIP_POS:
+                out[k] = K.slip_friction(w, p, wob)
+            elif mode == K.SLIP_NEG:
+                out[k] = -K.slip_friction(-w, p, wob)
             else:
-                w = z[self.index.bit_speed]
-                out[k] = K.slip_friction(w, p, self.ctrl[1]) if self.mode[k] == K.SLIP_POS else 0.0
-                if self.mode[k] == K.SLIP_NEG:
-                    out[k] = -K.slip_friction(-w, p, self.ctrl[1])
-                if self.mode[k] in (K.BAND_FWD, K.BAND_BWD):
-                    out[k] = (
-                        (1 if self.mode[k] == K.BAND_FWD else -1) * self.params.mu_sb * self.params.R_b * self.ctrl[1]
-                    )
+                out[k] = static if mode == K.BAND_FWD else -static
         return out
 
     def events_of(self, kind: str) -> list[SwitchEvent]:
@@ -291,6 +292,19 @@ def simulate(
     return Trajectory(params, ctrl, ts, states, modes, stuck, events)
 
 
+PARALLEL_FROM = 16
+"""Batches at least this large use the parallel kernel; smaller ones run on one thread."""
+
+
+def batch_kernel(n_strings: int):  # noqa: ANN201 - a numba dispatcher
+    """The batch kernel for ``n_strings``.
+
+    A parallel launch waits on the thread pool, which costs more than the work for a
+    handful of strings (a single env).
+    """
+    return K.advance_batch if n_strings >= PARALLEL_FROM else K.advance_batch_serial
+
+
 def simulate_batch(
     params: Sequence[ModelParams] | ModelParams,
     states: np.ndarray,
@@ -324,6 +338,5 @@ def simulate_batch(
     ctrls = np.ascontiguousarray(ctrls, dtype=np.float64)
     modes = np.full(n_b, -1, dtype=np.int64) if modes is None else np.array(modes, dtype=np.int64, copy=True)
     stats = np.zeros((n_b, 3))
-    kernel = K.advance_batch if n_b >= 16 else K.advance_batch_serial
-    kernel(states, modes, packed, ctrls, h, n_steps, stats)
+    batch_kernel(n_b)(states, modes, packed, ctrls, h, n_steps, stats)
     return states, modes, stats

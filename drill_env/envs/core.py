@@ -15,14 +15,13 @@ import numpy as np
 
 from drill_env.continuation.library import AttractorLibrary, shipped_library
 from drill_env.dynamics import kernels as K
-from drill_env.dynamics.model import StateIndex, equilibrium_state, initial_state, pack
+from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
 from drill_env.envs.config import EnvConfig
 from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
 
 ATTRACTORS = ("S1", "S2", "S3")
-PARALLEL_FROM = 16  # batches at least this large use the parallel kernel
 
 # curriculum levels: (attractor choices, window fraction range of the target WOB);
 # easy = stick-slip just above the window's lower edge (a small WOB cut leaves it),
@@ -56,7 +55,6 @@ class DrillBatch:
         self.obs_names = observation_names(cfg.surface_only)
         self.obs_dim = len(self.obs_names)
         self._bounds()
-        d = self.index.dim
         base_row = pack(self.base)
         self.params: list[ModelParams] = [self.base] * n
         self.packed = np.tile(base_row, (n, 1))
@@ -75,7 +73,7 @@ class DrillBatch:
         self.history = np.zeros((n, self.delay + 1, 4))
         self.rngs: list[np.random.Generator] = [np.random.default_rng(0) for _ in range(n)]
         self.clipped = np.zeros(n, dtype=np.int64)
-        self._work = np.zeros(d)
+        self._kernel = batch_kernel(n)
 
     # -- spaces ------------------------------------------------------------------------
     def _bounds(self) -> None:
@@ -247,7 +245,7 @@ class DrillBatch:
         self.ctrls[:, 1] = self.wob
         idx = self.index
         bit_angle_before = self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
-        kernel = K.advance_batch if self.n >= PARALLEL_FROM else K.advance_batch_serial
+        kernel = self._kernel
         if active is None:
             kernel(self.states, self.modes, self.packed, self.ctrls, cfg.time_step, cfg.substeps, self.stats)
             stats = self.stats
