@@ -73,7 +73,7 @@ def _atomic_save(save: Any, path: Path) -> None:
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     from drill_env.envs.sb3 import make_sb3_vec_env
 
@@ -81,6 +81,9 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     n_envs = int(hp.pop("n_envs", 16))
     hp.pop("n_timesteps", None)
     normalize = hp.pop("normalize", True)
+    frame_stack = int(hp.pop("frame_stack", 1) or 1)
+    if not 1 <= frame_stack <= 64:
+        raise ValueError(f"frame_stack = {frame_stack} is out of range: allowed 1..64")
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
@@ -99,6 +102,9 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
         else:
             venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm_kwargs)
         eval_venv = VecNormalize(eval_venv, training=False, norm_reward=False, **norm_kwargs)
+    if frame_stack > 1:
+        # stacked after normalising, as the rl-zoo does: the statistics are per reading
+        venv, eval_venv = VecFrameStack(venv, frame_stack), VecFrameStack(eval_venv, frame_stack)
     algo = {"ppo": PPO, "sac": SAC}[args.algo]
     if args.resume:
         model = algo.load(run / "model.zip", env=venv, device="cpu", tensorboard_log=str(run / "tb"))
@@ -140,9 +146,11 @@ def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> A
 def save_run(model: Any, run: Path) -> None:
     """Latest model and normalisation statistics, atomically."""
     _atomic_save(lambda tmp: model.save(tmp), run / "model.zip")
-    venv = model.get_env()
-    if hasattr(venv, "obs_rms"):
-        _atomic_save(lambda tmp: venv.save(tmp), run / "vecnormalize.pkl")
+    from stable_baselines3.common.vec_env import unwrap_vec_normalize
+
+    norm = unwrap_vec_normalize(model.get_env())
+    if norm is not None:
+        _atomic_save(lambda tmp: norm.save(tmp), run / "vecnormalize.pkl")
 
 
 def train(args: TrainArgs) -> Path:

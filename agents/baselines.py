@@ -2,8 +2,11 @@
 
 Each controller reads the env's observation vector (names from the env config) and
 returns a normalised action ``[drive, wob]`` in ``[-1, 1]``. Gains are expressed in
-physical units and converted with the env's action scaling, so the same controller
-works on the field string and the rig.
+physical units and converted with the env's action scaling (spans and the action
+exponent, :meth:`EnvConfig.action_for`), so the same controller works on the field
+string and the rig. The references follow the env's: rotation at the target WOB and
+nominal drive, or, where the env fixes a target speed (the rig), that speed with the
+drive that holds it at the target WOB.
 
 * ``constant``: the nominal action (drive at nominal voltage, WOB at the target).
 * ``stiff-pi``: top-drive speed PI with a stiff, fast loop (what a rig's speed
@@ -27,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.envs.config import EnvConfig
-from drill_env.params import constant_rotation_speed
+from drill_env.params import constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["Controller", "CONTROLLERS", "make_controller"]
 
@@ -54,24 +57,45 @@ class Controller:
         """Observation entry by name."""
         return float(obs[self.obs_names.index(name)])
 
-    def rotation_speed(self, wob_target: float) -> float:
-        """Constant-rotation speed at the target WOB and nominal drive (rad/s)."""
-        key = ("w_ref", round(wob_target, 3))
+    def _cached(self, name: str, wob_target: float, compute: Any) -> float:
+        key = (name, round(wob_target, 3))
         if key not in self._memory:
-            self._memory[key] = constant_rotation_speed(self.cfg.model, wob_target, self.cfg.nominal_command)
+            self._memory[key] = compute()
         return self._memory[key]
 
-    def drive_per_torque(self) -> float:
-        """Normalised drive action per N m of table torque."""
+    def nominal(self, wob_target: float) -> float:
+        """The env's nominal drive command at this target WOB (V or N m)."""
+        cfg = self.cfg
+        if cfg.target_speed is None:
+            return cfg.nominal_command
+        return self._cached(
+            "nominal", wob_target, lambda: drive_command_for_rotation(cfg.model, wob_target, cfg.target_speed)
+        )
+
+    def rotation_speed(self, wob_target: float) -> float:
+        """The env's bit-speed target at this target WOB (rad/s)."""
+        cfg = self.cfg
+        if cfg.target_speed is not None:
+            return cfg.target_speed
+        return self._cached(
+            "w_ref", wob_target, lambda: constant_rotation_speed(cfg.model, wob_target, cfg.nominal_command)
+        )
+
+    def drive_per_torque(self, wob_target: float) -> float:
+        """Drive span fraction per N m of table torque (before the action exponent)."""
         m = self.cfg.model
-        volts_per_unit = self.cfg.nominal_command * self.cfg.drive_span
+        volts_per_unit = self.nominal(wob_target) * self.cfg.drive_span
         if m.drive == "dc_motor":
             return 1.0 / (volts_per_unit * m.gear_ratio * m.torque_constant / m.armature_resistance)
         return 1.0 / volts_per_unit
 
+    def action(self, drive_fraction: float, wob_fraction: float) -> np.ndarray:
+        """Env action commanding these span fractions (clipped to [-1, 1])."""
+        return self.cfg.action_for(np.array([drive_fraction, wob_fraction]))
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Action for one observation."""
-        return np.zeros(2)
+        return self.action(0.0, 0.0)
 
     def predict(
         self, obs: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
@@ -98,14 +122,15 @@ class _SpeedPI(Controller):
     ki: float = 0.0  # N m per rad
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        w_ref = self.rotation_speed(self.value(obs, "wob_target"))
+        target = self.value(obs, "wob_target")
+        w_ref = self.rotation_speed(target)
         err = w_ref - self.value(obs, "top_speed")
         integral = self._memory.get("integral", 0.0) + err * self.cfg.control_period
         torque = self.kp * err + self.ki * integral
-        a0 = torque * self.drive_per_torque()
-        if abs(a0) < 1.0:  # anti-windup: integrate only while not saturated
+        u0 = torque * self.drive_per_torque(target)
+        if abs(u0) < 1.0:  # anti-windup: integrate only while not saturated
             self._memory["integral"] = integral
-        return np.array([np.clip(a0, -1, 1), 0.0])
+        return self.action(u0, 0.0)
 
 
 class StiffPIController(_SpeedPI):
@@ -153,7 +178,7 @@ class DOskilController(Controller):
         smooth = self._memory.get("deficit", deficit)
         smooth += 0.2 * (deficit - smooth)
         self._memory["deficit"] = smooth
-        return np.array([0.0, np.clip(-self.gain * smooth, -1, 0)])
+        return self.action(0.0, max(-self.gain * smooth, -1.0))
 
 
 class SteeringController(Controller):
@@ -168,7 +193,7 @@ class SteeringController(Controller):
         dt = self.cfg.control_period
         target = self.value(obs, "wob_target")
         below = (self.window[0] if self.window else target) - 1500.0
-        a_below = float(np.clip((below - target) / self.cfg.wob_span, -1, 1))
+        u_below = (below - target) / self.cfg.wob_span
         speed = self.value(obs, "bottom_speed") if "bottom_speed" in self.obs_names else self.value(obs, "top_speed")
         history = mem.setdefault("speeds", [])
         history.append(speed)
@@ -186,7 +211,7 @@ class SteeringController(Controller):
         elif phase == "return" and mem["t"] > 30.0:
             phase = "watch"
         mem["phase"] = phase
-        return np.array([0.0, a_below if phase == "below" else 0.0])
+        return self.action(0.0, u_below if phase == "below" else 0.0)
 
 
 CONTROLLERS = {

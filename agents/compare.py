@@ -10,11 +10,13 @@ import json
 import sys
 from pathlib import Path
 
+import yaml
+
 from agents.baselines import CONTROLLERS
-from agents.evaluate import evaluate
+from agents.evaluate import SURFACE_ONLY, evaluate
 from drill_env.params import atomic_write_text
 
-__all__ = ["compare", "main"]
+__all__ = ["compare", "run_label", "table", "main"]
 
 COLUMNS = (
     ("success_rate", "success", "{:.0%}"),
@@ -28,7 +30,7 @@ COLUMNS = (
 
 def compare(env_id: str, runs: list[str], episodes: int, seed: int, surface_only: bool) -> list[dict]:
     """Aggregate metrics of each baseline and each run's ``best_model.zip``."""
-    kwargs = {"surface_only": True} if surface_only else {}
+    kwargs = SURFACE_ONLY if surface_only else {}
     rows = []
     for name in CONTROLLERS:
         if surface_only and name == "d-oskil":
@@ -36,8 +38,24 @@ def compare(env_id: str, runs: list[str], episodes: int, seed: int, surface_only
         rows.append({"method": name, **evaluate(env_id, name, episodes, seed, kwargs)["aggregate"]})
     for run in runs:
         model = Path(run) / "best_model.zip"
-        rows.append({"method": str(run), **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]})
+        rows.append({"method": run_label(run), **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]})
     return rows
+
+
+def run_label(run: str) -> str:
+    """``"PPO seed 0 (1M steps)"`` from a run folder's ``args.yml`` and final model; the path if absent."""
+    args_file = Path(run) / "args.yml"
+    if not args_file.exists():
+        return str(run)
+    args = yaml.safe_load(args_file.read_text()) or {}
+    label = f"{str(args.get('algo', '?')).upper()} seed {args.get('seed', '?')}"
+    steps = args.get("timesteps")
+    if steps is None:
+        hp = yaml.safe_load((Path(run) / "config.yml").read_text()) if (Path(run) / "config.yml").exists() else {}
+        steps = next(iter((hp or {}).values()), {}).get("n_timesteps")
+    if steps:
+        label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
+    return label
 
 
 def table(rows: list[dict]) -> str:
@@ -55,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", nargs="*", default=[], help="run folders with best_model.zip")
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=1000)
-    parser.add_argument("--surface-only", action="store_true")
+    parser.add_argument("--surface-only", action="store_true", help="surface measurements, 0.25 s late")
     parser.add_argument("--json", help="write the rows as JSON")
     args = parser.parse_args(argv)
     try:

@@ -7,6 +7,8 @@ from collections import deque
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
+
 __all__ = ["CurriculumCallback", "tail_success"]
 
 
@@ -14,8 +16,8 @@ def tail_success(stick: np.ndarray, wob: np.ndarray, wob_target: float, speed: n
     """The evaluation's success rule on an episode's last steps (no stick, WOB 2 %, speed 5 %)."""
     return bool(
         stick.max() == 0.0
-        and abs(wob.mean() - wob_target) <= 0.02 * wob_target
-        and abs(speed.mean() - speed_target) <= 0.05 * speed_target
+        and abs(wob.mean() - wob_target) <= SUCCESS_WOB_TOL * wob_target
+        and abs(speed.mean() - speed_target) <= SUCCESS_SPEED_TOL * speed_target
     )
 
 

@@ -6,8 +6,9 @@ r"""Evaluate a trained policy or a classical controller on a drill_env environme
 
 Episodes start in stick-slip (S2) or permanent sticking (S3), alternating, at target
 WOBs drawn across the multistable window from fixed seeds, so every method meets the
-same starts. Per-episode and aggregate metrics (:mod:`agents.metrics`) go to JSON; the
-plot shows the first episode the way the paper's Fig. 10 does.
+same starts (on the rig, which has no window: from rest at its three friction levels).
+Per-episode and aggregate metrics (:mod:`agents.metrics`) go to JSON; the plot shows
+the first episode the way the paper's Fig. 10 does.
 """
 
 from __future__ import annotations
@@ -26,7 +27,11 @@ from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
 from drill_env.params import atomic_write_text
 
-__all__ = ["evaluate", "run_episode", "main"]
+# The benchmark's surface variant: what a real rig offers. No bit encoder, and every
+# reading (top encoder, motor current, hook load, all noisy) one control period late.
+SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
+
+__all__ = ["SURFACE_ONLY", "evaluate", "episode_starts", "run_env_kwargs", "run_episode", "main"]
 
 
 def _load_policy(path: str, env: gym.Env) -> Any:
@@ -47,9 +52,64 @@ def _load_policy(path: str, env: gym.Env) -> Any:
     return model, stats
 
 
-def run_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any], norm: Any = None) -> dict[str, Any]:
+def run_env_kwargs(policy_path: str) -> dict[str, Any]:
+    """The env keywords a run was trained with (its ``config.yml`` and ``args.yml``).
+
+    A policy is evaluated on the env it learned (a surface-only policy cannot even read
+    a full observation); the caller's keywords still take precedence.
+    """
+    import yaml
+
+    run = Path(policy_path).parent
+    kwargs: dict[str, Any] = {}
+    config, args = run / "config.yml", run / "args.yml"
+    if config.exists():
+        for hp in (yaml.safe_load(config.read_text()) or {}).values():
+            kwargs.update((hp or {}).get("env_kwargs") or {})
+    if args.exists():
+        kwargs.update((yaml.safe_load(args.read_text()) or {}).get("env_kwargs") or {})
+    return kwargs
+
+
+def run_frame_stack(policy_path: str) -> int:
+    """The ``frame_stack`` a run was trained with (its ``config.yml``; 1 = none)."""
+    import yaml
+
+    config = Path(policy_path).parent / "config.yml"
+    if not config.exists():
+        return 1
+    stacks = [int((hp or {}).get("frame_stack", 1) or 1) for hp in (yaml.safe_load(config.read_text()) or {}).values()]
+    return max(stacks, default=1)
+
+
+class _FrameStack:
+    """The last ``n`` (normalised) observations, oldest first, zeros before the episode.
+
+    This is what SB3's ``VecFrameStack`` feeds a policy trained with ``frame_stack: n``.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.frames: np.ndarray | None = None
+
+    def reset(self, obs: np.ndarray) -> np.ndarray:
+        self.frames = np.zeros(self.n * len(obs), dtype=np.float32)
+        return self.push(obs)
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        assert self.frames is not None
+        self.frames = np.roll(self.frames, -len(obs))
+        self.frames[-len(obs) :] = obs
+        return self.frames.copy()
+
+
+def run_episode(
+    env: gym.Env, policy: Any, seed: int, options: dict[str, Any], norm: Any = None, frame_stack: int = 1
+) -> dict[str, Any]:
     """One episode; returns metrics and the trace arrays for plotting."""
     obs, info = env.reset(seed=seed, options=options)
+    stack = _FrameStack(frame_stack)
+    first = True
     if hasattr(policy, "reset"):
         policy.reset()
     base = env.unwrapped
@@ -60,6 +120,8 @@ def run_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any], n
     done = False
     while not done:
         o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
+        if frame_stack > 1:
+            o, first = (stack.reset(o) if first else stack.push(o)), False
         action, _ = policy.predict(o, deterministic=True)
         obs, reward, term, trunc, info = env.step(action)
         done = term or trunc
@@ -98,6 +160,26 @@ def run_episode(env: gym.Env, policy: Any, seed: int, options: dict[str, Any], n
     }
 
 
+def episode_starts(env: gym.Env, episodes: int, seed: int) -> list[dict[str, Any]]:
+    """The fixed evaluation starts: reset options for each episode, from ``seed``.
+
+    With an attractor library: S2 and S3 alternately at target WOBs drawn across the
+    multistable window (5-95 %). Without one (the rig): from rest with the bit stuck, at
+    the config's WOB levels in turn, as the paper's tests start.
+    """
+    base = env.unwrapped
+    lib = base.batch.library
+    if lib is None:
+        levels = base.cfg.wob_levels or (base.cfg.model.wob,)
+        return [{"attractor": "S3", "wob": float(levels[k % len(levels)])} for k in range(episodes)]
+    rng = np.random.default_rng(seed)
+    lo, hi = lib.window
+    return [
+        {"attractor": "S2" if k % 2 == 0 else "S3", "wob": float(lo + (hi - lo) * rng.uniform(0.05, 0.95))}
+        for k in range(episodes)
+    ]
+
+
 def evaluate(
     env_id: str,
     policy_name: str,
@@ -109,19 +191,19 @@ def evaluate(
     """Run ``episodes`` evaluation episodes; returns per-episode and aggregate metrics."""
     if episodes < 1:
         raise ValueError(f"--episodes = {episodes} must be >= 1")
+    if policy_path:
+        env_kwargs = {**run_env_kwargs(policy_path), **(env_kwargs or {})}
     env = gym.make(env_id, **(env_kwargs or {}))
-    norm = None
+    norm, frame_stack = None, 1
     if policy_path:
         policy, norm = _load_policy(policy_path, env)
+        frame_stack = run_frame_stack(policy_path)
     else:
         policy = make_controller(policy_name, env)
-    rng = np.random.default_rng(seed)
-    lib = env.unwrapped.batch.library
-    lo, hi = lib.window if lib is not None else (env.unwrapped.cfg.model.wob, env.unwrapped.cfg.model.wob)
-    results = []
-    for k in range(episodes):
-        options = {"attractor": "S2" if k % 2 == 0 else "S3", "wob": float(lo + (hi - lo) * rng.uniform(0.05, 0.95))}
-        results.append(run_episode(env, policy, seed + k, options, norm))
+    results = [
+        run_episode(env, policy, seed + k, options, norm, frame_stack)
+        for k, options in enumerate(episode_starts(env, episodes, seed))
+    ]
     keys = [k for k in results[0]["metrics"] if k != "success"]
     aggregate = {k: float(np.mean([r["metrics"][k] for r in results])) for k in keys}
     aggregate["success_rate"] = float(np.mean([r["metrics"]["success"] for r in results]))
@@ -170,16 +252,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id")
     group = parser.add_mutually_exclusive_group()
-    group.add_argument("--policy", help="trained model zip (vecnormalize.pkl beside it is used)")
+    group.add_argument(
+        "--policy", help="trained model zip (vecnormalize.pkl and the run's env keywords beside it are used)"
+    )
     group.add_argument("--controller", choices=sorted(CONTROLLERS), default=None, help="classical controller")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=1000)
-    parser.add_argument("--surface-only", action="store_true", help="evaluate on surface measurements only")
+    parser.add_argument(
+        "--surface-only", action="store_true", help="surface measurements only, 0.25 s late (the benchmark variant)"
+    )
     parser.add_argument("--json", help="write metrics as JSON")
     parser.add_argument("--plot", help="write the first episode's plot")
     args = parser.parse_args(argv)
     try:
-        env_kwargs = {"surface_only": True} if args.surface_only else {}
+        env_kwargs = SURFACE_ONLY if args.surface_only else {}
         result = evaluate(args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy)
     except ValueError as exc:
         print(f"agents.evaluate: error: {exc}", file=sys.stderr)

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
+
 __all__ = ["EpisodeTrace", "ssi_windows", "episode_metrics"]
 
 
@@ -59,8 +61,8 @@ def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, floa
     speed_tail = float(trace.bit_speed[tail].mean())
     success = bool(
         trace.stick_fraction[tail].max() == 0.0
-        and abs(wob_tail - trace.wob_target) <= 0.02 * trace.wob_target
-        and abs(speed_tail - trace.bit_speed_target) <= 0.05 * trace.bit_speed_target
+        and abs(wob_tail - trace.wob_target) <= SUCCESS_WOB_TOL * trace.wob_target
+        and abs(speed_tail - trace.bit_speed_target) <= SUCCESS_SPEED_TOL * trace.bit_speed_target
     )
     finite_ssi = ssi[np.isfinite(ssi)]
     return {

@@ -13,11 +13,17 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from drill_env.params import ModelParams, load_yaml, parse_overrides, preset
 
-__all__ = ["RewardWeights", "EnvConfig", "env_config", "ENV_DEFAULTS"]
+__all__ = ["RewardWeights", "EnvConfig", "env_config", "ENV_DEFAULTS", "SUCCESS_WOB_TOL", "SUCCESS_SPEED_TOL"]
+
+# what "on target" means, for the reward's precision term and the evaluation's success:
+# WOB within 2 % of the target and bit speed within 5 % of rotation at the target WOB
+SUCCESS_WOB_TOL = 0.02
+SUCCESS_SPEED_TOL = 0.05
 
 
 @dataclass(frozen=True)
@@ -29,6 +35,7 @@ class RewardWeights:
     bit_speed_tracking: float = 1.0
     rop: float = 1.0
     effort: float = 0.05
+    on_target: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -46,9 +53,11 @@ def _positive(name: str, value: float, hi: float = math.inf) -> None:
 class EnvConfig:
     """Everything an environment needs besides its random state.
 
-    Actions in ``[-1, 1]`` map to a drive command ``nominal * (1 + a0 * drive_span)`` and a
-    WOB command ``target + a1 * wob_span`` (clipped to ``[0, wob_max]``): ranges centred on
-    the episode's target WOB, wide enough to leave the multistable window on either side.
+    Actions in ``[-1, 1]`` are first shaped, ``u = sign(a) |a|^action_exponent``, then map
+    to a drive command ``nominal * (1 + u0 * drive_span)`` and a WOB command
+    ``target + u1 * wob_span`` (clipped to ``[0, wob_max]``): ranges centred on the
+    episode's target WOB, wide enough to leave the multistable window on either side. An
+    exponent above 1 gives fine resolution near the target and the full span at the ends.
     """
 
     model: ModelParams = field(default_factory=lambda: preset("field").replace(drive="dc_motor"))
@@ -58,6 +67,7 @@ class EnvConfig:
     episode_seconds: float = 300.0
     drive_span: float = 0.3
     wob_span: float = 8000.0
+    action_exponent: float = 1.0
     wob_max: float = 60000.0
     wob_rate_limit: float = 2000.0
     wob_lag: float = 1.0
@@ -81,6 +91,8 @@ class EnvConfig:
         _positive("drive_span", self.drive_span, 1.0)
         _positive("wob_span", self.wob_span)
         _positive("wob_max", self.wob_max)
+        if not (isinstance(self.action_exponent, (int, float)) and 1.0 <= self.action_exponent <= 5.0):
+            raise ValueError(f"action_exponent = {self.action_exponent!r} is out of range: allowed [1, 5]")
         _positive("wob_rate_limit", self.wob_rate_limit)
         _positive("wob_lag", self.wob_lag, 3600.0)
         _positive("speed_bound", self.speed_bound, 1e4)
@@ -94,6 +106,15 @@ class EnvConfig:
                 raise ValueError(f"wob_levels = {self.wob_levels} must be WOBs in (0, wob_max = {self.wob_max:g}] N")
         if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):
             raise ValueError(f"curriculum_level = {self.curriculum_level!r} is out of range: allowed 0..4")
+
+    def shape_action(self, a: np.ndarray) -> np.ndarray:
+        """Normalised action ``a`` in ``[-1, 1]`` to the span fraction ``sign(a) |a|^p``."""
+        return np.sign(a) * np.abs(a) ** self.action_exponent
+
+    def action_for(self, u: np.ndarray | float) -> np.ndarray:
+        """Inverse of :meth:`shape_action`: the action that commands span fraction ``u``."""
+        u = np.clip(np.asarray(u, dtype=np.float64), -1.0, 1.0)
+        return np.sign(u) * np.abs(u) ** (1.0 / self.action_exponent)
 
     @property
     def substeps(self) -> int:

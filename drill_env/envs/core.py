@@ -16,28 +16,40 @@ import numpy as np
 from drill_env.continuation.library import AttractorLibrary, shipped_library
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
-from drill_env.envs.config import EnvConfig
+from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, EnvConfig
 from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
 
 ATTRACTORS = ("S1", "S2", "S3")
 
-# curriculum levels: (attractor choices, window fraction range of the target WOB);
-# easy = stick-slip just above the window's lower edge (a small WOB cut leaves it),
-# hard = permanent sticking deep in the window
-LEVELS: dict[int, tuple[tuple[str, ...], tuple[float, float]]] = {
-    0: (("S2",), (0.05, 0.3)),
-    1: (("S2",), (0.05, 0.6)),
-    2: (("S2",), (0.05, 0.95)),
-    3: (("S2", "S3"), (0.05, 0.95)),
-    4: (("S3",), (0.5, 0.95)),
+# curriculum levels: equally likely components (attractor choices, window fraction
+# range of the target WOB); easy = stick-slip just above the window's lower edge (a
+# small WOB cut leaves it), hard = permanent sticking deep in the window. Level 3 is
+# the evaluation's distribution; level 4 keeps it as half of its episodes, so an agent
+# drilled on the hardest starts does not forget stick-slip high in the window.
+Component = tuple[tuple[str, ...], tuple[float, float]]
+LEVELS: dict[int, tuple[Component, ...]] = {
+    0: ((("S2",), (0.05, 0.3)),),
+    1: ((("S2",), (0.05, 0.6)),),
+    2: ((("S2",), (0.05, 0.95)),),
+    3: ((("S2", "S3"), (0.05, 0.95)),),
+    4: ((("S3",), (0.5, 0.95)), (("S2", "S3"), (0.05, 0.95))),
 }
 
 
 def observation_names(surface_only: bool) -> list[str]:
     """Names of the observation entries, in order."""
-    names = ["top_speed", "bottom_speed", "motor_current", "wob_measured", "wob_target", "prev_drive", "prev_wob"]
+    names = [
+        "top_speed",
+        "bottom_speed",
+        "motor_current",
+        "wob_measured",
+        "wob_target",
+        "bit_speed_target",
+        "prev_drive",
+        "prev_wob",
+    ]
     return [n for n in names if not (surface_only and n == "bottom_speed")]
 
 
@@ -72,6 +84,7 @@ class DrillBatch:
         self.delay = cfg.delay_steps
         self.history = np.zeros((n, self.delay + 1, 4))
         self.rngs: list[np.random.Generator] = [np.random.default_rng(0) for _ in range(n)]
+        self.start_attractor = np.full(n, "S3", dtype="<U2")  # the attractor each episode began on
         self.clipped = np.zeros(n, dtype=np.int64)
         self._kernel = batch_kernel(n)
 
@@ -85,6 +98,7 @@ class DrillBatch:
             "motor_current": (-i, i) if self.base.drive == "dc_motor" else (-1.0, 1.0),
             "wob_measured": (0.0, w),
             "wob_target": (0.0, w),
+            "bit_speed_target": (0.0, s),
             "prev_drive": (-1.0, 1.0),
             "prev_wob": (-1.0, 1.0),
         }
@@ -102,7 +116,8 @@ class DrillBatch:
         level = options.get("level", self.cfg.curriculum_level)
         if level not in LEVELS:
             raise ValueError(f"level = {level!r} is out of range: allowed 0..{max(LEVELS)}")
-        choices, (f_lo, f_hi) = LEVELS[int(level)]
+        components = LEVELS[int(level)]
+        choices, (f_lo, f_hi) = components[int(rng.integers(len(components)))] if len(components) > 1 else components[0]
         attractor = options.get("attractor")
         if attractor is None:
             attractor = choices[int(rng.integers(len(choices)))]
@@ -141,6 +156,7 @@ class DrillBatch:
             z, mode = self._fallback_state(attractor, self.params[i], wob)
         self.states[i] = z
         self.modes[i] = mode
+        self.start_attractor[i] = attractor
         self.wob[i] = wob
         self.prev_action[i] = 0.0
         self.steps[i] = 0
@@ -209,6 +225,7 @@ class DrillBatch:
             "motor_current": r[:, 2],
             "wob_measured": r[:, 3],
             "wob_target": self.target_wob,
+            "bit_speed_target": self.target_speed,
             "prev_drive": self.prev_action[:, 0],
             "prev_wob": self.prev_action[:, 1],
         }
@@ -234,8 +251,9 @@ class DrillBatch:
         a = np.clip(actions, -1.0, 1.0)
         cfg = self.cfg
         dt = cfg.control_period
-        command = self.nominal * (1.0 + cfg.drive_span * a[:, 0])
-        wob_cmd = np.clip(self.target_wob + cfg.wob_span * a[:, 1], 0.0, cfg.wob_max)
+        u = cfg.shape_action(a)
+        command = self.nominal * (1.0 + cfg.drive_span * u[:, 0])
+        wob_cmd = np.clip(self.target_wob + cfg.wob_span * u[:, 1], 0.0, cfg.wob_max)
         # actuator: first-order lag towards the command, then the hook's rate limit
         lagged = wob_cmd + (self.wob - wob_cmd) * math.exp(-dt / cfg.wob_lag)
         step = np.clip(lagged - self.wob, -cfg.wob_rate_limit * dt, cfg.wob_rate_limit * dt)
@@ -272,6 +290,11 @@ class DrillBatch:
             # nominal drive is not what the driller asked for (and would pay for over-speed)
             "reward_rop": w.rop * np.minimum(rop, 1.0),
             "reward_effort": -w.effort * effort,
+            # a bump of the success tolerances' width: the linear terms alone leave a
+            # deterministic policy a few per cent off target, where this pays most
+            "reward_on_target": w.on_target
+            * (1.0 - stick_fraction)
+            * np.exp(-((rel_wob / SUCCESS_WOB_TOL) ** 2) - (rel_speed / SUCCESS_SPEED_TOL) ** 2),
         }
         reward = sum(terms.values())
         rows = np.nonzero(mask)[0]

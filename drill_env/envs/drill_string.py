@@ -30,10 +30,13 @@ class DrillStringEnv(gym.Env):
 
     `Box(-1, 1, (2,), float32)`:
 
-    | index | action | maps to |
+    | index | action | maps to, with `u = sign(a) abs(a)^action_exponent` |
     |---|---|---|
-    | 0 | drive command | armature voltage `V_nom (1 + drive_span a0)`, `V_nom` = 647.5 V, `drive_span` = 0.3 |
-    | 1 | WOB command | `wob_target + wob_span a1` N (`wob_span` = 8000), clipped to `[0, wob_max]` |
+    | 0 | drive command | armature voltage `V_nom (1 + drive_span u0)`, `V_nom` = 647.5 V, `drive_span` = 0.3 |
+    | 1 | WOB command | `wob_target + wob_span u1` N (`wob_span` = 8000), clipped to `[0, wob_max]` |
+
+    `action_exponent` = 3: fine resolution near the target (a1 = 0.1 moves WOB by 8 N),
+    the full span at the ends (a1 = -0.7 leaves the window from its top).
 
     The WOB reaches the bit through the hook: a first-order lag (`wob_lag` = 1 s) and a
     rate limit (`wob_rate_limit` = 2000 N/s). Non-finite actions raise `ValueError`;
@@ -50,8 +53,9 @@ class DrillStringEnv(gym.Env):
     | 2 | motor current, with sensor noise | A | -2000 | 2000 |
     | 3 | measured WOB (hook load, with noise) | N | 0 | 60000 |
     | 4 | target WOB of the episode | N | 0 | 60000 |
-    | 5 | previous drive action | - | -1 | 1 |
-    | 6 | previous WOB action | - | -1 | 1 |
+    | 5 | target bit speed: constant rotation at the target WOB and nominal drive | rad/s | 0 | 20 |
+    | 6 | previous drive action | - | -1 | 1 |
+    | 7 | previous WOB action | - | -1 | 1 |
 
     Measurements 0-3 carry the model's `measurement_delay` (whole control periods).
 
@@ -66,13 +70,16 @@ class DrillStringEnv(gym.Env):
             - k_speed |w - w*| / w*
             + k_rop min(max(W w, 0) / (W* w*), 1)
             - k_effort |a - a_prev|^2
+            + k_on (1 - f_stick) exp(-(|W - W*| / (0.02 W*))^2 - (|w - w*| / (0.05 w*))^2)
 
-    Defaults `k_stick = 2, k_wob = 2, k_speed = 1, k_rop = 1, k_effort = 0.05` (YAML
-    `reward:`). Lifting the bit off the rock is no way out: it costs WOB tracking and
+    Defaults `k_stick = 2, k_wob = 2, k_speed = 1, k_rop = 1, k_effort = 0.05, k_on = 1`
+    (YAML `reward:`). The last term is a bump as wide as the success tolerances (WOB
+    within 2 %, speed within 5 %): the linear terms alone left trained policies a few
+    per cent off target. Lifting the bit off the rock is no way out: it costs WOB tracking and
     rate of penetration; over-driving is no way up: the rate-of-penetration term is
     capped at its target and the speed term charges for the excess. Every term is in
     `info` (`reward_stick`, `reward_wob_tracking`, `reward_bit_speed_tracking`,
-    `reward_rop`, `reward_effort`).
+    `reward_rop`, `reward_effort`, `reward_on_target`).
 
     ## Starting State
 
@@ -80,7 +87,8 @@ class DrillStringEnv(gym.Env):
     `drill_env/data/attractors-field-dc-motor.json`): a target WOB in the window and a
     state on S1, S2 (random phase) or S3 there. `reset(options=...)` accepts `wob`
     (target, N), `attractor` (`"S1"`, `"S2"`, `"S3"`, `"random"`), `level` (curriculum
-    0-4: 0 = stick–slip near the window's lower edge, 4 = permanent sticking deep in it)
+    0-4: 0 = stick–slip near the window's lower edge, 3 = S2 and S3 across the window,
+    4 = half permanent sticking deep in it, half level 3)
     and `params` (model parameters, exact values or `[lo, hi]` ranges drawn per episode,
     for domain randomisation). Without options the env's `curriculum_level` is used.
 
@@ -144,6 +152,7 @@ class DrillStringEnv(gym.Env):
             "wob_target": float(self.batch.target_wob[0]),
             "bit_speed_target": float(self.batch.target_speed[0]),
             "stuck": bool(self.batch.modes[0] == 0),
+            "attractor": str(self.batch.start_attractor[0]),
         }
         return self.batch.observation(0), info
 

@@ -99,7 +99,12 @@ class DrillStringVectorEnv(VectorEnv):
 
     def _reset_info(self) -> dict[str, Any]:
         b = self.batch
-        info = {"wob_target": b.target_wob.copy(), "bit_speed_target": b.target_speed.copy(), "stuck": b.modes == 0}
+        info = {
+            "wob_target": b.target_wob.copy(),
+            "bit_speed_target": b.target_speed.copy(),
+            "stuck": b.modes == 0,
+            "attractor": b.start_attractor.copy(),
+        }
         return _with_masks(info, np.ones(self.num_envs, dtype=bool))
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:

@@ -122,3 +122,22 @@ def test_compare_table_lists_every_baseline(capsys):
     assert out.startswith("| method | success |")
     for name in CONTROLLERS:
         assert f"| {name} |" in out
+
+
+def test_rig_baselines_use_the_episode_nominal_drive_and_target_speed():
+    import gymnasium as gym
+
+    from agents.evaluate import episode_starts
+
+    env = gym.make("drill_env/DrillRig-v0")
+    starts = episode_starts(env, 4, seed=0)
+    assert [s["wob"] for s in starts] == [230.5, 588.5, 922.5, 230.5]
+    assert {s["attractor"] for s in starts} == {"S3"}
+    ctl = make_controller("constant", env)
+    for start in starts[:3]:
+        obs, _ = env.reset(seed=0, options=start)
+        batch = env.unwrapped.batch
+        assert ctl.nominal(start["wob"]) == pytest.approx(batch.nominal[0], rel=1e-12)
+        assert ctl.rotation_speed(start["wob"]) == batch.target_speed[0] == 4.0
+        _, _, _, _, info = env.step(ctl.predict(obs)[0])
+        assert info["drive_command"] == pytest.approx(batch.nominal[0], rel=1e-12)

@@ -47,3 +47,42 @@ def test_sac_smoke(tmp_path):
 def test_bad_input_is_named(tmp_path):
     res = run("--resume", str(tmp_path / "nothing"))
     assert res.returncode == 2 and "no model.zip to continue from" in res.stderr
+
+
+def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
+    hp = yaml.safe_load((ROOT / "configs" / "ppo.yml").read_text())["default"]
+    config = tmp_path / "ppo.yml"
+    config.write_text(yaml.safe_dump({"default": {**hp, "frame_stack": 3, "n_envs": 4}}))
+    out = tmp_path / "run"
+    res = run(
+        *("--config", str(config), "--timesteps", "2048", "--eval-freq", "100000", "--out", str(out)),
+        *("--no-progress", "--env-kwargs", "surface_only:True"),
+    )
+    assert res.returncode == 0, res.stderr
+    # evaluate picks up surface_only and the stack from the run folder (else the shapes clash)
+    ev = subprocess.run(
+        [sys.executable, "-m", "agents.evaluate", "--policy", str(out / "best_model.zip"), "--episodes", "1"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert ev.returncode == 0, ev.stderr
+    assert "success" in ev.stdout
+
+
+def test_evaluation_frame_stack_matches_sb3():
+    import numpy as np
+    from gymnasium import spaces
+    from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
+
+    from agents.evaluate import _FrameStack
+
+    rng = np.random.default_rng(0)
+    space = spaces.Box(-10, 10, (5,), np.float32)
+    ours, theirs = _FrameStack(4), StackedObservations(1, 4, space)
+    obs = rng.normal(size=5).astype(np.float32)
+    np.testing.assert_array_equal(ours.reset(obs), theirs.reset(obs[None])[0])
+    for _ in range(6):
+        obs = rng.normal(size=5).astype(np.float32)
+        stacked, _ = theirs.update(obs[None], np.array([False]), [{}])
+        np.testing.assert_array_equal(ours.push(obs), stacked[0])

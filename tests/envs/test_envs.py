@@ -34,9 +34,9 @@ def test_spaces_and_registration():
     env = gym.make(ENV_ID)
     assert env.spec.max_episode_steps == 1200
     assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
-    assert env.observation_space.shape == (7,) and np.all(np.isfinite(env.observation_space.high))
+    assert env.observation_space.shape == (8,) and np.all(np.isfinite(env.observation_space.high))
     surface = gym.make(ENV_ID, surface_only=True)
-    assert surface.observation_space.shape == (6,)
+    assert surface.observation_space.shape == (7,)
     assert env.metadata["render_fps"] == 4
 
 
@@ -142,12 +142,23 @@ def test_domain_randomisation_draws_inside_the_range():
 def test_curriculum_levels_start_where_they_say():
     env = DrillStringEnv()
     lo, hi = env.batch.library.window
-    for level, attractors, (f_lo, f_hi) in ((0, {"S2"}, (0.05, 0.3)), (4, {"S3"}, (0.5, 0.95))):
-        for seed in range(8):
+
+    def starts(level):
+        out = []
+        for seed in range(60):
             _, info = env.reset(seed=seed, options={"level": level})
-            frac = (info["wob_target"] - lo) / (hi - lo)
-            assert f_lo <= frac <= f_hi
-            assert info["stuck"] == (attractors == {"S3"}) or "S2" in attractors
+            out.append((info["attractor"], (info["wob_target"] - lo) / (hi - lo)))
+        return out
+
+    easy = starts(0)
+    assert {a for a, _ in easy} == {"S2"} and all(0.05 <= f <= 0.3 for _, f in easy)
+    bench = starts(3)  # the evaluation's mix
+    assert {a for a, _ in bench} == {"S2", "S3"} and all(0.05 <= f <= 0.95 for _, f in bench)
+    assert min(f for _, f in bench) < 0.2 and max(f for _, f in bench) > 0.8
+    hard = starts(4)  # half deep sticking, half the evaluation's mix
+    deep = [f for a, f in hard if a == "S3" and f >= 0.5]
+    assert 0.5 < len(deep) / len(hard) < 0.95
+    assert any(a == "S2" and f > 0.5 for a, f in hard) and any(f < 0.5 for _, f in hard)
 
 
 def test_render_returns_a_picture():
@@ -189,12 +200,12 @@ def test_sb3_adapter_resets_with_terminal_observation():
     assert isinstance(venv, VecEnv) and isinstance(venv, SB3VecEnv)
     venv.seed(0)
     obs = venv.reset()
-    assert obs.shape == (2, 7)
+    assert obs.shape == (2, 8)
     for _ in range(2):
         obs, rew, dones, infos = venv.step(np.zeros((2, 2)))
         assert not dones.any()
     obs, rew, dones, infos = venv.step(np.zeros((2, 2)))
     assert dones.all()
     for info in infos:
-        assert info["TimeLimit.truncated"] is True and info["terminal_observation"].shape == (7,)
+        assert info["TimeLimit.truncated"] is True and info["terminal_observation"].shape == (8,)
     assert np.all(venv.vec.batch.steps == 0)

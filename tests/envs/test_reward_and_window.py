@@ -63,7 +63,7 @@ def test_every_reward_term_is_reported():
     env.reset(seed=0)
     _, r, _, _, info = env.step(np.array([0.2, -0.3]))
     terms = [k for k in info if k.startswith("reward_")]
-    assert len(terms) == 5 and sum(info[k] for k in terms) == pytest.approx(r)
+    assert len(terms) == 6 and sum(info[k] for k in terms) == pytest.approx(r)
 
 
 def test_default_drill_string_model_has_a_multistable_window():
@@ -108,3 +108,29 @@ def test_rig_env_passes_the_checkers():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(DrillRigEnv(shaft=1), skip_render_check=True)
+
+
+def test_on_target_term_pays_one_in_rotation_at_the_target_and_nothing_when_stuck():
+    env = DrillStringEnv()
+    env.reset(seed=0, options={"wob": 28500.0, "attractor": "S1"})
+    for _ in range(400):  # 100 s: the library's S1 point is the nearest WOB's; let it settle
+        _, _, _, _, info = env.step(np.zeros(2))
+    assert info["stick_fraction"] == 0.0 and info["reward_on_target"] == pytest.approx(1.0, abs=1e-3)
+    env.reset(seed=0, options={"wob": 28500.0, "attractor": "S3"})
+    _, _, _, _, info = env.step(np.zeros(2))
+    assert info["stick_fraction"] == pytest.approx(1.0) and info["reward_on_target"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_action_exponent_gives_fine_wob_steps_near_the_target_and_the_full_span_at_the_ends():
+    cfg = env_config("DrillString")
+    assert cfg.action_exponent == 3.0
+    a = np.linspace(-1, 1, 41)
+    np.testing.assert_allclose(cfg.action_for(cfg.shape_action(a)), a, atol=1e-12)
+    env = DrillStringEnv()
+    for action, offset in ((0.1, 8.0), (-1.0, -8000.0)):
+        env.reset(seed=0, options={"wob": 28500.0, "attractor": "S1"})
+        for _ in range(80):  # 20 s: lag and rate limit settle
+            _, _, _, _, info = env.step(np.array([0.0, action]))
+        assert info["wob"] == pytest.approx(28500.0 + offset, abs=1e-6 * 28500)
+    with pytest.raises(ValueError, match="action_exponent"):
+        env_config("DrillString", action_exponent=0.5)

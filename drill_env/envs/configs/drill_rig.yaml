@@ -10,8 +10,9 @@ control_period: 0.05         # s (20 Hz)
 time_step: 0.0001            # s
 episode_seconds: 60.0        # 1200 control steps
 target_speed: 4.0            # rad/s: the episode's nominal voltage holds this speed at its WOB
-drive_span: 0.9              # voltage = V_nom (1 + 0.9 a0), saturating at 12 V
+drive_span: 0.9              # voltage = V_nom (1 + 0.9 u0), saturating at 12 V
 wob_span: 300.0              # N
+action_exponent: 3.0         # u = sign(a) |a|^3, as DrillString-v0
 wob_max: 1500.0              # N
 wob_rate_limit: 200.0        # N/s: the rotary handle under the rock sample
 wob_lag: 0.5                 # s
@@ -25,3 +26,4 @@ reward:
   bit_speed_tracking: 1.0
   rop: 1.0
   effort: 0.05
+  on_target: 1.0

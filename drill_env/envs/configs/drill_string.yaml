@@ -9,8 +9,9 @@ library: field-dc-motor      # attractor library the curriculum samples initial 
 control_period: 0.25         # s (4 Hz)
 time_step: 0.025             # s, integrator step (switches located inside steps)
 episode_seconds: 300.0       # 1200 control steps: room to leave the window and come back
-drive_span: 0.3              # voltage = nominal * (1 + 0.3 a0)
-wob_span: 8000.0             # N: WOB command = target + 8000 a1
+drive_span: 0.3              # voltage = nominal * (1 + 0.3 u0)
+wob_span: 8000.0             # N: WOB command = target + 8000 u1
+action_exponent: 3.0         # u = sign(a) |a|^3: fine steps near the target, full span at |a| = 1
 wob_max: 60000.0             # N
 wob_rate_limit: 2000.0       # N/s: hook load cannot jump
 wob_lag: 1.0                 # s: first-order lag of the WOB actuator
@@ -24,3 +25,4 @@ reward:
   bit_speed_tracking: 1.0    # per unit relative error to the rotation speed at the target WOB
   rop: 1.0                   # per unit of (WOB x bit speed) relative to its target value, capped at 1
   effort: 0.05               # per unit squared change of the action
+  on_target: 1.0            # bump exp(-(dW/W* / 2 %)^2 - (dw/w* / 5 %)^2), while not stuck
