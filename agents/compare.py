@@ -10,13 +10,11 @@ import json
 import sys
 from pathlib import Path
 
-import yaml
-
 from agents.baselines import CONTROLLERS
-from agents.evaluate import SURFACE_ONLY, evaluate
+from agents.evaluate import SURFACE_ONLY, evaluate, run_label
 from drill_env.params import atomic_write_text
 
-__all__ = ["compare", "run_label", "table", "main"]
+__all__ = ["compare", "table", "main"]
 
 COLUMNS = (
     ("success_rate", "success", "{:.0%}"),
@@ -40,22 +38,6 @@ def compare(env_id: str, runs: list[str], episodes: int, seed: int, surface_only
         model = Path(run) / "best_model.zip"
         rows.append({"method": run_label(run), **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]})
     return rows
-
-
-def run_label(run: str) -> str:
-    """``"PPO seed 0 (1M steps)"`` from a run folder's ``args.yml`` and final model; the path if absent."""
-    args_file = Path(run) / "args.yml"
-    if not args_file.exists():
-        return str(run)
-    args = yaml.safe_load(args_file.read_text()) or {}
-    label = f"{str(args.get('algo', '?')).upper()} seed {args.get('seed', '?')}"
-    steps = args.get("timesteps")
-    if steps is None:
-        hp = yaml.safe_load((Path(run) / "config.yml").read_text()) if (Path(run) / "config.yml").exists() else {}
-        steps = next(iter((hp or {}).values()), {}).get("n_timesteps")
-    if steps:
-        label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
-    return label
 
 
 def table(rows: list[dict]) -> str:

@@ -15,12 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
@@ -31,7 +33,7 @@ from drill_env.params import atomic_write_text
 # reading (top encoder, motor current, hook load, all noisy) one control period late.
 SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
 
-__all__ = ["SURFACE_ONLY", "evaluate", "episode_starts", "run_env_kwargs", "run_episode", "main"]
+__all__ = ["SURFACE_ONLY", "evaluate", "episode_starts", "run_env_kwargs", "run_episode", "run_label", "main"]
 
 
 def _load_policy(path: str, env: gym.Env) -> Any:
@@ -52,14 +54,34 @@ def _load_policy(path: str, env: gym.Env) -> Any:
     return model, stats
 
 
+def run_label(run: str) -> str:
+    """``"PPO [64, 64] seed 0 (1M steps)"`` from a run folder's ``args.yml`` and ``config.yml``.
+
+    The network is named when the config sets ``net_arch``; the path is returned for a
+    folder without ``args.yml``.
+    """
+    folder = Path(run)
+    if not (folder / "args.yml").exists():
+        return str(run)
+    args = yaml.safe_load((folder / "args.yml").read_text()) or {}
+    hp = yaml.safe_load((folder / "config.yml").read_text()) if (folder / "config.yml").exists() else {}
+    hp = next(iter((hp or {}).values()), {}) or {}
+    arch = re.search(r"net_arch\s*=\s*(\[[^\]]*\])", str(hp.get("policy_kwargs", "")))
+    label = (
+        str(args.get("algo", "?")).upper() + (f" {arch.group(1)}" if arch else "") + f" seed {args.get('seed', '?')}"
+    )
+    steps = args.get("timesteps") or hp.get("n_timesteps")
+    if steps:
+        label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
+    return label
+
+
 def run_env_kwargs(policy_path: str) -> dict[str, Any]:
     """The env keywords a run was trained with (its ``config.yml`` and ``args.yml``).
 
     A policy is evaluated on the env it learned (a surface-only policy cannot even read
     a full observation); the caller's keywords still take precedence.
     """
-    import yaml
-
     run = Path(policy_path).parent
     kwargs: dict[str, Any] = {}
     config, args = run / "config.yml", run / "args.yml"
@@ -73,8 +95,6 @@ def run_env_kwargs(policy_path: str) -> dict[str, Any]:
 
 def run_frame_stack(policy_path: str) -> int:
     """The ``frame_stack`` a run was trained with (its ``config.yml``; 1 = none)."""
-    import yaml
-
     config = Path(policy_path).parent / "config.yml"
     if not config.exists():
         return 1
@@ -210,6 +230,7 @@ def evaluate(
     return {
         "env": env_id,
         "policy": policy_path or policy_name,
+        "label": run_label(str(Path(policy_path).parent)) if policy_path else policy_name,
         "episodes": episodes,
         "seed": seed,
         "aggregate": aggregate,
@@ -243,7 +264,7 @@ def plot_episode(result: dict[str, Any], path: str) -> None:
     ax[4].plot(t, tr["a1"], label="WOB action")
     ax[4].set(ylabel="action", xlabel="time (s)", ylim=(-1.1, 1.1))
     ax[4].legend(loc="upper right")
-    fig.suptitle(f"{result['policy']} on {result['env']} (episode 1)")
+    fig.suptitle(f"{result['label']} on {result['env']} (episode 1)")
     save_figure(fig, path)
 
 

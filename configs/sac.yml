@@ -1,7 +1,7 @@
 # SAC hyperparameters, rl-zoo format: one entry per env id, plus a default.
 drill_env/DrillString-v0: &drill
   n_envs: 8
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 3e5
   policy: MlpPolicy
   normalize: true
   learning_rate: !!float 3e-4

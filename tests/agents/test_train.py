@@ -86,3 +86,33 @@ def test_evaluation_frame_stack_matches_sb3():
         obs = rng.normal(size=5).astype(np.float32)
         stacked, _ = theirs.update(obs[None], np.array([False]), [{}])
         np.testing.assert_array_equal(ours.push(obs), stacked[0])
+
+
+def test_every_agent_config_is_zoo_format_and_builds_its_env():
+    import gymnasium as gym
+
+    import drill_env  # noqa: F401
+
+    configs = sorted((ROOT / "configs").glob("*.yml"))
+    assert {p.name for p in configs} >= {"ppo.yml", "sac.yml", "ppo_surface.yml"}
+    for path in configs:
+        data = yaml.safe_load(path.read_text())
+        assert "default" in data, path
+        for env_id, hp in data.items():
+            assert env_id == "default" or env_id in gym.registry, (path, env_id)
+            assert float(hp["n_timesteps"]) >= 1e5 and hp["policy"] == "MlpPolicy"
+            env = gym.make("drill_env/DrillString-v0" if env_id == "default" else env_id, **hp.get("env_kwargs", {}))
+            env.reset(seed=0)
+    surface = yaml.safe_load((ROOT / "configs" / "ppo_surface.yml").read_text())["default"]["env_kwargs"]
+    env = gym.make("drill_env/DrillString-v0", **surface).unwrapped
+    assert env.cfg.surface_only and env.cfg.delay_steps == 1
+
+
+def test_run_label_names_algorithm_network_seed_and_budget(tmp_path):
+    from agents.evaluate import run_label
+
+    (tmp_path / "args.yml").write_text(yaml.safe_dump({"algo": "sac", "seed": 3, "timesteps": None}))
+    hp = {"n_timesteps": 3e5, "policy_kwargs": "dict(net_arch=[256, 256])"}
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({"drill_env/DrillString-v0": hp}))
+    assert run_label(str(tmp_path)) == "SAC [256, 256] seed 3 (300k steps)"
+    assert run_label(str(tmp_path / "missing")) == str(tmp_path / "missing")
