@@ -57,8 +57,8 @@ def _load_policy(path: str, env: gym.Env) -> Any:
 def run_label(run: str) -> str:
     """``"PPO [64, 64] seed 0 (1M steps)"`` from a run folder's ``args.yml`` and ``config.yml``.
 
-    The network is named when the config sets ``net_arch``; the path is returned for a
-    folder without ``args.yml``.
+    The network is named when the config sets ``net_arch`` and the variant when the run
+    is surface-only; the path is returned for a folder without ``args.yml``.
     """
     folder = Path(run)
     if not (folder / "args.yml").exists():
@@ -73,6 +73,9 @@ def run_label(run: str) -> str:
     steps = args.get("timesteps") or hp.get("n_timesteps")
     if steps:
         label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
+    kwargs = {**(hp.get("env_kwargs") or {}), **(args.get("env_kwargs") or {})}
+    if kwargs.get("surface_only"):
+        label += ", surface only"
     return label
 
 

@@ -116,3 +116,22 @@ def test_run_label_names_algorithm_network_seed_and_budget(tmp_path):
     (tmp_path / "config.yml").write_text(yaml.safe_dump({"drill_env/DrillString-v0": hp}))
     assert run_label(str(tmp_path)) == "SAC [256, 256] seed 3 (300k steps)"
     assert run_label(str(tmp_path / "missing")) == str(tmp_path / "missing")
+
+
+def test_training_curves_plot_and_name_a_missing_run(tmp_path):
+    import numpy as np
+
+    from agents.curves import evaluation_curve, main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "seed": 0, "env_kwargs": {"surface_only": True}}))
+    np.savez(run / "evaluations.npz", timesteps=np.array([10, 20]), results=np.array([[1.0, 3.0], [5.0, 5.0]]))
+    steps, mean, std = evaluation_curve(run)
+    np.testing.assert_array_equal(mean, [2.0, 5.0])
+    np.testing.assert_array_equal(std, [1.0, 0.0])
+    out = tmp_path / "curves.png"
+    assert main(["--runs", str(run), "--out", str(out)]) == 0
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    assert main(["--runs", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.png")]) == 2
+    assert not (tmp_path / "x.png").exists()
