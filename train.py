@@ -28,7 +28,7 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from drill_env.params import atomic_write_text
 
-ALGOS = ("ppo", "sac")
+ALGOS = ("ppo", "sac", "ppo_lstm")  # rl-zoo names; ppo_lstm is sb3-contrib's RecurrentPPO
 
 
 @dataclass
@@ -72,6 +72,7 @@ def _atomic_save(save: Any, path: Path) -> None:
 
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
+    from sb3_contrib import RecurrentPPO
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
@@ -105,7 +106,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     if frame_stack > 1:
         # stacked after normalising, as the rl-zoo does: the statistics are per reading
         venv, eval_venv = VecFrameStack(venv, frame_stack), VecFrameStack(eval_venv, frame_stack)
-    algo = {"ppo": PPO, "sac": SAC}[args.algo]
+    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[args.algo]
     if args.resume:
         model = algo.load(run / "model.zip", env=venv, device="cpu", tensorboard_log=str(run / "tb"))
     else:

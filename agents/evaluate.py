@@ -37,12 +37,17 @@ __all__ = ["SURFACE_ONLY", "evaluate", "episode_starts", "run_env_kwargs", "run_
 
 
 def _load_policy(path: str, env: gym.Env) -> Any:
+    from sb3_contrib import RecurrentPPO
     from stable_baselines3 import PPO, SAC
 
     p = Path(path)
     if not p.exists():
         raise ValueError(f"--policy {path!r} not found")
-    algo = SAC if "sac" in p.as_posix().lower() else PPO
+    args_file = p.parent / "args.yml"
+    name = (yaml.safe_load(args_file.read_text()) or {}).get("algo") if args_file.exists() else None
+    if name is None:  # a model without its run folder: guess from the path
+        name = "sac" if "sac" in p.as_posix().lower() else "ppo"
+    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[name]
     model = algo.load(p, device="cpu")
     norm = p.parent / "vecnormalize.pkl"
     stats = None
@@ -141,11 +146,13 @@ def run_episode(
     }
     idx = base.batch.index
     done = False
+    state, start = None, np.array([True])  # recurrent policies carry a hidden state
     while not done:
         o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
         if frame_stack > 1:
             o, first = (stack.reset(o) if first else stack.push(o)), False
-        action, _ = policy.predict(o, deterministic=True)
+        action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
+        start = np.array([False])
         obs, reward, term, trunc, info = env.step(action)
         done = term or trunc
         z = base.batch.states[0]

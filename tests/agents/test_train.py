@@ -94,13 +94,13 @@ def test_every_agent_config_is_zoo_format_and_builds_its_env():
     import drill_env  # noqa: F401
 
     configs = sorted((ROOT / "configs").glob("*.yml"))
-    assert {p.name for p in configs} >= {"ppo.yml", "sac.yml", "ppo_surface.yml"}
+    assert {p.name for p in configs} >= {"ppo.yml", "sac.yml", "ppo_surface.yml", "ppo_lstm.yml"}
     for path in configs:
         data = yaml.safe_load(path.read_text())
         assert "default" in data, path
         for env_id, hp in data.items():
             assert env_id == "default" or env_id in gym.registry, (path, env_id)
-            assert float(hp["n_timesteps"]) >= 1e5 and hp["policy"] == "MlpPolicy"
+            assert float(hp["n_timesteps"]) >= 1e5 and hp["policy"] in ("MlpPolicy", "MlpLstmPolicy")
             env = gym.make("drill_env/DrillString-v0" if env_id == "default" else env_id, **hp.get("env_kwargs", {}))
             env.reset(seed=0)
     surface = yaml.safe_load((ROOT / "configs" / "ppo_surface.yml").read_text())["default"]["env_kwargs"]
@@ -135,3 +135,20 @@ def test_training_curves_plot_and_name_a_missing_run(tmp_path):
     assert out.read_bytes()[:4] == b"\x89PNG"
     assert main(["--runs", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.png")]) == 2
     assert not (tmp_path / "x.png").exists()
+
+
+def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path):
+    out = tmp_path / "lstm"
+    res = run(
+        *("--algo", "ppo_lstm", "--timesteps", "1024", "--eval-freq", "100000", "--out", str(out), "--no-progress")
+    )
+    assert res.returncode == 0, res.stderr
+    assert yaml.safe_load((out / "config.yml").read_text())["drill_env/DrillString-v0"]["policy"] == "MlpLstmPolicy"
+    ev = subprocess.run(
+        [sys.executable, "-m", "agents.evaluate", "--policy", str(out / "best_model.zip"), "--episodes", "1"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert ev.returncode == 0, ev.stderr
+    assert ev.stdout.startswith(str(out / "best_model.zip"))
