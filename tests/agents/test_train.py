@@ -11,6 +11,16 @@ def run(*args):
     return subprocess.run([sys.executable, "train.py", *args], cwd=ROOT, capture_output=True, text=True)
 
 
+def evaluate_run(policy):
+    """One evaluation episode of a trained policy through the CLI."""
+    return subprocess.run(
+        [sys.executable, "-m", "agents.evaluate", "--policy", str(policy), "--episodes", "1"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+
+
 def test_train_smoke_writes_a_zoo_style_run_and_resume_continues(tmp_path):
     out = tmp_path / "run"
     res = run(
@@ -60,12 +70,7 @@ def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     # evaluate picks up surface_only and the stack from the run folder (else the shapes clash)
-    ev = subprocess.run(
-        [sys.executable, "-m", "agents.evaluate", "--policy", str(out / "best_model.zip"), "--episodes", "1"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
+    ev = evaluate_run(out / "best_model.zip")
     assert ev.returncode == 0, ev.stderr
     assert "success" in ev.stdout
 
@@ -144,11 +149,6 @@ def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path
     )
     assert res.returncode == 0, res.stderr
     assert yaml.safe_load((out / "config.yml").read_text())["drill_env/DrillString-v0"]["policy"] == "MlpLstmPolicy"
-    ev = subprocess.run(
-        [sys.executable, "-m", "agents.evaluate", "--policy", str(out / "best_model.zip"), "--episodes", "1"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
+    ev = evaluate_run(out / "best_model.zip")
     assert ev.returncode == 0, ev.stderr
     assert ev.stdout.startswith(str(out / "best_model.zip"))
