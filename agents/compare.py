@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from agents.baselines import CONTROLLERS
-from agents.evaluate import SURFACE_ONLY, evaluate, run_label
+from agents.evaluate import SURFACE_ONLY, evaluate, read_run
 from drill_env.params import atomic_write_text
 
 __all__ = ["compare", "table", "main"]
@@ -36,7 +36,9 @@ def compare(env_id: str, runs: list[str], episodes: int, seed: int, surface_only
         rows.append({"method": name, **evaluate(env_id, name, episodes, seed, kwargs)["aggregate"]})
     for run in runs:
         model = Path(run) / "best_model.zip"
-        rows.append({"method": run_label(run), **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]})
+        rows.append(
+            {"method": read_run(run).label, **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]}
+        )
     return rows
 
 

@@ -7,18 +7,9 @@ from collections import deque
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
+from agents.metrics import tail_success
 
-__all__ = ["CurriculumCallback", "tail_success"]
-
-
-def tail_success(stick: np.ndarray, wob: np.ndarray, wob_target: float, speed: np.ndarray, speed_target: float) -> bool:
-    """The evaluation's success rule on an episode's last steps (no stick, WOB 2 %, speed 5 %)."""
-    return bool(
-        stick.max() == 0.0
-        and abs(wob.mean() - wob_target) <= SUCCESS_WOB_TOL * wob_target
-        and abs(speed.mean() - speed_target) <= SUCCESS_SPEED_TOL * speed_target
-    )
+__all__ = ["CurriculumCallback"]
 
 
 class CurriculumCallback(BaseCallback):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.evaluate import run_label
+from agents.evaluate import read_run
 
 __all__ = ["evaluation_curve", "curriculum_curves", "plot_curves", "main"]
 
@@ -59,7 +59,7 @@ def plot_curves(runs: list[str], path: str) -> None:
     evaluations = [evaluation_curve(run) for run in runs]  # every run checked before drawing
     fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
     for run, (steps, mean, std) in zip(runs, evaluations):
-        (line,) = ax[0].plot(steps, mean, label=run_label(run))
+        (line,) = ax[0].plot(steps, mean, label=read_run(run).label)
         ax[0].fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.15)
         curves = curriculum_curves(run)
         for k, tag in ((1, "curriculum/level"), (2, "curriculum/success_rate")):

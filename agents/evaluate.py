@@ -17,6 +17,7 @@ import argparse
 import json
 import re
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,21 +34,20 @@ from drill_env.params import atomic_write_text
 # reading (top encoder, motor current, hook load, all noisy) one control period late.
 SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
 
-__all__ = ["SURFACE_ONLY", "evaluate", "episode_starts", "run_env_kwargs", "run_episode", "run_label", "main"]
+__all__ = ["SURFACE_ONLY", "RunRecord", "evaluate", "episode_starts", "read_run", "run_episode", "main"]
 
 
-def _load_policy(path: str, env: gym.Env) -> Any:
+def _load_policy(path: str, algo_name: str | None) -> Any:
+    """The SB3 model at ``path`` and the VecNormalize statistics beside it (or None)."""
     from sb3_contrib import RecurrentPPO
     from stable_baselines3 import PPO, SAC
 
     p = Path(path)
     if not p.exists():
         raise ValueError(f"--policy {path!r} not found")
-    args_file = p.parent / "args.yml"
-    name = (yaml.safe_load(args_file.read_text()) or {}).get("algo") if args_file.exists() else None
-    if name is None:  # a model without its run folder: guess from the path
-        name = "sac" if "sac" in p.as_posix().lower() else "ppo"
-    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[name]
+    if algo_name is None:  # a model without its run folder: guess from the path
+        algo_name = "sac" if "sac" in p.as_posix().lower() else "ppo"
+    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[algo_name]
     model = algo.load(p, device="cpu")
     norm = p.parent / "vecnormalize.pkl"
     stats = None
@@ -59,55 +59,44 @@ def _load_policy(path: str, env: gym.Env) -> Any:
     return model, stats
 
 
-def run_label(run: str) -> str:
-    """``"PPO [64, 64] seed 0 (1M steps)"`` from a run folder's ``args.yml`` and ``config.yml``.
-
-    The network is named when the config sets ``net_arch`` and the variant when the run
-    is surface-only; the path is returned for a folder without ``args.yml``.
-    """
-    folder = Path(run)
-    if not (folder / "args.yml").exists():
-        return str(run)
-    args = yaml.safe_load((folder / "args.yml").read_text()) or {}
-    hp = yaml.safe_load((folder / "config.yml").read_text()) if (folder / "config.yml").exists() else {}
-    hp = next(iter((hp or {}).values()), {}) or {}
-    arch = re.search(r"net_arch\s*=\s*(\[[^\]]*\])", str(hp.get("policy_kwargs", "")))
-    label = (
-        str(args.get("algo", "?")).upper() + (f" {arch.group(1)}" if arch else "") + f" seed {args.get('seed', '?')}"
-    )
-    steps = args.get("timesteps") or hp.get("n_timesteps")
-    if steps:
-        label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
-    kwargs = {**(hp.get("env_kwargs") or {}), **(args.get("env_kwargs") or {})}
-    if kwargs.get("surface_only"):
-        label += ", surface only"
-    return label
-
-
-def run_env_kwargs(policy_path: str) -> dict[str, Any]:
-    """The env keywords a run was trained with (its ``config.yml`` and ``args.yml``).
+@dataclass(frozen=True)
+class RunRecord:
+    """How a run folder's policy was trained, from its ``args.yml`` and ``config.yml``.
 
     A policy is evaluated on the env it learned (a surface-only policy cannot even read
-    a full observation); the caller's keywords still take precedence.
+    a full observation), with the frame stack it learned on.
     """
-    run = Path(policy_path).parent
-    kwargs: dict[str, Any] = {}
-    config, args = run / "config.yml", run / "args.yml"
-    if config.exists():
-        for hp in (yaml.safe_load(config.read_text()) or {}).values():
-            kwargs.update((hp or {}).get("env_kwargs") or {})
-    if args.exists():
-        kwargs.update((yaml.safe_load(args.read_text()) or {}).get("env_kwargs") or {})
-    return kwargs
+
+    algo: str | None  # None for a folder without args.yml
+    env_kwargs: dict[str, Any]  # the config's env_kwargs, then the command line's
+    frame_stack: int  # 1 = none
+    label: str  # "PPO [64, 64] seed 0 (1M steps)"; the folder path without args.yml
 
 
-def run_frame_stack(policy_path: str) -> int:
-    """The ``frame_stack`` a run was trained with (its ``config.yml``; 1 = none)."""
-    config = Path(policy_path).parent / "config.yml"
-    if not config.exists():
-        return 1
-    stacks = [int((hp or {}).get("frame_stack", 1) or 1) for hp in (yaml.safe_load(config.read_text()) or {}).values()]
-    return max(stacks, default=1)
+def read_run(folder: str | Path) -> RunRecord:
+    """The :class:`RunRecord` of a run folder written by ``train.py``."""
+    folder = Path(folder)
+
+    def load(name: str) -> dict[str, Any]:
+        path = folder / name
+        return (yaml.safe_load(path.read_text()) or {}) if path.exists() else {}
+
+    args = load("args.yml")
+    hp = next(iter(load("config.yml").values()), None) or {}  # one entry: the run's env id
+    env_kwargs = {**(hp.get("env_kwargs") or {}), **(args.get("env_kwargs") or {})}
+    if args:
+        arch = re.search(r"net_arch\s*=\s*(\[[^\]]*\])", str(hp.get("policy_kwargs", "")))
+        label = (
+            f"{str(args.get('algo', '?')).upper()}{f' {arch.group(1)}' if arch else ''} seed {args.get('seed', '?')}"
+        )
+        steps = args.get("timesteps") or hp.get("n_timesteps")
+        if steps:
+            label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
+        if env_kwargs.get("surface_only"):
+            label += ", surface only"
+    else:
+        label = str(folder)
+    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label)
 
 
 class _FrameStack:
@@ -121,11 +110,14 @@ class _FrameStack:
         self.frames: np.ndarray | None = None
 
     def reset(self, obs: np.ndarray) -> np.ndarray:
-        self.frames = np.zeros(self.n * len(obs), dtype=np.float32)
+        """Start an episode at ``obs``; returns the stack."""
+        self.frames = None
         return self.push(obs)
 
     def push(self, obs: np.ndarray) -> np.ndarray:
-        assert self.frames is not None
+        """Add ``obs`` (the first of an episode if none before); returns the stack."""
+        if self.frames is None:
+            self.frames = np.zeros(self.n * len(obs), dtype=np.float32)
         self.frames = np.roll(self.frames, -len(obs))
         self.frames[-len(obs) :] = obs
         return self.frames.copy()
@@ -137,7 +129,6 @@ def run_episode(
     """One episode; returns metrics and the trace arrays for plotting."""
     obs, info = env.reset(seed=seed, options=options)
     stack = _FrameStack(frame_stack)
-    first = True
     if hasattr(policy, "reset"):
         policy.reset()
     base = env.unwrapped
@@ -150,7 +141,7 @@ def run_episode(
     while not done:
         o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
         if frame_stack > 1:
-            o, first = (stack.reset(o) if first else stack.push(o)), False
+            o = stack.push(o)
         action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
         start = np.array([False])
         obs, reward, term, trunc, info = env.step(action)
@@ -221,13 +212,14 @@ def evaluate(
     """Run ``episodes`` evaluation episodes; returns per-episode and aggregate metrics."""
     if episodes < 1:
         raise ValueError(f"--episodes = {episodes} must be >= 1")
-    if policy_path:
-        env_kwargs = {**run_env_kwargs(policy_path), **(env_kwargs or {})}
+    record = read_run(Path(policy_path).parent) if policy_path else None
+    if record is not None:
+        env_kwargs = {**record.env_kwargs, **(env_kwargs or {})}
     env = gym.make(env_id, **(env_kwargs or {}))
     norm, frame_stack = None, 1
-    if policy_path:
-        policy, norm = _load_policy(policy_path, env)
-        frame_stack = run_frame_stack(policy_path)
+    if record is not None:
+        policy, norm = _load_policy(policy_path, record.algo)
+        frame_stack = record.frame_stack
     else:
         policy = make_controller(policy_name, env)
     results = [
@@ -240,7 +232,7 @@ def evaluate(
     return {
         "env": env_id,
         "policy": policy_path or policy_name,
-        "label": run_label(str(Path(policy_path).parent)) if policy_path else policy_name,
+        "label": record.label if record is not None else policy_name,
         "episodes": episodes,
         "seed": seed,
         "aggregate": aggregate,

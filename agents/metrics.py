@@ -12,7 +12,7 @@ import numpy as np
 
 from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
 
-__all__ = ["EpisodeTrace", "ssi_windows", "episode_metrics"]
+__all__ = ["EpisodeTrace", "ssi_windows", "tail_success", "episode_metrics"]
 
 
 @dataclass
@@ -47,6 +47,15 @@ def ssi_windows(bit_speed: np.ndarray, dt: float, window_s: float = 20.0) -> np.
     return np.array(out)
 
 
+def tail_success(stick: np.ndarray, wob: np.ndarray, wob_target: float, speed: np.ndarray, speed_target: float) -> bool:
+    """The success rule on an episode's last steps: no stick, mean WOB within 2 % and mean speed within 5 %."""
+    return bool(
+        stick.max() == 0.0
+        and abs(wob.mean() - wob_target) <= SUCCESS_WOB_TOL * wob_target
+        and abs(speed.mean() - speed_target) <= SUCCESS_SPEED_TOL * speed_target
+    )
+
+
 def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, float | bool]:
     """Stick time, SSI, success, WOB tracking, ROP proxy and energy of one episode.
 
@@ -59,10 +68,8 @@ def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, floa
     ssi = ssi_windows(trace.bit_speed, dt)
     wob_tail = float(trace.wob[tail].mean())
     speed_tail = float(trace.bit_speed[tail].mean())
-    success = bool(
-        trace.stick_fraction[tail].max() == 0.0
-        and abs(wob_tail - trace.wob_target) <= SUCCESS_WOB_TOL * trace.wob_target
-        and abs(speed_tail - trace.bit_speed_target) <= SUCCESS_SPEED_TOL * trace.bit_speed_target
+    success = tail_success(
+        trace.stick_fraction[tail], trace.wob[tail], trace.wob_target, trace.bit_speed[tail], trace.bit_speed_target
     )
     finite_ssi = ssi[np.isfinite(ssi)]
     return {

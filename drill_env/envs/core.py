@@ -117,6 +117,7 @@ class DrillBatch:
         if level not in LEVELS:
             raise ValueError(f"level = {level!r} is out of range: allowed 0..{max(LEVELS)}")
         components = LEVELS[int(level)]
+        # draw a component only where there is a choice, so single-component levels keep their random stream
         choices, (f_lo, f_hi) = components[int(rng.integers(len(components)))] if len(components) > 1 else components[0]
         attractor = options.get("attractor")
         if attractor is None:

@@ -114,13 +114,13 @@ def test_every_agent_config_is_zoo_format_and_builds_its_env():
 
 
 def test_run_label_names_algorithm_network_seed_and_budget(tmp_path):
-    from agents.evaluate import run_label
+    from agents.evaluate import read_run
 
     (tmp_path / "args.yml").write_text(yaml.safe_dump({"algo": "sac", "seed": 3, "timesteps": None}))
     hp = {"n_timesteps": 3e5, "policy_kwargs": "dict(net_arch=[256, 256])"}
     (tmp_path / "config.yml").write_text(yaml.safe_dump({"drill_env/DrillString-v0": hp}))
-    assert run_label(str(tmp_path)) == "SAC [256, 256] seed 3 (300k steps)"
-    assert run_label(str(tmp_path / "missing")) == str(tmp_path / "missing")
+    assert read_run(tmp_path).label == "SAC [256, 256] seed 3 (300k steps)"
+    assert read_run(tmp_path / "missing").label == str(tmp_path / "missing")
 
 
 def test_training_curves_plot_and_name_a_missing_run(tmp_path):
