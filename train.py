@@ -212,13 +212,12 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     ns = parser.parse_args(argv)
     values = vars(ns)
     if ns.env_kwargs:
-        pairs = {}
-        for item in ns.env_kwargs:
-            if ":" not in item:
-                raise SystemExit(f"train.py: error: --env-kwargs expects KEY:VALUE, got {item!r}")
-            key, text = item.split(":", 1)
-            pairs[key] = yaml.safe_load(text)
-        values["env_kwargs"] = pairs
+        from agents.evaluate import parse_env_kwargs
+
+        try:
+            values["env_kwargs"] = parse_env_kwargs(ns.env_kwargs)
+        except ValueError as exc:
+            raise SystemExit(f"train.py: error: {exc}") from None
     return TrainArgs(**values)
 
 

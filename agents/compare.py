@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from agents.baselines import CONTROLLERS
-from agents.evaluate import SURFACE_ONLY, evaluate, read_run
+from agents.evaluate import SURFACE_ONLY, evaluate, parse_env_kwargs, read_run
 from drill_env.params import atomic_write_text
 
 __all__ = ["compare", "table", "main"]
@@ -26,9 +26,20 @@ COLUMNS = (
 )
 
 
-def compare(env_id: str, runs: list[str], episodes: int, seed: int, surface_only: bool) -> list[dict]:
-    """Aggregate metrics of each baseline and each run's ``best_model.zip``."""
-    kwargs = SURFACE_ONLY if surface_only else {}
+def compare(
+    env_id: str,
+    runs: list[str],
+    episodes: int,
+    seed: int,
+    surface_only: bool,
+    env_kwargs: dict | None = None,
+) -> list[dict]:
+    """Aggregate metrics of each baseline and each run's ``best_model.zip``.
+
+    ``env_kwargs`` go to every env, over each run's own (e.g. evaluation on held-out
+    posterior draws: ``posterior_split: eval``).
+    """
+    kwargs = {**(env_kwargs or {}), **(SURFACE_ONLY if surface_only else {})}
     rows = []
     for name in CONTROLLERS:
         if surface_only and name == "d-oskil":
@@ -59,9 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1000)
     parser.add_argument("--surface-only", action="store_true", help="surface measurements, 0.25 s late")
     parser.add_argument("--json", help="write the rows as JSON")
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="env keywords for every env")
     args = parser.parse_args(argv)
     try:
-        rows = compare(args.env, args.runs, args.episodes, args.seed, args.surface_only)
+        extra = parse_env_kwargs(args.env_kwargs)
+        rows = compare(args.env, args.runs, args.episodes, args.seed, args.surface_only, extra)
     except ValueError as exc:
         print(f"agents.compare: error: {exc}", file=sys.stderr)
         return 2

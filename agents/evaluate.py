@@ -34,7 +34,27 @@ from drill_env.params import atomic_write_text
 # reading (top encoder, motor current, hook load, all noisy) one control period late.
 SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
 
-__all__ = ["SURFACE_ONLY", "RunRecord", "evaluate", "episode_starts", "read_run", "run_episode", "main"]
+__all__ = [
+    "SURFACE_ONLY",
+    "RunRecord",
+    "evaluate",
+    "episode_starts",
+    "parse_env_kwargs",
+    "read_run",
+    "run_episode",
+    "main",
+]
+
+
+def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
+    """Zoo-style ``--env-kwargs KEY:VALUE ...`` (values read as YAML) into a dict."""
+    pairs: dict[str, Any] = {}
+    for item in items or []:
+        if ":" not in item:
+            raise ValueError(f"--env-kwargs expects KEY:VALUE, got {item!r}")
+        key, text = item.split(":", 1)
+        pairs[key] = yaml.safe_load(text)
+    return pairs
 
 
 def _load_policy(path: str, algo_name: str | None) -> Any:

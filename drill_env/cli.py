@@ -1,8 +1,9 @@
 """``python -m drill_env <command>``: a thin command-line face over the layers.
 
 Commands: ``simulate`` (one run, summary JSON, Fig.-3-style plot, CSV), ``continuation``
-(bifurcation diagram JSON and plot), ``bench`` (benchmark tables), ``params`` (the
-parameter table with units and ranges).
+(bifurcation diagram JSON and plot), ``calibrate`` and ``validate`` (the rig model against a
+measured record), ``bench`` (benchmark tables), ``params`` (the parameter table with units
+and ranges).
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ __all__ = ["main", "build_params", "add_model_arguments"]
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """``--preset``, ``--config`` and ``--set`` (shared by every model command)."""
-    parser.add_argument("--preset", default="field", help="base preset: field, rig-shaft1, rig-shaft2 (default field)")
+    parser.add_argument(
+        "--preset", default="field", help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated (default field)"
+    )
     parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
     parser.add_argument(
         "--set", action="append", default=[], metavar="NAME=VALUE", help="override one parameter (repeatable)"
@@ -135,6 +138,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## environments\n")
         figures["envs"] = run_env_bench(quick=args.quick)
+    if args.suite in ("calibration", "all"):
+        from drill_env.calibration.bench import run_calibration_bench
+
+        print("\n## calibration\n")
+        figures["calibration"] = run_calibration_bench(quick=args.quick)
     if args.json:
         atomic_write_text(args.json, json.dumps(figures, indent=2) + "\n")
     return 0
@@ -189,6 +197,130 @@ def cmd_attractors(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_record(args: argparse.Namespace) -> Any:
+    from drill_env.calibration.record import load_record, parse_mapping
+
+    return load_record(args.data, parse_mapping(args.columns, "columns"), parse_mapping(args.units, "units"))
+
+
+def _check_outputs(*paths: str | None) -> None:
+    """Refuse outputs whose folder cannot be written, before any long work."""
+    for p in paths:
+        if p and Path(p).exists() and Path(p).is_dir():
+            raise ValueError(f"{p} is a directory; give a file name")
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """Calibrate the rig model on a measured record; write the model, report, plot and draws."""
+    from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
+
+    _check_outputs(args.out, args.report, args.plot, args.samples)
+    if args.steps < 0 or args.walkers < 2 or not 0 <= args.burn < max(args.steps, 1):
+        raise ValueError(
+            f"--steps {args.steps} must be >= 0, --walkers {args.walkers} >= 2 and --burn {args.burn} in [0, steps)"
+        )
+    record = _read_record(args)
+    laws = tuple(x.strip() for x in args.laws.split(",")) if args.laws else None
+    from drill_env.calibration.fit import LAWS
+
+    for law in laws or ():
+        if law not in LAWS:
+            raise ValueError(f"--laws: {law!r} is not a known law; one of {', '.join(LAWS)}")
+    say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
+    result = calibrate(
+        record,
+        laws=laws or tuple(LAWS),
+        walkers=args.walkers,
+        steps=args.steps,
+        burn=args.burn,
+        cross_validate=not args.no_cv,
+        closed_loop=not args.no_closed_loop,
+        continuation=args.continuation,
+        seed=args.seed,
+        progress=say,
+        progress_bars=not args.quiet,
+    )
+    if args.samples:
+        write_samples(result, args.samples)
+    if args.report:
+        atomic_write_text(args.report, dumps(result.report))
+    if args.plot:
+        from drill_env.calibration.plotting import plot_fit
+
+        plot_fit(result, args.plot)
+    if args.out:
+        save_model(result, args.out)
+    rep = result.report
+    print(rep["law_verdict"])
+    post = rep["posterior"]
+    if post:
+        print(f"{'parameter':20s} {'median':>12s} {'90% interval':>27s}")
+        for name, v in post["parameters"].items():
+            print(f"{name:20s} {v['median']:12.5g} [{v['q05']:12.5g}, {v['q95']:12.5g}] {v['unit']}")
+        for d in post["poorly_identified"]:
+            print(f"poorly identified: {d['combination']} (posterior/prior spread {d['posterior_over_prior_sd']:.2f})")
+    s = rep["replay_in_sample"]["summary"]
+    worst = s["bit_speed_nrmse_max"]
+    print(f"replay, in sample: targets met {s['all_within_targets']}, worst bit-speed NRMSE {worst:.3f}")
+    for fold in rep["cross_validation"]:
+        s = fold["summary"]
+        print(
+            f"cross-validation, fit {fold['fit_s'][0]:g}-{fold['fit_s'][1]:g} s: held-out targets met "
+            f"{s['all_within_targets']}, worst NRMSE {s['bit_speed_nrmse_max']:.3f}"
+        )
+    if rep["closed_loop"]:
+        c = rep["closed_loop"]
+        print(
+            f"closed loop: top-speed swing {c['predicted']['top_speed_swing']:.3f} rad/s against "
+            f"{c['measured']['top_speed_swing']:.3f} measured ({c['top_speed_swing_error']:.1%})"
+        )
+    if rep["continuation"] and "error" not in rep["continuation"]:
+        c = rep["continuation"]
+        pts = ", ".join(f"{p['label']} {p['wob_N']:.4g} N" for p in c["special_points"])
+        w = c["multistable_window"]
+        print(f"continuation in WOB: {pts}; " + (f"window {w['min']:.4g}-{w['max']:.4g} N" if w else "no window"))
+    print(f"calibrated in {rep['timings_s']['total_s']:.1f} s")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """Run a model config against a record and compare per window."""
+    from drill_env.calibration.calibrate import dumps, load_model, validate
+
+    _check_outputs(args.report, args.plot)
+    if not Path(args.model).exists():
+        raise ValueError(f"--model {args.model}: no such file")
+    params = load_model(args.model)
+    record = _read_record(args)
+    report, data, predicted = validate(params, record, mode=args.mode)
+    if args.report:
+        atomic_write_text(args.report, dumps(report))
+    if args.plot:
+        from drill_env.calibration.plotting import plot_validation
+
+        plot_validation(report, data, predicted, args.plot)
+    keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
+    print(f"{'window':9s} " + " ".join(f"{k:>22s}" for k in keys) + f" {'NRMSE':>6s}")
+    for w in report["windows"]:
+        cells = []
+        for k in keys:
+            m, p = w["measured"][k], w["predicted"][k]
+            mark = "" if w["errors"][k]["ok"] else "*"
+            cells.append(f"{_fmt(m):>9s}/{_fmt(p):<9s}{mark:>2s}")
+        print(
+            f"{w['t0']:4.0f}-{w['t1']:<4.0f}s " + " ".join(f"{c:>22s}" for c in cells) + f" {w['bit_speed_nrmse']:6.3f}"
+        )
+    print("(measured/predicted; * outside the target)")
+    whole = report["whole_record"]
+    if "top_speed_swing_error" in whole:
+        print(f"top-speed swing error {whole['top_speed_swing_error']:.1%}")
+    return 0
+
+
+def _fmt(v: float | None) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     """Print the parameters of a preset with units, ranges and descriptions."""
     params = build_params(args)
@@ -215,7 +347,10 @@ def make_parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=cmd_simulate)
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
-        "--suite", choices=("simulator", "continuation", "envs", "all"), default="all", help="which tables"
+        "--suite",
+        choices=("simulator", "continuation", "envs", "calibration", "all"),
+        default="all",
+        help="which tables",
     )
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
@@ -237,6 +372,42 @@ def make_parser() -> argparse.ArgumentParser:
     att.add_argument("--out", help="output file (default: the packaged file for --name/--all)")
     att.add_argument("--quiet", action="store_true", help="no progress lines")
     att.set_defaults(func=cmd_attractors)
+    data_help = "rig record: CSV (optionally .gz) or MATLAB .mat"
+    cols_help = "map channels to the file's columns: t=...,top_speed=...,bit_speed=...,bit_torque=...,wob=..."
+    units_help = "units per channel, e.g. top_speed=rpm,bit_speed=rpm,wob=kN,t=ms (default SI)"
+    cal = sub.add_parser(
+        "calibrate", help="calibrate the rig model on a measured record (replay, posterior, closed loop)"
+    )
+    cal.add_argument("--data", required=True, help=data_help)
+    cal.add_argument("--columns", help=cols_help)
+    cal.add_argument("--units", help=units_help)
+    cal.add_argument("--out", help="write the calibrated model config (YAML)")
+    cal.add_argument("--report", help="write the fit report (JSON)")
+    cal.add_argument("--plot", help="write the fit figure (PNG)")
+    cal.add_argument("--samples", help="write the posterior draws (CSV, one model field per column)")
+    cal.add_argument("--laws", help="bit-rock laws to compare (default all: exponential,gaussian,generalised)")
+    cal.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
+    cal.add_argument(
+        "--steps", type=int, default=300, help="emcee steps per walker; 0 skips the posterior (default 300)"
+    )
+    cal.add_argument("--burn", type=int, default=100, help="steps discarded as burn-in (default 100)")
+    cal.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    cal.add_argument("--no-cv", action="store_true", help="skip the time-window cross-validation")
+    cal.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop drive fit")
+    cal.add_argument(
+        "--continuation", action="store_true", help="also continue the calibrated model in WOB (H, BEB, GR-SL; ~2 min)"
+    )
+    cal.add_argument("--quiet", action="store_true", help="no progress lines")
+    cal.set_defaults(func=cmd_calibrate)
+    val = sub.add_parser("validate", help="run a model config against a measured record, per 4 s window")
+    val.add_argument("--model", required=True, help="model config (YAML), e.g. written by calibrate")
+    val.add_argument("--data", required=True, help=data_help)
+    val.add_argument("--columns", help=cols_help)
+    val.add_argument("--units", help=units_help)
+    val.add_argument("--mode", choices=("replay", "closed-loop"), default="replay", help="how the model is driven")
+    val.add_argument("--report", help="write the validation report (JSON)")
+    val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")
+    val.set_defaults(func=cmd_validate)
     par = sub.add_parser("params", help="print the parameters with units and allowed ranges")
     add_model_arguments(par)
     par.set_defaults(func=cmd_params)

@@ -13,6 +13,10 @@ Presets (:func:`preset`):
 ``rig-shaft1`` / ``rig-shaft2``
     The paper's lab rig with flexible shaft 1 or 2 and a 12 V gear motor. Values the paper
     does not give are assumptions, documented in :data:`RIG_ASSUMPTIONS`.
+``rig-calibrated``
+    A lab rig identified from a measured stick-slip record (Real et al. 2018) by
+    ``python -m drill_env calibrate``: ``drill_env/data/rig-calibrated.yaml``, with its
+    posterior draws beside it.
 """
 
 from __future__ import annotations
@@ -104,6 +108,15 @@ class ModelParams:
     R_b: float = _num(0.15, "m", "bit radius")
     wob: float = _num(3.0e4, "N", "weight on bit W_b (nominal; simulations may override it)", lo_open=False)
     lambda_b: float = _num(0.85, "s/rad", "Stribeck decay rate gamma_b / v_f of bit friction", lo_open=False)
+    stribeck_exponent: float = _num(
+        1.0,
+        "-",
+        "Stribeck exponent delta: mu_b = mu_cb + (mu_sb - mu_cb) exp(-(lambda_b w)^delta); 1 is the paper's "
+        "exponential law, 2 the Gaussian (Armstrong-Helouvry) law",
+        lo=1.0,
+        hi=4.0,
+        lo_open=False,
+    )
     mu_cb: float = _num(0.45, "-", "Coulomb (kinetic) friction coefficient of the bit", lo_open=False)
     mu_sb: float = _num(0.8, "-", "static friction coefficient of the bit", lo_open=False)
     bit_law: str = _choice(
@@ -161,6 +174,12 @@ class ModelParams:
     def breakaway_torque(self) -> float:
         """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m)."""
         return self.mu_sb * self.R_b * self.wob
+
+    def friction_coefficient(self, speed: float) -> float:
+        """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s)."""
+        s = self.lambda_b * speed
+        decay = math.exp(-s) if self.stribeck_exponent == 1.0 else math.exp(-(abs(s) ** self.stribeck_exponent))
+        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay
 
     @property
     def motor_damping(self) -> float:
@@ -266,8 +285,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        t_sl = p.R_b * wob * (p.mu_cb + (p.mu_sb - p.mu_cb) * math.exp(-p.lambda_b * w))
-        return u0 - c_total * w - t_sl
+        return u0 - c_total * w - p.R_b * wob * p.friction_coefficient(w)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -293,8 +311,7 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     The inverse of :func:`constant_rotation_speed`: at constant rotation the table
     delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
     """
-    t_sl = p.R_b * wob * (p.mu_cb + (p.mu_sb - p.mu_cb) * math.exp(-p.lambda_b * speed))
-    torque = (p.c_rt + p.c_rb) * speed + t_sl
+    torque = (p.c_rt + p.c_rb) * speed + p.R_b * wob * p.friction_coefficient(speed)
     if p.drive == "torque":
         return torque
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed
@@ -401,15 +418,21 @@ def _field() -> ModelParams:
     return base.replace(voltage=field_top_drive_voltage(base))
 
 
+def _rig_calibrated() -> ModelParams:
+    # written by `python -m drill_env calibrate` on the shipped lab-rig record (see its header)
+    return load_yaml(Path(__file__).resolve().parent / "data" / "rig-calibrated.yaml")
+
+
 PRESETS: dict[str, Any] = {
     "field": _field,
     "rig-shaft1": lambda: _rig(1),
     "rig-shaft2": lambda: _rig(2),
+    "rig-calibrated": _rig_calibrated,
 }
 
 
 def preset(name: str) -> ModelParams:
-    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``)."""
+    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``, ``rig-calibrated``)."""
     try:
         return PRESETS[name]()
     except KeyError:
@@ -474,6 +497,9 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
         raise
 
 
-def save_yaml(params: ModelParams, path: str | os.PathLike[str]) -> None:
-    """Write all fields of ``params`` to a YAML file (atomically)."""
-    atomic_write_text(path, yaml.safe_dump(params.to_dict(), sort_keys=False))
+def save_yaml(params: ModelParams, path: str | os.PathLike[str], header: str | None = None) -> None:
+    """Write all fields of ``params`` to a YAML file, atomically; ``header`` lines go first as comments."""
+    text = yaml.safe_dump(params.to_dict(), sort_keys=False)
+    if header:
+        text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
+    atomic_write_text(path, text)

@@ -46,7 +46,8 @@ P_LA = 12  # stored as 1/L
 P_KT = 13
 P_KE = 14
 P_GEAR = 15
-P_CHAIN = 16  # 1/J of each disk, then stiffnesses, then dampings
+P_DELTA = 16  # Stribeck exponent delta of the bit law (1: the paper's exponential)
+P_CHAIN = 17  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
@@ -90,11 +91,25 @@ def reaction_torque(z: np.ndarray, p: np.ndarray) -> float:
 def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
     """Sliding bit torque ``R_b W_b mu_b(w)`` for forward sliding at speed ``w`` (N m).
 
-    ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-lambda_b w)`` as in the paper, without an
-    absolute value: the forward law is then smooth through ``w = 0``, which the
-    continuation's flows need at break-away. Backward sliding uses ``-slip_friction(-w)``.
+    ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-(lambda_b w)^delta)``. With ``delta = 1`` it
+    is the paper's exponential law, evaluated without an absolute value so that the forward
+    law is smooth through ``w = 0`` (the continuation's flows need it at break-away);
+    ``delta = 2`` is the Gaussian Stribeck law (Armstrong-Helouvry), and other values the
+    generalised law of Bo and Pavelescu. Backward sliding uses ``-slip_friction(-w)``.
     """
-    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * np.exp(-p[P_LAMBDA] * speed))
+    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * speed, p[P_DELTA]))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def stribeck_decay(s: float, delta: float) -> float:
+    """Stribeck factor ``exp(-s^delta)`` of the scaled speed ``s = lambda_b w``.
+
+    ``delta = 1`` keeps the paper's ``exp(-s)`` (also for ``s < 0``); other exponents use
+    ``|s|``, which is even and smooth through 0 for ``delta >= 1``.
+    """
+    if delta == 1.0:
+        return np.exp(-s)
+    return np.exp(-(abs(s) ** delta))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -169,6 +184,7 @@ _Consts = namedtuple(
         "muc",  # mu_c
         "dmu",  # mu_s - mu_c
         "lam",  # Stribeck decay
+        "delta",  # Stribeck exponent
         "tau_s",  # static torque mu_s R_b W_b
         "dv",  # Karnopp velocity band
     ],
@@ -209,6 +225,7 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
         p[P_MUC],
         p[P_MUS] - p[P_MUC],
         p[P_LAMBDA],
+        p[P_DELTA],
         p[P_MUS] * p[P_RB] * wob,
         p[P_DV],
     )
@@ -229,9 +246,9 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) 
     # the Stribeck exponential first: exp is a call, and every xmm register is
     # caller-saved, so calling it before the chain's values are live avoids spills
     if mode == SLIP_POS:
-        e = np.exp(-c.lam * yb)
+        e = stribeck_decay(c.lam * yb, c.delta)
     elif mode == SLIP_NEG:
-        e = np.exp(-c.lam * -yb)
+        e = stribeck_decay(c.lam * -yb, c.delta)
     else:
         e = 0.0
     # torque transmitted by each connection: acts + on disk i-1, - on disk i
@@ -385,7 +402,11 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         if mode == SLIP_POS or mode == SLIP_NEG:
             # forward: T = S(w); backward: T = -S(-w); both give dT/dw = S'(+-w)
             w = z[2 * n - 2] if mode == SLIP_POS else -z[2 * n - 2]
-            dmu = -p[P_RB] * ctrl[1] * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * np.exp(-p[P_LAMBDA] * w)
+            # d/dw exp(-(lam w)^d) = -d lam (lam w)^(d-1) exp(-(lam w)^d); d = 1 is the paper's law
+            s_w = p[P_LAMBDA] * w
+            delta = p[P_DELTA]
+            slope = 1.0 if delta == 1.0 else delta * abs(s_w) ** (delta - 1.0) * (1.0 if s_w >= 0 else -1.0)
+            dmu = -p[P_RB] * ctrl[1] * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * slope * stribeck_decay(s_w, delta)
             jac[2 * n - 2, 2 * n - 2] -= dmu * jb_inv
 
 

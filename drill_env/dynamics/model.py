@@ -52,6 +52,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_KT] = params.torque_constant
     head[K.P_KE] = params.emf_constant
     head[K.P_GEAR] = params.gear_ratio
+    head[K.P_DELTA] = params.stribeck_exponent
     inertia = [params.J_t] + [params.J_p] * params.n_pipe + [params.J_r, params.J_b]
     stiffness = [params.k_p] * params.n_pipe + [params.k_r, params.k_b]
     damping = [params.c_p] * params.n_pipe + [params.c_r, params.c_b]

@@ -10,7 +10,6 @@ phase and the motor current while stuck against while slipping.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,7 +55,7 @@ def _run(params: ModelParams, wob: float, volts: float) -> Trajectory:
 
 
 def _voltage_guess(params: ModelParams, wob: float, speed: float) -> float:
-    kinetic = params.R_b * wob * (params.mu_cb + (params.mu_sb - params.mu_cb) * math.exp(-params.lambda_b * speed))
+    kinetic = params.R_b * wob * params.friction_coefficient(speed)
     load = kinetic + (params.c_rt + params.c_rb) * speed
     return params.gear_ratio * params.emf_constant * speed + params.armature_resistance * load / (
         params.gear_ratio * params.torque_constant

@@ -24,7 +24,8 @@ __all__ = ["ReferenceRun", "simulate_reference", "settled_period"]
 def _f_slip(q: ModelParams, wob: float, u: float):  # noqa: ANN202 - closures for solve_ivp
     def f(_t: float, z: np.ndarray) -> list[float]:
         y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
-        t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * y_b))
+        # the law written out here (not the kernel's), so the reference stays independent
+        t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-(abs(q.lambda_b * y_b) ** q.stribeck_exponent)))
         return [
             (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
             y_p - y_t,

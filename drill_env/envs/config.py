@@ -18,7 +18,17 @@ import yaml
 
 from drill_env.params import ModelParams, load_yaml, parse_overrides, preset
 
-__all__ = ["RewardWeights", "EnvConfig", "env_config", "ENV_DEFAULTS", "SUCCESS_WOB_TOL", "SUCCESS_SPEED_TOL"]
+__all__ = [
+    "RewardWeights",
+    "EnvConfig",
+    "env_config",
+    "ENV_DEFAULTS",
+    "POSTERIOR_SPLITS",
+    "SUCCESS_WOB_TOL",
+    "SUCCESS_SPEED_TOL",
+    "posterior_draws",
+    "resolve_model",
+]
 
 # what "on target" means, for the reward's precision term and the evaluation's success:
 # WOB within 2 % of the target and bit speed within 5 % of rotation at the target WOB
@@ -77,6 +87,8 @@ class EnvConfig:
     curriculum_level: int = 0
     wob_levels: tuple[float, ...] | None = None
     target_speed: float | None = None
+    posterior: str | None = None
+    posterior_split: str = "all"
     reward: RewardWeights = field(default_factory=RewardWeights)
 
     def __post_init__(self) -> None:
@@ -104,6 +116,14 @@ class EnvConfig:
             object.__setattr__(self, "wob_levels", tuple(float(w) for w in self.wob_levels))
             if not self.wob_levels or not all(0 < w <= self.wob_max for w in self.wob_levels):
                 raise ValueError(f"wob_levels = {self.wob_levels} must be WOBs in (0, wob_max = {self.wob_max:g}] N")
+        if self.posterior_split not in POSTERIOR_SPLITS:
+            raise ValueError(f"posterior_split = {self.posterior_split!r} is not allowed: one of {POSTERIOR_SPLITS}")
+        if self.posterior is not None:
+            path = posterior_path(self.posterior)
+            if not path.exists():
+                raise ValueError(
+                    f"posterior = {self.posterior!r}: no such samples file (or shipped name 'rig-calibrated')"
+                )
         if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):
             raise ValueError(f"curriculum_level = {self.curriculum_level!r} is out of range: allowed 0..4")
 
@@ -147,6 +167,44 @@ class EnvConfig:
         return dataclasses.replace(self, **changes)
 
 
+POSTERIOR_SPLITS = ("all", "train", "eval")
+"""Which posterior draws an env samples: all, the even-numbered (train) or the odd-numbered (eval).
+
+Training on ``train`` and evaluating on ``eval`` keeps the evaluation's models unseen.
+"""
+
+
+def posterior_path(spec: str) -> Path:
+    """The samples file of ``spec``: a path, or ``rig-calibrated`` for the shipped draws."""
+    if spec == "rig-calibrated":
+        return Path(str(resources.files("drill_env") / "data" / "rig-calibrated-samples.csv"))
+    return Path(spec)
+
+
+def posterior_draws(spec: str, split: str = "all") -> list[dict[str, float]]:
+    """Posterior draws (model-field dicts) of ``spec``, restricted to ``split``."""
+    from drill_env.calibration.calibrate import read_samples
+
+    draws = read_samples(posterior_path(spec))
+    if split == "train":
+        return draws[0::2]
+    if split == "eval":
+        return draws[1::2]
+    return draws
+
+
+def resolve_model(spec: str) -> ModelParams:
+    """A model from a preset name or a YAML model file (what ``model=`` accepts)."""
+    from drill_env.params import PRESETS
+
+    if spec in PRESETS:
+        return preset(spec)
+    path = Path(spec)
+    if not path.exists():
+        raise ValueError(f"model = {spec!r} is neither a preset ({', '.join(sorted(PRESETS))}) nor a model file")
+    return load_yaml(path)
+
+
 def _config_dir() -> Path:
     return Path(str(resources.files("drill_env") / "envs" / "configs"))
 
@@ -165,7 +223,8 @@ def env_config(
 ) -> EnvConfig:
     """Build an :class:`EnvConfig`: the shipped YAML of ``name`` (or ``config``), then changes.
 
-    ``preset_name``/``model_config`` replace the model, ``overrides`` change model
+    ``preset_name``/``model_config`` replace the model, as does ``model=`` (a preset name
+    or a model file, e.g. one written by ``calibrate``); ``overrides`` change model
     parameters (a dict or ``NAME=VALUE`` strings), other keywords change env fields.
     """
     path = Path(config) if config else _config_dir() / ENV_DEFAULTS[name]
@@ -182,6 +241,8 @@ def env_config(
         model = load_yaml(model_config)  # a whole model file: the env YAML's model changes do not apply
     elif model_spec:
         model = model.replace(**model_spec)
+    if isinstance(env_changes.get("model"), (str, Path)):
+        model = resolve_model(str(env_changes.pop("model")))
     if isinstance(overrides, list):
         overrides = parse_overrides(overrides)
     if overrides:

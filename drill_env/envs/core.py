@@ -16,7 +16,7 @@ import numpy as np
 from drill_env.continuation.library import AttractorLibrary, shipped_library
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
-from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, EnvConfig
+from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, EnvConfig, posterior_draws
 from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
@@ -87,6 +87,8 @@ class DrillBatch:
         self.start_attractor = np.full(n, "S3", dtype="<U2")  # the attractor each episode began on
         self.clipped = np.zeros(n, dtype=np.int64)
         self._kernel = batch_kernel(n)
+        # domain randomisation over a calibration's posterior: one draw per episode
+        self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
 
     # -- spaces ------------------------------------------------------------------------
     def _bounds(self) -> None:
@@ -176,9 +178,12 @@ class DrillBatch:
         return initial_state(params), K.STICK
 
     def _randomised(self, spec: dict[str, Any] | None, rng: np.random.Generator) -> ModelParams:
-        """Domain randomisation: exact values or ``[lo, hi]`` ranges for model parameters."""
+        """Domain randomisation: a posterior draw (``posterior``), then ``params`` values or ``[lo, hi]`` ranges."""
+        base = self.base
+        if self.posterior:
+            base = base.replace(**self.posterior[int(rng.integers(len(self.posterior)))])
         if not spec:
-            return self.base
+            return base
         changes = {}
         for name, value in spec.items():
             if isinstance(value, (list, tuple)):
@@ -189,7 +194,7 @@ class DrillBatch:
                 changes[name] = value
         if "n_pipe" in changes or "drive" in changes:
             raise ValueError("params may not change n_pipe or drive (the state layout and actions depend on them)")
-        return self.base.replace(**changes)
+        return base.replace(**changes)
 
     # -- sensing -----------------------------------------------------------------------
     def _counts(self, rows: np.ndarray) -> np.ndarray:

@@ -158,3 +158,13 @@ def test_plain_python_kernels_match_the_compiled_ones(field):
     traj = simulate(field, 30.0, time_step=0.05)
     np.testing.assert_allclose(events, [e.t for e in traj.events], rtol=1e-12)
     np.testing.assert_allclose(final, traj.states[-1], rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("delta", [2.0, 1.5])
+def test_generalised_stribeck_law_matches_scipy(field, delta):
+    # the Gaussian (delta 2) and an intermediate exponent: switch times against solve_ivp
+    q = field.replace(stribeck_exponent=delta)
+    ref = simulate_reference(q, 120.0, rtol=1e-11, atol=1e-11)
+    traj = simulate(q, 120.0, time_step=0.01)
+    assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 10
+    np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-4)

@@ -1,0 +1,89 @@
+"""Calibration benchmark: one replay against SciPy, batched replays, and a whole calibration.
+
+Printed as a table, measured in one run, side by side with what it compares against.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from drill_env.bench import _best_time
+from drill_env.calibration import fit as F
+from drill_env.calibration.record import load_record, shipped_record_path
+from drill_env.calibration.replay import replay, replay_batch
+from drill_env.calibration.scipy_replay import scipy_replay
+from drill_env.params import preset
+
+__all__ = ["run_calibration_bench"]
+
+CALIBRATION_TARGET_S = 120.0
+"""A whole calibration with its posterior, on the 2 cores."""
+
+
+def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
+    """Measure and print the calibration table; ``quick`` skips the whole calibration."""
+    from drill_env.calibration.calibrate import calibrate, continuation_summary
+
+    rec = load_record(shipped_record_path())
+    data = F.prepare(rec)
+    q = preset("rig-calibrated")
+    seconds = 4.0 if quick else 16.0
+    n = int(round(seconds * data.fs))
+    top, wob = data.top_speed[:n], data.wob[:n]
+    start = (float(data.bit_speed[0]), float(data.bit_torque[0]))
+    replay(q, top, wob, data.dt, start)  # compile
+    ours = _best_time(lambda: replay(q, top, wob, data.dt, start), 5)
+    t = np.arange(n) * data.dt
+    t0 = time.perf_counter()
+    ref = scipy_replay(q, t, top, wob, start, rtol=1e-6, atol=1e-8)
+    scipy_s = time.perf_counter() - t0
+    err = float(np.max(np.abs(replay(q, top, wob, data.dt, start).bit_speed - ref)))
+    batch = [q] * 24
+    replay_batch(batch, top, wob, data.dt, start)
+    batched = _best_time(lambda: replay_batch(batch, top, wob, data.dt, start), 3)
+    rows = [
+        ("one replay, SciPy solve_ivp LSODA with events, rtol 1e-6", f"{scipy_s * 1e3:.0f} ms", "1x"),
+        (
+            f"one replay, drill_env kernel ({seconds:g} s of record)",
+            f"{ours * 1e3:.1f} ms",
+            f"{scipy_s / ours:.0f}x faster (max bit-speed gap {err:.3f} rad/s)",
+        ),
+        (
+            "24 replays in one batched call (an emcee step)",
+            f"{batched * 1e3:.1f} ms",
+            f"{24 * ours / batched:.1f}x 24 single replays",
+        ),
+    ]
+    figures: dict[str, Any] = {"replay_ms": ours * 1e3, "scipy_replay_ms": scipy_s * 1e3, "batch24_ms": batched * 1e3}
+    if not quick:
+        t0 = time.perf_counter()
+        result = calibrate(rec, continuation=False, progress_bars=False)
+        total = time.perf_counter() - t0
+        tim = result.report["timings_s"]
+        t0 = time.perf_counter()
+        continuation_summary(result.params)
+        cont = time.perf_counter() - t0
+        rows += [
+            ("calibrate: replay fits of 3 laws", f"{tim['replay_fits_s']:.1f} s", ""),
+            ("calibrate: posterior (emcee, 24 walkers x 300 steps)", f"{tim['posterior_s']:.1f} s", ""),
+            ("calibrate: cross-validation (2 folds)", f"{tim['cross_validation_s']:.1f} s", ""),
+            ("calibrate: closed-loop drive fit", f"{tim['closed_loop_s']:.1f} s", ""),
+            (
+                "whole calibration with posterior",
+                f"{total:.1f} s",
+                f"{total / CALIBRATION_TARGET_S:.2f}x the {CALIBRATION_TARGET_S:.0f} s target",
+            ),
+            ("continuation of the calibrated rig in WOB", f"{cont:.1f} s", "(optional step of calibrate)"),
+        ]
+        figures.update(calibration_s=total, continuation_s=cont, steps=tim)
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    head = ("measure", "time", "ratio")
+    widths = [max(w, len(h)) for w, h in zip(widths, head)]
+    print("| " + " | ".join(h.ljust(w) for h, w in zip(head, widths)) + " |")
+    print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    for r in rows:
+        print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
+    return figures

@@ -1,0 +1,416 @@
+"""``calibrate`` and ``validate``: the whole workflow from a record to a model config and reports.
+
+:func:`calibrate` cleans the record, fits every bit-rock law by replay, selects one by
+BIC, samples its posterior with ``emcee``, cross-validates in time (fit on one half of the
+record, predict the other), fits the drive in closed loop and, optionally, continues the
+calibrated model in WOB. :func:`validate` runs a model config on a record, by replay or in
+closed loop, and compares per 4 s window.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from drill_env.calibration import fit as F
+from drill_env.calibration.metrics import NRMSE_TARGET, SWING_TARGET, WINDOW_S, compare_windows
+from drill_env.calibration.record import Record, shipped_record_path
+from drill_env.params import ModelParams, atomic_write_text, load_yaml, save_yaml
+
+__all__ = [
+    "CITATION",
+    "CalibrationResult",
+    "calibrate",
+    "validate",
+    "write_samples",
+    "read_samples",
+    "apply_sample",
+    "load_model",
+    "save_model",
+]
+
+CITATION = (
+    "F. F. Real, D. M. Lobo, T. G. Ritto, F. A. N. C. Pinto, Experimental analysis of stick-slip in drilling "
+    "dynamics in a laboratory test-rig, J. Pet. Sci. Eng. 170 (2018) 755-762, doi:10.1016/j.petrol.2018.07.008"
+)
+"""Source of the shipped lab-rig record."""
+
+CLOSED_LOOP_MEASURES = (
+    "top_speed_p5",
+    "top_speed_p95",
+    "top_speed_swing",
+    "top_speed_mean",
+    "stick_fraction",
+    "period_s",
+)
+"""Measures of the closed-loop run the report compares with the record."""
+
+SAMPLE_FIELDS = ("k_b", "c_b", "J_b", "mu_sb", "mu_cb", "lambda_b", "stribeck_exponent")
+"""Model fields a posterior draw sets (the samples file's columns)."""
+
+
+def _summarise_windows(windows: list[dict[str, Any]], held_out_only: bool = False) -> dict[str, Any]:
+    use = [w for w in windows if w.get("held_out", True)] if held_out_only else windows
+    ok = {k: all(w["errors"][k]["ok"] for w in use) for k in (use[0]["errors"] if use else {})}
+    worst = {
+        k: max((w["errors"][k]["error"] for w in use if w["errors"][k]["error"] is not None), default=None) for k in ok
+    }
+    nrmse = [w["bit_speed_nrmse"] for w in use]
+    return {
+        "windows": len(use),
+        "all_within_targets": ok,
+        "worst_error": worst,
+        "bit_speed_nrmse_max": max(nrmse) if nrmse else None,
+        "bit_speed_nrmse_ok": bool(nrmse and max(nrmse) <= NRMSE_TARGET),
+    }
+
+
+@dataclass
+class CalibrationResult:
+    """What :func:`calibrate` produced: the model, the posterior and the report."""
+
+    params: ModelParams
+    posterior: F.Posterior | None
+    report: dict[str, Any]
+    data: F.FitData
+    fits: dict[str, F.ReplayFit]
+
+    def samples_as_params(self) -> list[dict[str, float]]:
+        """Posterior draws as model-field dicts (see :data:`SAMPLE_FIELDS`)."""
+        if self.posterior is None:
+            return []
+        out = []
+        names = self.posterior.names
+        for row in self.posterior.draws:
+            v = dict(zip(names, row))
+            d = {
+                "k_b": v["k_b"],
+                "c_b": v["c_b"],
+                "J_b": v["J_b"],
+                "mu_sb": v["mu_sb"],
+                "mu_cb": v["mu_ratio"] * v["mu_sb"],
+                "lambda_b": v["lambda_b"],
+                "stribeck_exponent": v.get("stribeck_exponent", self.params.stribeck_exponent),
+            }
+            out.append(d)
+        return out
+
+
+def _common_information(fits: dict[str, F.ReplayFit]) -> None:
+    """Give every law the same effective sample size, so that AIC and BIC compare like with like."""
+    tau = max(float(np.max(f.tau)) for f in fits.values())
+    for f in fits.values():
+        f.n_eff = f.n / tau
+
+
+def calibrate(
+    record: Record,
+    *,
+    laws: tuple[str, ...] = tuple(F.LAWS),
+    walkers: int = 24,
+    steps: int = 300,
+    burn: int = 100,
+    cross_validate: bool = True,
+    closed_loop: bool = True,
+    continuation: bool = False,
+    seed: int = 0,
+    progress: Callable[[str], None] | None = None,
+    progress_bars: bool = True,
+) -> CalibrationResult:
+    """Calibrate the rig model on ``record`` (see the module docstring for the steps)."""
+    say = progress or (lambda _m: None)
+    rng = np.random.default_rng(seed)
+    timings: dict[str, float] = {}
+    t_all = time.perf_counter()
+    data = F.prepare(record)
+    say(f"cleaned: replaced samples per channel {data.cleaning}")
+
+    t0 = time.perf_counter()
+    fits = {}
+    for law in laws:
+        fits[law] = F.fit_replay(data, law)
+        say(f"replay fit, {law} law: cost {fits[law].cost:.4f} ({fits[law].evaluations} replays)")
+    _common_information(fits)
+    best, law_table = F.select_law(fits)
+    timings["replay_fits_s"] = time.perf_counter() - t0
+    say(f"selected law: {best} (lowest BIC)")
+
+    posterior = None
+    params = fits[best].params
+    if steps > 0:
+        t0 = time.perf_counter()
+        posterior = F.sample_posterior(
+            fits[best], walkers=walkers, steps=steps, burn=burn, rng=rng, progress=progress_bars
+        )
+        timings["posterior_s"] = time.perf_counter() - t0
+        med = {n: float(np.median(posterior.draws[:, i])) for i, n in enumerate(posterior.names)}
+        params = F.apply_values(F.rig_template(), best, med)
+    in_sample = F.replay_windows(params, data)
+
+    cv: list[dict[str, Any]] = []
+    if cross_validate:
+        t0 = time.perf_counter()
+        duration = len(data.t) * data.dt
+        half = 0.5 * duration
+        half = math.floor(half / WINDOW_S + 1e-9) * WINDOW_S or half
+        for fit_span, test_span in (((0.0, half), (half, math.inf)), ((half, math.inf), (0.0, half))):
+            mask = data.mask(*fit_span)
+            fold = F.fit_replay(data, best, mask=mask)
+            held = (data.t >= test_span[0] - 1e-9) & (data.t < test_span[1] - 1e-9)
+            windows = F.replay_windows(fold.params, data, held_out=held)
+            cv.append(
+                {
+                    "fit_s": [fit_span[0], min(fit_span[1], duration)],
+                    "predict_s": [test_span[0], min(test_span[1], duration)],
+                    "values": fold.values,
+                    "windows": [w for w in windows if w["held_out"]],
+                    "summary": _summarise_windows(windows, held_out_only=True),
+                }
+            )
+            say(f"cross-validation: fit {fit_span[0]:g}-{min(fit_span[1], duration):g} s, predict the rest")
+        timings["cross_validation_s"] = time.perf_counter() - t0
+
+    closed: dict[str, Any] | None = None
+    if closed_loop:
+        t0 = time.perf_counter()
+        cl = F.fit_closed_loop(params, data, rng=rng, progress=say)
+        params = cl.params
+        swing_err = (
+            abs(cl.predicted["top_speed_swing"] - cl.measured["top_speed_swing"]) / cl.measured["top_speed_swing"]
+        )
+        closed = {
+            "values": cl.values,
+            "wob_N": params.wob,
+            "measured": {k: cl.measured[k] for k in CLOSED_LOOP_MEASURES},
+            "predicted": {k: cl.predicted[k] for k in CLOSED_LOOP_MEASURES},
+            "top_speed_swing_error": swing_err,
+            "top_speed_swing_ok": bool(swing_err <= SWING_TARGET),
+            "simulations": cl.simulations,
+        }
+        timings["closed_loop_s"] = time.perf_counter() - t0
+        say(f"closed loop: top-speed swing error {swing_err:.1%}")
+    else:
+        top = params.J_t + params.J_p + params.J_r
+        params = F.with_top_assembly(params, top).replace(wob=float(np.median(data.record.wob)))
+
+    cont = None
+    if continuation:
+        t0 = time.perf_counter()
+        cont = continuation_summary(params, progress=say)
+        timings["continuation_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_all
+
+    free = fits[best].objective.free
+    report: dict[str, Any] = {
+        "data": {
+            "source": record.source,
+            "citation": CITATION if Path(record.source).name == shipped_record_path().name else None,
+            "duration_s": record.duration,
+            "sample_rate_hz": 1.0 / record.dt,
+            "replaced_samples": data.cleaning,
+            "stuck_definition": "10 Hz low-passed bit speed below 0.5 rad/s",
+        },
+        "model": {
+            "structure": "top assembly (table, pipe disk, collar; stiff) -> shaft (k_b, c_b) -> BHA and bit (J_b)",
+            "assumed": {
+                "R_b": params.R_b,
+                "c_rt": params.c_rt,
+                "c_rb": params.c_rb,
+                "armature_resistance": params.armature_resistance,
+                "armature_inductance": params.armature_inductance,
+                "gear_ratio": params.gear_ratio,
+                "top_assembly": "J_t = J_top / 2, J_p = J_r = J_top / 4, k_p = k_r = 1000 k_b, "
+                "damped at half the critical rate",
+                "note": "only R_b mu enters the law, so R_b stays assumed and mu_sb, mu_cb absorb it",
+            },
+            "parameters": {k: v for k, v in params.to_dict().items()},
+        },
+        "laws": law_table,
+        "selected_law": best,
+        "law_verdict": _verdict(law_table),
+        "posterior": posterior.summary(free) if posterior is not None else None,
+        "replay_in_sample": {"windows": in_sample, "summary": _summarise_windows(in_sample)},
+        "cross_validation": cv,
+        "closed_loop": closed,
+        "continuation": cont,
+        "timings_s": timings,
+    }
+    return CalibrationResult(params, posterior, _jsonable(report), data, fits)
+
+
+def _verdict(table: list[dict[str, Any]]) -> str:
+    rows = sorted(table, key=lambda r: r["bic"])
+    best = rows[0]
+    if len(rows) == 1:
+        return f"only the {best['law']} law was fitted"
+    gap = rows[1]["delta_bic"]
+    strength = "very strong" if gap > 10 else "strong" if gap > 6 else "positive" if gap > 2 else "weak"
+    return (
+        f"the data support the {best['law']} law: BIC lower by {gap:.1f} than the {rows[1]['law']} law "
+        f"({strength} evidence on Kass and Raftery's scale)"
+    )
+
+
+def continuation_summary(params: ModelParams, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Continue the calibrated model in WOB at its voltage; where H, BEB, GR-SL lie, and the window."""
+    from drill_env.continuation import compute_diagram
+
+    wmax = 3.0 * params.wob
+    try:
+        diagram = compute_diagram(params, "wob", 0.0, wmax)
+    except Exception as exc:  # noqa: BLE001 - reported, not fatal: the fit stands without it
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    points = {s.label: s.value for s in diagram.special_points}
+    out = {
+        "parameter": "wob",
+        "range_N": [0.0, wmax],
+        "voltage_V": params.voltage,
+        "special_points": [{"label": s.label, "wob_N": s.value} for s in diagram.special_points],
+        "H_N": points.get("H"),
+        "BEB_N": points.get("BEB"),
+        "GR-SL_N": points.get("GR-SL"),
+        "multistable_window": diagram.multistable_window,
+        "measured_wob_N": params.wob,
+        "warnings": list(diagram.warnings),
+    }
+    if progress:
+        w = diagram.multistable_window
+        progress(
+            "continuation: "
+            + ", ".join(f"{s.label} {s.value:.4g} N" for s in diagram.special_points)
+            + (f"; window {w['min']:.4g}-{w['max']:.4g} N" if w else "; no multistable window")
+        )
+    return out
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return None if not math.isfinite(float(obj)) else float(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    return obj
+
+
+def write_samples(result: CalibrationResult, path: str | Path) -> None:
+    """Write the posterior draws as CSV (one model field per column), atomically."""
+    rows = result.samples_as_params()
+    if not rows:
+        raise ValueError("no posterior draws to write (calibrate ran with --steps 0)")
+    buf = io.StringIO()
+    buf.write(",".join(SAMPLE_FIELDS) + "\n")
+    for r in rows:
+        buf.write(",".join(f"{r[k]:.9g}" for k in SAMPLE_FIELDS) + "\n")
+    atomic_write_text(path, buf.getvalue())
+
+
+def read_samples(path: str | Path) -> list[dict[str, float]]:
+    """Posterior draws written by :func:`write_samples` (or any CSV of model fields)."""
+    arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
+    names = arr.dtype.names or ()
+    known = set(ModelParams.__dataclass_fields__)
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ValueError(f"{path}: column(s) {unknown} are not model parameters")
+    arr = np.atleast_1d(arr)
+    return [{n: float(row[n]) for n in names} for row in arr]
+
+
+def apply_sample(params: ModelParams, sample: dict[str, float]) -> ModelParams:
+    """``params`` with one posterior draw's fields set."""
+    return params.replace(**sample)
+
+
+def validate(
+    params: ModelParams, record: Record, *, mode: str = "replay", window_s: float = WINDOW_S
+) -> tuple[dict[str, Any], F.FitData, dict[str, np.ndarray]]:
+    """Run ``params`` against ``record`` and compare per window (see :func:`compare_windows`).
+
+    Returns the report (JSON-ready), the cleaned data and the predicted signals.
+
+    ``mode="replay"``: the bit side driven by the measured top speed and WOB.
+    ``mode="closed-loop"``: the whole model on its own at its voltage and the record's median
+    WOB, from the record's first state and settled for
+    :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S` first; its own top speed is
+    compared too (phases drift apart, so only the window measures compare).
+    """
+    if mode not in ("replay", "closed-loop"):
+        raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
+    data = F.prepare(record)
+    measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
+    if mode == "replay":
+        predicted = F.predict_replay(params, data)
+    else:
+        start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+        run = F.closed_loop_run([params], len(data.t) * data.dt, float(np.median(data.record.wob)), data.dt, start)
+        predicted = {k: v[0][: len(data.t)] for k, v in run.items()}
+        measured["top_speed"] = data.record.top_speed
+    windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
+    from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+    from drill_env.calibration.metrics import nrmse, window_measures
+
+    lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
+    lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
+    whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
+    whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
+    from drill_env.calibration.metrics import measure_errors
+
+    whole: dict[str, Any] = {
+        "measured": whole_m,
+        "predicted": whole_p,
+        "errors": measure_errors(whole_m, whole_p),
+    }
+    if mode == "replay":
+        whole["bit_speed_nrmse"] = nrmse(lpp["bit_speed"], lp["bit_speed"])
+        whole["bit_torque_nrmse"] = nrmse(lpp["bit_torque"], lp["bit_torque"])
+    else:
+        err = abs(whole_p["top_speed_swing"] - whole_m["top_speed_swing"]) / whole_m["top_speed_swing"]
+        whole["top_speed_swing_error"] = err
+        whole["top_speed_swing_ok"] = bool(err <= SWING_TARGET)
+    report = {
+        "model": params.name,
+        "data": record.source,
+        "mode": mode,
+        "window_s": window_s,
+        "windows": windows,
+        "whole_record": whole,
+        "summary": _summarise_windows(windows),
+        "replaced_samples": data.cleaning,
+    }
+    return _jsonable(report), data, predicted
+
+
+def save_model(result: CalibrationResult, path: str | Path) -> None:
+    """Write the calibrated model config (a full parameter file ``load_yaml`` reads) with a provenance header."""
+    header = (
+        "Rig model calibrated by `python -m drill_env calibrate` on "
+        f"{result.report['data']['source']}.\n"
+        + (f"Data: {result.report['data']['citation']}.\n" if result.report["data"].get("citation") else "")
+        + "One parameter set for both ways of running it: replay against a record (validate) and on its own\n"
+        "(simulate, continuation, envs). Posterior draws: calibrate --samples."
+    )
+    save_yaml(result.params, path, header=header)
+
+
+def load_model(path: str | Path) -> ModelParams:
+    """Read a model config (e.g. one written by ``calibrate``)."""
+    return load_yaml(path)
+
+
+def dumps(report: dict[str, Any]) -> str:
+    """The report as indented JSON text."""
+    return json.dumps(report, indent=2) + "\n"

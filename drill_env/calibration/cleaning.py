@@ -1,0 +1,189 @@
+"""Cleaning a raw rig record: glitch and burst rejection, zero-phase low-pass, stick detection.
+
+Encoders of a lab rig glitch (a sample or a few far off the signal) and now and then read
+a noisy burst lasting a second or more. :func:`reject_glitches` finds the glitches with a
+Hampel test (distance from a running median in units of the running median absolute
+deviation) and :func:`reject_bursts` finds the bursts by their local roughness; both
+replace only the flagged samples and return the mask, so everything else stays as
+recorded. Filters are SciPy's Butterworth designs run forwards and backwards
+(no phase lag, so measured and simulated signals filtered alike stay aligned).
+
+Stuck, everywhere in this package: the 10 Hz low-passed bit speed below 0.5 rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy.ndimage import binary_dilation, label, median_filter, uniform_filter1d
+from scipy.signal import butter, sosfiltfilt
+
+from drill_env.calibration.record import CHANNELS, STUCK_SPEED, Record
+
+__all__ = [
+    "STICK_FILTER_HZ",
+    "CleanRecord",
+    "clean_record",
+    "lowpass",
+    "reject_bursts",
+    "reject_glitches",
+    "onset_times",
+    "stick_onsets",
+    "stuck_mask",
+]
+
+STICK_FILTER_HZ = 10.0
+"""Cut-off (Hz) of the low-pass applied to the bit speed before the stuck test."""
+MIN_SLIP_S = 0.02
+"""A slip phase shorter than this (s) between two stuck phases is not a new stick onset."""
+
+
+def lowpass(x: np.ndarray, fs: float, cutoff: float, order: int = 4) -> np.ndarray:
+    """Zero-phase Butterworth low-pass of ``x`` sampled at ``fs`` Hz (``cutoff`` in Hz)."""
+    if not 0 < cutoff < 0.5 * fs:
+        raise ValueError(f"cutoff = {cutoff} Hz must be in (0, {0.5 * fs:g}) Hz (below Nyquist)")
+    sos = butter(order, cutoff, fs=fs, output="sos")
+    return sosfiltfilt(sos, np.asarray(x, dtype=float))
+
+
+def _odd(n: float) -> int:
+    k = max(3, int(round(n)))
+    return k if k % 2 else k + 1
+
+
+def reject_glitches(
+    x: np.ndarray, fs: float, window_s: float = 0.2, threshold: float = 5.0, pad: int = 2
+) -> tuple[np.ndarray, np.ndarray]:
+    """Hampel test: flag samples far from the running median; replace them by interpolation.
+
+    A sample is a glitch when it lies more than ``threshold`` running MADs (scaled to a
+    standard deviation) from the running median over ``window_s``. The glitch's shoulders
+    go with it: the contiguous samples around it beyond half the threshold (hysteresis,
+    as in edge detection), then ``pad`` samples more on each side. Returns
+    ``(cleaned, mask)``: cleaned equals ``x`` wherever ``mask`` is False.
+    """
+    x = np.asarray(x, dtype=float)
+    k = _odd(window_s * fs)
+    # each window's own median and MAD (Hampel's test): on a smooth trend the MAD is the
+    # trend's spread, so peaks and kinks of the signal are not taken for glitches
+    windows = sliding_window_view(np.pad(x, k // 2, mode="edge"), k)
+    med = np.median(windows, axis=1)
+    scale = 1.4826 * np.median(np.abs(windows - med[:, None]), axis=1)
+    dev = np.abs(x - med)
+    # floor: a perfectly flat stretch has MAD ~ 0, which would flag rounding noise
+    floor = 1.4826 * float(np.median(dev)) + 1e-12
+    score = dev / np.maximum(scale, floor)
+    core = score > threshold
+    mask = np.zeros_like(core)
+    if core.any():
+        runs, _ = label(score > 0.5 * threshold)
+        mask = np.isin(runs, np.unique(runs[core]))
+    if pad > 0 and mask.any():
+        mask = binary_dilation(mask, iterations=pad)
+    return _fill(x, mask), mask
+
+
+def reject_bursts(
+    x: np.ndarray, fs: float, window_s: float = 0.1, factor: float = 6.0, min_s: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flag noisy bursts: stretches whose local roughness is ``factor`` times the record's.
+
+    Roughness is the RMS, over ``window_s``, of the signal minus its 50 ms running median.
+    A burst must last ``min_s`` at least. Flagged samples are replaced by the running
+    median over 50 ms (robust to the burst's noise); returns ``(cleaned, mask)``.
+    """
+    x = np.asarray(x, dtype=float)
+    med = median_filter(x, size=_odd(0.05 * fs), mode="nearest")
+    power = uniform_filter1d((x - med) ** 2, size=_odd(window_s * fs), mode="nearest")
+    rough = np.sqrt(np.maximum(power, 0.0))
+    typical = float(np.median(rough)) + 1e-12
+    mask = rough > factor * typical
+    # keep only stretches of at least min_s, then widen by half a window (the RMS smears the edges)
+    mask = _long_runs(mask, int(round(min_s * fs)))
+    if mask.any():
+        mask = binary_dilation(mask, iterations=_odd(window_s * fs) // 2)
+    out = x.copy()
+    out[mask] = med[mask]
+    return out, mask
+
+
+def _long_runs(mask: np.ndarray, min_len: int) -> np.ndarray:
+    out = np.zeros_like(mask)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        if b - a >= min_len:
+            out[a:b] = True
+    return out
+
+
+def _fill(x: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    out = x.copy()
+    if mask.any() and not mask.all():
+        idx = np.arange(len(x))
+        out[mask] = np.interp(idx[mask], idx[~mask], x[~mask])
+    return out
+
+
+@dataclass(frozen=True)
+class CleanRecord:
+    """A record after glitch and burst rejection, with the masks of what was replaced."""
+
+    record: Record
+    raw: Record
+    masks: dict[str, np.ndarray]
+
+    @property
+    def rejected(self) -> np.ndarray:
+        """Samples replaced in any channel."""
+        out = np.zeros(len(self.record), dtype=bool)
+        for m in self.masks.values():
+            out |= m
+        return out
+
+    def summary(self) -> dict[str, int]:
+        """Replaced samples per channel."""
+        return {name: int(m.sum()) for name, m in self.masks.items()}
+
+
+def clean_record(rec: Record) -> CleanRecord:
+    """Reject glitches (Hampel) and noisy bursts in every channel; time is left alone."""
+    fs = 1.0 / rec.dt
+    channels = {}
+    masks = {}
+    for name in CHANNELS[1:]:
+        x, m_g = reject_glitches(getattr(rec, name), fs)
+        x, m_b = reject_bursts(x, fs)
+        channels[name] = x
+        masks[name] = m_g | m_b
+    return CleanRecord(replace(rec, **channels), rec, masks)
+
+
+def stuck_mask(bit_speed: np.ndarray, fs: float) -> np.ndarray:
+    """Stuck samples: the 10 Hz low-passed bit speed below 0.5 rad/s."""
+    return lowpass(bit_speed, fs, STICK_FILTER_HZ) < STUCK_SPEED
+
+
+def onset_times(stuck: np.ndarray, fs: float) -> np.ndarray:
+    """Times (s, from the first sample) at which ``stuck`` turns on.
+
+    A slip phase shorter than :data:`MIN_SLIP_S` does not start a new stick phase
+    (filter ripple at the threshold).
+    """
+    change = np.diff(np.asarray(stuck).astype(np.int8))
+    starts = np.flatnonzero(change == 1) + 1
+    ends = np.flatnonzero(change == -1) + 1  # first slipping sample after a stuck phase
+    onsets: list[int] = []
+    for s in starts:
+        prev_end = ends[ends <= s]
+        if onsets and len(prev_end) and (s - prev_end[-1]) < MIN_SLIP_S * fs:
+            continue
+        onsets.append(int(s))
+    return np.asarray(onsets, dtype=float) / fs
+
+
+def stick_onsets(rec: Record) -> np.ndarray:
+    """Times (s, from the record's start) at which the bit becomes stuck (see :func:`onset_times`)."""
+    fs = 1.0 / rec.dt
+    return onset_times(stuck_mask(rec.bit_speed, fs), fs)

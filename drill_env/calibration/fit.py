@@ -1,0 +1,910 @@
+"""Calibration of the rig model from a measured record: replay fit, law selection, posterior, closed loop.
+
+The calibrated rig is a :class:`~drill_env.params.ModelParams` like any preset:
+
+* the **top assembly** (motor rotor and gearbox, couplings, encoder gear) is the chain's
+  table, pipe disk and collar, joined by connections a thousand times stiffer than the shaft;
+* the **flexible shaft** is the collar-to-bit connection ``k_b, c_b``;
+* the **BHA and the bit**, rigidly joined, are the bit disk ``J_b``; the torque on bit the
+  rig measures is what the shaft applies to them (:func:`~drill_env.dynamics.kernels.reaction_torque`);
+* the **bit-rock law** ``R_b W mu_b(w)`` scales with the WOB; only ``R_b mu`` enters, so
+  ``R_b`` stays at its assumed value and the coefficients absorb it.
+
+Two fits, one after the other:
+
+1. **Replay** (input-output identification): the collar follows the measured top speed,
+   the law sees the measured WOB, and ``k_b, c_b, J_b`` with the law's coefficients are
+   fitted to the measured bit speed and torque on bit (10 Hz low-passed), plus a soft
+   stuck indicator so that the stick phases count as much as their share of the cycle.
+   An equation-error regression gives the start, SciPy's ``least_squares`` the optimum,
+   and ``emcee`` the posterior.
+2. **Closed loop**: with the bit side fixed at the posterior median, a DC motor at constant
+   voltage drives the whole chain from rest, and the table inertia, voltage and motor
+   constant are fitted (Latin-hypercube batch of simulations, then Nelder-Mead) to the
+   measured top-speed band, mean speed, stick fraction and period.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from scipy.optimize import curve_fit, least_squares, minimize
+from scipy.stats import qmc
+
+from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass, onset_times
+from drill_env.calibration.metrics import compare_windows, window_measures
+from drill_env.calibration.record import STUCK_SPEED, Record
+from drill_env.calibration.replay import replay_batch
+from drill_env.params import ModelParams, preset
+
+__all__ = [
+    "LAWS",
+    "FreeParameter",
+    "REPLAY_PARAMETERS",
+    "FitData",
+    "ReplayFit",
+    "Posterior",
+    "ClosedLoopFit",
+    "rig_template",
+    "prepare",
+    "fit_replay",
+    "select_law",
+    "sample_posterior",
+    "fit_closed_loop",
+    "closed_loop_run",
+    "with_top_assembly",
+    "predict_replay",
+]
+
+INPUT_FILTER_HZ = 30.0
+"""Low-pass (Hz) of the measured top speed and WOB before they drive the replay."""
+FIT_DECIMATION = 5
+"""Every n-th sample enters the cost (the signals are 10 Hz low-passed)."""
+SETTLE_S = 0.5
+"""Seconds after the start of a replay left out of the cost (the initial state is approximate)."""
+STUCK_WEIGHT = 2.0
+"""Weight of the soft stuck indicator in the cost, relative to the normalised signals."""
+STUCK_SOFTNESS = 0.25
+"""Width (rad/s) of the soft stuck indicator around the 0.5 rad/s threshold."""
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A fitted parameter: its model field, bounds, and the transform it is sampled in."""
+
+    name: str
+    lo: float
+    hi: float
+    transform: str  # "log", "logit" (a fraction in (0, 1)) or "linear"
+    unit: str
+    doc: str
+
+    def to_u(self, x: float) -> float:
+        """Model value -> sampling coordinate."""
+        if self.transform == "log":
+            return math.log(x)
+        if self.transform == "logit":
+            return math.log(x / (1.0 - x))
+        return float(x)
+
+    def from_u(self, u: float) -> float:
+        """Sampling coordinate -> model value."""
+        if self.transform == "log":
+            return math.exp(u)
+        if self.transform == "logit":
+            return 1.0 / (1.0 + math.exp(-u))
+        return float(u)
+
+    @property
+    def u_bounds(self) -> tuple[float, float]:
+        """Bounds in the sampling coordinate (the uniform prior's support)."""
+        return self.to_u(self.lo), self.to_u(self.hi)
+
+
+REPLAY_PARAMETERS: tuple[FreeParameter, ...] = (
+    FreeParameter("k_b", 0.05, 50.0, "log", "N m/rad", "shaft stiffness"),
+    FreeParameter("c_b", 1e-4, 2.0, "log", "N m s/rad", "shaft damping"),
+    FreeParameter("J_b", 1e-5, 0.1, "log", "kg m^2", "BHA and bit inertia"),
+    FreeParameter("mu_sb", 0.01, 2.0, "log", "-", "static friction coefficient (break-away)"),
+    FreeParameter("mu_ratio", 0.001, 0.999, "logit", "-", "mu_cb / mu_sb: Coulomb over static friction"),
+    FreeParameter("lambda_b", 1e-3, 5.0, "log", "s/rad", "Stribeck decay rate"),
+    FreeParameter("stribeck_exponent", 1.0, 4.0, "linear", "-", "Stribeck exponent delta"),
+)
+"""Parameters the replay fits (the exponent only for the generalised law)."""
+
+LAWS: dict[str, dict[str, Any]] = {
+    "exponential": {
+        "delta": 1.0,
+        "doc": "exponential Stribeck law mu_c + (mu_s - mu_c) exp(-lambda w) (the paper's, Liu et al. 2017)",
+    },
+    "gaussian": {
+        "delta": 2.0,
+        "doc": "Gaussian Stribeck law mu_c + (mu_s - mu_c) exp(-(lambda w)^2) (Armstrong-Helouvry 1991)",
+    },
+    "generalised": {
+        "delta": None,
+        "doc": "generalised exponent mu_c + (mu_s - mu_c) exp(-(lambda w)^delta), delta fitted (Bo and Pavelescu 1982)",
+    },
+}
+"""The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted."""
+
+
+def rig_template() -> ModelParams:
+    """The calibrated rig's fixed structure, before any fit (values the data cannot give).
+
+    The rig preset's motor, encoders and bit radius; a 0.5 ms integrator step; a stiff top
+    assembly (set from the fitted table inertia by :func:`with_top_assembly`).
+    """
+    return preset("rig-shaft1").replace(
+        name="rig-calibrated",
+        time_step=5.0e-4,
+        c_rt=1.0e-4,
+        c_rb=1.0e-4,
+    )
+
+
+def with_top_assembly(params: ModelParams, J_top: float) -> ModelParams:
+    """Set the top assembly: ``J_top`` shared by table (half), pipe disk and collar (a quarter each).
+
+    Their connections are :data:`TOP_STIFFNESS_RATIO` times stiffer than the shaft and damped
+    at half the critical rate, so the collar, where replay applies the measured top speed,
+    turns with the table, where the rig's top encoder reads it (to about 0.02 rad/s on the
+    calibrated rig). The integrator step follows from the fastest rate
+    (:func:`stable_time_step`).
+    """
+    j_side = 0.25 * J_top
+    k_top = TOP_STIFFNESS_RATIO * params.k_b
+    c_top = 0.5 * 2.0 * math.sqrt(k_top * j_side)
+    q = params.replace(J_t=0.5 * J_top, J_p=j_side, J_r=j_side, k_p=k_top, k_r=k_top, c_p=c_top, c_r=c_top)
+    return q.replace(time_step=stable_time_step(q))
+
+
+TOP_STIFFNESS_RATIO = 1000.0
+"""Stiffness of the top assembly's connections over the shaft's."""
+
+
+TIME_STEPS = (1.0e-3, 5.0e-4, 2.5e-4, 1.0e-4, 5.0e-5, 2.5e-5, 1.0e-5)
+"""Integrator steps a calibrated model may use (each divides the 1 ms sample period)."""
+
+
+def _fastest_rate(params: ModelParams) -> float:
+    from drill_env.dynamics import kernels as K
+    from drill_env.dynamics.model import pack
+
+    dim = 2 * params.n_disks + 1
+    jac = np.zeros((dim, dim))
+    K.jacobian(np.zeros(dim), K.SLIP, pack(params), np.array([params.drive_command, params.wob]), jac)
+    return float(np.max(np.abs(np.linalg.eigvals(jac))))
+
+
+def bit_side_rate(params: ModelParams) -> float:
+    """A bound (1/s) on the bit side's rates: shaft twist and bit speed with the collar held.
+
+    ``(c_b + c_rb + |dT/dw|max) / J_b + sqrt(k_b / J_b)``, where the friction law's
+    steepest slope ``R_b W (mu_sb - mu_cb) lambda_b delta`` bounds what velocity weakening
+    adds to the damping rate (in either sign).
+    """
+    q = params
+    slope = q.R_b * q.wob * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
+    return (q.c_b + q.c_rb + slope) / q.J_b + math.sqrt(q.k_b / q.J_b)
+
+
+def stable_time_step(params: ModelParams) -> float:
+    """The longest step of :data:`TIME_STEPS` that resolves the bit and keeps the top assembly stable.
+
+    Two rates of the slipping chain: the bit side's (shaft, BHA and bit, the stick-slip
+    itself) needs ``h |lambda| <= 0.25``, because a stick-slip cycle is sensitive: at
+    ``h |lambda| = 1`` a closed-loop run still sticks and slips where at a tenth of the step
+    it settles (seen on the calibrated rig). The top assembly's stiff, well damped modes
+    only need RK4 to be stable, ``h |lambda| <= 1.5`` (its limit is about 2.8).
+    """
+    rate_all = _fastest_rate(params)
+    rate_bit = bit_side_rate(params)
+    for h in TIME_STEPS:
+        if h * rate_bit <= 0.25 and h * rate_all <= 1.5:
+            return h
+    return TIME_STEPS[-1]
+
+
+def _free(law: str) -> tuple[FreeParameter, ...]:
+    if LAWS[law]["delta"] is None:
+        return REPLAY_PARAMETERS
+    return REPLAY_PARAMETERS[:-1]
+
+
+def apply_values(template: ModelParams, law: str, values: dict[str, float]) -> ModelParams:
+    """Model parameters from fitted values (names of :data:`REPLAY_PARAMETERS`)."""
+    delta = LAWS[law]["delta"]
+    changes = {k: v for k, v in values.items() if k != "mu_ratio"}
+    changes["mu_cb"] = values["mu_ratio"] * values["mu_sb"]
+    if delta is not None:
+        changes["stribeck_exponent"] = delta
+    return template.replace(**changes)
+
+
+@dataclass(frozen=True)
+class FitData:
+    """A cleaned record ready for fitting: driving inputs, 10 Hz targets, and the cost's samples."""
+
+    record: Record
+    raw: Record
+    rejected: np.ndarray
+    cleaning: dict[str, int]
+    fs: float
+    top_speed: np.ndarray  # input, low-passed at INPUT_FILTER_HZ
+    wob: np.ndarray  # input, low-passed at INPUT_FILTER_HZ
+    bit_speed: np.ndarray  # target, 10 Hz low-passed
+    bit_torque: np.ndarray  # target, 10 Hz low-passed
+
+    @property
+    def dt(self) -> float:
+        """Sample period (s)."""
+        return 1.0 / self.fs
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times (s from the record's start)."""
+        return self.record.t
+
+    def mask(self, t0: float = 0.0, t1: float = math.inf) -> np.ndarray:
+        """Samples with ``t0 <= t < t1`` that no cleaning step replaced."""
+        return (self.t >= t0 - 1e-9) & (self.t < t1 - 1e-9) & ~self.rejected
+
+
+def prepare(record: Record) -> FitData:
+    """Clean the record (glitches, bursts) and filter inputs and targets."""
+    cleaned = clean_record(record)
+    rec = cleaned.record
+    fs = 1.0 / rec.dt
+    return FitData(
+        record=rec,
+        raw=record,
+        rejected=cleaned.rejected,
+        cleaning=cleaned.summary(),
+        fs=fs,
+        top_speed=lowpass(rec.top_speed, fs, INPUT_FILTER_HZ),
+        wob=lowpass(rec.wob, fs, INPUT_FILTER_HZ),
+        bit_speed=lowpass(rec.bit_speed, fs, STICK_FILTER_HZ),
+        bit_torque=lowpass(rec.bit_torque, fs, STICK_FILTER_HZ),
+    )
+
+
+def _soft_stuck(bit_speed: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 - np.tanh((bit_speed - STUCK_SPEED) / (2.0 * STUCK_SOFTNESS)))
+
+
+class _Objective:
+    """Residuals of the replay for many parameter sets at once (one parallel kernel call)."""
+
+    def __init__(self, data: FitData, template: ModelParams, law: str, mask: np.ndarray) -> None:
+        self.data = data
+        self.template = template
+        self.law = law
+        self.free = _free(law)
+        idx = np.flatnonzero(mask)
+        if len(idx) < 10:
+            raise ValueError("the fit window holds too few usable samples")
+        # replay from the first fitted sample to the end of the record; cost from SETTLE_S on
+        self.start = int(idx[0])
+        idx = idx[idx >= self.start + int(SETTLE_S * data.fs)]
+        self.cost_idx = idx[::FIT_DECIMATION] - self.start
+        sl = slice(self.start, None)
+        self.top, self.wob = data.top_speed[sl], data.wob[sl]
+        self.first = (float(data.bit_speed[self.start]), float(data.bit_torque[self.start]))
+        b, tq = data.bit_speed[sl], data.bit_torque[sl]
+        self.target = np.concatenate([b[self.cost_idx], tq[self.cost_idx], _soft_stuck(b)[self.cost_idx]])
+        self.scale = np.concatenate(
+            [
+                np.full(len(self.cost_idx), np.std(b[self.cost_idx])),
+                np.full(len(self.cost_idx), np.std(tq[self.cost_idx])),
+                np.full(len(self.cost_idx), 1.0 / STUCK_WEIGHT),
+            ]
+        )
+        self.n = len(self.cost_idx)
+
+    def values(self, u: np.ndarray) -> dict[str, float]:
+        return {p.name: p.from_u(float(x)) for p, x in zip(self.free, u)}
+
+    def params(self, u: np.ndarray) -> ModelParams:
+        return apply_values(self.template, self.law, self.values(u))
+
+    def predictions(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Replayed 10 Hz bit speed and torque for each row of ``U`` (shape (B, n))."""
+        plist = [self.params(u) for u in U]
+        res = replay_batch(plist, self.top, self.wob, self.data.dt, self.first)
+        fs = self.data.fs
+        return lowpass(res.bit_speed, fs, STICK_FILTER_HZ), lowpass(res.bit_torque, fs, STICK_FILTER_HZ)
+
+    def residuals(self, U: np.ndarray) -> np.ndarray:
+        """Normalised residuals, shape (B, 3 n): bit speed, torque, soft stuck indicator."""
+        b, tq = self.predictions(U)
+        i = self.cost_idx
+        pred = np.concatenate([b[:, i], tq[:, i], _soft_stuck(b[:, i])], axis=1)
+        out = (pred - self.target) / self.scale
+        return np.where(np.isfinite(out), out, 1e3)
+
+
+def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: ModelParams) -> dict[str, float]:
+    """Start values by regression on the measured signals (no simulation).
+
+    While the bit slips, the torque on bit is the shaft's ``k_b x + c_b (w_top - w_bit)``
+    with the twist ``x`` integrated from the two speeds (an offset and a drift absorb the
+    encoders' mismatch), and it also equals ``J_b w_bit' + R_b W mu_b(w_bit)``.
+    """
+    dt = data.dt
+    twist = np.cumsum(data.top_speed - data.bit_speed) * dt
+    rel = data.bit_speed - 0.0
+    acc = np.gradient(data.bit_speed, dt)
+    slip = mask & (data.bit_speed > 2.0 * STUCK_SPEED)
+    a = np.column_stack([twist, data.top_speed - data.bit_speed, np.ones_like(twist), data.t])
+    coef, *_ = np.linalg.lstsq(a[mask], data.bit_torque[mask], rcond=None)
+    k_b = float(np.clip(coef[0], 0.1, 40.0))
+    c_b = float(np.clip(coef[1], 2e-4, 1.5))
+    delta0 = LAWS[law]["delta"]
+    r_b = template.R_b
+
+    def model(x: tuple[np.ndarray, ...], j: float, mus: float, ratio: float, lam: float, *delta: float) -> np.ndarray:
+        acc_, w, wob = x
+        d = delta[0] if delta else delta0
+        mu = mus * ratio + (mus - mus * ratio) * np.exp(-(np.abs(lam * w) ** d))
+        return j * acc_ + r_b * wob * mu
+
+    mus0 = float(np.percentile(data.bit_torque[mask], 95) / (r_b * np.median(data.wob[mask])))
+    p0 = [1e-3, mus0, 0.3, 0.1] + ([1.5] if delta0 is None else [])
+    lo = [1e-5, 0.01, 0.001, 1e-3] + ([1.0] if delta0 is None else [])
+    hi = [0.1, 2.0, 0.999, 5.0] + ([4.0] if delta0 is None else [])
+    try:
+        popt, _ = curve_fit(
+            model, (acc[slip], rel[slip], data.wob[slip]), data.bit_torque[slip], p0=p0, bounds=(lo, hi), maxfev=5000
+        )
+    except (RuntimeError, ValueError):
+        popt = np.asarray(p0)
+    out = {
+        "k_b": k_b,
+        "c_b": c_b,
+        "J_b": float(popt[0]),
+        "mu_sb": float(popt[1]),
+        "mu_ratio": float(popt[2]),
+        "lambda_b": float(popt[3]),
+    }
+    if delta0 is None:
+        out["stribeck_exponent"] = float(popt[4])
+    return out
+
+
+STARTS: tuple[tuple[float, float], ...] = ((0.05, 1.0), (0.3, 2.0), (0.6, 0.5), (0.05, 3.0))
+"""Extra least-squares starts: (mu_cb / mu_sb, factor on the regression's lambda_b)."""
+
+
+@dataclass
+class ReplayFit:
+    """A least-squares replay fit of one law."""
+
+    law: str
+    values: dict[str, float]
+    params: ModelParams
+    cost: float  # mean squared normalised residual
+    n: int  # residuals per channel
+    n_eff: float  # effective independent samples per channel (residual correlation)
+    k: int  # fitted parameters
+    u: np.ndarray = field(repr=False)
+    u_cov: np.ndarray = field(repr=False)
+    residual_ms: np.ndarray = field(repr=False)  # mean square per channel
+    tau: np.ndarray = field(repr=False)  # correlation length per channel (cost samples), at least a cycle
+    objective: _Objective = field(repr=False)
+    evaluations: int = 0
+
+    @property
+    def log_likelihood(self) -> float:
+        """Gaussian log-likelihood at the optimum with the effective sample size."""
+        return float(-0.5 * self.n_eff * np.sum(np.log(2.0 * math.pi * self.residual_ms) + 1.0))
+
+    @property
+    def aic(self) -> float:
+        """Akaike information criterion (effective sample size)."""
+        return 2.0 * self.k - 2.0 * self.log_likelihood
+
+    @property
+    def bic(self) -> float:
+        """Bayesian information criterion (effective sample size)."""
+        return self.k * math.log(3.0 * self.n_eff) - 2.0 * self.log_likelihood
+
+
+def _correlation_time(r: np.ndarray) -> float:
+    from emcee.autocorr import integrated_time
+
+    try:
+        return float(max(1.0, integrated_time(r, c=5, tol=0, quiet=True)[0]))
+    except Exception:  # noqa: BLE001 - a flat residual has no correlation time
+        return 1.0
+
+
+def fit_replay(
+    data: FitData,
+    law: str = "generalised",
+    *,
+    mask: np.ndarray | None = None,
+    template: ModelParams | None = None,
+    start: dict[str, float] | None = None,
+) -> ReplayFit:
+    """Least-squares replay fit of ``law`` on the samples in ``mask`` (default: all usable)."""
+    if law not in LAWS:
+        raise ValueError(f"law = {law!r} is not known: one of {', '.join(LAWS)}")
+    template = rig_template() if template is None else template
+    mask = data.mask() if mask is None else mask
+    obj = _Objective(data, template, law, mask)
+    free = obj.free
+    if start is None:
+        start = _equation_error_start(data, mask, law, template)
+    lo = np.array([p.u_bounds[0] for p in free])
+    hi = np.array([p.u_bounds[1] for p in free])
+    span = hi - lo
+
+    def to_u(values: dict[str, float]) -> np.ndarray:
+        u = [p.to_u(float(np.clip(values[p.name], p.lo, p.hi))) for p in free]
+        return np.clip(u, lo + 1e-3 * span, hi - 1e-3 * span)
+
+    evaluations = 0
+
+    def fun(u: np.ndarray) -> np.ndarray:
+        nonlocal evaluations
+        evaluations += 1
+        return obj.residuals(u[None, :])[0]
+
+    def jac(u: np.ndarray) -> np.ndarray:
+        # forward differences, all perturbed sets in one parallel replay
+        nonlocal evaluations
+        h = 1e-4 * np.maximum(1.0, np.abs(u))
+        U = np.vstack([u] + [u + np.eye(len(u))[i] * h[i] for i in range(len(u))])
+        R = obj.residuals(U)
+        evaluations += len(U)
+        return ((R[1:] - R[0]) / h[:, None]).T
+
+    # the law's shape has local optima: screen a few starts briefly, then polish the best
+    starts = [to_u(start)]
+    for ratio, lam_factor in STARTS:
+        starts.append(to_u({**start, "mu_ratio": ratio, "lambda_b": start["lambda_b"] * lam_factor}))
+    x_scale = np.maximum(0.1, 0.05 * span)
+    screened = [least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=8) for u0 in starts]
+    u0 = min(screened, key=lambda s: s.cost).x
+    sol = least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=100)
+    r = sol.fun.reshape(3, -1)
+    ms = np.mean(r**2, axis=1)
+    # errors of a replay recur cycle after cycle (a shape the model misses, noise on the
+    # driving input): count at most one independent observation per stick-slip cycle
+    onsets = onset_times(data.bit_speed[mask] < STUCK_SPEED, data.fs)
+    period = float(np.median(np.diff(onsets))) if len(onsets) >= 2 else 0.0
+    per_cycle = period * data.fs / FIT_DECIMATION
+    tau = np.array([max(_correlation_time(ch), per_cycle) for ch in r])
+    n_eff = float(obj.n / np.max(tau))
+    jt = sol.jac
+    try:
+        cov = np.linalg.pinv(jt.T @ jt) * float(np.mean(ms)) * float(np.max(tau))
+    except np.linalg.LinAlgError:
+        cov = np.diag((0.05 * span) ** 2)
+    values = obj.values(sol.x)
+    return ReplayFit(
+        law=law,
+        values=values,
+        params=obj.params(sol.x),
+        cost=float(np.mean(sol.fun**2)),
+        n=obj.n,
+        n_eff=n_eff,
+        k=len(free),
+        u=sol.x,
+        u_cov=cov,
+        residual_ms=ms,
+        tau=tau,
+        objective=obj,
+        evaluations=evaluations,
+    )
+
+
+def select_law(fits: dict[str, ReplayFit]) -> tuple[str, list[dict[str, Any]]]:
+    """The law the data support (lowest BIC) and a comparison table of all fitted laws."""
+    best = min(fits, key=lambda k: fits[k].bic)
+    table = []
+    for name, f in fits.items():
+        table.append(
+            {
+                "law": name,
+                "description": LAWS[name]["doc"],
+                "parameters": f.k,
+                "cost": f.cost,
+                "log_likelihood": f.log_likelihood,
+                "aic": f.aic,
+                "bic": f.bic,
+                "delta_bic": f.bic - fits[best].bic,
+                "values": f.values,
+                "selected": name == best,
+            }
+        )
+    return best, table
+
+
+@dataclass
+class Posterior:
+    """Posterior draws of the replay parameters (model values), with diagnostics."""
+
+    law: str
+    names: list[str]
+    draws: np.ndarray  # (n_draws, n_params), model values
+    u_draws: np.ndarray = field(repr=False)
+    acceptance: float = 0.0
+    autocorr_steps: list[float] | None = None
+    steps: int = 0
+    walkers: int = 0
+    burn_fraction: float = 0.0
+
+    def summary(self, free: tuple[FreeParameter, ...]) -> dict[str, Any]:
+        """Medians, 90 % intervals, correlations (of the sampling coordinates) and poorly identified directions."""
+        med = np.median(self.draws, axis=0)
+        q05, q95 = np.percentile(self.draws, [5, 95], axis=0)
+        corr = np.corrcoef(self.u_draws.T)
+        cov = np.cov(self.u_draws.T)
+        prior_sd = np.array([(p.u_bounds[1] - p.u_bounds[0]) / math.sqrt(12.0) for p in free])
+        # directions in prior-scaled coordinates: a ratio near 1 means the data hardly narrowed it
+        scaled = cov / np.outer(prior_sd, prior_sd)
+        evals, evecs = np.linalg.eigh(scaled)
+        directions = []
+        for val, vec in zip(evals[::-1], evecs.T[::-1]):
+            ratio = float(math.sqrt(max(val, 0.0)))
+            if ratio < 0.25:
+                continue
+            order = np.argsort(-np.abs(vec))
+            directions.append(
+                {
+                    "posterior_over_prior_sd": ratio,
+                    "combination": {self.names[i]: float(vec[i]) for i in order if abs(vec[i]) > 0.2},
+                }
+            )
+        at_bound = [
+            p.name
+            for p, a, b in zip(free, q05, q95)
+            if a <= p.lo * (1.0 + 0.1) + 1e-12 or b >= p.hi * (1.0 - 0.1) - 1e-12
+        ]
+        return {
+            "law": self.law,
+            "n_draws": int(len(self.draws)),
+            "at_bound": at_bound,
+            "walkers": self.walkers,
+            "steps": self.steps,
+            "acceptance_fraction": self.acceptance,
+            "autocorrelation_steps": self.autocorr_steps,
+            "effective_draws": (
+                float(self.walkers * self.steps / max(self.autocorr_steps) * (1.0 - self.burn_fraction))
+                if self.autocorr_steps
+                else None
+            ),
+            "parameters": {
+                n: {"median": float(m), "q05": float(a), "q95": float(b), "unit": p.unit, "doc": p.doc}
+                for n, m, a, b, p in zip(self.names, med, q05, q95, free)
+            },
+            "correlation": {"names": self.names, "matrix": np.round(corr, 4).tolist()},
+            "poorly_identified": directions,
+        }
+
+
+def sample_posterior(
+    fit: ReplayFit,
+    *,
+    walkers: int = 24,
+    steps: int = 400,
+    burn: int = 150,
+    thin: int = 2,
+    rng: np.random.Generator | None = None,
+    progress: bool = True,
+) -> Posterior:
+    """Posterior of the replay parameters with ``emcee`` (affine-invariant ensemble sampler).
+
+    Uniform priors over the bounds of :data:`REPLAY_PARAMETERS` in their sampling
+    coordinates; a Gaussian likelihood per signal with its noise level set by the optimum's
+    residuals, and the sample count divided by the residuals' correlation length, at least
+    one stick-slip cycle: the 1 kHz samples are far from independent, and what a replay
+    misses recurs cycle after cycle, so a cycle is the unit of independent evidence (as in a
+    bootstrap over cycles). Walkers start around the least-squares optimum.
+    """
+    import emcee
+
+    rng = np.random.default_rng(0) if rng is None else rng
+    obj = fit.objective
+    free = obj.free
+    lo = np.array([p.u_bounds[0] for p in free])
+    hi = np.array([p.u_bounds[1] for p in free])
+    n_ch = obj.n
+    weight = 1.0 / (np.repeat(fit.residual_ms, n_ch) * np.max(fit.tau))
+
+    def log_prob(U: np.ndarray) -> np.ndarray:
+        out = np.full(len(U), -np.inf)
+        inside = np.all((U > lo) & (U < hi), axis=1)
+        if inside.any():
+            R = obj.residuals(U[inside])
+            out[inside] = -0.5 * np.sum(R**2 * weight, axis=1)
+        return out
+
+    sd = np.sqrt(np.clip(np.diag(fit.u_cov), 1e-8, (0.05 * (hi - lo)) ** 2))
+    p0 = fit.u + rng.standard_normal((walkers, len(free))) * sd
+    p0 = np.clip(p0, lo + 1e-6, hi - 1e-6)
+    sampler = emcee.EnsembleSampler(walkers, len(free), log_prob, vectorize=True)
+    # emcee draws its moves from its own RandomState: seed it from our generator
+    sampler.random_state = np.random.RandomState(int(rng.integers(2**31))).get_state()
+    sampler.run_mcmc(p0, steps, progress=progress, progress_kwargs={"desc": f"posterior ({fit.law})"})
+    chain = sampler.get_chain(discard=burn, thin=thin, flat=True)
+    # emcee warns when the chain is shorter than 50 autocorrelation times; the times and the
+    # effective number of draws go into the report instead
+    log = logging.getLogger("emcee")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        tau = [float(x) for x in sampler.get_autocorr_time(discard=burn, quiet=True)]
+    except Exception:  # noqa: BLE001 - too short a chain for an estimate
+        tau = None
+    finally:
+        log.setLevel(level)
+    names = [p.name for p in free]
+    draws = np.array([[p.from_u(x) for p, x in zip(free, row)] for row in chain])
+    return Posterior(
+        law=fit.law,
+        names=names,
+        draws=draws,
+        u_draws=chain,
+        acceptance=float(np.mean(sampler.acceptance_fraction)),
+        autocorr_steps=tau,
+        steps=steps,
+        walkers=walkers,
+        burn_fraction=burn / steps,
+    )
+
+
+def predict_replay(params: ModelParams, data: FitData, t_start: float = 0.0) -> dict[str, np.ndarray]:
+    """Replay ``params`` over the record from ``t_start``; raw-rate bit speed and torque (NaN before)."""
+    k0 = int(round(t_start * data.fs))
+    res = replay_batch(
+        [params],
+        data.top_speed[k0:],
+        data.wob[k0:],
+        data.dt,
+        (float(data.bit_speed[k0]), float(data.bit_torque[k0])),
+    )
+    n = len(data.t)
+    bit = np.full(n, np.nan)
+    tq = np.full(n, np.nan)
+    bit[k0:] = res.bit_speed[0]
+    tq[k0:] = res.bit_torque[0]
+    return {"bit_speed": bit, "bit_torque": tq}
+
+
+# -- closed loop -------------------------------------------------------------------------
+
+CLOSED_LOOP_SETTLE_S = 4.0
+"""Seconds simulated from rest before the closed-loop run is compared with the record."""
+
+
+def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: float, bit_torque: float) -> np.ndarray:
+    """The chain in a record's first state.
+
+    The top assembly turns at the top speed and the bit at its speed; every connection
+    carries the measured torque, and the armature current delivers it.
+    """
+    n = params.n_disks
+    z = np.zeros(2 * n + 1)
+    w = max(bit_speed, 0.0) if bit_speed > 0.05 else 0.0
+    for i in range(n - 1):
+        z[2 * i] = top_speed
+    z[2 * n - 2] = w
+    load = bit_torque + params.c_rb * w
+    stiffness = [params.k_p] * params.n_pipe + [params.k_r]
+    for i, k in enumerate(stiffness, start=1):
+        z[2 * i - 1] = -load / k
+    z[2 * n - 3] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
+    z[2 * n - 1] = (load + params.c_rt * top_speed) / (params.gear_ratio * params.torque_constant)
+    return z
+
+
+def closed_loop_run(
+    params_list: list[ModelParams],
+    duration: float,
+    wob: float,
+    sample_period: float,
+    start: tuple[float, float, float] | None = None,
+) -> dict[str, np.ndarray]:
+    """Simulate strings at constant voltage and WOB; samples every ``sample_period``.
+
+    Each string starts from rest, or with ``start = (top speed, bit speed, torque on bit)``
+    from :func:`closed_loop_initial_state` (a rig already in stick-slip, as a record is),
+    and settles for :data:`CLOSED_LOOP_SETTLE_S`. All strings advance together in the
+    simulator's batch kernel. Returns ``top_speed``, ``bit_speed`` and ``bit_torque`` (the
+    shaft's torque on the bit) of shape (B, n).
+    """
+    from drill_env.dynamics import kernels as K
+    from drill_env.dynamics.model import batch_kernel, controls, pack
+
+    q0 = params_list[0]
+    h = min(q.time_step for q in params_list)  # one step for the batch: the smallest any string needs
+    per = int(round(sample_period / h))
+    if per < 1 or abs(per * h - sample_period) > 1e-9:
+        raise ValueError(f"sample_period {sample_period} s must be a whole number of time steps ({h} s)")
+    n_b = len(params_list)
+    dim = 2 * q0.n_disks + 1
+    states = np.zeros((n_b, dim))
+    if start is not None:
+        states = np.stack([closed_loop_initial_state(q, *start) for q in params_list])
+    modes = np.full(n_b, -1, dtype=np.int64)
+    packed = np.stack([pack(q) for q in params_list])
+    ctrls = np.stack([controls(q, wob=wob) for q in params_list])
+    stats = np.zeros((n_b, 3))
+    kernel = batch_kernel(n_b)
+    settle = int(round(CLOSED_LOOP_SETTLE_S / h))
+    kernel(states, modes, packed, ctrls, h, settle, stats)
+    n = int(round(duration / sample_period))
+    ib = 2 * q0.n_disks - 2
+    top = np.empty((n_b, n))
+    bit = np.empty((n_b, n))
+    tq = np.empty((n_b, n))
+    for k in range(n):
+        top[:, k] = states[:, 0]
+        bit[:, k] = states[:, ib]
+        for b in range(n_b):
+            tq[b, k] = K.reaction_torque(states[b], packed[b])
+        kernel(states, modes, packed, ctrls, h, per, stats)
+    return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
+
+
+CLOSED_LOOP_PARAMETERS: tuple[FreeParameter, ...] = (
+    FreeParameter("J_top", 1e-3, 0.05, "log", "kg m^2", "top inertia (motor, gearbox, couplings) at the output shaft"),
+    FreeParameter("motor_damping", 5e-3, 2.0, "log", "N m s/rad", "back-EMF damping N^2 K_t K_e / R"),
+)
+"""Parameters the closed-loop fit sets: the table inertia and the drive's softness. The bit
+side keeps the replay's values, so one parameter set serves both ways of running the model."""
+
+CLOSED_LOOP_VOLTAGE = 6.0
+"""Armature voltage (V) assigned to the record's run.
+
+A record of speeds, torque and WOB holds neither voltage nor current, so only the drive's
+stall torque ``u0 = N K V / R`` and back-EMF damping ``c_m = N^2 K^2 / R`` are identifiable
+(``K = K_t = K_e``). ``u0`` follows from the record's means (over a cycle the table delivers
+the mean load: ``u0 = mean(T) + (c_m + c_rt) mean(w_top)``), ``c_m`` is fitted, the gear
+stays assumed and the voltage is set here; ``K`` and ``R`` follow.
+"""
+
+
+@dataclass
+class ClosedLoopFit:
+    """Drive parameters fitted in closed loop and the measures they reach."""
+
+    params: ModelParams
+    values: dict[str, float]
+    measured: dict[str, Any]
+    predicted: dict[str, Any]
+    cost: float
+    simulations: int
+
+
+def _closed_loop_measures(run: dict[str, np.ndarray], fs: float) -> list[dict[str, Any]]:
+    out = []
+    for b in range(run["top_speed"].shape[0]):
+        top = lowpass(run["top_speed"][b], fs, STICK_FILTER_HZ)
+        bit = lowpass(run["bit_speed"][b], fs, STICK_FILTER_HZ)
+        tq = lowpass(run["bit_torque"][b], fs, STICK_FILTER_HZ)
+        m = window_measures(bit, tq, fs, top)
+        m["top_speed_mean"] = float(np.mean(top))
+        out.append(m)
+    return out
+
+
+def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any]) -> float:
+    if not all(np.isfinite([m["top_speed_p5"], m["top_speed_p95"]])):
+        return 1e6
+    cost = ((m["top_speed_p5"] - target["top_speed_p5"]) / target["top_speed_swing"]) ** 2
+    cost += ((m["top_speed_p95"] - target["top_speed_p95"]) / target["top_speed_swing"]) ** 2
+    cost += ((m["top_speed_mean"] - target["top_speed_mean"]) / target["top_speed_mean"]) ** 2
+    cost += ((m["stick_fraction"] - target["stick_fraction"]) / 0.03) ** 2 * 0.1
+    if target["period_s"] is not None:
+        per = m["period_s"] if m["period_s"] is not None else 10 * target["period_s"]
+        cost += ((per - target["period_s"]) / target["period_s"]) ** 2
+    return float(cost)
+
+
+def fit_closed_loop(
+    bit_side: ModelParams,
+    data: FitData,
+    *,
+    candidates: int = 128,
+    refine: int = 3,
+    duration: float = 8.0,
+    rng: np.random.Generator | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> ClosedLoopFit:
+    """Fit the table inertia, the drive's softness, shaft damping and bit inertia in closed loop.
+
+    The WOB is held at the record's median (as an env holds its setpoint). A scrambled
+    Latin hypercube of ``candidates`` drives runs in one batch; Nelder-Mead polishes the
+    ``refine`` best.
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    fs = data.fs
+    target = window_measures(data.bit_speed, data.bit_torque, fs, lowpass(data.record.top_speed, fs, STICK_FILTER_HZ))
+    target["top_speed_mean"] = float(np.mean(data.record.top_speed))
+    wob = float(np.median(data.record.wob))
+    free = CLOSED_LOOP_PARAMETERS
+    lo = np.array([p.u_bounds[0] for p in free])
+    hi = np.array([p.u_bounds[1] for p in free])
+
+    mean_torque = float(np.mean(data.record.bit_torque))
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    mean_top = target["top_speed_mean"]
+
+    def build(u: np.ndarray) -> ModelParams | None:
+        v = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
+        cm = v["motor_damping"]
+        u0 = mean_torque + (cm + bit_side.c_rt) * mean_top
+        gear = bit_side.gear_ratio
+        k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
+        try:
+            q = with_top_assembly(bit_side, v["J_top"]).replace(
+                voltage=CLOSED_LOOP_VOLTAGE,
+                torque_constant=k_motor,
+                emf_constant=k_motor,
+                armature_resistance=(gear * k_motor) ** 2 / cm,
+                wob=wob,
+            )
+        except ValueError:
+            return None
+        return q
+
+    def evaluate(U: np.ndarray) -> np.ndarray:
+        built = [build(u) for u in U]
+        ok = [i for i, q in enumerate(built) if q is not None]
+        costs = np.full(len(U), 1e6)
+        if ok:
+            run = closed_loop_run([built[i] for i in ok], duration, wob, data.dt, start)
+            for i, m in zip(ok, _closed_loop_measures(run, fs)):
+                costs[i] = _closed_loop_cost(m, target)
+        return costs
+
+    sampler = qmc.LatinHypercube(d=len(free), seed=rng)
+    U = qmc.scale(sampler.random(candidates), lo, hi)
+    costs = evaluate(U)
+    sims = len(U)
+    if progress:
+        progress(f"closed loop: {candidates} candidates, best cost {costs.min():.4g}")
+
+    def scalar(u: np.ndarray) -> float:
+        nonlocal sims
+        if np.any(u <= lo) or np.any(u >= hi):
+            return 1e6
+        sims += 1
+        return float(evaluate(u[None, :])[0])
+
+    # the cost is rough (runs switch attractor): polish the few best candidates, keep the best
+    best_u, best_cost = U[int(np.argmin(costs))], float(costs.min())
+    for i in np.argsort(costs)[:refine]:
+        res = minimize(scalar, U[i], method="Nelder-Mead", options={"maxfev": 60, "xatol": 1e-3, "fatol": 1e-4})
+        if res.fun < best_cost:
+            best_u, best_cost = res.x, float(res.fun)
+    u = best_u
+    q = build(u)
+    assert q is not None
+    run = closed_loop_run([q], duration, wob, data.dt, start)
+    predicted = _closed_loop_measures(run, fs)[0]
+    values = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
+    return ClosedLoopFit(q, values, target, predicted, best_cost, sims)
+
+
+def replay_windows(params: ModelParams, data: FitData, held_out: np.ndarray | None = None) -> list[dict[str, Any]]:
+    """Per-window measures of the replay of ``params`` over the whole record."""
+    pred = predict_replay(params, data)
+    measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
+    return compare_windows(data.t, measured, pred, data.fs, held_out=held_out)
+
+
+def timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, float]:
+    """``fn(*args, **kwargs)`` and its wall time (s)."""
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0

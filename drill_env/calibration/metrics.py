@@ -1,0 +1,119 @@
+"""Measures compared between a record and the model, per window: the validation's vocabulary.
+
+Every measure is taken on 10 Hz low-passed signals, the measured and the predicted alike,
+so that sensor noise does not count as a model error. Stuck: the 10 Hz low-passed bit
+speed below 0.5 rad/s.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times
+from drill_env.calibration.record import STUCK_SPEED
+
+__all__ = ["TARGETS", "WINDOW_S", "nrmse", "window_measures", "compare_windows", "measure_errors"]
+
+WINDOW_S = 4.0
+"""Length (s) of the validation windows, counted from the record's start."""
+
+TARGETS: dict[str, tuple[str, float]] = {
+    "period_s": ("relative", 0.05),
+    "stick_fraction": ("absolute", 0.03),
+    "bit_speed_p99": ("relative", 0.10),
+    "tob_p5": ("relative", 0.10),
+    "tob_p95": ("relative", 0.10),
+}
+"""Allowed error of each window measure: (kind, limit)."""
+NRMSE_TARGET = 0.2
+"""Largest 10 Hz low-passed bit-speed NRMSE on a held-out window."""
+SWING_TARGET = 0.2
+"""Largest relative error of the closed-loop top-speed swing (5-95 % band)."""
+
+
+def window_measures(
+    bit_speed_lp: np.ndarray, torque_lp: np.ndarray, fs: float, top_speed_lp: np.ndarray | None = None
+) -> dict[str, Any]:
+    """Measures of one window of 10 Hz low-passed signals.
+
+    ``stick_fraction`` (stuck samples), ``period_s`` (median time between stick onsets,
+    ``None`` with fewer than two), ``bit_speed_p99`` (rad/s), ``tob_p5`` and ``tob_p95``
+    (torque-on-bit band ends, N m), and with ``top_speed_lp`` the top speed's 5-95 % band.
+    """
+    stuck = bit_speed_lp < STUCK_SPEED
+    onsets = onset_times(stuck, fs)
+    out: dict[str, Any] = {
+        "stick_fraction": float(stuck.mean()),
+        "period_s": float(np.median(np.diff(onsets))) if len(onsets) >= 2 else None,
+        "bit_speed_p99": float(np.percentile(bit_speed_lp, 99)),
+        "tob_p5": float(np.percentile(torque_lp, 5)),
+        "tob_p95": float(np.percentile(torque_lp, 95)),
+        "n_stick_onsets": int(len(onsets)),
+    }
+    if top_speed_lp is not None:
+        lo, hi = np.percentile(top_speed_lp, [5, 95])
+        out.update(top_speed_p5=float(lo), top_speed_p95=float(hi), top_speed_swing=float(hi - lo))
+    return out
+
+
+def nrmse(predicted: np.ndarray, measured: np.ndarray) -> float:
+    """RMS error over the measured signal's standard deviation (0: perfect, 1: no better than its mean)."""
+    sd = float(np.std(measured))
+    return float(np.sqrt(np.mean((predicted - measured) ** 2)) / sd) if sd > 0 else float("inf")
+
+
+def measure_errors(measured: dict[str, Any], predicted: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Error of each target measure and whether it is inside :data:`TARGETS`."""
+    out: dict[str, dict[str, Any]] = {}
+    for key, (kind, limit) in TARGETS.items():
+        m, p = measured.get(key), predicted.get(key)
+        if m is None or p is None:
+            out[key] = {"error": None, "kind": kind, "limit": limit, "ok": m is None and p is None}
+            continue
+        err = abs(p - m) if kind == "absolute" else abs(p - m) / abs(m) if m != 0 else float("inf")
+        out[key] = {"error": float(err), "kind": kind, "limit": limit, "ok": bool(err <= limit)}
+    return out
+
+
+def compare_windows(
+    t: np.ndarray,
+    measured: dict[str, np.ndarray],
+    predicted: dict[str, np.ndarray],
+    fs: float,
+    window_s: float = WINDOW_S,
+    held_out: np.ndarray | None = None,
+) -> list[dict[str, Any]]:
+    """Per-window measures of measured and predicted signals (raw rates; filtered here).
+
+    ``measured`` and ``predicted`` hold ``bit_speed`` and ``bit_torque`` and optionally
+    ``top_speed``. Windows are ``[k w, (k + 1) w)`` from the record's start; a last
+    partial window shorter than half a window is dropped. ``held_out`` marks samples the
+    fit never saw; each window reports whether it lies wholly among them.
+    """
+    lp = {
+        side: {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in sig.items()}
+        for side, sig in (("measured", measured), ("predicted", predicted))
+    }
+    rel = t - t[0]
+    duration = rel[-1] + 1.0 / fs
+    windows = []
+    k = 0
+    while k * window_s < duration - 0.5 * window_s:
+        t0, t1 = k * window_s, min((k + 1) * window_s, duration)
+        m = (rel >= t0 - 1e-9) & (rel < t1 - 1e-9)
+        entry: dict[str, Any] = {"t0": float(t0), "t1": float(t1)}
+        for side in ("measured", "predicted"):
+            s = lp[side]
+            entry[side] = window_measures(
+                s["bit_speed"][m], s["bit_torque"][m], fs, s["top_speed"][m] if "top_speed" in s else None
+            )
+        entry["errors"] = measure_errors(entry["measured"], entry["predicted"])
+        entry["bit_speed_nrmse"] = nrmse(lp["predicted"]["bit_speed"][m], lp["measured"]["bit_speed"][m])
+        entry["bit_torque_nrmse"] = nrmse(lp["predicted"]["bit_torque"][m], lp["measured"]["bit_torque"][m])
+        if held_out is not None:
+            entry["held_out"] = bool(held_out[m].all())
+        windows.append(entry)
+        k += 1
+    return windows

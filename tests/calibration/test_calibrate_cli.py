@@ -1,0 +1,137 @@
+"""calibrate and validate end to end on an excerpt; the calibrated model in simulate, continuation and the envs."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from drill_env.cli import main
+from drill_env.params import load_yaml, preset
+
+WINDOW_KEYS = {"stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95"}
+
+
+@pytest.fixture(scope="module")
+def calibrated(excerpt, tmp_path_factory):
+    out = tmp_path_factory.mktemp("cal")
+    files = {
+        k: out / n
+        for k, n in (("out", "rig.yaml"), ("report", "fit.json"), ("plot", "fit.png"), ("samples", "draws.csv"))
+    }
+    code = main(
+        [
+            "calibrate",
+            "--data",
+            str(excerpt),
+            "--laws",
+            "exponential,gaussian",
+            "--walkers",
+            "14",
+            "--steps",
+            "40",
+            "--burn",
+            "10",
+            "--quiet",
+        ]
+        + [a for k, p in files.items() for a in (f"--{k}", str(p))]
+    )
+    assert code == 0
+    return files
+
+
+def test_calibrate_writes_model_report_plot_and_draws(calibrated):
+    assert sorted(p.name for p in calibrated["out"].parent.iterdir()) == [
+        "draws.csv",
+        "fit.json",
+        "fit.png",
+        "rig.yaml",
+    ]
+    rep = json.loads(calibrated["report"].read_text())
+    assert rep["selected_law"] in ("exponential", "gaussian") and len(rep["laws"]) == 2
+    post = rep["posterior"]
+    assert set(post["parameters"]) == {"k_b", "c_b", "J_b", "mu_sb", "mu_ratio", "lambda_b"}
+    for v in post["parameters"].values():
+        assert v["q05"] <= v["median"] <= v["q95"]
+    assert len(post["correlation"]["matrix"]) == 6
+    assert [w["t0"] for w in rep["replay_in_sample"]["windows"]] == [0.0, 4.0]
+    assert len(rep["cross_validation"]) == 2 and all(f["windows"] for f in rep["cross_validation"])
+    assert rep["closed_loop"]["top_speed_swing_error"] is not None
+    assert calibrated["plot"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    draws = np.genfromtxt(calibrated["samples"], delimiter=",", names=True)
+    assert len(draws) == 14 * 30 // 2 and "mu_cb" in draws.dtype.names  # thinned by 2
+    model = load_yaml(calibrated["out"])
+    assert model.drive == "dc_motor" and model.name == "rig-calibrated"
+    assert model.k_b == pytest.approx(post["parameters"]["k_b"]["median"])
+
+
+@pytest.mark.parametrize("mode", ["replay", "closed-loop"])
+def test_validate_reports_every_window(calibrated, excerpt, tmp_path, capsys, mode):
+    report, plot = tmp_path / "val.json", tmp_path / "val.png"
+    code = main(
+        [
+            "validate",
+            "--model",
+            str(calibrated["out"]),
+            "--data",
+            str(excerpt),
+            "--mode",
+            mode,
+            "--report",
+            str(report),
+            "--plot",
+            str(plot),
+        ]
+    )
+    assert code == 0
+    rep = json.loads(report.read_text())
+    assert rep["mode"] == mode and len(rep["windows"]) == 2
+    for w in rep["windows"]:
+        assert {"t0", "t1", "measured", "predicted"} <= set(w)
+        assert WINDOW_KEYS <= set(w["measured"]) and WINDOW_KEYS <= set(w["predicted"])
+    assert "errors" in rep["whole_record"]
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "measured/predicted" in capsys.readouterr().out
+
+
+def test_validate_needs_an_existing_model(excerpt, tmp_path, capsys):
+    assert main(["validate", "--model", str(tmp_path / "none.yaml"), "--data", str(excerpt)]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_calibrated_model_loads_in_simulate_and_the_envs(calibrated, tmp_path):
+    summary = tmp_path / "s.json"
+    assert main(["simulate", "--config", str(calibrated["out"]), "--t-end", "6", "--summary", str(summary)]) == 0
+    assert json.loads(summary.read_text())["preset"] == "rig-calibrated"
+    env = gym.make("drill_env/DrillRig-v0", model=str(calibrated["out"]))
+    assert env.unwrapped.cfg.model == load_yaml(calibrated["out"])
+    env.reset(seed=0)
+    obs, *_ = env.step(np.zeros(2, dtype=np.float32))
+    assert np.isfinite(obs).all()
+
+
+def test_shipped_calibrated_preset_and_posterior_randomisation():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("drill_env/DrillRig-v0", model="rig-calibrated", posterior="rig-calibrated", posterior_split="train")
+    check_env(env.unwrapped, skip_render_check=True)
+    seen = set()
+    for seed in range(6):
+        env.reset(seed=seed)
+        seen.add(env.unwrapped.batch.params[0].k_b)
+    assert len(seen) > 3  # each episode draws its own model
+    train = env.unwrapped.batch.posterior
+    evaluation = gym.make(
+        "drill_env/DrillRig-v0", model="rig-calibrated", posterior="rig-calibrated", posterior_split="eval"
+    ).unwrapped.batch.posterior
+    assert train and evaluation and not ({d["k_b"] for d in train} & {d["k_b"] for d in evaluation})
+    base = preset("rig-calibrated")
+    assert base.name == "rig-calibrated" and base.drive == "dc_motor"
+    assert {d["k_b"] for d in train} != {base.k_b}
+
+
+def test_bad_env_model_and_posterior_are_refused():
+    with pytest.raises(ValueError, match="neither a preset"):
+        gym.make("drill_env/DrillRig-v0", model="no-such-model")
+    with pytest.raises(ValueError, match="posterior_split"):
+        gym.make("drill_env/DrillRig-v0", model="rig-calibrated", posterior="rig-calibrated", posterior_split="test")

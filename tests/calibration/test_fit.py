@@ -1,0 +1,108 @@
+"""The fit: a synthetic record's parameters recovered inside their intervals; the shipped record's targets."""
+
+import numpy as np
+import pytest
+
+from drill_env.calibration import fit as F
+from drill_env.calibration.record import Record
+from drill_env.params import preset
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    """8 s of the calibrated rig in closed loop, read by noisy sensors with encoder glitches."""
+    truth = preset("rig-calibrated")
+    rng = np.random.default_rng(1)
+    run = F.closed_loop_run([truth], 8.0, truth.wob, 1e-3, (8.0, 8.0, 2.5))
+    n = run["top_speed"].shape[1]
+    top = run["top_speed"][0] + rng.normal(0, 0.2, n)
+    for k in rng.integers(100, n - 100, 5):
+        top[k : k + 4] = -20.0
+    rec = Record(
+        np.arange(n) * 1e-3,
+        top,
+        run["bit_speed"][0] + rng.normal(0, 0.05, n),
+        run["bit_torque"][0] + rng.normal(0, 0.03, n),
+        truth.wob + rng.normal(0, 2.0, n),
+        source="synthetic",
+    )
+    return truth, F.prepare(rec)
+
+
+def test_synthetic_record_parameters_fall_inside_their_90_percent_intervals(synthetic):
+    truth, data = synthetic
+    assert data.cleaning["top_speed"] >= 20  # the glitches were found
+    fit = F.fit_replay(data, "exponential")
+    post = F.sample_posterior(fit, walkers=16, steps=200, burn=80, rng=np.random.default_rng(3), progress=False)
+    summary = post.summary(fit.objective.free)["parameters"]
+    true = {
+        "k_b": truth.k_b,
+        "c_b": truth.c_b,
+        "J_b": truth.J_b,
+        "mu_sb": truth.mu_sb,
+        "mu_ratio": truth.mu_cb / truth.mu_sb,
+        "lambda_b": truth.lambda_b,
+    }
+    inside = {k: summary[k]["q05"] <= v <= summary[k]["q95"] for k, v in true.items()}
+    # a 90 % interval misses one time in ten: of six, allow one miss, and that one inside
+    # the 99.8 % interval
+    assert sum(inside.values()) >= 5, (inside, summary)
+    for i, name in enumerate(post.names):
+        lo, hi = np.percentile(post.draws[:, i], [0.1, 99.9])
+        assert lo <= true[name] <= hi, (name, lo, hi, true[name])
+    # and the interval says something: the stiffness is pinned to a few per cent
+    assert summary["k_b"]["q95"] / summary["k_b"]["q05"] < 1.1
+
+
+@pytest.fixture(scope="module")
+def shipped_fit(shipped):
+    data = F.prepare(shipped)
+    return data, F.fit_replay(data, "exponential")
+
+
+def test_shipped_record_in_sample_targets(shipped_fit):
+    data, fit = shipped_fit
+    windows = F.replay_windows(fit.params, data)
+    assert [w["t0"] for w in windows] == [0.0, 4.0, 8.0, 12.0]
+    for w in windows:
+        e = w["errors"]
+        assert e["period_s"]["ok"] and e["bit_speed_p99"]["ok"] and e["tob_p95"]["ok"], w
+        assert w["errors"]["stick_fraction"]["error"] < 0.045, w  # target 0.03: missed by 0.01 in two windows
+    # NRMSE at most 0.2 once the replay has forgotten its approximate start
+    assert all(w["bit_speed_nrmse"] <= 0.2 for w in windows[1:]), windows
+    assert windows[0]["bit_speed_nrmse"] < 0.25
+    # measured: period about 0.37 s, stuck about 12 % of the time
+    assert windows[1]["measured"]["period_s"] == pytest.approx(0.37, abs=0.02)
+    assert windows[1]["measured"]["stick_fraction"] == pytest.approx(0.12, abs=0.03)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="missed (docs/calibration.md): the lower torque band end, by 5-35 % in most windows, "
+    "and the stick fraction, by 0.01 in two",
+)
+def test_shipped_record_meets_every_in_sample_target_in_every_window(shipped_fit):
+    data, fit = shipped_fit
+    for w in F.replay_windows(fit.params, data):
+        assert all(e["ok"] for e in w["errors"].values()), w
+
+
+def test_law_selection_compares_by_information_criteria(shipped_fit):
+    data, fit = shipped_fit
+    gauss = F.fit_replay(data, "gaussian")
+    best, table = F.select_law({"exponential": fit, "gaussian": gauss})
+    assert {r["law"] for r in table} == {"exponential", "gaussian"}
+    chosen = next(r for r in table if r["selected"])
+    assert chosen["law"] == best and chosen["bic"] == min(r["bic"] for r in table)
+    assert all(np.isfinite(r["aic"]) and r["parameters"] == 6 for r in table)
+
+
+def test_closed_loop_reproduces_the_top_speed_swing(shipped_fit):
+    data, _ = shipped_fit
+    truth = preset("rig-calibrated")
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    run = F.closed_loop_run([truth], 8.0, truth.wob, data.dt, start)
+    m = F._closed_loop_measures(run, data.fs)[0]
+    measured = np.subtract(*np.percentile(data.record.top_speed, [95, 5]))
+    assert m["top_speed_swing"] == pytest.approx(measured, rel=0.2)
+    assert 0.05 < m["stick_fraction"] < 0.25
