@@ -33,6 +33,11 @@ class DrillRigEnv(DrillStringEnv):
     and arguments are as in :class:`DrillStringEnv`, with the rig's own ranges (see
     ``drill_env/envs/configs/drill_rig.yaml``).
 
+    ``model="rig-calibrated"`` (or a model file written by ``python -m drill_env
+    calibrate``) runs the rig identified from a measured record; ``posterior=`` (a samples
+    file, or ``"rig-calibrated"``) draws one posterior model per episode, and
+    ``posterior_split="train"``/``"eval"`` keeps training and evaluation draws disjoint.
+
     ## Version History
 
     * v0: initial release.
