@@ -9,6 +9,7 @@ that cannot be calibrated on, with one line naming the problem.
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -101,8 +102,6 @@ class Record:
 
         header = ",".join(DEFAULT_COLUMNS[c] for c in CHANNELS)
         rows = np.column_stack([getattr(self, c) for c in CHANNELS])
-        import io
-
         buf = io.StringIO()
         np.savetxt(buf, rows, delimiter=",", header=header, comments="", fmt=["%.6f", "%.5f", "%.5f", "%.5f", "%.3f"])
         atomic_write_text(path, buf.getvalue())
@@ -239,7 +238,6 @@ def load_record(
             raise RecordError(f"units: unknown channel {name!r}; channels are {', '.join(CHANNELS)}")
         if unit.lower() not in UNITS[name]:
             raise RecordError(f"units: {name}={unit!r} is not allowed: one of {', '.join(UNITS[name])}")
-    suffixes = "".join(path.suffixes[-2:]).lower()
     raw = _read_mat(path) if path.suffix.lower() == ".mat" else _read_csv(path)
     missing = [f"{c} (column {cols[c]!r})" for c in CHANNELS if cols[c] not in raw]
     if missing:
@@ -256,7 +254,7 @@ def load_record(
         _check_channel_values(c, values[c], values["t"])
     _check_time(values["t"])
     values["t"] = values["t"] - values["t"][0]
-    rec = Record(**values, source=f"{path.name}" if suffixes else str(path))
+    rec = Record(**values, source=path.name)
     check_units(rec)
     if min_cycles > 0:
         from drill_env.calibration.cleaning import stick_onsets
