@@ -141,3 +141,12 @@ def test_rig_baselines_use_the_episode_nominal_drive_and_target_speed():
         assert ctl.rotation_speed(start["wob"]) == batch.target_speed[0] == 4.0
         _, _, _, _, info = env.step(ctl.predict(obs)[0])
         assert info["drive_command"] == pytest.approx(batch.nominal[0], rel=1e-12)
+
+
+def test_env_kwargs_parse_yaml_values_and_refuse_bad_items():
+    from agents.evaluate import parse_env_kwargs
+
+    got = parse_env_kwargs(["model:rig-calibrated", "wob_levels:[575.0,640.0]", "target_speed:8.5"])
+    assert got == {"model": "rig-calibrated", "wob_levels": [575.0, 640.0], "target_speed": 8.5}
+    with pytest.raises(ValueError, match="KEY:VALUE"):
+        parse_env_kwargs(["target_speed=8.5"])
