@@ -23,7 +23,7 @@ def test_trend1_shaft1_sticks_in_every_test(tests):
 
 def test_trend2_shaft2_sticks_least_and_only_with_high_friction(tests):
     # the paper: shaft 2 reaches zero speed only at level 3. The model reproduces level 1
-    # (no sticking) and level 3 (sticking) but also sticks at level 2 (see the README)
+    # (no sticking) and level 3 (sticking) but also sticks at level 2 (see docs/rig.md)
     for speed in (2.7, 5.3):
         assert not tests[(2, 1, speed)].sticks
     for speed in (2.7, 4.6):
