@@ -285,12 +285,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Run a model config against a record and compare per window."""
-    from drill_env.calibration.calibrate import dumps, load_model, validate
+    from drill_env.calibration.calibrate import dumps, validate
 
     _check_outputs(args.report, args.plot)
     if not Path(args.model).exists():
         raise ValueError(f"--model {args.model}: no such file")
-    params = load_model(args.model)
+    params = load_yaml(args.model)
     record = _read_record(args)
     report, data, predicted = validate(params, record, mode=args.mode)
     if args.report:

@@ -20,9 +20,18 @@ from typing import Any, Callable
 import numpy as np
 
 from drill_env.calibration import fit as F
-from drill_env.calibration.metrics import NRMSE_TARGET, SWING_TARGET, WINDOW_S, compare_windows
+from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.metrics import (
+    NRMSE_TARGET,
+    SWING_TARGET,
+    WINDOW_S,
+    compare_windows,
+    measure_errors,
+    nrmse,
+    window_measures,
+)
 from drill_env.calibration.record import Record, shipped_record_path
-from drill_env.params import ModelParams, atomic_write_text, load_yaml, save_yaml
+from drill_env.params import ModelParams, atomic_write_text, save_yaml
 
 __all__ = [
     "CITATION",
@@ -31,8 +40,6 @@ __all__ = [
     "validate",
     "write_samples",
     "read_samples",
-    "apply_sample",
-    "load_model",
     "save_model",
 ]
 
@@ -86,21 +93,12 @@ class CalibrationResult:
         """Posterior draws as model-field dicts (see :data:`SAMPLE_FIELDS`)."""
         if self.posterior is None:
             return []
-        out = []
-        names = self.posterior.names
-        for row in self.posterior.draws:
-            v = dict(zip(names, row))
-            d = {
-                "k_b": v["k_b"],
-                "c_b": v["c_b"],
-                "J_b": v["J_b"],
-                "mu_sb": v["mu_sb"],
-                "mu_cb": v["mu_ratio"] * v["mu_sb"],
-                "lambda_b": v["lambda_b"],
-                "stribeck_exponent": v.get("stribeck_exponent", self.params.stribeck_exponent),
-            }
-            out.append(d)
-        return out
+        law, names = self.posterior.law, self.posterior.names
+        rows = []
+        for draw in self.posterior.draws:
+            q = F.apply_values(self.params, law, dict(zip(names, draw)))
+            rows.append({k: float(getattr(q, k)) for k in SAMPLE_FIELDS})
+        return rows
 
 
 def _common_information(fits: dict[str, F.ReplayFit]) -> None:
@@ -330,11 +328,6 @@ def read_samples(path: str | Path) -> list[dict[str, float]]:
     return [{n: float(row[n]) for n in names} for row in arr]
 
 
-def apply_sample(params: ModelParams, sample: dict[str, float]) -> ModelParams:
-    """``params`` with one posterior draw's fields set."""
-    return params.replace(**sample)
-
-
 def validate(
     params: ModelParams, record: Record, *, mode: str = "replay", window_s: float = WINDOW_S
 ) -> tuple[dict[str, Any], F.FitData, dict[str, np.ndarray]]:
@@ -360,15 +353,10 @@ def validate(
         predicted = {k: v[0][: len(data.t)] for k, v in run.items()}
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
-    from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
-    from drill_env.calibration.metrics import nrmse, window_measures
-
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
-    from drill_env.calibration.metrics import measure_errors
-
     whole: dict[str, Any] = {
         "measured": whole_m,
         "predicted": whole_p,
@@ -404,11 +392,6 @@ def save_model(result: CalibrationResult, path: str | Path) -> None:
         "(simulate, continuation, envs). Posterior draws: calibrate --samples."
     )
     save_yaml(result.params, path, header=header)
-
-
-def load_model(path: str | Path) -> ModelParams:
-    """Read a model config (e.g. one written by ``calibrate``)."""
-    return load_yaml(path)
 
 
 def dumps(report: dict[str, Any]) -> str:

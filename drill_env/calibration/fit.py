@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -39,7 +38,7 @@ from scipy.stats import qmc
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass, onset_times
 from drill_env.calibration.metrics import compare_windows, window_measures
 from drill_env.calibration.record import STUCK_SPEED, Record
-from drill_env.calibration.replay import replay_batch
+from drill_env.calibration.replay import bit_side_rate, replay_batch
 from drill_env.params import ModelParams, preset
 
 __all__ = [
@@ -59,6 +58,7 @@ __all__ = [
     "closed_loop_run",
     "with_top_assembly",
     "predict_replay",
+    "stable_time_step",
 ]
 
 INPUT_FILTER_HZ = 30.0
@@ -180,18 +180,6 @@ def _fastest_rate(params: ModelParams) -> float:
     jac = np.zeros((dim, dim))
     K.jacobian(np.zeros(dim), K.SLIP, pack(params), np.array([params.drive_command, params.wob]), jac)
     return float(np.max(np.abs(np.linalg.eigvals(jac))))
-
-
-def bit_side_rate(params: ModelParams) -> float:
-    """A bound (1/s) on the bit side's rates: shaft twist and bit speed with the collar held.
-
-    ``(c_b + c_rb + |dT/dw|max) / J_b + sqrt(k_b / J_b)``, where the friction law's
-    steepest slope ``R_b W (mu_sb - mu_cb) lambda_b delta`` bounds what velocity weakening
-    adds to the damping rate (in either sign).
-    """
-    q = params
-    slope = q.R_b * q.wob * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
-    return (q.c_b + q.c_rb + slope) / q.J_b + math.sqrt(q.k_b / q.J_b)
 
 
 def stable_time_step(params: ModelParams) -> float:
@@ -338,7 +326,6 @@ def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: M
     """
     dt = data.dt
     twist = np.cumsum(data.top_speed - data.bit_speed) * dt
-    rel = data.bit_speed - 0.0
     acc = np.gradient(data.bit_speed, dt)
     slip = mask & (data.bit_speed > 2.0 * STUCK_SPEED)
     a = np.column_stack([twist, data.top_speed - data.bit_speed, np.ones_like(twist), data.t])
@@ -360,7 +347,12 @@ def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: M
     hi = [0.1, 2.0, 0.999, 5.0] + ([4.0] if delta0 is None else [])
     try:
         popt, _ = curve_fit(
-            model, (acc[slip], rel[slip], data.wob[slip]), data.bit_torque[slip], p0=p0, bounds=(lo, hi), maxfev=5000
+            model,
+            (acc[slip], data.bit_speed[slip], data.wob[slip]),
+            data.bit_torque[slip],
+            p0=p0,
+            bounds=(lo, hi),
+            maxfev=5000,
         )
     except (RuntimeError, ValueError):
         popt = np.asarray(p0)
@@ -721,7 +713,6 @@ def closed_loop_run(
     simulator's batch kernel. Returns ``top_speed``, ``bit_speed`` and ``bit_torque`` (the
     shaft's torque on the bit) of shape (B, n).
     """
-    from drill_env.dynamics import kernels as K
     from drill_env.dynamics.model import batch_kernel, controls, pack
 
     q0 = params_list[0]
@@ -743,14 +734,17 @@ def closed_loop_run(
     kernel(states, modes, packed, ctrls, h, settle, stats)
     n = int(round(duration / sample_period))
     ib = 2 * q0.n_disks - 2
+    # the shaft's torque on the bit (kernels.reaction_torque), for all strings at once
+    k_b = np.array([q.k_b for q in params_list])
+    c_b = np.array([q.c_b for q in params_list])
+    c_rb = np.array([q.c_rb for q in params_list])
     top = np.empty((n_b, n))
     bit = np.empty((n_b, n))
     tq = np.empty((n_b, n))
     for k in range(n):
         top[:, k] = states[:, 0]
         bit[:, k] = states[:, ib]
-        for b in range(n_b):
-            tq[b, k] = K.reaction_torque(states[b], packed[b])
+        tq[:, k] = -k_b * states[:, ib - 1] + c_b * (states[:, ib - 2] - states[:, ib]) - c_rb * states[:, ib]
         kernel(states, modes, packed, ctrls, h, per, stats)
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
 
@@ -901,10 +895,3 @@ def replay_windows(params: ModelParams, data: FitData, held_out: np.ndarray | No
     pred = predict_replay(params, data)
     measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
     return compare_windows(data.t, measured, pred, data.fs, held_out=held_out)
-
-
-def timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, float]:
-    """``fn(*args, **kwargs)`` and its wall time (s)."""
-    t0 = time.perf_counter()
-    out = fn(*args, **kwargs)
-    return out, time.perf_counter() - t0

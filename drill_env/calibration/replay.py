@@ -19,6 +19,9 @@ call: that is what makes the posterior sampling cheap.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit, prange
 
@@ -26,7 +29,15 @@ from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import pack
 from drill_env.params import ModelParams
 
-__all__ = ["ReplayResult", "pack_bit_side", "replay", "replay_batch", "replay_initial_state", "replay_substeps"]
+__all__ = [
+    "ReplayResult",
+    "bit_side_rate",
+    "pack_bit_side",
+    "replay",
+    "replay_batch",
+    "replay_initial_state",
+    "replay_substeps",
+]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -205,9 +216,19 @@ def replay_substeps(params: ModelParams, dt: float) -> int:
     real, fast-decaying rate), where RK4 at ``h |lambda| = 1`` is within 2 % of the exact
     decay; the replay's own check is SciPy (``tests/calibration/test_replay.py``).
     """
-    from drill_env.calibration.fit import bit_side_rate
-
     return max(1, int(np.ceil(dt * bit_side_rate(params))))
+
+
+def bit_side_rate(params: ModelParams) -> float:
+    """A bound (1/s) on the bit side's rates: shaft twist and bit speed with the collar held.
+
+    ``(c_b + c_rb + |dT/dw|max) / J_b + sqrt(k_b / J_b)``, where the friction law's
+    steepest slope ``R_b W (mu_sb - mu_cb) lambda_b delta`` bounds what velocity weakening
+    adds to the damping rate (in either sign).
+    """
+    q = params
+    slope = q.R_b * q.wob * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
+    return (q.c_b + q.c_rb + slope) / q.J_b + math.sqrt(q.k_b / q.J_b)
 
 
 def replay_initial_state(
@@ -226,13 +247,13 @@ def replay_initial_state(
     return z, (K.SLIP if w > 0 else K.STICK)
 
 
+@dataclass(frozen=True)
 class ReplayResult:
-    """Replayed bit speed (rad/s), bit torque (N m) and mode per sample, shape ``(B, n)``."""
+    """Replayed bit speed (rad/s), torque on bit (N m) and mode per sample, shape ``(B, n)`` or ``(n,)``."""
 
-    def __init__(self, bit_speed: np.ndarray, bit_torque: np.ndarray, mode: np.ndarray) -> None:
-        self.bit_speed = bit_speed
-        self.bit_torque = bit_torque
-        self.mode = mode
+    bit_speed: np.ndarray
+    bit_torque: np.ndarray
+    mode: np.ndarray
 
 
 def replay_batch(
