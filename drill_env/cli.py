@@ -197,6 +197,70 @@ def cmd_attractors(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_stability_map(args: argparse.Namespace) -> int:
+    """Two-parameter stability map: curves, regions, optional grid check and posterior map."""
+    from drill_env.continuation.stability_map import compute_stability_map, grid_check, posterior_map
+
+    params = build_params(args)
+    _check_outputs(args.json, args.plot, args.starts)
+    if args.check is not None and args.check < 2:
+        raise ValueError(f"--check must be at least 2 (cells per side), got {args.check}")
+    if args.draws < 1:
+        raise ValueError(f"--draws must be at least 1, got {args.draws}")
+    say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
+    draws = None
+    if args.samples:
+        from drill_env.calibration.calibrate import read_samples
+
+        rows = read_samples(args.samples)
+        if not rows:
+            raise ValueError(f"--samples {args.samples} holds no draws")
+        pick = np.random.default_rng(args.seed).choice(len(rows), size=min(args.draws, len(rows)), replace=False)
+        draws = [params.replace(**rows[int(i)]) for i in sorted(pick)]
+    smap = compute_stability_map(params, args.x, (args.from_, args.to), args.y, (args.from2, args.to2), progress=say)
+    if args.check:
+        smap.grid = grid_check(smap, args.check, settle_s=args.settle, progress=say)
+    if draws:
+        smap.probability = posterior_map(
+            draws, args.x, (args.from_, args.to), args.y, (args.from2, args.to2), n=args.cells, progress=say
+        )
+    if args.json:
+        smap.save(args.json)
+    if args.plot:
+        smap.plot(args.plot)
+    if args.starts:
+        from drill_env.continuation.map_starts import build_map_starts, save_map_starts
+
+        save_map_starts(build_map_starts(smap, seed=args.seed, progress=say), args.starts)
+        print(f"wrote {args.starts}")
+    print(f"{'curve':6s} {'points':>6s}  ends")
+    for c in smap.curves:
+        print(f"{c.label:6s} {len(c.points):6d}  {' / '.join(c.stop_reasons)}")
+    for s in smap.specials:
+        who = s.get("curve") or "+".join(s.get("curves", []))
+        print(f"{s['label']:8s} on {who:9s} at {args.x} = {s['x']:.6g}, {args.y} = {s['y']:.6g}")
+    for r in smap.regions:
+        print(f"region {r['attractors']:9s} {100 * r['area_fraction']:6.2f} % of the box  ({r['name']})")
+    for lc in smap.line_check:
+        print(
+            f"{lc['label']:6s} crosses {args.y} = {lc['y']:.6g} at {args.x} = {lc['curve_x']:.10g}"
+            f" (one-parameter diagram {lc['diagram_x']:.10g}, difference {lc['difference']:.1e})"
+        )
+    if smap.grid:
+        g = smap.grid
+        print(
+            f"grid check {g['n']}x{g['n']}: {100 * g['agreement']:.2f} % of cells agree; "
+            f"{g['disagreements']} disagree, {g['disagreements_near_curve']} of them within one cell of a curve "
+            f"({g['seconds']:.1f} s)"
+        )
+    if smap.probability:
+        print(f"posterior map: {smap.probability['draws']} draws, {len(smap.probability['failures'])} failed")
+    for w in smap.warnings:
+        print(f"warning: {w}")
+    print(f"map computed in {smap.timings_s['total']:.1f} s")
+    return 0
+
+
 def _read_record(args: argparse.Namespace) -> Any:
     from drill_env.calibration.record import load_record, parse_mapping
 
@@ -364,6 +428,33 @@ def make_parser() -> argparse.ArgumentParser:
     cont.add_argument("--plot", help="write the diagram as PNG")
     cont.add_argument("--quiet", action="store_true", help="no progress lines")
     cont.set_defaults(func=cmd_continuation)
+    smap = sub.add_parser(
+        "stability-map", help="two-parameter stability map: H, F1, BEB, GR-SL, F2 curves, regions, grid check"
+    )
+    add_model_arguments(smap)
+    smap.add_argument("--x", default="wob", help="horizontal parameter: a float model parameter (default wob)")
+    smap.add_argument("--from", dest="from_", type=float, default=0.0, help="horizontal range start (default 0)")
+    smap.add_argument("--to", type=float, default=45000.0, help="horizontal range end (default 45000)")
+    smap.add_argument(
+        "--y",
+        default="torque",
+        help="vertical parameter: a float model parameter, or table_rpm (DC drive no-load speed; default torque)",
+    )
+    smap.add_argument("--from2", type=float, default=2000.0, help="vertical range start (default 2000)")
+    smap.add_argument("--to2", type=float, default=4500.0, help="vertical range end (default 4500)")
+    smap.add_argument("--json", help="write the map (curves, points, regions as polygons) as JSON")
+    smap.add_argument("--plot", help="write the map as PNG")
+    smap.add_argument("--check", type=int, metavar="N", help="also simulate an N x N grid from S1, S2, S3 starts")
+    smap.add_argument("--settle", type=float, help="simulated seconds per grid run (default 100 slowest periods)")
+    smap.add_argument("--samples", help="posterior draws (CSV from calibrate --samples): map of probabilities")
+    smap.add_argument("--draws", type=int, default=8, help="posterior draws to map, one continuation each (default 8)")
+    smap.add_argument("--cells", type=int, default=40, help="cells per side of the probability map (default 40)")
+    smap.add_argument(
+        "--starts", help="write env start states drawn across the multistable region (JSON, for map_starts)"
+    )
+    smap.add_argument("--seed", type=int, default=0, help="seed of the draws and start points (default 0)")
+    smap.add_argument("--quiet", action="store_true", help="no progress lines")
+    smap.set_defaults(func=cmd_stability_map)
     att = sub.add_parser("attractors", help="attractor library (S1, S2, S3 across the multistable window)")
     add_model_arguments(att)
     att.add_argument("--all", action="store_true", help="regenerate every library shipped in drill_env/data")

@@ -20,7 +20,7 @@ from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_batch
 from drill_env.params import atomic_write_text, constant_rotation_speed, preset
 
-__all__ = ["run_continuation_bench", "brute_force_window"]
+__all__ = ["run_continuation_bench", "brute_force_window", "run_map_bench"]
 
 
 def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_settle: float = 300.0) -> dict[str, Any]:
@@ -89,6 +89,44 @@ def run_continuation_bench(json_path: str | None = None, quick: bool = False) ->
         f"({figures['speedup']:.1f}x the continuation) | {window_text} | {spacing:g} N |"
     )
     print("\nspecial points: " + ", ".join(f"{k} {v:.2f} N" for k, v in figures["special_points"].items()))
+    figures["stability_map"] = run_map_bench(quick=quick)
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
+    return figures
+
+
+def run_map_bench(quick: bool = False) -> dict[str, Any]:
+    """The field stability map (all five curves) beside its brute-force grid check."""
+    from drill_env.continuation.stability_map import compute_stability_map, grid_check
+
+    field = preset("field")
+    x_range, y_range = ((20000.0, 36000.0), (3000.0, 3400.0)) if quick else ((0.0, 45000.0), (2000.0, 4500.0))
+    n = 8 if quick else 30
+    t0 = time.perf_counter()
+    smap = compute_stability_map(field, "wob", x_range, "torque", y_range)
+    t_map = time.perf_counter() - t0
+    g = grid_check(smap, n)
+    figures = {
+        "map_s": t_map,
+        "curves": {c.label: len(c.points) for c in smap.curves},
+        "grid_n": n,
+        "grid_s": g["seconds"],
+        "grid_agreement": g["agreement"],
+        "grid_disagreements_near_curves": g["all_disagreements_near_curves"],
+        "line_check_max_difference_N": max((abs(c["difference"]) for c in smap.line_check), default=None),
+    }
+    box = f"WOB {x_range[0] / 1e3:g}-{x_range[1] / 1e3:g} kN x torque {y_range[0] / 1e3:g}-{y_range[1] / 1e3:g} kN m"
+    print(f"\n### stability map, field preset, {box}\n")
+    print("| method | wall time | result |")
+    print("|---|---|---|")
+    print(
+        f"| two-parameter continuation, {len(smap.curves)} curves ({', '.join(figures['curves'])}) and regions "
+        f"| {t_map:.1f} s (target <= 120 s) | curves to Newton tolerance; at 3200 N m within "
+        f"{figures['line_check_max_difference_N']:.1e} N of the one-parameter points |"
+    )
+    print(
+        f"| brute-force grid, {n} x {n} cells x 3 starts ({3 * n * n} batched runs of {g['settle_s']:.0f} s) "
+        f"| {g['seconds']:.1f} s ({g['seconds'] / t_map:.2f}x the map) | agrees on {100 * g['agreement']:.2f} % "
+        f"of cells; every disagreement within one cell of a curve: {g['all_disagreements_near_curves']} |"
+    )
     return figures

@@ -38,6 +38,8 @@ __all__ = [
     "StickSlipBranch",
     "smooth_cycles_from_hopf",
     "stick_slip_cycles",
+    "stick_slip_equations",
+    "grazing_orbit",
     "stick_slip_guess_from_simulation",
     "min_bit_speed",
     "nontrivial_multipliers",
@@ -267,6 +269,83 @@ def stick_slip_guess_from_simulation(system: ContinuationSystem, value: float, t
     return np.concatenate([x[free], [stick_entry.t - prev.t, last.t - stick_entry.t]])
 
 
+def stick_slip_equations(
+    system: ContinuationSystem, steps: int, w: np.ndarray, value: float, with_jac: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Residual of the two-segment stick-slip problem and its Jacobian in ``w``.
+
+    ``w = (start state without the bit speed, T_slip, T_stick)``; ``steps`` RK4 steps
+    per segment. The rows: the closing condition on the free coordinates, the bit speed
+    at the end of slip, and the reaction torque at the end of stick over the break-away
+    torque minus one (every row O(1)). The Jacobian is exact for the discrete flows
+    (their sensitivities and the saltation projection).
+    """
+    n = system.dim
+    m = n - 1
+    bit = system.bit_speed
+    free = np.array([i for i in range(n) if i != bit])
+    proj = np.eye(n)
+    proj[bit, bit] = 0.0
+    xs = np.zeros(n)
+    xs[free] = w[:m]
+    t_sl, t_st = w[m], w[m + 1]
+    x1, phi1 = system.flow(xs, value, t_sl, K.SLIP, steps)
+    x1p = x1.copy()
+    x1p[bit] = 0.0
+    x2, phi2 = system.flow(x1p, value, t_st, K.STICK, steps)
+    t0 = system.breakaway_torque(value)
+    grad = system.reaction_torque_gradient(value) / t0
+    r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - 1.0]])
+    if not with_jac:
+        return r, None
+    jac = np.zeros((m + 2, m + 2))
+    d_xs = phi2 @ proj @ phi1
+    f1 = system.f(x1, value, K.SLIP)
+    f2 = system.f(x2, value, K.STICK)
+    jac[:m, :m] = d_xs[np.ix_(free, free)] - np.eye(m)
+    jac[:m, m] = (phi2 @ proj @ f1)[free]
+    jac[:m, m + 1] = f2[free]
+    jac[m, :m] = phi1[bit, free]
+    jac[m, m] = f1[bit]
+    jac[m + 1, :m] = (grad @ d_xs)[free]
+    jac[m + 1, m] = grad @ (phi2 @ proj @ f1)
+    jac[m + 1, m + 1] = grad @ f2
+    return r, jac
+
+
+def grazing_orbit(
+    system: ContinuationSystem, steps: int, w: np.ndarray, value: float, scale: float
+) -> tuple[np.ndarray, float]:
+    """The grazing-sliding orbit near ``(w, value)``: a stick-slip cycle with no stick.
+
+    Unknowns ``(start state without bit speed, T_slip, parameter)``: the two-segment
+    problem with ``T_stick = 0`` is square. Returns ``(w, value)``.
+    """
+    m = system.dim - 1
+
+    def residual(u: np.ndarray) -> np.ndarray:
+        return stick_slip_equations(system, steps, np.append(u[:-1], 0.0), u[-1] * scale, False)[0]
+
+    def jacobian(u: np.ndarray) -> np.ndarray:
+        _, jac_w = stick_slip_equations(system, steps, np.append(u[:-1], 0.0), u[-1] * scale, True)
+        h = 1e-6
+        up, um = u.copy(), u.copy()
+        up[-1] += h
+        um[-1] -= h
+        return np.hstack([jac_w[:, : m + 1], ((residual(up) - residual(um)) / (2 * h))[:, None]])
+
+    u = np.append(w[: m + 1], value / scale)
+    tight = Settings(newton_tol=1e-12, newton_max_iter=30)
+    for _ in range(tight.newton_max_iter):
+        du = np.linalg.solve(jacobian(u), -residual(u))
+        u = u + du
+        if np.linalg.norm(du) <= tight.newton_tol * (1 + np.linalg.norm(u)):
+            break
+    else:
+        raise RuntimeError(f"the grazing orbit did not converge near {system.parameter} = {value:.6g}")
+    return u[:-1], float(u[-1] * scale)
+
+
 def stick_slip_cycles(
     system: ContinuationSystem,
     guess: np.ndarray,
@@ -285,50 +364,21 @@ def stick_slip_cycles(
     vanishes, or at the bounds.
     """
     settings = settings or Settings(ds=0.01, ds_max=0.06, max_points=400, newton_tol=1e-9)
-    n = system.dim
-    m = n - 1
-    bit = system.bit_speed
-    free = np.array([i for i in range(n) if i != bit])
+    m = system.dim - 1
     scale = max(abs(bounds[0]), abs(bounds[1]), 1.0)
-    proj = np.eye(n)
-    proj[bit, bit] = 0.0
     # one step count per segment for the whole branch (smooth discrete maps); sized for
     # the longest segment the branch is likely to meet
     steps = system.stable_steps(1.5 * (guess[-1] + guess[-2]))
 
-    def unpack(u: np.ndarray) -> tuple[np.ndarray, float, float, float]:
-        x = np.zeros(n)
-        x[free] = u[:m]
-        return x, u[m], u[m + 1], u[m + 2] * scale
-
     def segments(u: np.ndarray, with_jac: bool) -> tuple:
-        xs, t_sl, t_st, v = unpack(u)
-        x1, phi1 = system.flow(xs, v, t_sl, K.SLIP, steps)
-        x1p = x1.copy()
-        x1p[bit] = 0.0
-        x2, phi2 = system.flow(x1p, v, t_st, K.STICK, steps)
-        # the torque condition is scaled by the break-away torque, so every row is O(1)
-        t0 = system.breakaway_torque(v)
-        grad = system.reaction_torque_gradient(v) / t0
-        r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - 1.0]])
+        r, jac_w = stick_slip_equations(system, steps, u[:-1], u[-1] * scale, with_jac)
         if not with_jac:
             return r, None
-        jac = np.zeros((m + 2, m + 3))
-        d_xs = phi2 @ proj @ phi1
-        jac[:m, :m] = d_xs[np.ix_(free, free)] - np.eye(m)
-        jac[:m, m] = (phi2 @ proj @ system.f(x1, v, K.SLIP))[free]
-        f2 = system.f(x2, v, K.STICK)
-        jac[:m, m + 1] = f2[free]
-        jac[m, :m] = phi1[bit, free]
-        jac[m, m] = system.f(x1, v, K.SLIP)[bit]
-        jac[m + 1, :m] = (grad @ d_xs)[free]
-        jac[m + 1, m] = grad @ (phi2 @ proj @ system.f(x1, v, K.SLIP))
-        jac[m + 1, m + 1] = grad @ f2
         h = 1e-6
         up, um = u.copy(), u.copy()
         up[-1] += h
         um[-1] -= h
-        jac[:, m + 2] = (segments(up, False)[0] - segments(um, False)[0]) / (2 * h)
+        jac = np.hstack([jac_w, ((segments(up, False)[0] - segments(um, False)[0]) / (2 * h))[:, None]])
         return r, jac
 
     def residual(u: np.ndarray) -> np.ndarray:

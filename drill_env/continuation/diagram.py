@@ -28,6 +28,7 @@ import numpy as np
 
 from drill_env.continuation.cycles import (
     StickSlipBranch,
+    grazing_orbit,
     min_bit_speed,
     nontrivial_multipliers,
     smooth_cycles_from_hopf,
@@ -42,6 +43,7 @@ from drill_env.continuation.equilibria import (
     first_lyapunov_coefficient,
     slip_equilibria,
     stick_equilibria,
+    stick_equilibrium,
 )
 from drill_env.continuation.palc import BranchPoint
 from drill_env.continuation.system import ContinuationSystem
@@ -124,6 +126,8 @@ class Diagram:
     multistable_window: dict[str, Any] | None
     timings_s: dict[str, float]
     warnings: list[str] = field(default_factory=list)
+    # start data for two-parameter continuation (not serialised): label -> list of dicts
+    seeds: dict[str, list[dict[str, Any]]] = field(default_factory=dict, repr=False)
 
     def special(self, label: str) -> list[SpecialPoint]:
         """Special points with ``label``."""
@@ -202,6 +206,7 @@ def compute_diagram(
     branches: list[DiagramBranch] = []
     specials: list[SpecialPoint] = []
     warnings: list[str] = []
+    seeds: dict[str, list[dict[str, Any]]] = {label: [] for label in ("H", "F1", "BEB", "GR-SL", "F2")}
 
     # 1. slip equilibria
     t0 = time.perf_counter()
@@ -234,6 +239,7 @@ def compute_diagram(
         if k == TEST_HOPF:
             l1, omega = first_lyapunov_coefficient(system, x, v)
             hopfs.append((x, v, omega))
+            seeds["H"].append({"value": v, "state": x.copy()})
             extra = {"lyapunov_coefficient": l1, "subcritical": bool(l1 > 0), "frequency_rad_s": omega}
             specials.append(
                 SpecialPoint(
@@ -249,6 +255,7 @@ def compute_diagram(
                 )
             )
         elif k == TEST_FOLD:
+            seeds["F1"].append({"value": v, "state": x.copy()})
             specials.append(
                 SpecialPoint("F1", v, float(x[system.bit_speed]), None, before, after, KINDS[0], {}, system.full(x))
             )
@@ -283,6 +290,7 @@ def compute_diagram(
     )
     if beb is not None:
         x_beb = next((system.full(s["state"]) for s in sticks if s["value"] == beb), None)
+        seeds["BEB"].append({"value": beb, "state": stick_equilibrium(system, beb)[0]})
         specials.append(
             SpecialPoint(
                 "BEB",
@@ -384,11 +392,15 @@ def compute_diagram(
         branches.append(DiagramBranch("periodic-stick-slip", pts, ss.branch.stop_reason))
         first = ss.branch.points[0]
         if grazing:
-            t_sl, _ = ss.durations(first)
+            # the grazing orbit exactly: the cycle problem with no stick segment
+            m = system.dim - 1
+            w_gr, v_gr = grazing_orbit(system, ss.steps, first.u[: m + 1], ss.value(first), ss.scale)
+            t_sl = float(w_gr[m])
+            seeds["GR-SL"].append({"value": v_gr, "cycle": w_gr, "rk4_steps": ss.steps})
             specials.append(
                 SpecialPoint(
                     "GR-SL",
-                    ss.value(first),
+                    v_gr,
                     pts[0]["mean_bit_speed"],
                     t_sl,
                     False,
@@ -402,6 +414,7 @@ def compute_diagram(
             before, after = _neighbour_stability(pts, idx)
             t_sl, t_st = ss.durations(pt)
             if k == 0 and t_st > 1e-6:
+                seeds["F2"].append({"value": ss.value(pt), "cycle": pt.u[:-1].copy(), "rk4_steps": ss.steps})
                 specials.append(
                     SpecialPoint(
                         "F2",
@@ -422,7 +435,7 @@ def compute_diagram(
     timings["total"] = float(sum(timings.values()))
     specials.sort(key=lambda s: s.value)
     window = multistable_window(branches, specials)
-    return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings)
+    return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings, seeds)
 
 
 def _branch_index(points: list[BranchPoint], located: BranchPoint) -> int:

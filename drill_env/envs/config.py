@@ -72,6 +72,8 @@ class EnvConfig:
 
     model: ModelParams = field(default_factory=lambda: preset("field").replace(drive="dc_motor"))
     library: str | None = "field-dc-motor"
+    map_starts: str | None = None
+    curriculum_region: str | None = None
     control_period: float = 0.25
     time_step: float = 0.025
     episode_seconds: float = 300.0
@@ -124,6 +126,8 @@ class EnvConfig:
                 raise ValueError(
                     f"posterior = {self.posterior!r}: no such samples file (or shipped name 'rig-calibrated')"
                 )
+        if self.curriculum_region is not None and self.map_starts is None:
+            raise ValueError(f"curriculum_region = {self.curriculum_region!r} needs map_starts (e.g. 'field-dc-motor')")
         if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):
             raise ValueError(f"curriculum_level = {self.curriculum_level!r} is out of range: allowed 0..4")
 

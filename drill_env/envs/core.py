@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.continuation.library import AttractorLibrary, shipped_library
+from drill_env.continuation.map_starts import MapStarts, shipped_map_starts
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
 from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, EnvConfig, posterior_draws
@@ -64,6 +65,13 @@ class DrillBatch:
         self.index = StateIndex(cfg.model.n_disks)
         self.base = cfg.model.replace(time_step=cfg.time_step)
         self.library: AttractorLibrary | None = shipped_library(cfg.library) if cfg.library else None
+        self.map_starts: MapStarts | None = shipped_map_starts(cfg.map_starts) if cfg.map_starts else None
+        if self.map_starts is not None and cfg.curriculum_region is not None:
+            if cfg.curriculum_region not in self.map_starts.regions:
+                raise ValueError(
+                    f"curriculum_region = {cfg.curriculum_region!r} is not in the map starts: "
+                    f"allowed {', '.join(self.map_starts.names())}"
+                )
         self.obs_names = observation_names(cfg.surface_only)
         self.obs_dim = len(self.obs_names)
         self._bounds()
@@ -111,9 +119,21 @@ class DrillBatch:
     def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
         """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps)."""
         options = dict(options or {})
-        unknown = set(options) - {"wob", "attractor", "level", "params"}
+        unknown = set(options) - {"wob", "attractor", "level", "params", "region"}
         if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: wob, attractor, level, params")
+            raise ValueError(
+                f"unknown reset option(s) {sorted(unknown)}; allowed: wob, attractor, level, params, region"
+            )
+        region = options.get("region", self.cfg.curriculum_region if "wob" not in options else None)
+        if region is not None:
+            if "wob" in options:
+                raise ValueError("reset options 'region' and 'wob' exclude each other (the region draws the WOB)")
+            if self.map_starts is None:
+                raise ValueError(f"region = {region!r} needs map_starts in the env config (e.g. 'field-dc-motor')")
+            if region not in self.map_starts.regions:
+                raise ValueError(
+                    f"region = {region!r} is not in the map starts: allowed {', '.join(self.map_starts.names())}"
+                )
         self.rngs[i] = rng
         level = options.get("level", self.cfg.curriculum_level)
         if level not in LEVELS:
@@ -129,7 +149,12 @@ class DrillBatch:
         elif attractor not in ATTRACTORS:
             raise ValueError(f"attractor = {attractor!r} is not allowed: one of 'S1', 'S2', 'S3', 'random'")
         lib = self.library
-        if "wob" in options:
+        region_start = None
+        if region is not None:
+            assert self.map_starts is not None
+            region_start = self.map_starts.draw(rng, region, attractor)
+            wob = region_start[0]
+        elif "wob" in options:
             wob = float(options["wob"])
             if not (math.isfinite(wob) and 0 < wob <= self.cfg.wob_max):
                 raise ValueError(f"wob = {wob} N is out of range: allowed (0, {self.cfg.wob_max:g}] N")
@@ -144,16 +169,26 @@ class DrillBatch:
             wob = self.base.wob
         params = self._randomised(options.get("params"), rng)
         self.params[i] = params.replace(wob=wob)
+        if region_start is not None:
+            # the drive setting is part of the drawn map point
+            field_name = "voltage" if params.drive == "dc_motor" else "torque"
+            self.params[i] = self.params[i].replace(**{field_name: region_start[1]})
         self.packed[i] = pack(self.params[i])
         self.target_wob[i] = wob
-        if self.cfg.target_speed is not None:
+        if region_start is not None:
+            # the target speed is the rotation the drawn drive setting holds at the drawn WOB
+            self.nominal[i] = region_start[1]
+            self.target_speed[i] = constant_rotation_speed(self.params[i], wob, region_start[1])
+        elif self.cfg.target_speed is not None:
             # the episode's nominal drive is the one that holds the target speed at this WOB
             self.target_speed[i] = self.cfg.target_speed
             self.nominal[i] = drive_command_for_rotation(self.params[i], wob, self.cfg.target_speed)
         else:
             self.nominal[i] = self.cfg.nominal_command
             self.target_speed[i] = constant_rotation_speed(self.params[i], wob, self.cfg.nominal_command)
-        if lib is not None:
+        if region_start is not None:
+            z, mode = region_start[2], region_start[3]
+        elif lib is not None:
             z, mode = lib.sample(rng, lib.nearest(wob), attractor)
         else:
             z, mode = self._fallback_state(attractor, self.params[i], wob)

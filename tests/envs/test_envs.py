@@ -209,3 +209,30 @@ def test_sb3_adapter_resets_with_terminal_observation():
     for info in infos:
         assert info["TimeLimit.truncated"] is True and info["terminal_observation"].shape == (8,)
     assert np.all(venv.vec.batch.steps == 0)
+
+
+def test_region_resets_draw_wob_and_drive_across_the_multistable_band_on_each_attractor():
+    env = DrillStringEnv()
+    nominal = env.batch.cfg.nominal_command
+    drawn = []
+    for seed, attractor in zip(range(9), ["S1", "S2", "S3"] * 3):
+        _, info = env.reset(seed=seed, options={"region": "multistable", "attractor": attractor})
+        drawn.append((info["wob_target"], env.batch.nominal[0]))
+        stuck = []
+        for _ in range(120):  # 30 s at the drawn setting, zero action
+            _, _, _, _, step = env.step(np.zeros(2, dtype=np.float32))
+            stuck.append(step["stick_fraction"])
+        stuck = np.array(stuck)
+        if attractor == "S1":
+            assert stuck.max() == 0.0
+        elif attractor == "S3":
+            assert stuck.min() > 1.0 - 1e-9
+        else:
+            assert 0.0 < stuck.mean() < 1.0
+    wobs, volts = np.array(drawn).T
+    # across the band, not along one drive setting
+    assert np.ptp(volts) > 0.02 * nominal and np.ptp(wobs) > 500.0
+    with pytest.raises(ValueError, match="exclude each other"):
+        env.reset(seed=0, options={"region": "multistable", "wob": 28000.0})
+    with pytest.raises(ValueError, match="not in the map starts"):
+        env.reset(seed=0, options={"region": "S9"})

@@ -6,6 +6,8 @@ model:
   encoder_cpr: 4096          # counts/rev after quadrature decoding, top and bottom
   current_noise_std: 2.0     # A
 library: field-dc-motor      # attractor library the curriculum samples initial states from
+map_starts: field-dc-motor   # states across the stability map's multistable band (reset option region)
+curriculum_region: null      # 'multistable': every reset draws (WOB, voltage) across the band
 control_period: 0.25         # s (4 Hz)
 time_step: 0.025             # s, integrator step (switches located inside steps)
 episode_seconds: 300.0       # 1200 control steps: room to leave the window and come back
