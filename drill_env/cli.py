@@ -133,6 +133,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## continuation\n")
         figures["continuation"] = run_continuation_bench(quick=args.quick)
+    if args.suite == "map":
+        from drill_env.continuation.bench import run_map_bench
+
+        print("\n## stability map\n")
+        figures["map"] = run_map_bench(quick=args.quick)
     if args.suite in ("envs", "all"):
         from drill_env.envs.bench import run_env_bench
 
@@ -412,9 +417,9 @@ def make_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
         "--suite",
-        choices=("simulator", "continuation", "envs", "calibration", "all"),
+        choices=("simulator", "continuation", "map", "envs", "calibration", "all"),
         default="all",
-        help="which tables",
+        help="which tables (continuation includes the stability map; map runs it alone)",
     )
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")
