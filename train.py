@@ -50,7 +50,14 @@ class TrainArgs:
 
 def load_hyperparams(path: str, env_id: str) -> dict[str, Any]:
     """The config entry for ``env_id`` (or ``default``), rl-zoo style."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
+    if not Path(path).is_file():
+        raise ValueError(f"--config {path}: no such file (a zoo-style YAML, e.g. configs/ppo.yml)")
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"--config {path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"--config {path}: expected a mapping of env ids to hyperparameters")
     if env_id in data:
         return dict(data[env_id])
     if "default" in data:
@@ -175,6 +182,13 @@ def train(args: TrainArgs) -> Path:
     model, venv, eval_venv = build(args, hp, run)
     callbacks = make_callbacks(args, run, eval_venv, venv.num_envs)
     remaining = total - model.num_timesteps if args.resume else total
+    if remaining <= 0:
+        print(
+            f"--resume {run}: already trained {model.num_timesteps} of {total} steps; nothing to do "
+            "(pass a larger --timesteps to continue)",
+            file=sys.stderr,
+        )
+        return run
     try:
         if remaining > 0:
             model.learn(
@@ -198,19 +212,32 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     """Parse the command line into :class:`TrainArgs`."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     d = TrainArgs()
-    parser.add_argument("--algo", default=d.algo, choices=ALGOS)
-    parser.add_argument("--env", default=d.env)
+    parser.add_argument("--algo", default=d.algo, choices=ALGOS, help=f"algorithm (default {d.algo})")
+    parser.add_argument("--env", default=d.env, help=f"Gymnasium env id (default {d.env})")
     parser.add_argument("--config", default=d.config, help="zoo-style YAML (default configs/<algo>.yml)")
-    parser.add_argument("--timesteps", type=int, default=d.timesteps)
-    parser.add_argument("--seed", type=int, default=d.seed)
+    parser.add_argument("--timesteps", type=int, default=d.timesteps, help="total env steps (default: the config's)")
+    parser.add_argument("--seed", type=int, default=d.seed, help=f"seed of the envs and the model (default {d.seed})")
     parser.add_argument("--out", default=d.out, help="run folder (default runs/<algo>-<seed>)")
-    parser.add_argument("--resume", default=d.resume, help="run folder to continue")
-    parser.add_argument("--eval-freq", type=int, default=d.eval_freq)
-    parser.add_argument("--eval-episodes", type=int, default=d.eval_episodes)
-    parser.add_argument("--no-progress", dest="progress", action="store_false")
+    parser.add_argument("--resume", default=d.resume, help="run folder to continue (up to --timesteps in total)")
+    parser.add_argument(
+        "--eval-freq", type=int, default=d.eval_freq, help=f"env steps between evaluations (default {d.eval_freq})"
+    )
+    parser.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=d.eval_episodes,
+        help=f"episodes per evaluation (default {d.eval_episodes})",
+    )
+    parser.add_argument("--quiet", dest="progress", action="store_false", help="no progress bar")
+    parser.add_argument(
+        "--no-progress", dest="no_progress_old", action="store_true", help="deprecated spelling of --quiet"
+    )
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     ns = parser.parse_args(argv)
     values = vars(ns)
+    if values.pop("no_progress_old"):
+        print("train.py: --no-progress is deprecated; use --quiet", file=sys.stderr)
+        values["progress"] = False
     if ns.env_kwargs:
         from agents.evaluate import parse_env_kwargs
 

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from agents.baselines import CONTROLLERS
-from agents.evaluate import SURFACE_ONLY, evaluate, parse_env_kwargs, read_run
+from agents.evaluate import PICKLE_WARNING, SURFACE_ONLY, evaluate, parse_env_kwargs, read_run
 from drill_env.params import atomic_write_text
 
 __all__ = ["compare", "table", "main"]
@@ -63,7 +63,11 @@ def table(rows: list[dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Command line."""
-    parser = argparse.ArgumentParser(prog="python -m agents.compare", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.compare",
+        description=__doc__.splitlines()[0],
+        epilog=PICKLE_WARNING,
+    )
     parser.add_argument("--env", default="drill_env/DrillString-v0")
     parser.add_argument("--runs", nargs="*", default=[], help="run folders with best_model.zip")
     parser.add_argument("--episodes", type=int, default=20)

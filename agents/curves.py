@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluate import read_run
+from drill_env.cli import DeprecatedFlag
 
 __all__ = ["evaluation_curve", "curriculum_curves", "plot_curves", "main"]
 
@@ -76,14 +77,15 @@ def main(argv: list[str] | None = None) -> int:
     """Command line; bad input prints one line naming the problem and exits 2."""
     parser = argparse.ArgumentParser(prog="python -m agents.curves", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", nargs="+", required=True, help="run folders written by train.py")
-    parser.add_argument("--out", default="curves.png", help="PNG to write")
+    parser.add_argument("--plot", default="curves.png", help="PNG to write (default curves.png)")
+    parser.add_argument("--out", dest="plot", action=DeprecatedFlag, new="--plot")
     args = parser.parse_args(argv)
     try:
-        plot_curves(args.runs, args.out)
+        plot_curves(args.runs, args.plot)
     except ValueError as exc:
         print(f"agents.curves: error: {exc}", file=sys.stderr)
         return 2
-    print(f"wrote {args.out}")
+    print(f"wrote {args.plot}")
     return 0
 
 

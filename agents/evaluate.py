@@ -290,9 +290,19 @@ def plot_episode(result: dict[str, Any], path: str) -> None:
     save_figure(fig, path)
 
 
+PICKLE_WARNING = (
+    "Model zips and vecnormalize.pkl are Python pickles: loading one runs the code inside it. "
+    "Load only files you made or trust."
+)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line; bad input prints one line naming the problem and exits 2."""
-    parser = argparse.ArgumentParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.evaluate",
+        description=__doc__.splitlines()[0],
+        epilog=PICKLE_WARNING,
+    )
     parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id")
     group = parser.add_mutually_exclusive_group()
     group.add_argument(

@@ -102,10 +102,10 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     modes = np.zeros(1, dtype=np.int64)
     stats = np.zeros((1, 3))
     n_calls = 2000 if quick else 20000
-    K.advance_batch(z, modes, p, ctrl, dt, 0, stats)  # compile for these array types first
+    K.advance_batch4(z, modes, p, ctrl, dt, 0, stats)  # compile for these array types first
     t0 = time.perf_counter()
     for _ in range(n_calls):
-        K.advance_batch(z, modes, p, ctrl, dt, 0, stats)
+        K.advance_batch4(z, modes, p, ctrl, dt, 0, stats)
     raw_overhead = (time.perf_counter() - t0) / n_calls
     t0 = time.perf_counter()
     for _ in range(n_calls // 10):
@@ -138,25 +138,30 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
 
 
 def _first_call_times(cold: bool = True) -> dict[str, float | None]:
-    """Import plus a first simulation in a new process: empty JIT cache, then the cache just written.
+    """Import plus a first simulation, and a first env step, in new processes.
 
-    Without ``cold`` only the second (cached) figure is measured, against the project's
-    own cache (a cold compile takes most of a minute).
+    Each runs with an empty JIT cache, then again on the cache just written. Without
+    ``cold`` only the cached figures are measured, against the project's own cache.
     """
     import subprocess
     import sys
     import tempfile
 
-    code = (
-        "import time; t0 = time.perf_counter(); from drill_env import preset, simulate; "
-        "simulate(preset('field'), 10.0); print(time.perf_counter() - t0)"
-    )
-    out: dict[str, float | None] = {"cold_cache": None}
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache} if cold else dict(os.environ)
-        for label in ("cold_cache", "warm_cache") if cold else ("warm_cache",):
-            res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-            out[label] = float(res.stdout.strip().splitlines()[-1])
+    codes = {
+        "": "from drill_env import preset, simulate; simulate(preset('field'), 10.0)",
+        "env_": (
+            "import gymnasium as gym, drill_env; e = gym.make('drill_env/DrillString-v0'); "
+            "e.reset(seed=0); e.step(e.action_space.sample())"
+        ),
+    }
+    out: dict[str, float | None] = {"cold_cache": None, "env_cold_cache": None}
+    for prefix, body in codes.items():
+        code = f"import time; t0 = time.perf_counter(); {body}; print(time.perf_counter() - t0)"
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache} if cold else dict(os.environ)
+            for label in ("cold_cache", "warm_cache") if cold else ("warm_cache",):
+                res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+                out[prefix + label] = float(res.stdout.strip().splitlines()[-1])
     return out
 
 
@@ -195,10 +200,13 @@ def _print_table(f: dict[str, Any]) -> None:
         )
     rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
     jit = f["first_call_s"]
-    if jit["cold_cache"] is not None:
-        rows.append(("first simulate, empty JIT cache", f"{jit['cold_cache']:.1f} s", "", ""))
-    ratio = f"{jit['cold_cache'] / jit['warm_cache']:.0f}x faster" if jit["cold_cache"] is not None else ""
-    rows.append(("first simulate, cache written", f"{jit['warm_cache']:.2f} s", "", ratio))
+    for prefix, what in (("", "first simulate"), ("env_", "first gym.make(DrillString-v0).step()")):
+        cold = jit.get(prefix + "cold_cache")
+        if cold is not None:
+            rows.append((f"{what}, empty JIT cache", f"{cold:.1f} s", "", "target <= 10 s"))
+        warm = jit[prefix + "warm_cache"]
+        ratio = f"{cold / warm:.0f}x faster" if cold is not None else ""
+        rows.append((f"{what}, cache written", f"{warm:.2f} s", "", ratio))
     rows.append(("simulate_batch wrapper, 1 step", f"{f['call_overhead_us']['simulate_batch']:.1f} us", "", ""))
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     header = ("measure", "value", "accuracy", "ratio")

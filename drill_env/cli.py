@@ -22,6 +22,21 @@ from drill_env.params import ModelParams, atomic_write_text, field_table, load_y
 __all__ = ["main", "build_params", "add_model_arguments"]
 
 
+class DeprecatedFlag(argparse.Action):
+    """An old flag name kept for one version: stores into the new flag's dest, with a notice."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs: Any) -> None:
+        kwargs.setdefault("help", f"deprecated spelling of {new}")
+        super().__init__(option_strings, dest, **kwargs)
+        self.new = new
+
+    def __call__(
+        self, parser: argparse.ArgumentParser, ns: argparse.Namespace, values: Any, option: Any = None
+    ) -> None:
+        print(f"{parser.prog}: {option} is deprecated and will be removed; use {self.new}", file=sys.stderr)
+        setattr(ns, self.dest, values)
+
+
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """``--preset``, ``--config`` and ``--set`` (shared by every model command)."""
     parser.add_argument(
@@ -107,8 +122,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     summary["t_end"] = t_end
     summary["drive_command"] = float(traj.ctrl[0])
     summary["n_events"] = len(traj.events)
-    if args.summary:
-        atomic_write_text(args.summary, json.dumps(summary, indent=2) + "\n")
+    if args.json:
+        atomic_write_text(args.json, json.dumps(summary, indent=2) + "\n")
     if args.csv:
         _write_csv(traj, args.csv)
     if args.plot:
@@ -163,8 +178,8 @@ def cmd_continuation(args: argparse.Namespace) -> int:
     diagram = compute_diagram(
         params, args.param, args.from_, args.to, progress=None if args.quiet else lambda m: print(f"  {m}", flush=True)
     )
-    if args.out:
-        diagram.save(args.out)
+    if args.json:
+        diagram.save(args.json)
     if args.plot:
         diagram.plot(args.plot)
     print(f"{'label':6s} {args.param:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after")
@@ -283,7 +298,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """Calibrate the rig model on a measured record; write the model, report, plot and draws."""
     from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
 
-    _check_outputs(args.out, args.report, args.plot, args.samples)
+    _check_outputs(args.out, args.json, args.plot, args.samples)
     if args.steps < 0 or args.walkers < 2 or not 0 <= args.burn < max(args.steps, 1):
         raise ValueError(
             f"--steps {args.steps} must be >= 0, --walkers {args.walkers} >= 2 and --burn {args.burn} in [0, steps)"
@@ -311,8 +326,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     )
     if args.samples:
         write_samples(result, args.samples)
-    if args.report:
-        atomic_write_text(args.report, dumps(result.report))
+    if args.json:
+        atomic_write_text(args.json, dumps(result.report))
     if args.plot:
         from drill_env.calibration.plotting import plot_fit
 
@@ -356,14 +371,14 @@ def cmd_validate(args: argparse.Namespace) -> int:
     """Run a model config against a record and compare per window."""
     from drill_env.calibration.calibrate import dumps, validate
 
-    _check_outputs(args.report, args.plot)
+    _check_outputs(args.json, args.plot)
     if not Path(args.model).exists():
         raise ValueError(f"--model {args.model}: no such file")
     params = load_yaml(args.model)
     record = _read_record(args)
     report, data, predicted = validate(params, record, mode=args.mode)
-    if args.report:
-        atomic_write_text(args.report, dumps(report))
+    if args.json:
+        atomic_write_text(args.json, dumps(report))
     if args.plot:
         from drill_env.calibration.plotting import plot_validation
 
@@ -401,7 +416,12 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m drill_env``."""
-    parser = argparse.ArgumentParser(prog="drill-env", description=__doc__.splitlines()[0])
+    # wide enough that every command's help fits on its one line
+    parser = argparse.ArgumentParser(
+        prog="drill-env",
+        description=__doc__.splitlines()[0],
+        formatter_class=lambda prog: argparse.HelpFormatter(prog, max_help_position=22, width=120),
+    )
     sub = parser.add_subparsers(dest="command_name", required=True)
     sim = sub.add_parser("simulate", help="simulate one string from rest (or --initial) under constant drive and WOB")
     add_model_arguments(sim)
@@ -410,7 +430,8 @@ def make_parser() -> argparse.ArgumentParser:
     sim.add_argument("--command", type=float, help="drive command: table torque (N m) or voltage (V); default nominal")
     sim.add_argument("--initial", help="'rest' (default), 'rotation' (constant-rotation equilibrium) or a JSON state")
     sim.add_argument("--transient", type=float, help="seconds dropped before measuring (default half the run)")
-    sim.add_argument("--summary", help="write settled stick-slip measures as JSON")
+    sim.add_argument("--json", help="write settled stick-slip measures as JSON")
+    sim.add_argument("--summary", dest="json", action=DeprecatedFlag, new="--json")
     sim.add_argument("--plot", help="write a Fig.-3-style PNG")
     sim.add_argument("--csv", help="write the trajectory as CSV")
     sim.set_defaults(func=cmd_simulate)
@@ -429,7 +450,8 @@ def make_parser() -> argparse.ArgumentParser:
     cont.add_argument("--param", default="wob", help="continuation parameter: any float model parameter (default wob)")
     cont.add_argument("--from", dest="from_", type=float, default=0.0, help="start value (default 0)")
     cont.add_argument("--to", type=float, default=40000.0, help="end value (default 40000)")
-    cont.add_argument("--out", help="write the diagram as JSON")
+    cont.add_argument("--json", help="write the diagram as JSON")
+    cont.add_argument("--out", dest="json", action=DeprecatedFlag, new="--json")
     cont.add_argument("--plot", help="write the diagram as PNG")
     cont.add_argument("--quiet", action="store_true", help="no progress lines")
     cont.set_defaults(func=cmd_continuation)
@@ -478,7 +500,8 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--columns", help=cols_help)
     cal.add_argument("--units", help=units_help)
     cal.add_argument("--out", help="write the calibrated model config (YAML)")
-    cal.add_argument("--report", help="write the fit report (JSON)")
+    cal.add_argument("--json", help="write the fit report (JSON)")
+    cal.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     cal.add_argument("--plot", help="write the fit figure (PNG)")
     cal.add_argument("--samples", help="write the posterior draws (CSV, one model field per column)")
     cal.add_argument("--laws", help="bit-rock laws to compare (default all: exponential,gaussian,generalised)")
@@ -501,7 +524,8 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--columns", help=cols_help)
     val.add_argument("--units", help=units_help)
     val.add_argument("--mode", choices=("replay", "closed-loop"), default="replay", help="how the model is driven")
-    val.add_argument("--report", help="write the validation report (JSON)")
+    val.add_argument("--json", help="write the validation report (JSON)")
+    val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")
     val.set_defaults(func=cmd_validate)
     par = sub.add_parser("params", help="print the parameters with units and allowed ranges")

@@ -35,7 +35,7 @@ def test_simulate_writes_summary_plot_and_csv(tmp_path):
         "30000",
         "--t-end",
         "300",
-        "--summary",
+        "--json",
         str(out / "s.json"),
         "--plot",
         str(out / "p.png"),
@@ -69,7 +69,7 @@ def test_set_config_and_initial_rotation(tmp_path, capsys):
             "rotation",
             "--t-end",
             "100",
-            "--summary",
+            "--json",
             str(summary),
         ]
     )
@@ -92,7 +92,7 @@ def test_set_config_and_initial_rotation(tmp_path, capsys):
 )
 def test_bad_input_is_named_and_writes_nothing(tmp_path, capsys, args, needle):
     summary = tmp_path / "s.json"
-    rc = main(["simulate", "--t-end", "10", "--summary", str(summary), *args])
+    rc = main(["simulate", "--t-end", "10", "--json", str(summary), *args])
     assert rc == 2
     assert needle in capsys.readouterr().err
     assert not summary.exists()
@@ -123,3 +123,18 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     # the sweep's window agrees with the continuation's to its grid spacing
     assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=cont["brute_force"]["spacing_N"])
     assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=cont["brute_force"]["spacing_N"])
+
+
+def test_old_flag_names_still_work_for_one_version_with_a_notice(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    assert main(["simulate", "--t-end", "10", "--summary", str(out)]) == 0
+    assert "--summary is deprecated and will be removed; use --json" in capsys.readouterr().err
+    assert json.loads(out.read_text())["preset"] == "field"
+
+
+def test_every_command_is_listed_with_one_line_of_help(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    for command in ("simulate", "bench", "continuation", "stability-map", "attractors", "calibrate", "validate"):
+        assert f"    {command} " in text

@@ -729,7 +729,7 @@ def closed_loop_run(
     packed = np.stack([pack(q) for q in params_list])
     ctrls = np.stack([controls(q, wob=wob) for q in params_list])
     stats = np.zeros((n_b, 3))
-    kernel = batch_kernel(n_b)
+    kernel = batch_kernel(n_b, q0.n_disks)
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))
     kernel(states, modes, packed, ctrls, h, settle, stats)
     n = int(round(duration / sample_period))

@@ -100,8 +100,8 @@ def run_map_bench(quick: bool = False) -> dict[str, Any]:
     from drill_env.continuation.stability_map import compute_stability_map, grid_check
 
     field = preset("field")
-    x_range, y_range = ((20000.0, 36000.0), (3000.0, 3400.0)) if quick else ((0.0, 45000.0), (2000.0, 4500.0))
-    n = 8 if quick else 30
+    x_range, y_range = ((26000.0, 31000.0), (3150.0, 3250.0)) if quick else ((0.0, 45000.0), (2000.0, 4500.0))
+    n = 4 if quick else 30
     t0 = time.perf_counter()
     smap = compute_stability_map(field, "wob", x_range, "torque", y_range)
     t_map = time.perf_counter() - t0

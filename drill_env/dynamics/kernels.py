@@ -238,8 +238,12 @@ def _consts(p: np.ndarray, ctrl: np.ndarray) -> _Consts:
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) -> None:
-    """:func:`vector_field` on hoisted constants; arrays are touched outside branches only."""
+def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, row: int) -> None:
+    """:func:`vector_field` on hoisted constants, into ``dz[row, row]``; arrays are touched outside branches only.
+
+    ``dz`` is 2-D so that RK4 can keep its four stages in one array and inline the field
+    once, in a loop over the stages (four inlined copies per step made compiling slow).
+    """
     n = c.n
     ib = c.ib
     yb = z[ib]
@@ -254,7 +258,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) 
     # torque transmitted by each connection: acts + on disk i-1, - on disk i
     # (first pass stores it in dz's twist slots, which are overwritten below)
     for i in range(1, n):
-        dz[2 * i - 1] = p[c.k0 + i - 1] * z[2 * i - 1] + p[c.c0 + i - 1] * (z[2 * i] - z[2 * i - 2])
+        dz[row, 2 * i - 1] = p[c.k0 + i - 1] * z[2 * i - 1] + p[c.c0 + i - 1] * (z[2 * i] - z[2 * i - 2])
     y0 = z[0]
     current = z[2 * n - 1]
     if c.dc:
@@ -263,14 +267,14 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) 
     else:
         u = c.u0
         di = 0.0
-    dz[2 * n - 1] = di
-    dz[2 * n] = y0
+    dz[row, 2 * n - 1] = di
+    dz[row, 2 * n] = y0
     # accelerations of the table and the inner disks (speed slots are even, torques odd)
-    dz[0] = (u - c.crt * y0 + dz[1]) * c.jt
+    dz[row, 0] = (u - c.crt * y0 + dz[row, 1]) * c.jt
     for i in range(1, n - 1):
-        dz[2 * i] = (dz[2 * i + 1] - dz[2 * i - 1]) * p[c.j0 + i]
+        dz[row, 2 * i] = (dz[row, 2 * i + 1] - dz[row, 2 * i - 1]) * p[c.j0 + i]
     # bit: connection torque read before the branch, acceleration written after it
-    fb = dz[2 * n - 3]
+    fb = dz[row, 2 * n - 3]
     if mode == STICK:
         ab = 0.0
     else:
@@ -284,10 +288,10 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray) 
         else:
             tb = -c.tau_s
         ab = (tau_r - tb) * c.jb
-    dz[ib] = ab
+    dz[row, ib] = ab
     # twist rates last (they overwrite the connection torques)
     for i in range(1, n):
-        dz[2 * i - 1] = z[2 * i] - z[2 * i - 2]
+        dz[row, 2 * i - 1] = z[2 * i] - z[2 * i - 2]
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -298,28 +302,22 @@ def _rk4(
     p: np.ndarray,
     c: _Consts,
     out: np.ndarray,
-    k1: np.ndarray,
-    k2: np.ndarray,
-    k3: np.ndarray,
-    k4: np.ndarray,
+    ks: np.ndarray,
     tmp: np.ndarray,
 ) -> None:
-    """:func:`rk4_step` on hoisted constants."""
+    """:func:`rk4_step` on hoisted constants; the stage derivatives go to ``ks (4, d)``."""
     # state_dim, not z.shape[0]: with a literal n the trip count is a constant (see above)
     d = 2 * c.n + 1
-    _field(z, mode, p, c, k1)
     for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k1[i]
-    _field(tmp, mode, p, c, k2)
-    for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k2[i]
-    _field(tmp, mode, p, c, k3)
-    for i in range(d):
-        tmp[i] = z[i] + h * k3[i]
-    _field(tmp, mode, p, c, k4)
+        tmp[i] = z[i]
+    for s in range(4):
+        _field(tmp, mode, p, c, ks, s)
+        a = 0.5 * h if s < 2 else h
+        for i in range(d):
+            tmp[i] = z[i] + a * ks[s, i]
     h6 = h / 6.0
     for i in range(d):
-        out[i] = z[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+        out[i] = z[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -359,7 +357,7 @@ def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, flo
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
     """Write ``dz = f_mode(z)`` for the chain in relative coordinates."""
-    _field(z, mode, p, _consts(p, ctrl), dz)
+    _field(z, mode, p, _consts(p, ctrl), dz.reshape((1, dz.shape[0])), 0)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -418,14 +416,14 @@ def rk4_step(
     p: np.ndarray,
     ctrl: np.ndarray,
     out: np.ndarray,
-    k1: np.ndarray,
-    k2: np.ndarray,
-    k3: np.ndarray,
-    k4: np.ndarray,
+    ks: np.ndarray,
     tmp: np.ndarray,
 ) -> None:
-    """One classical Runge-Kutta step of size ``h`` within ``mode``; result in ``out``."""
-    _rk4(z, mode, h, p, _consts(p, ctrl), out, k1, k2, k3, k4, tmp)
+    """One classical Runge-Kutta step of size ``h`` within ``mode``; result in ``out``.
+
+    ``ks (4, d)`` is scratch for the stage derivatives.
+    """
+    _rk4(z, mode, h, p, _consts(p, ctrl), out, ks, tmp)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -517,10 +515,7 @@ def _locate(
     p: np.ndarray,
     c: _Consts,
     out: np.ndarray,
-    k1: np.ndarray,
-    k2: np.ndarray,
-    k3: np.ndarray,
-    k4: np.ndarray,
+    ks: np.ndarray,
     tmp: np.ndarray,
 ) -> float:
     """Step fraction in ``(0, h]`` where guard ``which`` crosses zero (Illinois method).
@@ -541,7 +536,7 @@ def _locate(
         theta = (a * gb - b * ga) / (gb - ga)
         if not (a < theta < b):
             theta = 0.5 * (a + b)
-        _rk4(z, mode, theta, p, c, out, k1, k2, k3, k4, tmp)
+        _rk4(z, mode, theta, p, c, out, ks, tmp)
         _, g0, g1 = _guard_values(out, mode, c)
         gt = g0 if which == 0 else g1
         if gt == 0.0 or abs(theta - previous) <= 1e-13 * h:
@@ -566,7 +561,7 @@ def _locate(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
-def _advance_steps(
+def advance(
     z: np.ndarray,
     mode: int,
     t: float,
@@ -588,16 +583,33 @@ def _advance_steps(
     rec_mode: np.ndarray,
     rec_stuck: np.ndarray,
 ) -> tuple[int, int]:
-    """The step loop of :func:`advance` for a chain of ``n == int(p[P_N])`` disks.
+    """Advance ``z`` (in place) by ``n_steps`` steps of ``h`` from time ``t``, locating switches.
 
-    A real (not inlined) call: its array arguments are bound once per call, so the loop
-    itself does no reference counting. ``n`` may be a literal (see :func:`advance`).
+    Each switch inside a step is located on the RK4 solution, the state is moved to it
+    and projected onto the switching surface, and the rest of the step is taken in the
+    new mode: switches never wait for a step boundary.
+
+    * ``acc[0] += time stuck``, ``acc[1] += stick entries``, ``acc[2] += switches``.
+    * Switches are appended to ``ev_*`` from index ``n_ev`` while room remains; the
+      returned count goes on past the room, so callers can tell.
+    * When ``record_every > 0`` the state after every ``record_every``-th step goes to
+      ``rec_*[1 + step // record_every]`` (``rec_stuck`` gets the stuck time since the
+      previous record).
+    * ``work`` is scratch of shape ``(k, dim)`` with ``k >= 6`` (callers pass 9).
+
+    ``n == int(p[P_N])`` is the chain length. Passed as the literal 4 (from the ``...4``
+    kernels) numba compiles a copy of the loop with every index constant and the loops
+    over the disks unrolled (~2x per step for the paper's string); passed at run time it
+    compiles the general loop. Python picks the kernel, so only the variant in use is
+    ever compiled (both in one kernel made a first run compile for most of a minute).
+
+    Returns ``(mode, n_ev)``. A real (not inlined) call: its array arguments are bound
+    once per call, so the loop does no reference counting; the small kernels it uses are
+    inlined into it and written so that none is left (see the note above
+    :class:`_Consts`).
     """
     out = work[0]
-    k1 = work[1]
-    k2 = work[2]
-    k3 = work[3]
-    k4 = work[4]
+    ks = work[1:5]
     tmp = work[5]
     c = _consts_n(p, ctrl, n)
     d = 2 * n + 1  # state_dim (a constant in the n = 4 copy)
@@ -613,23 +625,25 @@ def _advance_steps(
         n_switch = 0
         t_step = t + step * h
         while True:
-            _rk4(z, mode, remaining, p, c, out, k1, k2, k3, k4, tmp)
+            _rk4(z, mode, remaining, p, c, out, ks, tmp)
             _, g0_new, g1_new = _guard_values(out, mode, c)
             best = -1
             best_theta = remaining
             if g0_old >= 0.0 and g0_new < 0.0:
-                best_theta = _locate(z, mode, remaining, 0, g0_old, g0_new, p, c, out, k1, k2, k3, k4, tmp)
+                best_theta = _locate(z, mode, remaining, np.int64(0), g0_old, g0_new, p, c, out, ks, tmp)
                 best = 0
             if n_g == 2 and g1_old >= 0.0 and g1_new < 0.0:
-                theta = _locate(z, mode, remaining, 1, g1_old, g1_new, p, c, out, k1, k2, k3, k4, tmp)
+                theta = _locate(z, mode, remaining, np.int64(1), g1_old, g1_new, p, c, out, ks, tmp)
                 if best < 0 or theta < best_theta:
                     best = 1
                     best_theta = theta
-            if best < 0 or n_switch >= MAX_EVENTS_PER_STEP:
-                if best >= 0:
-                    # chattering cut-off: _locate left a trial state in out; take the
-                    # rest of the step in the current mode instead
-                    _rk4(z, mode, remaining, p, c, out, k1, k2, k3, k4, tmp)
+            chatter = best >= 0 and n_switch >= MAX_EVENTS_PER_STEP
+            if best >= 0:
+                # _locate left a trial state in out: step to the switch, or (chattering
+                # cut-off) take the rest of the step in the current mode instead. One
+                # call site for both: each inlined RK4 step is compiled code to pay for
+                _rk4(z, mode, remaining if chatter else best_theta, p, c, out, ks, tmp)
+            if best < 0 or chatter:
                 for i in range(d):
                     z[i] = out[i]
                 if best < 0:
@@ -641,7 +655,6 @@ def _advance_steps(
                     stuck_time += remaining
                     stuck_since_record += remaining
                 break
-            _rk4(z, mode, best_theta, p, c, out, k1, k2, k3, k4, tmp)
             for i in range(d):
                 z[i] = out[i]
             if mode == STICK:
@@ -683,98 +696,7 @@ def _advance_steps(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
-def advance(
-    z: np.ndarray,
-    mode: int,
-    t: float,
-    h: float,
-    n_steps: int,
-    p: np.ndarray,
-    ctrl: np.ndarray,
-    work: np.ndarray,
-    acc: np.ndarray,
-    ev_t: np.ndarray,
-    ev_from: np.ndarray,
-    ev_to: np.ndarray,
-    ev_state: np.ndarray,
-    n_ev: int,
-    record_every: int,
-    rec_t: np.ndarray,
-    rec_state: np.ndarray,
-    rec_mode: np.ndarray,
-    rec_stuck: np.ndarray,
-) -> tuple[int, int]:
-    """Advance ``z`` (in place) by ``n_steps`` steps of ``h`` from time ``t``, locating switches.
-
-    Each switch inside a step is located on the RK4 solution, the state is moved to it
-    and projected onto the switching surface, and the rest of the step is taken in the
-    new mode: switches never wait for a step boundary.
-
-    * ``acc[0] += time stuck``, ``acc[1] += stick entries``, ``acc[2] += switches``.
-    * Switches are appended to ``ev_*`` from index ``n_ev`` while room remains; the
-      returned count goes on past the room, so callers can tell.
-    * When ``record_every > 0`` the state after every ``record_every``-th step goes to
-      ``rec_*[1 + step // record_every]`` (``rec_stuck`` gets the stuck time since the
-      previous record).
-    * ``work`` is scratch of shape ``(k, dim)`` with ``k >= 6`` (callers pass 9).
-
-    Returns ``(mode, n_ev)``. The step loop is :func:`_advance_steps`, called once: the
-    small kernels it uses are inlined into it and written so that no refcount operation
-    is left in the loop (see the note above :class:`_Consts`).
-    """
-    n = int(p[P_N])
-    if n == 4:
-        # the paper's four-disk string (n_pipe = 1): the literal 4 makes numba compile a
-        # copy of the loop with the chain length known (all indices constant, loops
-        # unrolled, no vectorised loops that stall on store forwarding): ~2x per step
-        return _advance_steps(
-            z,
-            mode,
-            t,
-            h,
-            n_steps,
-            p,
-            ctrl,
-            4,
-            work,
-            acc,
-            ev_t,
-            ev_from,
-            ev_to,
-            ev_state,
-            n_ev,
-            record_every,
-            rec_t,
-            rec_state,
-            rec_mode,
-            rec_stuck,
-        )
-    return _advance_steps(
-        z,
-        mode,
-        t,
-        h,
-        n_steps,
-        p,
-        ctrl,
-        n,
-        work,
-        acc,
-        ev_t,
-        ev_from,
-        ev_to,
-        ev_state,
-        n_ev,
-        record_every,
-        rec_t,
-        rec_state,
-        rec_mode,
-        rec_stuck,
-    )
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST)
-def simulate_recorded(
+def _simulate_recorded(
     z0: np.ndarray,
     mode0: int,
     p: np.ndarray,
@@ -783,8 +705,12 @@ def simulate_recorded(
     n_steps: int,
     record_every: int,
     max_events: int,
+    n_disks: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]:
     """Integrate ``n_steps`` steps of ``h`` and record every ``record_every``-th state.
+
+    ``n_disks == int(p[P_N])``: a literal from :func:`simulate_recorded4` (the unrolled
+    four-disk loop), a runtime value from :func:`simulate_recorded`.
 
     Returns ``(t, states, modes, stuck_time_per_record, ev_t, ev_from, ev_to, n_events,
     ev_states)``; ``n_events`` may exceed ``max_events`` (then only the first are kept).
@@ -814,13 +740,14 @@ def simulate_recorded(
         n_steps,
         p,
         ctrl,
+        n_disks,
         work,
         acc,
         ev_t,
         ev_from,
         ev_to,
         ev_state,
-        0,
+        np.int64(0),
         record_every,
         ts,
         states,
@@ -828,6 +755,44 @@ def simulate_recorded(
         stuck,
     )
     return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
+
+
+_Recorded = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, np.ndarray]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def simulate_recorded(
+    z0: np.ndarray,
+    mode0: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    h: float,
+    n_steps: int,
+    record_every: int,
+    max_events: int,
+) -> _Recorded:
+    """:func:`_simulate_recorded` for any chain length (read from ``p``)."""
+    return _simulate_recorded(z0, mode0, p, ctrl, h, n_steps, record_every, max_events, int(p[P_N]))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def simulate_recorded4(
+    z0: np.ndarray,
+    mode0: int,
+    p: np.ndarray,
+    ctrl: np.ndarray,
+    h: float,
+    n_steps: int,
+    record_every: int,
+    max_events: int,
+) -> _Recorded:
+    """:func:`simulate_recorded` for the paper's four-disk string (``n_pipe = 1``).
+
+    The literal 4 compiles a copy of the step loop with every index constant and the
+    loops over the disks unrolled (~2x per step). Callers choose the variant in Python
+    (:func:`drill_env.dynamics.model.simulate`), so only the one in use is compiled.
+    """
+    return _simulate_recorded(z0, mode0, p, ctrl, h, n_steps, record_every, max_events, 4)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -840,6 +805,7 @@ def advance_string(
     h: float,
     n_steps: int,
     stats: np.ndarray,
+    n_disks: int,
 ) -> None:
     """Advance string ``b`` of a batch (the body shared by the batch kernels)."""
     d = states.shape[1]
@@ -852,8 +818,29 @@ def advance_string(
     no_i = np.empty(0, dtype=np.int8)
     no_s = np.empty((0, d))
     mode = consistent_mode(z, int(modes[b]), p, ctrl)
+    # runtime zeros, not literals: a literal would compile another copy of the step loop
+    zero = np.int64(0)
     mode, _ = advance(
-        z, mode, 0.0, h, n_steps, p, ctrl, work, acc, no_t, no_i, no_i, no_s, 0, 0, no_t, no_s, no_i, no_t
+        z,
+        mode,
+        0.0,
+        h,
+        n_steps,
+        p,
+        ctrl,
+        n_disks,
+        work,
+        acc,
+        no_t,
+        no_i,
+        no_i,
+        no_s,
+        zero,
+        zero,
+        no_t,
+        no_s,
+        no_i,
+        no_t,
     )
     modes[b] = mode
     stats[b, 0] = acc[0]
@@ -874,13 +861,30 @@ def advance_batch(
     """Advance many independent strings by ``n_steps`` steps of ``h``, in parallel.
 
     ``states (B, dim)`` and ``modes (B,)`` are updated in place; each string has its own
-    packed parameters ``params (B, n_p)`` and constant controls ``ctrls (B, 2)``.
-    ``stats (B, 3)`` is overwritten with the stuck time (s), stick entries and switches
-    of the call. Mode is re-checked first, so a stuck bit breaks away at once if a new
-    WOB lowers its static torque below the reaction torque.
+    packed parameters ``params (B, n_p)`` and constant controls ``ctrls (B, 2)``, and all
+    have the same chain length. ``stats (B, 3)`` is overwritten with the stuck time (s),
+    stick entries and switches of the call. Mode is re-checked first, so a stuck bit
+    breaks away at once if a new WOB lowers its static torque below the reaction torque.
     """
+    n_disks = int(params[0, P_N])
     for b in prange(states.shape[0]):
-        advance_string(b, states, modes, params, ctrls, h, n_steps, stats)
+        # prange indices are unsigned: cast, so every batch kernel shares advance_string
+        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, n_disks)
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
+def advance_batch4(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    n_steps: int,
+    stats: np.ndarray,
+) -> None:
+    """:func:`advance_batch` for four-disk strings (the unrolled loop, see :func:`simulate_recorded4`)."""
+    for b in prange(states.shape[0]):
+        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, 4)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -898,8 +902,24 @@ def advance_batch_serial(
     For small batches (a single env): a parallel launch waits on the thread pool, which
     costs milliseconds on a loaded machine, more than the work itself.
     """
+    n_disks = int(params[0, P_N])
     for b in range(states.shape[0]):
-        advance_string(b, states, modes, params, ctrls, h, n_steps, stats)
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, n_disks)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def advance_batch_serial4(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    n_steps: int,
+    stats: np.ndarray,
+) -> None:
+    """:func:`advance_batch_serial` for four-disk strings (the unrolled loop)."""
+    for b in range(states.shape[0]):
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, 4)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -967,7 +987,7 @@ def flow_samples(
     work = np.empty((6, d))
     z = z0.copy()
     for k in range(n_steps):
-        rk4_step(z, mode, h, p, ctrl, work[0], work[1], work[2], work[3], work[4], work[5])
+        rk4_step(z, mode, h, p, ctrl, work[0], work[1:5], work[5])
         z[:] = work[0]
         out[k + 1] = z
     return out

@@ -281,7 +281,8 @@ def simulate(
     if params.bit_law == "paper" and z0[idx.bit_speed] < 0:
         raise ValueError(f"initial bit speed {z0[idx.bit_speed]} rad/s must be >= 0 for bit_law='paper'")
     p = pack(params)
-    ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state = K.simulate_recorded(
+    kernel = K.simulate_recorded4 if params.n_disks == 4 else K.simulate_recorded
+    ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state = kernel(
         z0, -1, p, ctrl, h, n_steps, record_every, max_events
     )
     if n_ev > max_events:
@@ -297,13 +298,15 @@ PARALLEL_FROM = 16
 """Batches at least this large use the parallel kernel; smaller ones run on one thread."""
 
 
-def batch_kernel(n_strings: int):  # noqa: ANN201 - a numba dispatcher
-    """The batch kernel for ``n_strings``.
+def batch_kernel(n_strings: int, n_disks: int = 4):  # noqa: ANN201 - a numba dispatcher
+    """The batch kernel for ``n_strings`` strings of ``n_disks`` disks.
 
     A parallel launch waits on the thread pool, which costs more than the work for a
-    handful of strings (a single env).
+    handful of strings (a single env). Four-disk strings get the unrolled step loop.
     """
-    return K.advance_batch if n_strings >= PARALLEL_FROM else K.advance_batch_serial
+    if n_strings >= PARALLEL_FROM:
+        return K.advance_batch4 if n_disks == 4 else K.advance_batch
+    return K.advance_batch_serial4 if n_disks == 4 else K.advance_batch_serial
 
 
 def simulate_batch(
@@ -339,5 +342,5 @@ def simulate_batch(
     ctrls = np.ascontiguousarray(ctrls, dtype=np.float64)
     modes = np.full(n_b, -1, dtype=np.int64) if modes is None else np.array(modes, dtype=np.int64, copy=True)
     stats = np.zeros((n_b, 3))
-    batch_kernel(n_b)(states, modes, packed, ctrls, h, n_steps, stats)
+    batch_kernel(n_b, plist[0].n_disks)(states, modes, packed, ctrls, h, n_steps, stats)
     return states, modes, stats

@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import batch_kernel
 from drill_env.envs.config import env_config
 from drill_env.envs.core import DrillBatch
 
@@ -47,13 +47,29 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
     z, m, p, c, s = batch.states, batch.modes, batch.packed, batch.ctrls, batch.stats
     c[:, 0], c[:, 1] = cfg.nominal_command, batch.target_wob
     h, sub = cfg.time_step, cfg.substeps
-    bare = _rate(lambda: K.advance_batch_serial(z, m, p, c, h, sub, s), n_steps)
+    kernel = batch_kernel(1, cfg.model.n_disks)
+    bare = _rate(lambda: kernel(z, m, p, c, h, sub, s), n_steps)
 
+    cartpole = gym.make("CartPole-v1")
+    cartpole.reset(seed=0)
+
+    def cart_step() -> None:
+        _, _, term, trunc, _ = cartpole.step(0)
+        if term or trunc:
+            cartpole.reset()
+
+    cart = _rate(cart_step, 10 * n_steps)
     rows = [
-        ("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)")
+        ("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)"),
+        ("CartPole-v1 via gym.make, same run", cart, f"drill_env single env is {single / cart:.2f}x (target >= 0.4x)"),
     ]
     rows.append(("bare kernel, same simulated time", bare, ""))
-    figures: dict[str, Any] = {"single_env_steps_per_s": single, "bare_kernel_steps_per_s": bare, "vector": {}}
+    figures: dict[str, Any] = {
+        "single_env_steps_per_s": single,
+        "cartpole_steps_per_s": cart,
+        "bare_kernel_steps_per_s": bare,
+        "vector": {},
+    }
     for n in (64, 256):
         native = gym.make_vec(ENV_ID, num_envs=n)
         native.reset(seed=0)

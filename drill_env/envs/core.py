@@ -17,7 +17,8 @@ from drill_env.continuation.library import AttractorLibrary, shipped_library
 from drill_env.continuation.map_starts import MapStarts, shipped_map_starts
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
-from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, EnvConfig, posterior_draws
+from drill_env.envs import step_kernel as SK
+from drill_env.envs.config import EnvConfig, posterior_draws
 from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
@@ -94,7 +95,17 @@ class DrillBatch:
         self.rngs: list[np.random.Generator] = [np.random.default_rng(0) for _ in range(n)]
         self.start_attractor = np.full(n, "S3", dtype="<U2")  # the attractor each episode began on
         self.clipped = np.zeros(n, dtype=np.int64)
-        self._kernel = batch_kernel(n)
+        self._kernel = batch_kernel(n, cfg.model.n_disks)
+        # the compiled control step and its buffers (config packed once, like the model)
+        self._step_kernel = SK.env_step4 if cfg.model.n_disks == 4 else SK.env_step
+        self._cfg_packed = SK.pack_env_config(cfg, self.base)
+        self._obs_codes = np.array([SK.OBS_CODES[k] for k in self.obs_names], dtype=np.int64)
+        self._all_rows = np.arange(n, dtype=np.int64)
+        self._noise = np.zeros((n, 2))
+        self._rewards = np.zeros(n)
+        self._info = np.zeros((n, len(SK.INFO_KEYS)))
+        self._obs = np.zeros((n, self.obs_dim), dtype=np.float32)
+        self._one_action = np.zeros((1, 2))
         # domain randomisation over a calibration's posterior: one draw per episode
         self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
 
@@ -202,6 +213,7 @@ class DrillBatch:
         rows = np.array([i])
         self.counts[i] = self._counts(rows)[0]
         self.history[i, :] = self._read(rows, self.counts[rows], None)[0]
+        self._obs[i] = self._observe_rows(rows)[0]
 
     def _fallback_state(self, attractor: str, params: ModelParams, wob: float) -> tuple[np.ndarray, int]:
         """Without a library: rest with the bit stuck for S2/S3, rotation for S1.
@@ -257,25 +269,29 @@ class DrillBatch:
         wob = self.wob[rows] + self.cfg.wob_noise_std * noise[:, 1]
         return np.column_stack([speeds, current, wob])
 
-    def observations(self) -> np.ndarray:
-        """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
-        r = self.history[:, 0]
+    def _observe_rows(self, rows: np.ndarray) -> np.ndarray:
+        """Observations of ``rows`` from the delay ring (the reset path; steps observe in the kernel)."""
+        r = self.history[rows, 0]
         columns = {
             "top_speed": r[:, 0],
             "bottom_speed": r[:, 1],
             "motor_current": r[:, 2],
             "wob_measured": r[:, 3],
-            "wob_target": self.target_wob,
-            "bit_speed_target": self.target_speed,
-            "prev_drive": self.prev_action[:, 0],
-            "prev_wob": self.prev_action[:, 1],
+            "wob_target": self.target_wob[rows],
+            "bit_speed_target": self.target_speed[rows],
+            "prev_drive": self.prev_action[rows, 0],
+            "prev_wob": self.prev_action[rows, 1],
         }
         obs = np.column_stack([columns[k] for k in self.obs_names]).astype(np.float32)
         return np.clip(obs, self.obs_low, self.obs_high)
 
+    def observations(self) -> np.ndarray:
+        """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
+        return self._obs.copy()
+
     def observation(self, i: int) -> np.ndarray:
         """Observation of string ``i``."""
-        return self.observations()[i]
+        return self._obs[i].copy()
 
     # -- step --------------------------------------------------------------------------
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -284,79 +300,46 @@ class DrillBatch:
         Returns rewards and an info dict of per-string arrays. Non-finite actions raise
         ``ValueError``; finite ones outside ``[-1, 1]`` are clipped and counted.
         """
+        self._step(actions, active)
+        info = {k: self._info[:, j].copy() for j, k in enumerate(SK.INFO_KEYS)}
+        info["action_clipped"] = info["action_clipped"] > 0
+        info["clipped_actions"] = self.clipped.copy()
+        info["stuck"] = self.modes == K.STICK
+        return self._rewards.copy(), info
+
+    def step_one(self, action: np.ndarray) -> tuple[np.ndarray, float, dict[str, Any]]:
+        """:meth:`step` for a batch of one: observation, reward and an info dict of scalars.
+
+        The single env's path: the same kernel, without the batch's row selection.
+        """
+        if len(action) != 2:
+            raise ValueError(f"action must have 2 entries (drive, wob), got {len(action)}")
+        a = self._one_action
+        a[0, 0], a[0, 1] = action[0], action[1]
+        self._noise[0] = self.rngs[0].normal(0.0, 1.0, 2)
+        self._run_kernel(self._all_rows, a)
+        info = dict(zip(SK.INFO_KEYS, self._info[0].tolist()))
+        info["action_clipped"] = info["action_clipped"] > 0
+        info["clipped_actions"] = int(self.clipped[0])
+        info["stuck"] = info["stuck"] > 0
+        return self._obs[0].copy(), float(self._rewards[0]), info
+
+    def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
         actions = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
-        if not np.all(np.isfinite(actions)):
+        rows = self._all_rows if active is None else np.nonzero(active)[0]
+        # sensor noise from each string's own generator, two draws per step as always
+        for i in rows.tolist():
+            self._noise[i] = self.rngs[i].normal(0.0, 1.0, 2)
+        if active is not None:
+            self._rewards[~active] = 0.0
+        self._run_kernel(rows, actions)
+
+    def _run_kernel(self, rows: np.ndarray, actions: np.ndarray) -> None:
+        ok = self._step_kernel(
+            rows, actions, self._noise, self._cfg_packed, self.states, self.modes, self.packed, self.ctrls,
+            self.stats, self.wob, self.target_wob, self.target_speed, self.nominal, self.prev_action, self.steps,
+            self.clipped, self.counts, self.history, self._obs_codes, self.obs_low, self.obs_high, self._rewards,
+            self._info, self._obs,
+        )  # fmt: skip
+        if not ok:
             raise ValueError("action must be finite: allowed range [-1, 1] for both entries (drive, wob)")
-        clipped = np.any((actions < -1.0) | (actions > 1.0), axis=1)
-        self.clipped += clipped
-        a = np.clip(actions, -1.0, 1.0)
-        cfg = self.cfg
-        dt = cfg.control_period
-        u = cfg.shape_action(a)
-        command = self.nominal * (1.0 + cfg.drive_span * u[:, 0])
-        wob_cmd = np.clip(self.target_wob + cfg.wob_span * u[:, 1], 0.0, cfg.wob_max)
-        # actuator: first-order lag towards the command, then the hook's rate limit
-        lagged = wob_cmd + (self.wob - wob_cmd) * math.exp(-dt / cfg.wob_lag)
-        step = np.clip(lagged - self.wob, -cfg.wob_rate_limit * dt, cfg.wob_rate_limit * dt)
-        mask = np.ones(self.n, dtype=bool) if active is None else active
-        self.wob = np.where(mask, self.wob + step, self.wob)
-        self.ctrls[:, 0] = command
-        self.ctrls[:, 1] = self.wob
-        idx = self.index
-        bit_angle_before = self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
-        kernel = self._kernel
-        if active is None:
-            kernel(self.states, self.modes, self.packed, self.ctrls, cfg.time_step, cfg.substeps, self.stats)
-            stats = self.stats
-        else:
-            sel = np.nonzero(active)[0]
-            sub_z, sub_m, sub_s = self.states[sel], self.modes[sel], np.zeros((len(sel), 3))
-            kernel(sub_z, sub_m, self.packed[sel], self.ctrls[sel], cfg.time_step, cfg.substeps, sub_s)
-            self.states[sel], self.modes[sel] = sub_z, sub_m
-            stats = np.zeros((self.n, 3))
-            stats[sel] = sub_s
-        bit_angle_after = self.states[:, idx.table_angle] + self.states[:, idx.twists()].sum(axis=1)
-        mean_bit_speed = (bit_angle_after - bit_angle_before) / dt
-        stick_fraction = stats[:, 0] / dt
-        w = cfg.reward
-        rel_wob = np.abs(self.wob - self.target_wob) / self.target_wob
-        rel_speed = np.abs(mean_bit_speed - self.target_speed) / self.target_speed
-        rop = np.maximum(self.wob * mean_bit_speed, 0.0) / (self.target_wob * self.target_speed)
-        effort = np.sum((a - self.prev_action) ** 2, axis=1)
-        terms = {
-            "reward_stick": -w.stick * stick_fraction,
-            "reward_wob_tracking": -w.wob_tracking * rel_wob,
-            "reward_bit_speed_tracking": -w.bit_speed_tracking * rel_speed,
-            # capped at the target: drilling faster than rotation at the target WOB and
-            # nominal drive is not what the driller asked for (and would pay for over-speed)
-            "reward_rop": w.rop * np.minimum(rop, 1.0),
-            "reward_effort": -w.effort * effort,
-            # a bump of the success tolerances' width: the linear terms alone leave a
-            # deterministic policy a few per cent off target, where this pays most
-            "reward_on_target": w.on_target
-            * (1.0 - stick_fraction)
-            * np.exp(-((rel_wob / SUCCESS_WOB_TOL) ** 2) - (rel_speed / SUCCESS_SPEED_TOL) ** 2),
-        }
-        reward = sum(terms.values())
-        rows = np.nonzero(mask)[0]
-        new_counts = self._counts(rows)
-        readings = self._read(rows, new_counts, self.counts[rows])
-        self.counts[rows] = new_counts
-        self.history[rows, :-1] = self.history[rows, 1:]
-        self.history[rows, -1] = readings
-        self.prev_action = np.where(mask[:, None], a, self.prev_action)
-        self.steps += mask
-        info = {
-            **terms,
-            "stick_fraction": stick_fraction,
-            "mean_bit_speed": mean_bit_speed,
-            "wob": self.wob.copy(),
-            "wob_target": self.target_wob.copy(),
-            "bit_speed_target": self.target_speed.copy(),
-            "rop_proxy": rop,
-            "drive_command": command,
-            "action_clipped": clipped,
-            "clipped_actions": self.clipped.copy(),
-            "stuck": self.modes == K.STICK,
-        }
-        return np.where(mask, reward, 0.0), info

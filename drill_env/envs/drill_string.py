@@ -158,13 +158,12 @@ class DrillStringEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Advance one control period."""
-        reward, info = self.batch.step(np.asarray(action, dtype=np.float64)[None, :])
-        obs = self.batch.observation(0)
+        obs, reward, info = self.batch.step_one(action)
         if self.render_mode is not None:
             z = self.batch.states[0]
             self._trace.append(np.array([z[0], z[self.batch.index.bit_speed]]))
             self._trace = self._trace[-240:]
-        return obs, float(reward[0]), False, False, {k: _scalar(v[0]) for k, v in info.items()}
+        return obs, reward, False, False, info
 
     def render(self) -> np.ndarray | None:
         """An RGB picture of the string and its recent speeds (``render_mode="rgb_array"``)."""

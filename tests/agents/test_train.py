@@ -34,22 +34,25 @@ def test_train_smoke_writes_a_zoo_style_run_and_resume_continues(tmp_path):
         "1",
         "--out",
         str(out),
-        "--no-progress",
+        "--quiet",
     )
     assert res.returncode == 0, res.stderr
     names = {p.name for p in out.iterdir()}
     assert {"model.zip", "best_model.zip", "vecnormalize.pkl", "config.yml", "args.yml", "evaluations.npz"} <= names
     assert "drill_env/DrillString-v0" in yaml.safe_load((out / "config.yml").read_text())
     assert not [n for n in names if n.endswith(".tmp") or n.startswith(".")]
-    res = run("--resume", str(out), "--timesteps", "8192", "--no-progress")
+    res = run("--resume", str(out), "--timesteps", "8192", "--quiet")
     assert res.returncode == 0, res.stderr
     assert "(8192 steps)" in res.stdout
+    # a total already reached says so (the old spelling of --quiet still works, with a notice)
+    res = run("--resume", str(out), "--timesteps", "8192", "--no-progress")
+    assert res.returncode == 0, res.stderr
+    assert "already trained 8192 of 8192 steps; nothing to do" in res.stderr
+    assert "--no-progress is deprecated; use --quiet" in res.stderr
 
 
 def test_sac_smoke(tmp_path):
-    res = run(
-        "--algo", "sac", "--timesteps", "600", "--eval-freq", "100000", "--out", str(tmp_path / "sac"), "--no-progress"
-    )
+    res = run("--algo", "sac", "--timesteps", "600", "--eval-freq", "100000", "--out", str(tmp_path / "sac"), "--quiet")
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "sac" / "model.zip").exists()
 
@@ -57,6 +60,12 @@ def test_sac_smoke(tmp_path):
 def test_bad_input_is_named(tmp_path):
     res = run("--resume", str(tmp_path / "nothing"))
     assert res.returncode == 2 and "no model.zip to continue from" in res.stderr
+    res = run("--config", str(tmp_path / "missing.yml"), "--out", str(tmp_path / "never"))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        f"train.py: error: --config {tmp_path / 'missing.yml'}: no such file (a zoo-style YAML, e.g. configs/ppo.yml)"
+    ]
+    assert not (tmp_path / "never").exists()
 
 
 def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
@@ -66,7 +75,7 @@ def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
     out = tmp_path / "run"
     res = run(
         *("--config", str(config), "--timesteps", "2048", "--eval-freq", "100000", "--out", str(out)),
-        *("--no-progress", "--env-kwargs", "surface_only:True"),
+        *("--quiet", "--env-kwargs", "surface_only:True"),
     )
     assert res.returncode == 0, res.stderr
     # evaluate picks up surface_only and the stack from the run folder (else the shapes clash)
@@ -136,7 +145,7 @@ def test_training_curves_plot_and_name_a_missing_run(tmp_path):
     np.testing.assert_array_equal(mean, [2.0, 5.0])
     np.testing.assert_array_equal(std, [1.0, 0.0])
     out = tmp_path / "curves.png"
-    assert main(["--runs", str(run), "--out", str(out)]) == 0
+    assert main(["--runs", str(run), "--plot", str(out)]) == 0
     assert out.read_bytes()[:4] == b"\x89PNG"
     assert main(["--runs", str(tmp_path / "nothing"), "--out", str(tmp_path / "x.png")]) == 2
     assert not (tmp_path / "x.png").exists()
@@ -144,9 +153,7 @@ def test_training_curves_plot_and_name_a_missing_run(tmp_path):
 
 def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path):
     out = tmp_path / "lstm"
-    res = run(
-        *("--algo", "ppo_lstm", "--timesteps", "1024", "--eval-freq", "100000", "--out", str(out), "--no-progress")
-    )
+    res = run(*("--algo", "ppo_lstm", "--timesteps", "1024", "--eval-freq", "100000", "--out", str(out), "--quiet"))
     assert res.returncode == 0, res.stderr
     assert yaml.safe_load((out / "config.yml").read_text())["drill_env/DrillString-v0"]["policy"] == "MlpLstmPolicy"
     ev = evaluate_run(out / "best_model.zip")

@@ -77,7 +77,7 @@ def test_validate_reports_every_window(calibrated, excerpt, tmp_path, capsys, mo
             str(excerpt),
             "--mode",
             mode,
-            "--report",
+            "--json",
             str(report),
             "--plot",
             str(plot),
@@ -101,7 +101,7 @@ def test_validate_needs_an_existing_model(excerpt, tmp_path, capsys):
 
 def test_calibrated_model_loads_in_simulate_and_the_envs(calibrated, tmp_path):
     summary = tmp_path / "s.json"
-    assert main(["simulate", "--config", str(calibrated["out"]), "--t-end", "6", "--summary", str(summary)]) == 0
+    assert main(["simulate", "--config", str(calibrated["out"]), "--t-end", "6", "--json", str(summary)]) == 0
     assert json.loads(summary.read_text())["preset"] == "rig-calibrated"
     env = gym.make("drill_env/DrillRig-v0", model=str(calibrated["out"]))
     assert env.unwrapped.cfg.model == load_yaml(calibrated["out"])

@@ -91,7 +91,7 @@ def test_bad_record_gets_one_error_line_and_nothing_is_written(shipped, tmp_path
             str(path),
             "--out",
             str(outs[0]),
-            "--report",
+            "--json",
             str(outs[1]),
             "--plot",
             str(outs[2]),

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from drill_env.cli import main
-from drill_env.continuation import ContinuationSystem, compute_diagram
+from drill_env.continuation import ContinuationSystem
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.analysis import summarize
 from drill_env.dynamics.model import equilibrium_state, simulate
@@ -18,8 +18,8 @@ FIELD = preset("field")
 
 
 @pytest.fixture(scope="module")
-def diagram():
-    return compute_diagram(FIELD, "wob", 0.0, 40000.0)
+def diagram(field_diagram):
+    return field_diagram
 
 
 def wob_on_branch(speed):
@@ -170,7 +170,7 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys):
                 "0",
                 "--to",
                 "40000",
-                "--out",
+                "--json",
                 str(out),
                 "--plot",
                 str(png),

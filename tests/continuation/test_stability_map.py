@@ -8,7 +8,6 @@ import pytest
 from scipy.optimize import brentq
 
 from drill_env.cli import main
-from drill_env.continuation import compute_diagram
 from drill_env.dynamics.scipy_reference import _f_slip
 from drill_env.params import preset
 
@@ -108,9 +107,9 @@ def test_hopf_and_fold_curves_against_independent_equilibria(field_map, torque):
             assert abs(slope) < 1e-5 * u
 
 
-def test_curves_cross_the_operating_line_at_the_one_parameter_points(field_map):
+def test_curves_cross_the_operating_line_at_the_one_parameter_points(field_map, field_diagram):
     doc, _ = field_map
-    diagram = compute_diagram(FIELD, "wob", 10000.0, 40000.0)
+    diagram = field_diagram  # over 0-40 kN: the same located points as the map's 10-40 kN diagram
     checks = {c["label"]: c for c in doc["line_check"]}
     assert set(checks) == {"H", "F1", "BEB", "GR-SL", "F2"}
     for s in diagram.special_points:

@@ -1,6 +1,7 @@
 """Gymnasium environments: API contracts, determinism, vector equivalence, robustness."""
 
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -236,3 +237,28 @@ def test_region_resets_draw_wob_and_drive_across_the_multistable_band_on_each_at
         env.reset(seed=0, options={"region": "multistable", "wob": 28000.0})
     with pytest.raises(ValueError, match="not in the map starts"):
         env.reset(seed=0, options={"region": "S9"})
+
+
+def test_compiled_step_reproduces_the_numpy_step_it_replaced():
+    """Seeded rollouts against the NumPy step (recorded before the step moved into compiled code).
+
+    Observations match bit for bit over 300 steps of random (partly out-of-range) actions;
+    rewards to rounding (NumPy's SIMD exp and power differ from the C library's in the last
+    bit for a few per cent of arguments).
+    """
+    ref = np.load(Path(__file__).parent / "data" / "numpy_step_rollouts.npz")
+    for env_id, kw, key in (
+        ("drill_env/DrillString-v0", {}, "DrillString-v0"),
+        ("drill_env/DrillString-v0", {"surface_only": True}, "DrillString-v0-surface"),
+        ("drill_env/DrillRig-v0", {}, "DrillRig-v0"),
+    ):
+        env = gym.make(env_id, **kw)
+        obs, _ = env.reset(seed=3)
+        rng = np.random.default_rng(7)
+        got_obs, got_rew = [obs], []
+        for _ in range(300):
+            obs, r, _, _, _ = env.step(rng.uniform(-1.2, 1.2, 2).astype(np.float32))
+            got_obs.append(obs)
+            got_rew.append(r)
+        np.testing.assert_array_equal(np.array(got_obs), ref[f"{key}_obs"])
+        np.testing.assert_allclose(got_rew, ref[f"{key}_rew"], rtol=1e-10, atol=1e-12)

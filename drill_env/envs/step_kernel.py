@@ -1,0 +1,351 @@
+"""The whole control step of a batch of envs in one compiled call.
+
+Actuator (action shaping, WOB lag and rate limit), the integrator's substeps, reward
+terms, encoder counts, readings with noise, the delay ring and the clipped float32
+observation, in the caller's preallocated arrays. The env config is packed once into
+:data:`CFG` slots (like the model parameters); the noise comes in as an argument, drawn
+beforehand from each env's own generator in the order the Python step drew it, so the
+random streams are unchanged.
+
+No fast-math here: the arithmetic follows the NumPy step it replaced operation by
+operation. Two library functions differ from NumPy's in the last bit for a few per cent
+of arguments (NumPy's SIMD ``exp`` and ``power``; here the C library's), so a rollout
+matches the former NumPy step to about one ulp per step, not bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from drill_env.dynamics import kernels as K
+
+__all__ = ["pack_env_config", "env_step", "env_step4", "INFO_KEYS", "OBS_CODES"]
+
+# packed config slots
+(
+    C_DT,
+    C_DECAY,
+    C_RATE,
+    C_EXPONENT,
+    C_DRIVE_SPAN,
+    C_WOB_SPAN,
+    C_WOB_MAX,
+    C_STICK,
+    C_WOB_TRACK,
+    C_SPEED_TRACK,
+    C_ROP,
+    C_EFFORT,
+    C_ON_TARGET,
+    C_TOL_WOB,
+    C_TOL_SPEED,
+    C_COUNT_SCALE,
+    C_SPEED_RES,
+    C_CURRENT_NOISE,
+    C_WOB_NOISE,
+    C_H,
+    C_SUBSTEPS,
+    N_CFG,
+) = range(22)
+
+INFO_KEYS = (
+    "reward_stick",
+    "reward_wob_tracking",
+    "reward_bit_speed_tracking",
+    "reward_rop",
+    "reward_effort",
+    "reward_on_target",
+    "stick_fraction",
+    "mean_bit_speed",
+    "wob",
+    "wob_target",
+    "bit_speed_target",
+    "rop_proxy",
+    "drive_command",
+    "action_clipped",
+    "clipped_actions",
+    "stuck",
+)
+# observation entry -> source: 0-3 the delayed readings (top speed, bottom speed,
+# current, WOB), 4 target WOB, 5 target speed, 6-7 the previous action
+OBS_CODES = {
+    "top_speed": 0,
+    "bottom_speed": 1,
+    "motor_current": 2,
+    "wob_measured": 3,
+    "wob_target": 4,
+    "bit_speed_target": 5,
+    "prev_drive": 6,
+    "prev_wob": 7,
+}
+
+
+def pack_env_config(cfg, model) -> np.ndarray:  # noqa: ANN001 - EnvConfig, ModelParams
+    """The env config's numbers in :data:`CFG` slots (evaluated as the NumPy step did)."""
+    from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
+
+    dt = cfg.control_period
+    w = cfg.reward
+    c = np.zeros(N_CFG)
+    c[C_DT] = dt
+    c[C_DECAY] = math.exp(-dt / cfg.wob_lag)
+    c[C_RATE] = cfg.wob_rate_limit * dt
+    c[C_EXPONENT] = cfg.action_exponent
+    c[C_DRIVE_SPAN] = cfg.drive_span
+    c[C_WOB_SPAN] = cfg.wob_span
+    c[C_WOB_MAX] = cfg.wob_max
+    c[C_STICK] = -w.stick
+    c[C_WOB_TRACK] = -w.wob_tracking
+    c[C_SPEED_TRACK] = -w.bit_speed_tracking
+    c[C_ROP] = w.rop
+    c[C_EFFORT] = -w.effort
+    c[C_ON_TARGET] = w.on_target
+    c[C_TOL_WOB] = SUCCESS_WOB_TOL
+    c[C_TOL_SPEED] = SUCCESS_SPEED_TOL
+    c[C_COUNT_SCALE] = model.encoder_cpr / (2 * np.pi)
+    c[C_SPEED_RES] = 2 * np.pi / (model.encoder_cpr * dt)
+    c[C_CURRENT_NOISE] = model.current_noise_std
+    c[C_WOB_NOISE] = cfg.wob_noise_std
+    c[C_H] = cfg.time_step
+    c[C_SUBSTEPS] = cfg.substeps
+    return c
+
+
+@njit(cache=True, error_model="numpy")
+def _bit_angle(z: np.ndarray, ta: int, n: int) -> float:
+    """Table angle plus the twists, summed left to right as NumPy sums a short row."""
+    s = z[1]
+    for i in range(2, n):
+        s += z[2 * i - 1]
+    return z[ta] + s
+
+
+@njit(cache=True, error_model="numpy")
+def _step_rows(
+    rows: np.ndarray,
+    actions: np.ndarray,
+    noise: np.ndarray,
+    cfg: np.ndarray,
+    states: np.ndarray,
+    modes: np.ndarray,
+    packed: np.ndarray,
+    ctrls: np.ndarray,
+    stats: np.ndarray,
+    wob: np.ndarray,
+    target_wob: np.ndarray,
+    target_speed: np.ndarray,
+    nominal: np.ndarray,
+    prev_action: np.ndarray,
+    steps: np.ndarray,
+    clipped_count: np.ndarray,
+    counts: np.ndarray,
+    history: np.ndarray,
+    obs_codes: np.ndarray,
+    obs_low: np.ndarray,
+    obs_high: np.ndarray,
+    rewards: np.ndarray,
+    info: np.ndarray,
+    obs: np.ndarray,
+    n_disks: int,
+) -> bool:
+    """Advance ``rows`` of the batch by one control period (see the module docstring).
+
+    ``noise (n, 2)`` holds each row's two standard normal draws (current, WOB sensor);
+    ``rewards``, ``info (n, len(INFO_KEYS))`` and ``obs (n, obs_dim)`` are written for
+    ``rows`` only. Returns ``False`` (and changes nothing) when an action is not finite.
+    """
+    dt = cfg[C_DT]
+    p_exp = cfg[C_EXPONENT]
+    ta = 2 * n_disks  # table angle slot of the kernel state
+    ic = 2 * n_disks - 1  # armature current slot
+    depth = history.shape[1]
+    h = cfg[C_H]
+    n_sub = int(cfg[C_SUBSTEPS])
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        if not (np.isfinite(actions[i, 0]) and np.isfinite(actions[i, 1])):
+            return False  # checked before anything moves: the caller raises
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        # actuator
+        a0 = actions[i, 0]
+        a1 = actions[i, 1]
+        clipped = a0 < -1.0 or a0 > 1.0 or a1 < -1.0 or a1 > 1.0
+        if clipped:
+            clipped_count[i] += 1
+        a0 = min(max(a0, -1.0), 1.0)
+        a1 = min(max(a1, -1.0), 1.0)
+        u0 = np.sign(a0) * abs(a0) ** p_exp
+        u1 = np.sign(a1) * abs(a1) ** p_exp
+        command = nominal[i] * (1.0 + cfg[C_DRIVE_SPAN] * u0)
+        wob_cmd = min(max(target_wob[i] + cfg[C_WOB_SPAN] * u1, 0.0), cfg[C_WOB_MAX])
+        lagged = wob_cmd + (wob[i] - wob_cmd) * cfg[C_DECAY]
+        step = min(max(lagged - wob[i], -cfg[C_RATE]), cfg[C_RATE])
+        w_now = wob[i] + step
+        wob[i] = w_now
+        ctrls[i, 0] = command
+        ctrls[i, 1] = w_now
+        # the integrator's substeps (four-disk strings: the unrolled loop)
+        before = _bit_angle(states[i], ta, n_disks)
+        K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks)
+        after = _bit_angle(states[i], ta, n_disks)
+        # reward terms
+        mean_bit_speed = (after - before) / dt
+        stick_fraction = stats[i, 0] / dt
+        tw = target_wob[i]
+        ts = target_speed[i]
+        rel_wob = abs(w_now - tw) / tw
+        rel_speed = abs(mean_bit_speed - ts) / ts
+        rop = max(w_now * mean_bit_speed, 0.0) / (tw * ts)
+        d0 = a0 - prev_action[i, 0]
+        d1 = a1 - prev_action[i, 1]
+        effort = d0 * d0 + d1 * d1
+        r_stick = cfg[C_STICK] * stick_fraction
+        r_wob = cfg[C_WOB_TRACK] * rel_wob
+        r_speed = cfg[C_SPEED_TRACK] * rel_speed
+        r_rop = cfg[C_ROP] * min(rop, 1.0)
+        r_effort = cfg[C_EFFORT] * effort
+        x_w = rel_wob / cfg[C_TOL_WOB]
+        x_s = rel_speed / cfg[C_TOL_SPEED]
+        r_on = cfg[C_ON_TARGET] * (1.0 - stick_fraction) * math.exp(-(x_w * x_w) - x_s * x_s)
+        rewards[i] = r_stick + r_wob + r_speed + r_rop + r_effort + r_on
+        # encoders and sensors: counts over the control period, noise from the row's draws
+        z = states[i]
+        top = z[ta]
+        bottom = _bit_angle(z, ta, n_disks)
+        c_top = math.floor(top * cfg[C_COUNT_SCALE])
+        c_bot = math.floor(bottom * cfg[C_COUNT_SCALE])
+        res = cfg[C_SPEED_RES]
+        r_top = (c_top - counts[i, 0]) * res
+        r_bot = (c_bot - counts[i, 1]) * res
+        counts[i, 0] = c_top
+        counts[i, 1] = c_bot
+        r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise[i, 0]
+        r_wob_m = w_now + cfg[C_WOB_NOISE] * noise[i, 1]
+        for j in range(depth - 1):
+            for q in range(4):
+                history[i, j, q] = history[i, j + 1, q]
+        history[i, depth - 1, 0] = r_top
+        history[i, depth - 1, 1] = r_bot
+        history[i, depth - 1, 2] = r_cur
+        history[i, depth - 1, 3] = r_wob_m
+        prev_action[i, 0] = a0
+        prev_action[i, 1] = a1
+        steps[i] += 1
+        # info row, in INFO_KEYS order
+        info[i, 0] = r_stick
+        info[i, 1] = r_wob
+        info[i, 2] = r_speed
+        info[i, 3] = r_rop
+        info[i, 4] = r_effort
+        info[i, 5] = r_on
+        info[i, 6] = stick_fraction
+        info[i, 7] = mean_bit_speed
+        info[i, 8] = w_now
+        info[i, 9] = tw
+        info[i, 10] = ts
+        info[i, 11] = rop
+        info[i, 12] = command
+        info[i, 13] = 1.0 if clipped else 0.0
+        info[i, 14] = clipped_count[i]
+        info[i, 15] = 1.0 if modes[i] == K.STICK else 0.0
+        _observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _observe(
+    i: int,
+    history: np.ndarray,
+    target_wob: np.ndarray,
+    target_speed: np.ndarray,
+    prev_action: np.ndarray,
+    obs_codes: np.ndarray,
+    obs_low: np.ndarray,
+    obs_high: np.ndarray,
+    obs: np.ndarray,
+) -> None:
+    """Observation row ``i``: the oldest reading in the delay ring, targets, previous action."""
+    for j in range(obs_codes.shape[0]):
+        code = obs_codes[j]
+        if code < 4:
+            v = history[i, 0, code]
+        elif code == 4:
+            v = target_wob[i]
+        elif code == 5:
+            v = target_speed[i]
+        else:
+            v = prev_action[i, code - 6]
+        x = np.float32(v)
+        obs[i, j] = min(max(x, obs_low[j]), obs_high[j])
+
+
+@njit(cache=True, error_model="numpy")
+def env_step(
+    rows: np.ndarray,
+    actions: np.ndarray,
+    noise: np.ndarray,
+    cfg: np.ndarray,
+    states: np.ndarray,
+    modes: np.ndarray,
+    packed: np.ndarray,
+    ctrls: np.ndarray,
+    stats: np.ndarray,
+    wob: np.ndarray,
+    target_wob: np.ndarray,
+    target_speed: np.ndarray,
+    nominal: np.ndarray,
+    prev_action: np.ndarray,
+    steps: np.ndarray,
+    clipped_count: np.ndarray,
+    counts: np.ndarray,
+    history: np.ndarray,
+    obs_codes: np.ndarray,
+    obs_low: np.ndarray,
+    obs_high: np.ndarray,
+    rewards: np.ndarray,
+    info: np.ndarray,
+    obs: np.ndarray,
+) -> bool:
+    """:func:`_step_rows` for any chain length (read from the packed parameters)."""
+    return _step_rows(
+        rows, actions, noise, cfg, states, modes, packed, ctrls, stats, wob, target_wob, target_speed, nominal,
+        prev_action, steps, clipped_count, counts, history, obs_codes, obs_low, obs_high, rewards, info, obs,
+        int(packed[0, K.P_N]),
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def env_step4(
+    rows: np.ndarray,
+    actions: np.ndarray,
+    noise: np.ndarray,
+    cfg: np.ndarray,
+    states: np.ndarray,
+    modes: np.ndarray,
+    packed: np.ndarray,
+    ctrls: np.ndarray,
+    stats: np.ndarray,
+    wob: np.ndarray,
+    target_wob: np.ndarray,
+    target_speed: np.ndarray,
+    nominal: np.ndarray,
+    prev_action: np.ndarray,
+    steps: np.ndarray,
+    clipped_count: np.ndarray,
+    counts: np.ndarray,
+    history: np.ndarray,
+    obs_codes: np.ndarray,
+    obs_low: np.ndarray,
+    obs_high: np.ndarray,
+    rewards: np.ndarray,
+    info: np.ndarray,
+    obs: np.ndarray,
+) -> bool:
+    """:func:`env_step` for four-disk strings (the simulator's unrolled step loop)."""
+    return _step_rows(
+        rows, actions, noise, cfg, states, modes, packed, ctrls, stats, wob, target_wob, target_speed, nominal,
+        prev_action, steps, clipped_count, counts, history, obs_codes, obs_low, obs_high, rewards, info, obs, 4,
+    )  # fmt: skip
