@@ -242,7 +242,14 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
         smap.grid = grid_check(smap, args.check, settle_s=args.settle, progress=say)
     if draws:
         smap.probability = posterior_map(
-            draws, args.x, (args.from_, args.to), args.y, (args.from2, args.to2), n=args.cells, progress=say
+            draws,
+            args.x,
+            (args.from_, args.to),
+            args.y,
+            (args.from2, args.to2),
+            n=args.cells,
+            progress=say,
+            known={params: smap},
         )
     if args.json:
         smap.save(args.json)

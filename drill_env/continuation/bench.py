@@ -89,7 +89,8 @@ def run_continuation_bench(json_path: str | None = None, quick: bool = False) ->
         f"({figures['speedup']:.1f}x the continuation) | {window_text} | {spacing:g} N |"
     )
     print("\nspecial points: " + ", ".join(f"{k} {v:.2f} N" for k, v in figures["special_points"].items()))
-    figures["stability_map"] = run_map_bench(quick=quick)
+    if not quick:  # the map has its own quick check in the test suite
+        figures["stability_map"] = run_map_bench()
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures

@@ -564,8 +564,13 @@ def posterior_map(
     y_range: tuple[float, float],
     n: int = 40,
     progress: Callable[[str], None] | None = None,
+    known: dict[ModelParams, StabilityMap] | None = None,
 ) -> dict[str, Any]:
-    """Probability per cell of stick-slip and of the multistable band, one map per draw."""
+    """Probability per cell of stick-slip and of the multistable band, one map per draw.
+
+    Draws that repeat (MCMC chains hold many repeated states) or that equal a model in
+    ``known`` (the base map, say) reuse that map instead of continuing again.
+    """
     if not draws:
         raise ValueError("--samples holds no draws")
     (x0, x1), (y0, y1) = x_range, y_range
@@ -575,14 +580,16 @@ def posterior_map(
     p_ms = np.zeros((n, n))
     used = 0
     failures = []
+    maps: dict[ModelParams, StabilityMap] = dict(known or {})
     for k, q in enumerate(draws):
         if progress:
             progress(f"draw {k + 1}/{len(draws)}")
         try:
-            smap = compute_stability_map(q, x, x_range, y, y_range)
+            smap = maps[q] if q in maps else compute_stability_map(q, x, x_range, y, y_range)
         except (RuntimeError, ValueError) as exc:
             failures.append(f"draw {k}: {exc}")
             continue
+        maps[q] = smap
         used += 1
         for i, yy in enumerate(ys):
             for j, xx in enumerate(xs):
