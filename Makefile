@@ -24,7 +24,7 @@ train: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/python -m drill_env simulate --preset field --wob 30000 --t-end 300 \
-		--summary out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
+		--json out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
 
 lint: $(STAMP)
 	$(BIN)/ruff check drill_env agents tests train.py

@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
-from drill_env.params import atomic_write_text
+from drill_env.io import atomic_write_text
 
 ALGOS = ("ppo", "sac", "ppo_lstm")  # rl-zoo names; ppo_lstm is sb3-contrib's RecurrentPPO
 

@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
 from drill_env.envs.config import EnvConfig
-from drill_env.params import constant_rotation_speed, drive_command_for_rotation
 
 __all__ = ["Controller", "CONTROLLERS", "make_controller"]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from agents.baselines import CONTROLLERS
 from agents.evaluate import PICKLE_WARNING, SURFACE_ONLY, evaluate, parse_env_kwargs, read_run
-from drill_env.params import atomic_write_text
+from drill_env.io import atomic_write_text
 
 __all__ = ["compare", "table", "main"]
 

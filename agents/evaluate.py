@@ -28,7 +28,7 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
-from drill_env.params import atomic_write_text
+from drill_env.io import atomic_write_text
 
 # The benchmark's surface variant: what a real rig offers. No bit encoder, and every
 # reading (top encoder, motor current, hook load, all noisy) one control period late.

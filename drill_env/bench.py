@@ -18,7 +18,8 @@ import numpy as np
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import controls, initial_state, pack, simulate, simulate_batch
 from drill_env.dynamics.scipy_reference import settled_period, simulate_reference
-from drill_env.params import atomic_write_text, preset
+from drill_env.io import atomic_write_text
+from drill_env.params import preset
 
 __all__ = ["run_simulator_bench"]
 

@@ -17,7 +17,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from drill_env.params import ModelParams, atomic_write_text, field_table, load_yaml, parse_overrides, preset
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset
 
 __all__ = ["main", "build_params", "add_model_arguments"]
 
@@ -66,7 +67,7 @@ def _initial_state(spec: str | None, params: ModelParams, wob: float, command: f
     if spec in (None, "rest"):
         return None
     if spec == "rotation":
-        from drill_env.params import constant_rotation_speed
+        from drill_env.dynamics.equilibria import constant_rotation_speed
 
         return equilibrium_state(params, constant_rotation_speed(params, wob, command), wob)
     path = Path(spec)

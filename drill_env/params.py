@@ -24,12 +24,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from drill_env.io import atomic_write_text
 
 __all__ = [
     "ModelParams",
@@ -41,9 +42,6 @@ __all__ = [
     "parse_overrides",
     "field_table",
     "rig_torsion_stiffness",
-    "field_top_drive_voltage",
-    "constant_rotation_speed",
-    "drive_command_for_rotation",
     "atomic_write_text",
 ]
 
@@ -176,10 +174,13 @@ class ModelParams:
         return self.mu_sb * self.R_b * self.wob
 
     def friction_coefficient(self, speed: float) -> float:
-        """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s)."""
-        s = self.lambda_b * speed
-        decay = math.exp(-s) if self.stribeck_exponent == 1.0 else math.exp(-(abs(s) ** self.stribeck_exponent))
-        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay
+        """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s).
+
+        The kernels' own law (:func:`drill_env.dynamics.equilibria.friction_coefficient`).
+        """
+        from drill_env.dynamics.equilibria import friction_coefficient
+
+        return friction_coefficient(self, speed)
 
     @property
     def motor_damping(self) -> float:
@@ -264,68 +265,6 @@ multistable window closes (MODEL.md, drive note). Its nominal voltage is chosen 
 :func:`field_top_drive_voltage` so that the constant-rotation equilibrium at 30 kN is the
 paper's one (table torque 3200 N m at the equilibrium speed).
 """
-
-
-def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: float | None = None) -> float:
-    """Fastest constant-rotation equilibrium speed (rad/s) of the whole string.
-
-    Solves ``u(w) = (c_rt + c_rb) w + T_SL(w)``, where ``u`` is the constant table torque
-    or, for the DC motor at armature voltage ``V``, ``u(w) = N K_t (V - K_e N w) / R``.
-    There may be up to three roots (the fold of equilibria); this is the upper one.
-    Raises ``ValueError`` when the drive cannot sustain rotation.
-    """
-    wob = p.wob if wob is None else wob
-    command = p.drive_command if command is None else command
-    if p.drive == "dc_motor":
-        gain = p.gear_ratio * p.torque_constant / p.armature_resistance
-        volts = min(max(command, -p.voltage_max), p.voltage_max)
-        u0, c_drive = gain * volts, gain * p.emf_constant * p.gear_ratio
-    else:
-        u0, c_drive = command, 0.0
-    c_total = p.c_rt + p.c_rb + c_drive
-
-    def residual(w: float) -> float:
-        return u0 - c_total * w - p.R_b * wob * p.friction_coefficient(w)
-
-    hi = max(u0 / c_total, 0.0)
-    if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
-        raise ValueError(f"no constant-rotation equilibrium at wob={wob} N and drive command={command}")
-    # residual(hi) < 0 and it is positive just below the upper root: scan down, then bisect
-    lo = hi
-    step = hi / 400.0
-    while residual(lo) < 0.0:
-        lo -= step
-    hi = lo + step
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if residual(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> float:
-    """Drive command (V for the DC motor, N m for the torque drive) that holds ``speed``.
-
-    The inverse of :func:`constant_rotation_speed`: at constant rotation the table
-    delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
-    """
-    torque = (p.c_rt + p.c_rb) * speed + p.R_b * wob * p.friction_coefficient(speed)
-    if p.drive == "torque":
-        return torque
-    return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed
-
-
-def field_top_drive_voltage(p: ModelParams, wob: float = 3.0e4, torque: float = 3200.0) -> float:
-    """Armature voltage at which the DC drive delivers ``torque`` at the equilibrium speed.
-
-    At steady state ``i = u / (N K_t)`` and ``V = R i + K_e N w``, where ``w`` is the
-    paper's constant-rotation equilibrium speed for constant torque ``u`` at ``wob``.
-    """
-    w = constant_rotation_speed(p.replace(drive="torque"), wob, torque)
-    current = torque / (p.gear_ratio * p.torque_constant)
-    return p.armature_resistance * current + p.emf_constant * p.gear_ratio * w
 
 
 def rig_torsion_stiffness(kappa_per_degree: float) -> float:
@@ -415,6 +354,8 @@ def _rig(shaft: int) -> ModelParams:
 
 def _field() -> ModelParams:
     base = ModelParams(name="field", **FIELD_TOP_DRIVE)
+    from drill_env.dynamics.equilibria import field_top_drive_voltage
+
     return base.replace(voltage=field_top_drive_voltage(base))
 
 
@@ -482,24 +423,22 @@ def load_yaml(path: str | os.PathLike[str]) -> ModelParams:
     return base.replace(**{k: _coerce(k, v) for k, v in data.items()})
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results and packaged data are for everyone
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_yaml(params: ModelParams, path: str | os.PathLike[str], header: str | None = None) -> None:
     """Write all fields of ``params`` to a YAML file, atomically; ``header`` lines go first as comments."""
     text = yaml.safe_dump(params.to_dict(), sort_keys=False)
     if header:
         text = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines()) + text
     atomic_write_text(path, text)
+
+
+_MOVED_TO_DYNAMICS = ("constant_rotation_speed", "drive_command_for_rotation", "field_top_drive_voltage")
+
+
+def __getattr__(name: str) -> Any:
+    # the equilibrium solvers moved to drill_env.dynamics.equilibria (they need the
+    # kernels' friction law); old imports from here keep working
+    if name in _MOVED_TO_DYNAMICS:
+        from drill_env.dynamics import equilibria
+
+        return getattr(equilibria, name)
+    raise AttributeError(f"module 'drill_env.params' has no attribute {name!r}")

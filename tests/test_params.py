@@ -2,16 +2,8 @@ import math
 
 import pytest
 
-from drill_env.params import (
-    ModelParams,
-    constant_rotation_speed,
-    field_top_drive_voltage,
-    load_yaml,
-    parse_overrides,
-    preset,
-    rig_torsion_stiffness,
-    save_yaml,
-)
+from drill_env.dynamics.equilibria import constant_rotation_speed, field_top_drive_voltage
+from drill_env.params import ModelParams, load_yaml, parse_overrides, preset, rig_torsion_stiffness, save_yaml
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,8 @@ from drill_env.calibration.metrics import (
     window_measures,
 )
 from drill_env.calibration.record import Record, shipped_record_path
-from drill_env.params import ModelParams, atomic_write_text, save_yaml
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams, save_yaml
 
 __all__ = [
     "CITATION",

@@ -98,7 +98,7 @@ class Record:
 
     def to_csv(self, path: str | Path) -> None:
         """Write the record in the shipped CSV layout (atomically)."""
-        from drill_env.params import atomic_write_text
+        from drill_env.io import atomic_write_text
 
         header = ",".join(DEFAULT_COLUMNS[c] for c in CHANNELS)
         rows = np.column_stack([getattr(self, c) for c in CHANNELS])

@@ -17,8 +17,10 @@ import numpy as np
 
 from drill_env.continuation.diagram import compute_diagram
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_batch
-from drill_env.params import atomic_write_text, constant_rotation_speed, preset
+from drill_env.io import atomic_write_text
+from drill_env.params import preset
 
 __all__ = ["run_continuation_bench", "brute_force_window", "run_map_bench"]
 

@@ -47,7 +47,8 @@ from drill_env.continuation.equilibria import (
 )
 from drill_env.continuation.palc import BranchPoint
 from drill_env.continuation.system import ContinuationSystem
-from drill_env.params import ModelParams, atomic_write_text
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams
 
 __all__ = ["SpecialPoint", "DiagramBranch", "Diagram", "compute_diagram", "load_diagram"]
 
@@ -202,12 +203,36 @@ def compute_diagram(
     say = progress or (lambda _msg: None)
     system = ContinuationSystem(params, parameter)
     lo, hi = sorted((start, stop))
-    timings: dict[str, float] = {}
-    branches: list[DiagramBranch] = []
-    specials: list[SpecialPoint] = []
-    warnings: list[str] = []
-    seeds: dict[str, list[dict[str, Any]]] = {label: [] for label in ("H", "F1", "BEB", "GR-SL", "F2")}
+    acc = _Accumulated()
+    hopfs = _slip_stage(system, acc, say, start, stop)
+    _sticking_stage(system, acc, say, lo, hi)
+    grazing = _smooth_cycle_stage(system, acc, say, lo, hi, hopfs)
+    _stick_slip_stage(system, acc, say, lo, hi, grazing)
+    branches, specials, warnings, seeds, timings = acc.branches, acc.specials, acc.warnings, acc.seeds, acc.timings
+    timings["total"] = float(sum(timings.values()))
+    specials.sort(key=lambda s: s.value)
+    window = multistable_window(branches, specials)
+    return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings, seeds)
 
+
+@dataclass
+class _Accumulated:
+    """What the four stages of :func:`compute_diagram` add to, in order."""
+
+    branches: list[DiagramBranch] = field(default_factory=list)
+    specials: list[SpecialPoint] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    seeds: dict[str, list[dict[str, Any]]] = field(
+        default_factory=lambda: {label: [] for label in ("H", "F1", "BEB", "GR-SL", "F2")}
+    )
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def _slip_stage(
+    system: ContinuationSystem, acc: _Accumulated, say: Callable[[str], None], start: float, stop: float
+) -> list[tuple[np.ndarray, float, float]]:
+    """Stage 1: the constant-rotation branch with its H and F1 points; returns the Hopf points."""
+    branches, specials, seeds, timings = acc.branches, acc.specials, acc.seeds, acc.timings
     # 1. slip equilibria
     t0 = time.perf_counter()
     say("equilibria (constant rotation)")
@@ -263,6 +288,14 @@ def compute_diagram(
             pass  # reported once, from the sticking equilibria below (same point, exact)
     timings["equilibria"] = time.perf_counter() - t0
 
+    return hopfs
+
+
+def _sticking_stage(
+    system: ContinuationSystem, acc: _Accumulated, say: Callable[[str], None], lo: float, hi: float
+) -> None:
+    """Stage 2: the permanent-sticking branch and the boundary equilibrium BEB."""
+    branches, specials, seeds, timings = acc.branches, acc.specials, acc.seeds, acc.timings
     # 2. sticking equilibria and the boundary equilibrium
     t0 = time.perf_counter()
     say("equilibria (permanent sticking)")
@@ -306,6 +339,17 @@ def compute_diagram(
         )
     timings["sticking"] = time.perf_counter() - t0
 
+
+def _smooth_cycle_stage(
+    system: ContinuationSystem,
+    acc: _Accumulated,
+    say: Callable[[str], None],
+    lo: float,
+    hi: float,
+    hopfs: list[tuple[np.ndarray, float, float]],
+) -> list[tuple[np.ndarray, float, float]]:
+    """Stage 3: cycles without sticking from each Hopf point; returns the grazing orbits."""
+    branches, specials, warnings, timings = acc.branches, acc.specials, acc.warnings, acc.timings
     # 3. cycles without sticking from each Hopf point
     t0 = time.perf_counter()
     grazing: list[tuple[np.ndarray, float, float]] = []
@@ -362,6 +406,19 @@ def compute_diagram(
                 )
     timings["smooth_cycles"] = time.perf_counter() - t0
 
+    return grazing
+
+
+def _stick_slip_stage(
+    system: ContinuationSystem,
+    acc: _Accumulated,
+    say: Callable[[str], None],
+    lo: float,
+    hi: float,
+    grazing: list[tuple[np.ndarray, float, float]],
+) -> None:
+    """Stage 4: stick-slip cycles from the grazing orbit (or a settled simulation), with GR-SL and F2."""
+    branches, specials, warnings, seeds, timings = acc.branches, acc.specials, acc.warnings, acc.seeds, acc.timings
     # 4. stick-slip cycles, from the grazing orbit (or a simulation if there is none)
     t0 = time.perf_counter()
     say("stick-slip cycles")
@@ -432,10 +489,6 @@ def compute_diagram(
                     SpecialPoint("GR-SL", ss.value(pt), ss.mean_bit_speed(pt), t_sl, before, after, KINDS[3])
                 )
     timings["stick_slip_cycles"] = time.perf_counter() - t0
-    timings["total"] = float(sum(timings.values()))
-    specials.sort(key=lambda s: s.value)
-    window = multistable_window(branches, specials)
-    return Diagram(parameter, params, start, stop, branches, specials, window, timings, warnings, seeds)
 
 
 def _branch_index(points: list[BranchPoint], located: BranchPoint) -> int:

@@ -20,8 +20,8 @@ from drill_env.continuation.palc import (
 )
 from drill_env.continuation.system import ContinuationSystem
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import equilibrium_state
-from drill_env.params import constant_rotation_speed
 
 __all__ = [
     "SlipEquilibriumBranch",

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
-from importlib import resources
 from typing import Any, Callable
 
 import numpy as np
@@ -28,8 +26,19 @@ from drill_env.continuation.equilibria import stick_equilibrium
 from drill_env.continuation.palc import Settings
 from drill_env.continuation.system import ContinuationSystem
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import equilibrium_state, pack, simulate
-from drill_env.params import ModelParams, atomic_write_text, constant_rotation_speed, preset
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams
+from drill_env.starts import (  # noqa: F401 - the readers, re-exported where they used to live
+    FORMAT,
+    SHIPPED,
+    VERSION,
+    AttractorLibrary,
+    load_library,
+    shipped_library,
+    shipped_path,
+)
 
 __all__ = [
     "FORMAT",
@@ -41,47 +50,6 @@ __all__ = [
     "shipped_library",
     "shipped_path",
 ]
-
-FORMAT = "drill_env.attractors"
-VERSION = 1
-
-SHIPPED: dict[str, Callable[[], ModelParams]] = {
-    "field-dc-motor": lambda: preset("field").replace(drive="dc_motor"),
-    "field-torque": lambda: preset("field"),
-}
-"""Model configurations whose libraries ship with the package (name -> parameters)."""
-
-
-@dataclass(frozen=True)
-class AttractorLibrary:
-    """A loaded library: the model, its window and one entry per WOB grid value."""
-
-    model: ModelParams
-    window: tuple[float, float]
-    wob: np.ndarray
-    rotation: np.ndarray  # (n_wob, dim) S1
-    sticking: np.ndarray  # (n_wob, dim) S3
-    cycle_states: np.ndarray  # (n_wob, n_samples, dim) S2
-    cycle_modes: np.ndarray  # (n_wob, n_samples)
-    cycle_period: np.ndarray  # (n_wob,)
-
-    def nearest(self, wob: float) -> int:
-        """Index of the grid WOB closest to ``wob``."""
-        return int(np.argmin(np.abs(self.wob - wob)))
-
-    def sample(self, rng: np.random.Generator, index: int, attractor: str) -> tuple[np.ndarray, int]:
-        """A state on ``attractor`` (``S1``, ``S2``, ``S3``) at grid entry ``index``, and its mode.
-
-        For ``S2`` the phase along the cycle is drawn from ``rng``.
-        """
-        if attractor == "S1":
-            return self.rotation[index].copy(), K.SLIP
-        if attractor == "S3":
-            return self.sticking[index].copy(), K.STICK
-        if attractor == "S2":
-            k = int(rng.integers(self.cycle_states.shape[1]))
-            return self.cycle_states[index, k].copy(), int(self.cycle_modes[index, k])
-        raise ValueError(f"attractor = {attractor!r} is unknown: allowed 'S1', 'S2', 'S3'")
 
 
 def _cycle_at(system: ContinuationSystem, diagram: Diagram, wob: float) -> np.ndarray:
@@ -174,39 +142,3 @@ def build_library(
 def save_library(doc: dict[str, Any], path: str | os.PathLike[str]) -> None:
     """Write a library document atomically."""
     atomic_write_text(path, json.dumps(doc, indent=None, separators=(",", ":")) + "\n")
-
-
-def _from_doc(doc: dict[str, Any]) -> AttractorLibrary:
-    if doc.get("format") != FORMAT:
-        raise ValueError(f"not an attractor library (format {doc.get('format')!r}, expected {FORMAT!r})")
-    if doc.get("version") != VERSION:
-        raise ValueError(f"attractor library version {doc.get('version')} is not supported (expected {VERSION})")
-    entries = doc["entries"]
-    return AttractorLibrary(
-        model=ModelParams(**doc["model"]),
-        window=(float(doc["window"][0]), float(doc["window"][1])),
-        wob=np.array([e["wob"] for e in entries]),
-        rotation=np.array([e["S1"] for e in entries]),
-        sticking=np.array([e["S3"] for e in entries]),
-        cycle_states=np.array([e["S2"]["states"] for e in entries]),
-        cycle_modes=np.array([e["S2"]["modes"] for e in entries]),
-        cycle_period=np.array([e["S2"]["period_s"] for e in entries]),
-    )
-
-
-def load_library(path: str | os.PathLike[str]) -> AttractorLibrary:
-    """Read a library file."""
-    with open(path) as fh:
-        return _from_doc(json.load(fh))
-
-
-def shipped_path(name: str) -> str:
-    """Path of a packaged library (``field-dc-motor``, ``field-torque``)."""
-    if name not in SHIPPED:
-        raise ValueError(f"library = {name!r} is unknown: allowed {sorted(SHIPPED)}")
-    return str(resources.files("drill_env") / "data" / f"attractors-{name}.json")
-
-
-def shipped_library(name: str) -> AttractorLibrary:
-    """Load a packaged library."""
-    return load_library(shipped_path(name))

@@ -11,72 +11,14 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from drill_env.dynamics import kernels as K
-from drill_env.params import ModelParams, atomic_write_text
+from drill_env.io import atomic_write_text
+from drill_env.starts import SHIPPED_MAPS, MapStarts, load_map_starts, shipped_map_starts  # noqa: F401
 
 __all__ = ["MapStarts", "load_map_starts", "shipped_map_starts", "build_map_starts", "SHIPPED_MAPS"]
-
-DATA = Path(__file__).resolve().parent.parent / "data"
-SHIPPED_MAPS = {"field-dc-motor": DATA / "map-starts-field-dc-motor.json"}
-
-
-@dataclass
-class MapStarts:
-    """Points of map regions with their drive command and attractor states."""
-
-    model: ModelParams
-    x: str
-    y: str
-    regions: dict[str, dict[str, np.ndarray]]  # name -> wob, command, S1, S3, S2, S2_modes
-
-    def names(self) -> list[str]:
-        """Regions held."""
-        return sorted(self.regions)
-
-    def draw(self, rng: np.random.Generator, region: str, attractor: str) -> tuple[float, float, np.ndarray, int]:
-        """``(wob, drive command, state, mode)`` at a random point of ``region`` on ``attractor``."""
-        if region not in self.regions:
-            raise ValueError(f"region = {region!r} is not in the map starts: allowed {', '.join(self.names())}")
-        r = self.regions[region]
-        j = int(rng.integers(len(r["wob"])))
-        if attractor == "S1":
-            z, mode = r["S1"][j].copy(), K.SLIP
-        elif attractor == "S3":
-            z, mode = r["S3"][j].copy(), K.STICK
-        elif attractor == "S2":
-            k = int(rng.integers(r["S2"].shape[1]))
-            z, mode = r["S2"][j, k].copy(), int(r["S2_modes"][j, k])
-        else:
-            raise ValueError(f"attractor = {attractor!r} is unknown: allowed 'S1', 'S2', 'S3'")
-        return float(r["wob"][j]), float(r["command"][j]), z, mode
-
-
-def load_map_starts(path: str | os.PathLike[str]) -> MapStarts:
-    """Read a map-starts file."""
-    with open(path) as fh:
-        doc = json.load(fh)
-    if doc.get("format") != "drill_env.map_starts":
-        raise ValueError(f"{path} is not a drill_env map-starts file")
-    regions = {
-        name: {k: np.asarray(v, dtype=np.int64 if k == "S2_modes" else np.float64) for k, v in r.items()}
-        for name, r in doc["regions"].items()
-    }
-    return MapStarts(ModelParams(**doc["model"]), doc["x"], doc["y"], regions)
-
-
-def shipped_map_starts(name_or_path: str) -> MapStarts:
-    """A shipped map-starts file by name (``field-dc-motor``) or any file by path."""
-    if name_or_path in SHIPPED_MAPS:
-        return load_map_starts(SHIPPED_MAPS[name_or_path])
-    if Path(name_or_path).exists():
-        return load_map_starts(name_or_path)
-    raise ValueError(f"map_starts = {name_or_path!r}: no such file or shipped name ({', '.join(SHIPPED_MAPS)})")
 
 
 def build_map_starts(

@@ -44,7 +44,8 @@ from drill_env.continuation.plane import (
     hopf_problem,
 )
 from drill_env.dynamics.model import StateIndex, equilibrium_state, simulate_batch
-from drill_env.params import ModelParams, atomic_write_text
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams
 
 __all__ = [
     "StabilityMap",

@@ -9,6 +9,7 @@ taken ``d`` periods earlier (the first reading is held until the delay has passe
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,8 @@ from drill_env.dynamics.model import Trajectory
 from drill_env.params import ModelParams
 
 __all__ = [
+    "edge_count",
+    "count_rate",
     "encoder_counts",
     "encoder_speed",
     "delay_samples",
@@ -29,13 +32,29 @@ __all__ = [
 TWO_PI = 2.0 * np.pi
 
 
+@njit(cache=True, inline="always")
+def edge_count(angle: float, counts_per_rad: float) -> float:
+    """Edges an incremental encoder has counted at ``angle`` (rad): floor quantisation.
+
+    The one encoder model of the project: the arrays below and the environments' compiled
+    step both count with it. ``counts_per_rad = cpr / (2 pi)``.
+    """
+    return math.floor(angle * counts_per_rad)
+
+
+@njit(cache=True, inline="always")
+def count_rate(count: float, previous: float, rad_per_count_per_period: float) -> float:
+    """Speed (rad/s) from two successive counts; ``2 pi / (cpr * period)`` per count."""
+    return (count - previous) * rad_per_count_per_period
+
+
 @njit(cache=True)
 def encoder_counts(angle: np.ndarray, cpr: float) -> np.ndarray:
     """Integer edge count of an incremental encoder for angles in rad (floor quantisation)."""
     out = np.empty(angle.shape[0], dtype=np.int64)
     scale = cpr / TWO_PI
     for i in range(angle.shape[0]):
-        out[i] = np.int64(np.floor(angle[i] * scale))
+        out[i] = np.int64(edge_count(angle[i], scale))
     return out
 
 
@@ -45,7 +64,7 @@ def encoder_speed(counts: np.ndarray, cpr: float, sample_period: float) -> np.nd
     out = np.zeros(counts.shape[0])
     scale = TWO_PI / (cpr * sample_period)
     for i in range(1, counts.shape[0]):
-        out[i] = (counts[i] - counts[i - 1]) * scale
+        out[i] = count_rate(float(counts[i]), float(counts[i - 1]), scale)
     return out
 
 

@@ -28,6 +28,29 @@ def _rate(fn: Any, n: int, repeats: int = 3) -> float:
     return n / best
 
 
+def _native_rate(n: int, rng: np.random.Generator, calls: int) -> float:
+    native = gym.make_vec(ENV_ID, num_envs=n)
+    native.reset(seed=0)
+    acts = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+    return _rate(lambda: native.step(acts), calls) * n
+
+
+def _under_load(measure: Any) -> float:
+    """``measure()`` while one busy-loop process per core runs beside it."""
+    import os
+    import subprocess
+    import sys
+
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
+    try:
+        time.sleep(0.5)
+        return measure()
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
+
+
 def run_env_bench(quick: bool = False) -> dict[str, Any]:
     """Measure and print the environment table; returns the figures."""
     import drill_env  # noqa: F401  (registration)
@@ -88,6 +111,16 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
         )
         rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
     figures["throughput_256"] = figures["vector"]["256"]["native_env_steps_per_s"]
+    # under load: another process keeps every core busy (a second training run, say)
+    loaded = _under_load(lambda: _native_rate(256, rng, max(20, n_steps // 10)))
+    figures["loaded_256"] = loaded
+    rows.append(
+        (
+            "native vector env, 256 envs, every core busy elsewhere",
+            loaded,
+            f"{figures['throughput_256'] / loaded:.1f}x slower than idle (target <= 3x)",
+        )
+    )
     print(f"control period {cfg.control_period} s = {cfg.substeps} integrator steps of {cfg.time_step} s")
     print("| measure | env-steps/s | ratio |")
     print("|---|---|---|")

@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.continuation.library import AttractorLibrary, shipped_library
-from drill_env.continuation.map_starts import MapStarts, shipped_map_starts
 from drill_env.dynamics import kernels as K
-from drill_env.dynamics.model import StateIndex, batch_kernel, equilibrium_state, initial_state, pack
+from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
+from drill_env.dynamics.model import PARALLEL_FROM, StateIndex, batch_kernel, equilibrium_state, initial_state, pack
 from drill_env.envs import step_kernel as SK
 from drill_env.envs.config import EnvConfig, posterior_draws
-from drill_env.params import ModelParams, constant_rotation_speed, drive_command_for_rotation
+from drill_env.params import ModelParams
+from drill_env.starts import AttractorLibrary, MapStarts, shipped_library, shipped_map_starts
 
 __all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
 
@@ -97,7 +97,10 @@ class DrillBatch:
         self.clipped = np.zeros(n, dtype=np.int64)
         self._kernel = batch_kernel(n, cfg.model.n_disks)
         # the compiled control step and its buffers (config packed once, like the model)
-        self._step_kernel = SK.env_step4 if cfg.model.n_disks == 4 else SK.env_step
+        if n >= PARALLEL_FROM:
+            self._step_kernel = SK.env_step_parallel4 if cfg.model.n_disks == 4 else SK.env_step_parallel
+        else:
+            self._step_kernel = SK.env_step4 if cfg.model.n_disks == 4 else SK.env_step
         self._cfg_packed = SK.pack_env_config(cfg, self.base)
         self._obs_codes = np.array([SK.OBS_CODES[k] for k in self.obs_names], dtype=np.int64)
         self._all_rows = np.arange(n, dtype=np.int64)
@@ -105,7 +108,14 @@ class DrillBatch:
         self._rewards = np.zeros(n)
         self._info = np.zeros((n, len(SK.INFO_KEYS)))
         self._obs = np.zeros((n, self.obs_dim), dtype=np.float32)
-        self._one_action = np.zeros((1, 2))
+        self._actions = np.zeros((n, 2))
+        # the kernel's arrays as one tuple, in SK.BUFFERS order (all are updated in place)
+        self._bufs = (
+            self._actions, self._noise, self._cfg_packed, self.states, self.modes, self.packed, self.ctrls,
+            self.stats, self.wob, self.target_wob, self.target_speed, self.nominal, self.prev_action, self.steps,
+            self.clipped, self.counts, self.history, self._obs_codes, self.obs_low, self.obs_high, self._rewards,
+            self._info, self._obs,
+        )  # fmt: skip
         # domain randomisation over a calibration's posterior: one draw per episode
         self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
 
@@ -314,10 +324,10 @@ class DrillBatch:
         """
         if len(action) != 2:
             raise ValueError(f"action must have 2 entries (drive, wob), got {len(action)}")
-        a = self._one_action
+        a = self._actions
         a[0, 0], a[0, 1] = action[0], action[1]
         self._noise[0] = self.rngs[0].normal(0.0, 1.0, 2)
-        self._run_kernel(self._all_rows, a)
+        self._run_kernel(self._all_rows)
         info = dict(zip(SK.INFO_KEYS, self._info[0].tolist()))
         info["action_clipped"] = info["action_clipped"] > 0
         info["clipped_actions"] = int(self.clipped[0])
@@ -325,21 +335,16 @@ class DrillBatch:
         return self._obs[0].copy(), float(self._rewards[0]), info
 
     def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
+        self._actions[:] = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
         rows = self._all_rows if active is None else np.nonzero(active)[0]
         # sensor noise from each string's own generator, two draws per step as always
         for i in rows.tolist():
             self._noise[i] = self.rngs[i].normal(0.0, 1.0, 2)
         if active is not None:
             self._rewards[~active] = 0.0
-        self._run_kernel(rows, actions)
+        self._run_kernel(rows)
 
-    def _run_kernel(self, rows: np.ndarray, actions: np.ndarray) -> None:
-        ok = self._step_kernel(
-            rows, actions, self._noise, self._cfg_packed, self.states, self.modes, self.packed, self.ctrls,
-            self.stats, self.wob, self.target_wob, self.target_speed, self.nominal, self.prev_action, self.steps,
-            self.clipped, self.counts, self.history, self._obs_codes, self.obs_low, self.obs_high, self._rewards,
-            self._info, self._obs,
-        )  # fmt: skip
+    def _run_kernel(self, rows: np.ndarray) -> None:
+        ok = self._step_kernel(rows, self._bufs)
         if not ok:
             raise ValueError("action must be finite: allowed range [-1, 1] for both entries (drive, wob)")

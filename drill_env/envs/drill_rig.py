@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from drill_env.continuation.library import SHIPPED
 from drill_env.envs.drill_string import DrillStringEnv
+from drill_env.starts import SHIPPED
 
 __all__ = ["DrillRigEnv", "rig_kwargs"]
 

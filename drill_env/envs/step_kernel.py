@@ -18,11 +18,47 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.sensors import count_rate, edge_count
 
-__all__ = ["pack_env_config", "env_step", "env_step4", "INFO_KEYS", "OBS_CODES"]
+BUFFERS = (
+    "actions",
+    "noise",
+    "cfg",
+    "states",
+    "modes",
+    "packed",
+    "ctrls",
+    "stats",
+    "wob",
+    "target_wob",
+    "target_speed",
+    "nominal",
+    "prev_action",
+    "steps",
+    "clipped_count",
+    "counts",
+    "history",
+    "obs_codes",
+    "obs_low",
+    "obs_high",
+    "rewards",
+    "info",
+    "obs",
+)
+"""The batch arrays the kernels take, in order, as one tuple (``bufs``)."""
+
+__all__ = [
+    "pack_env_config",
+    "env_step",
+    "env_step4",
+    "env_step_parallel",
+    "env_step_parallel4",
+    "INFO_KEYS",
+    "OBS_CODES",
+]
 
 # packed config slots
 (
@@ -123,39 +159,33 @@ def _bit_angle(z: np.ndarray, ta: int, n: int) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rows(
-    rows: np.ndarray,
-    actions: np.ndarray,
-    noise: np.ndarray,
-    cfg: np.ndarray,
-    states: np.ndarray,
-    modes: np.ndarray,
-    packed: np.ndarray,
-    ctrls: np.ndarray,
-    stats: np.ndarray,
-    wob: np.ndarray,
-    target_wob: np.ndarray,
-    target_speed: np.ndarray,
-    nominal: np.ndarray,
-    prev_action: np.ndarray,
-    steps: np.ndarray,
-    clipped_count: np.ndarray,
-    counts: np.ndarray,
-    history: np.ndarray,
-    obs_codes: np.ndarray,
-    obs_low: np.ndarray,
-    obs_high: np.ndarray,
-    rewards: np.ndarray,
-    info: np.ndarray,
-    obs: np.ndarray,
-    n_disks: int,
-) -> bool:
-    """Advance ``rows`` of the batch by one control period (see the module docstring).
-
-    ``noise (n, 2)`` holds each row's two standard normal draws (current, WOB sensor);
-    ``rewards``, ``info (n, len(INFO_KEYS))`` and ``obs (n, obs_dim)`` are written for
-    ``rows`` only. Returns ``False`` (and changes nothing) when an action is not finite.
-    """
+def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
+    """Advance row ``i`` by one control period (see the module docstring)."""
+    (
+        actions,
+        noise,
+        cfg,
+        states,
+        modes,
+        packed,
+        ctrls,
+        stats,
+        wob,
+        target_wob,
+        target_speed,
+        nominal,
+        prev_action,
+        steps,
+        clipped_count,
+        counts,
+        history,
+        obs_codes,
+        obs_low,
+        obs_high,
+        rewards,
+        info,
+        obs,
+    ) = bufs
     dt = cfg[C_DT]
     p_exp = cfg[C_EXPONENT]
     ta = 2 * n_disks  # table angle slot of the kernel state
@@ -163,95 +193,126 @@ def _step_rows(
     depth = history.shape[1]
     h = cfg[C_H]
     n_sub = int(cfg[C_SUBSTEPS])
+    # actuator
+    a0 = actions[i, 0]
+    a1 = actions[i, 1]
+    clipped = a0 < -1.0 or a0 > 1.0 or a1 < -1.0 or a1 > 1.0
+    if clipped:
+        clipped_count[i] += 1
+    a0 = min(max(a0, -1.0), 1.0)
+    a1 = min(max(a1, -1.0), 1.0)
+    u0 = np.sign(a0) * abs(a0) ** p_exp
+    u1 = np.sign(a1) * abs(a1) ** p_exp
+    command = nominal[i] * (1.0 + cfg[C_DRIVE_SPAN] * u0)
+    wob_cmd = min(max(target_wob[i] + cfg[C_WOB_SPAN] * u1, 0.0), cfg[C_WOB_MAX])
+    lagged = wob_cmd + (wob[i] - wob_cmd) * cfg[C_DECAY]
+    step = min(max(lagged - wob[i], -cfg[C_RATE]), cfg[C_RATE])
+    w_now = wob[i] + step
+    wob[i] = w_now
+    ctrls[i, 0] = command
+    ctrls[i, 1] = w_now
+    # the integrator's substeps (four-disk strings: the unrolled loop)
+    before = _bit_angle(states[i], ta, n_disks)
+    K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks)
+    after = _bit_angle(states[i], ta, n_disks)
+    # reward terms
+    mean_bit_speed = (after - before) / dt
+    stick_fraction = stats[i, 0] / dt
+    tw = target_wob[i]
+    ts = target_speed[i]
+    rel_wob = abs(w_now - tw) / tw
+    rel_speed = abs(mean_bit_speed - ts) / ts
+    rop = max(w_now * mean_bit_speed, 0.0) / (tw * ts)
+    d0 = a0 - prev_action[i, 0]
+    d1 = a1 - prev_action[i, 1]
+    effort = d0 * d0 + d1 * d1
+    r_stick = cfg[C_STICK] * stick_fraction
+    r_wob = cfg[C_WOB_TRACK] * rel_wob
+    r_speed = cfg[C_SPEED_TRACK] * rel_speed
+    r_rop = cfg[C_ROP] * min(rop, 1.0)
+    r_effort = cfg[C_EFFORT] * effort
+    x_w = rel_wob / cfg[C_TOL_WOB]
+    x_s = rel_speed / cfg[C_TOL_SPEED]
+    r_on = cfg[C_ON_TARGET] * (1.0 - stick_fraction) * math.exp(-(x_w * x_w) - x_s * x_s)
+    rewards[i] = r_stick + r_wob + r_speed + r_rop + r_effort + r_on
+    # encoders and sensors: counts over the control period, noise from the row's draws
+    z = states[i]
+    top = z[ta]
+    bottom = _bit_angle(z, ta, n_disks)
+    c_top = edge_count(top, cfg[C_COUNT_SCALE])
+    c_bot = edge_count(bottom, cfg[C_COUNT_SCALE])
+    r_top = count_rate(c_top, counts[i, 0], cfg[C_SPEED_RES])
+    r_bot = count_rate(c_bot, counts[i, 1], cfg[C_SPEED_RES])
+    counts[i, 0] = c_top
+    counts[i, 1] = c_bot
+    r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise[i, 0]
+    r_wob_m = w_now + cfg[C_WOB_NOISE] * noise[i, 1]
+    for j in range(depth - 1):
+        for q in range(4):
+            history[i, j, q] = history[i, j + 1, q]
+    history[i, depth - 1, 0] = r_top
+    history[i, depth - 1, 1] = r_bot
+    history[i, depth - 1, 2] = r_cur
+    history[i, depth - 1, 3] = r_wob_m
+    prev_action[i, 0] = a0
+    prev_action[i, 1] = a1
+    steps[i] += 1
+    # info row, in INFO_KEYS order
+    info[i, 0] = r_stick
+    info[i, 1] = r_wob
+    info[i, 2] = r_speed
+    info[i, 3] = r_rop
+    info[i, 4] = r_effort
+    info[i, 5] = r_on
+    info[i, 6] = stick_fraction
+    info[i, 7] = mean_bit_speed
+    info[i, 8] = w_now
+    info[i, 9] = tw
+    info[i, 10] = ts
+    info[i, 11] = rop
+    info[i, 12] = command
+    info[i, 13] = 1.0 if clipped else 0.0
+    info[i, 14] = clipped_count[i]
+    info[i, 15] = 1.0 if modes[i] == K.STICK else 0.0
+    _observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
+
+
+@njit(cache=True, error_model="numpy")
+def _finite(rows: np.ndarray, actions: np.ndarray) -> bool:
     for k in range(rows.shape[0]):
         i = rows[k]
         if not (np.isfinite(actions[i, 0]) and np.isfinite(actions[i, 1])):
-            return False  # checked before anything moves: the caller raises
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _step_rows(rows: np.ndarray, bufs: tuple, n_disks: int) -> bool:
+    """Advance ``rows`` of the batch by one control period, one after the other.
+
+    ``noise (n, 2)`` holds each row's two standard normal draws (current, WOB sensor);
+    ``rewards``, ``info (n, len(INFO_KEYS))`` and ``obs (n, obs_dim)`` are written for
+    ``rows`` only. Returns ``False`` (and changes nothing) when an action is not finite.
+    """
+    if not _finite(rows, bufs[0]):
+        return False  # checked before anything moves: the caller raises
     for k in range(rows.shape[0]):
-        i = rows[k]
-        # actuator
-        a0 = actions[i, 0]
-        a1 = actions[i, 1]
-        clipped = a0 < -1.0 or a0 > 1.0 or a1 < -1.0 or a1 > 1.0
-        if clipped:
-            clipped_count[i] += 1
-        a0 = min(max(a0, -1.0), 1.0)
-        a1 = min(max(a1, -1.0), 1.0)
-        u0 = np.sign(a0) * abs(a0) ** p_exp
-        u1 = np.sign(a1) * abs(a1) ** p_exp
-        command = nominal[i] * (1.0 + cfg[C_DRIVE_SPAN] * u0)
-        wob_cmd = min(max(target_wob[i] + cfg[C_WOB_SPAN] * u1, 0.0), cfg[C_WOB_MAX])
-        lagged = wob_cmd + (wob[i] - wob_cmd) * cfg[C_DECAY]
-        step = min(max(lagged - wob[i], -cfg[C_RATE]), cfg[C_RATE])
-        w_now = wob[i] + step
-        wob[i] = w_now
-        ctrls[i, 0] = command
-        ctrls[i, 1] = w_now
-        # the integrator's substeps (four-disk strings: the unrolled loop)
-        before = _bit_angle(states[i], ta, n_disks)
-        K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks)
-        after = _bit_angle(states[i], ta, n_disks)
-        # reward terms
-        mean_bit_speed = (after - before) / dt
-        stick_fraction = stats[i, 0] / dt
-        tw = target_wob[i]
-        ts = target_speed[i]
-        rel_wob = abs(w_now - tw) / tw
-        rel_speed = abs(mean_bit_speed - ts) / ts
-        rop = max(w_now * mean_bit_speed, 0.0) / (tw * ts)
-        d0 = a0 - prev_action[i, 0]
-        d1 = a1 - prev_action[i, 1]
-        effort = d0 * d0 + d1 * d1
-        r_stick = cfg[C_STICK] * stick_fraction
-        r_wob = cfg[C_WOB_TRACK] * rel_wob
-        r_speed = cfg[C_SPEED_TRACK] * rel_speed
-        r_rop = cfg[C_ROP] * min(rop, 1.0)
-        r_effort = cfg[C_EFFORT] * effort
-        x_w = rel_wob / cfg[C_TOL_WOB]
-        x_s = rel_speed / cfg[C_TOL_SPEED]
-        r_on = cfg[C_ON_TARGET] * (1.0 - stick_fraction) * math.exp(-(x_w * x_w) - x_s * x_s)
-        rewards[i] = r_stick + r_wob + r_speed + r_rop + r_effort + r_on
-        # encoders and sensors: counts over the control period, noise from the row's draws
-        z = states[i]
-        top = z[ta]
-        bottom = _bit_angle(z, ta, n_disks)
-        c_top = math.floor(top * cfg[C_COUNT_SCALE])
-        c_bot = math.floor(bottom * cfg[C_COUNT_SCALE])
-        res = cfg[C_SPEED_RES]
-        r_top = (c_top - counts[i, 0]) * res
-        r_bot = (c_bot - counts[i, 1]) * res
-        counts[i, 0] = c_top
-        counts[i, 1] = c_bot
-        r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise[i, 0]
-        r_wob_m = w_now + cfg[C_WOB_NOISE] * noise[i, 1]
-        for j in range(depth - 1):
-            for q in range(4):
-                history[i, j, q] = history[i, j + 1, q]
-        history[i, depth - 1, 0] = r_top
-        history[i, depth - 1, 1] = r_bot
-        history[i, depth - 1, 2] = r_cur
-        history[i, depth - 1, 3] = r_wob_m
-        prev_action[i, 0] = a0
-        prev_action[i, 1] = a1
-        steps[i] += 1
-        # info row, in INFO_KEYS order
-        info[i, 0] = r_stick
-        info[i, 1] = r_wob
-        info[i, 2] = r_speed
-        info[i, 3] = r_rop
-        info[i, 4] = r_effort
-        info[i, 5] = r_on
-        info[i, 6] = stick_fraction
-        info[i, 7] = mean_bit_speed
-        info[i, 8] = w_now
-        info[i, 9] = tw
-        info[i, 10] = ts
-        info[i, 11] = rop
-        info[i, 12] = command
-        info[i, 13] = 1.0 if clipped else 0.0
-        info[i, 14] = clipped_count[i]
-        info[i, 15] = 1.0 if modes[i] == K.STICK else 0.0
-        _observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
+        _step_row(rows[k], bufs, n_disks)
+    return True
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _step_rows_parallel(rows: np.ndarray, bufs: tuple, n_disks: int) -> bool:
+    """:func:`_step_rows` with the rows spread over the cores (large batches).
+
+    Each row writes only its own slots, and its noise was drawn before the call, so the
+    result does not depend on the thread count.
+    """
+    if not _finite(rows, bufs[0]):
+        return False
+    for k in prange(rows.shape[0]):
+        i = np.int64(rows[k])
+        _step_row(i, bufs, n_disks)
     return True
 
 
@@ -283,69 +344,24 @@ def _observe(
 
 
 @njit(cache=True, error_model="numpy")
-def env_step(
-    rows: np.ndarray,
-    actions: np.ndarray,
-    noise: np.ndarray,
-    cfg: np.ndarray,
-    states: np.ndarray,
-    modes: np.ndarray,
-    packed: np.ndarray,
-    ctrls: np.ndarray,
-    stats: np.ndarray,
-    wob: np.ndarray,
-    target_wob: np.ndarray,
-    target_speed: np.ndarray,
-    nominal: np.ndarray,
-    prev_action: np.ndarray,
-    steps: np.ndarray,
-    clipped_count: np.ndarray,
-    counts: np.ndarray,
-    history: np.ndarray,
-    obs_codes: np.ndarray,
-    obs_low: np.ndarray,
-    obs_high: np.ndarray,
-    rewards: np.ndarray,
-    info: np.ndarray,
-    obs: np.ndarray,
-) -> bool:
+def env_step(rows: np.ndarray, bufs: tuple) -> bool:
     """:func:`_step_rows` for any chain length (read from the packed parameters)."""
-    return _step_rows(
-        rows, actions, noise, cfg, states, modes, packed, ctrls, stats, wob, target_wob, target_speed, nominal,
-        prev_action, steps, clipped_count, counts, history, obs_codes, obs_low, obs_high, rewards, info, obs,
-        int(packed[0, K.P_N]),
-    )  # fmt: skip
+    return _step_rows(rows, bufs, int(bufs[5][0, K.P_N]))
 
 
 @njit(cache=True, error_model="numpy")
-def env_step4(
-    rows: np.ndarray,
-    actions: np.ndarray,
-    noise: np.ndarray,
-    cfg: np.ndarray,
-    states: np.ndarray,
-    modes: np.ndarray,
-    packed: np.ndarray,
-    ctrls: np.ndarray,
-    stats: np.ndarray,
-    wob: np.ndarray,
-    target_wob: np.ndarray,
-    target_speed: np.ndarray,
-    nominal: np.ndarray,
-    prev_action: np.ndarray,
-    steps: np.ndarray,
-    clipped_count: np.ndarray,
-    counts: np.ndarray,
-    history: np.ndarray,
-    obs_codes: np.ndarray,
-    obs_low: np.ndarray,
-    obs_high: np.ndarray,
-    rewards: np.ndarray,
-    info: np.ndarray,
-    obs: np.ndarray,
-) -> bool:
+def env_step4(rows: np.ndarray, bufs: tuple) -> bool:
     """:func:`env_step` for four-disk strings (the simulator's unrolled step loop)."""
-    return _step_rows(
-        rows, actions, noise, cfg, states, modes, packed, ctrls, stats, wob, target_wob, target_speed, nominal,
-        prev_action, steps, clipped_count, counts, history, obs_codes, obs_low, obs_high, rewards, info, obs, 4,
-    )  # fmt: skip
+    return _step_rows(rows, bufs, 4)
+
+
+@njit(cache=True, error_model="numpy")
+def env_step_parallel(rows: np.ndarray, bufs: tuple) -> bool:
+    """:func:`env_step` with the rows on all cores (batches of 16 or more)."""
+    return _step_rows_parallel(rows, bufs, int(bufs[5][0, K.P_N]))
+
+
+@njit(cache=True, error_model="numpy")
+def env_step_parallel4(rows: np.ndarray, bufs: tuple) -> bool:
+    """:func:`env_step_parallel` for four-disk strings."""
+    return _step_rows_parallel(rows, bufs, 4)

@@ -69,7 +69,7 @@ def test_hopf_is_subcritical_with_a_pair_on_the_imaginary_axis(diagram):
 
 def _perturbed_equilibrium(wob, amplitude):
     w = FIELD.replace(wob=wob)
-    from drill_env.params import constant_rotation_speed
+    from drill_env.dynamics.equilibria import constant_rotation_speed
 
     z = equilibrium_state(w, constant_rotation_speed(w), wob)
     z[0] += amplitude

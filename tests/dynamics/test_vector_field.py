@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack
-from drill_env.params import constant_rotation_speed, preset
+from drill_env.params import preset
 
 
 def paper_slip(q, wob, u, z):

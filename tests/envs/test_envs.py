@@ -262,3 +262,25 @@ def test_compiled_step_reproduces_the_numpy_step_it_replaced():
             got_rew.append(r)
         np.testing.assert_array_equal(np.array(got_obs), ref[f"{key}_obs"])
         np.testing.assert_allclose(got_rew, ref[f"{key}_rew"], rtol=1e-10, atol=1e-12)
+
+
+def test_parallel_step_kernel_matches_the_serial_one_row_for_row():
+    """Large batches spread rows over the cores; the results may not depend on it."""
+    from drill_env.envs import step_kernel as SK
+    from drill_env.envs.config import env_config
+    from drill_env.envs.core import DrillBatch
+
+    cfg = env_config("DrillString")
+    batches = [DrillBatch(cfg, 24), DrillBatch(cfg, 24)]
+    batches[1]._step_kernel = SK.env_step4  # the serial kernel on the same batch size
+    assert batches[0]._step_kernel is SK.env_step_parallel4
+    for b in batches:
+        for i in range(24):
+            b.reset_index(i, np.random.default_rng(100 + i), {"attractor": ["S1", "S2", "S3"][i % 3]})
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        actions = rng.uniform(-1.1, 1.1, (24, 2))
+        (r0, i0), (r1, i1) = (b.step(actions) for b in batches)
+        np.testing.assert_array_equal(r0, r1)
+        np.testing.assert_array_equal(batches[0].observations(), batches[1].observations())
+        np.testing.assert_array_equal(i0["stick_fraction"], i1["stick_fraction"])

@@ -1,0 +1,85 @@
+"""Constant-rotation equilibria of the whole string, with the kernels' own friction law.
+
+At constant rotation every disk turns at the same speed ``w`` and the table torque
+balances the viscous losses and the bit's sliding torque:
+``u(w) = (c_rt + c_rb) w + R_b W mu_b(w)``. The solvers here find ``w`` for a drive
+command, the command for a speed, and the field preset's DC-drive voltage.
+"""
+
+from __future__ import annotations
+
+from drill_env.dynamics import kernels as K
+from drill_env.params import ModelParams
+
+__all__ = ["friction_coefficient", "constant_rotation_speed", "drive_command_for_rotation", "field_top_drive_voltage"]
+
+
+def friction_coefficient(p: ModelParams, speed: float) -> float:
+    """Sliding friction coefficient ``mu_b(w)`` at forward speed ``w`` (rad/s).
+
+    The Stribeck factor is the simulator kernels' :func:`~drill_env.dynamics.kernels.stribeck_decay`,
+    so the law is written once.
+    """
+    return p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
+
+
+def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: float | None = None) -> float:
+    """Fastest constant-rotation equilibrium speed (rad/s) of the whole string.
+
+    Solves ``u(w) = (c_rt + c_rb) w + T_SL(w)``, where ``u`` is the constant table torque
+    or, for the DC motor at armature voltage ``V``, ``u(w) = N K_t (V - K_e N w) / R``.
+    There may be up to three roots (the fold of equilibria); this is the upper one.
+    Raises ``ValueError`` when the drive cannot sustain rotation.
+    """
+    wob = p.wob if wob is None else wob
+    command = p.drive_command if command is None else command
+    if p.drive == "dc_motor":
+        gain = p.gear_ratio * p.torque_constant / p.armature_resistance
+        volts = min(max(command, -p.voltage_max), p.voltage_max)
+        u0, c_drive = gain * volts, gain * p.emf_constant * p.gear_ratio
+    else:
+        u0, c_drive = command, 0.0
+    c_total = p.c_rt + p.c_rb + c_drive
+
+    def residual(w: float) -> float:
+        return u0 - c_total * w - p.R_b * wob * friction_coefficient(p, w)
+
+    hi = max(u0 / c_total, 0.0)
+    if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
+        raise ValueError(f"no constant-rotation equilibrium at wob={wob} N and drive command={command}")
+    # residual(hi) < 0 and it is positive just below the upper root: scan down, then bisect
+    lo = hi
+    step = hi / 400.0
+    while residual(lo) < 0.0:
+        lo -= step
+    hi = lo + step
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if residual(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> float:
+    """Drive command (V for the DC motor, N m for the torque drive) that holds ``speed``.
+
+    The inverse of :func:`constant_rotation_speed`: at constant rotation the table
+    delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
+    """
+    torque = (p.c_rt + p.c_rb) * speed + p.R_b * wob * friction_coefficient(p, speed)
+    if p.drive == "torque":
+        return torque
+    return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed
+
+
+def field_top_drive_voltage(p: ModelParams, wob: float = 3.0e4, torque: float = 3200.0) -> float:
+    """Armature voltage at which the DC drive delivers ``torque`` at the equilibrium speed.
+
+    At steady state ``i = u / (N K_t)`` and ``V = R i + K_e N w``, where ``w`` is the
+    paper's constant-rotation equilibrium speed for constant torque ``u`` at ``wob``.
+    """
+    w = constant_rotation_speed(p.replace(drive="torque"), wob, torque)
+    current = torque / (p.gear_ratio * p.torque_constant)
+    return p.armature_resistance * current + p.emf_constant * p.gear_ratio * w
