@@ -11,7 +11,15 @@ import sys
 from pathlib import Path
 
 from agents.baselines import CONTROLLERS
-from agents.evaluate import PICKLE_WARNING, SURFACE_ONLY, evaluate, parse_env_kwargs, read_run
+from agents.evaluate import (
+    PICKLE_WARNING,
+    SURFACE_ONLY,
+    add_set_argument,
+    evaluate,
+    model_overrides,
+    parse_env_kwargs,
+    read_run,
+)
 from drill_env.io import atomic_write_text
 
 __all__ = ["compare", "table", "main"]
@@ -68,16 +76,17 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__.splitlines()[0],
         epilog=PICKLE_WARNING,
     )
-    parser.add_argument("--env", default="drill_env/DrillString-v0")
+    parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id (default DrillString-v0)")
     parser.add_argument("--runs", nargs="*", default=[], help="run folders with best_model.zip")
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per policy (default 20)")
+    parser.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default 1000)")
+    add_set_argument(parser)
     parser.add_argument("--surface-only", action="store_true", help="surface measurements, 0.25 s late")
     parser.add_argument("--json", help="write the rows as JSON")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="env keywords for every env")
     args = parser.parse_args(argv)
     try:
-        extra = parse_env_kwargs(args.env_kwargs)
+        extra = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
         rows = compare(args.env, args.runs, args.episodes, args.seed, args.surface_only, extra)
     except ValueError as exc:
         print(f"agents.compare: error: {exc}", file=sys.stderr)

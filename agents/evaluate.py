@@ -40,10 +40,26 @@ __all__ = [
     "evaluate",
     "episode_starts",
     "parse_env_kwargs",
+    "add_set_argument",
+    "model_overrides",
     "read_run",
     "run_episode",
     "main",
 ]
+
+
+def add_set_argument(parser: argparse.ArgumentParser) -> None:
+    """``--set NAME=VALUE`` for model parameters, as on every command that builds a model."""
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="override one model parameter (repeatable)"
+    )
+
+
+def model_overrides(items: list[str]) -> dict[str, Any]:
+    """Env keywords for ``--set`` items: the env's model overrides (checked when it is built)."""
+    from drill_env.params import parse_overrides
+
+    return {"overrides": parse_overrides(items)} if items else {}
 
 
 def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
@@ -303,22 +319,25 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__.splitlines()[0],
         epilog=PICKLE_WARNING,
     )
-    parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id")
+    parser.add_argument("--env", default="drill_env/DrillString-v0", help="environment id (default DrillString-v0)")
     group = parser.add_mutually_exclusive_group()
     group.add_argument(
         "--policy", help="trained model zip (vecnormalize.pkl and the run's env keywords beside it are used)"
     )
     group.add_argument("--controller", choices=sorted(CONTROLLERS), default=None, help="classical controller")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default 10)")
+    parser.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default 1000)")
     parser.add_argument(
         "--surface-only", action="store_true", help="surface measurements only, 0.25 s late (the benchmark variant)"
     )
+    add_set_argument(parser)
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     parser.add_argument("--json", help="write metrics as JSON")
     parser.add_argument("--plot", help="write the first episode's plot")
     args = parser.parse_args(argv)
     try:
-        env_kwargs = SURFACE_ONLY if args.surface_only else {}
+        env_kwargs = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
+        env_kwargs.update(SURFACE_ONLY if args.surface_only else {})
         result = evaluate(args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy)
     except ValueError as exc:
         print(f"agents.evaluate: error: {exc}", file=sys.stderr)

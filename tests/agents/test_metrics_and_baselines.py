@@ -150,3 +150,21 @@ def test_env_kwargs_parse_yaml_values_and_refuse_bad_items():
     assert got == {"model": "rig-calibrated", "wob_levels": [575.0, 640.0], "target_speed": 8.5}
     with pytest.raises(ValueError, match="KEY:VALUE"):
         parse_env_kwargs(["target_speed=8.5"])
+
+
+def test_evaluate_and_compare_take_model_overrides_with_set(tmp_path, capsys):
+    import json
+
+    from agents import compare, evaluate
+
+    out = {}
+    for label, extra in (("nominal", []), ("stickier", ["--set", "mu_sb=0.83"])):
+        path = tmp_path / f"{label}.json"
+        assert evaluate.main(["--controller", "constant", "--episodes", "1", *extra, "--json", str(path)]) == 0
+        out[label] = json.loads(path.read_text())["aggregate"]["stick_time_fraction"]
+    # a higher static friction coefficient makes the uncontrolled string stick longer
+    assert out["stickier"] > out["nominal"]
+    capsys.readouterr()
+    assert compare.main(["--episodes", "1", "--set", "nonsense=1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown parameter 'nonsense' in --set" in err[0]
