@@ -28,6 +28,7 @@ from drill_env.continuation.palc import (
     Settings,
     continue_branch,
     correct_at_fixed_parameter,
+    fd_columns,
     newton,
 )
 from drill_env.continuation.system import ContinuationSystem
@@ -328,11 +329,7 @@ def grazing_orbit(
 
     def jacobian(u: np.ndarray) -> np.ndarray:
         _, jac_w = stick_slip_equations(system, steps, np.append(u[:-1], 0.0), u[-1] * scale, True)
-        h = 1e-6
-        up, um = u.copy(), u.copy()
-        up[-1] += h
-        um[-1] -= h
-        return np.hstack([jac_w[:, : m + 1], ((residual(up) - residual(um)) / (2 * h))[:, None]])
+        return np.hstack([jac_w[:, : m + 1], fd_columns(residual, u)])
 
     u = np.append(w[: m + 1], value / scale)
     tight = Settings(newton_tol=1e-12, newton_max_iter=30)
@@ -374,12 +371,7 @@ def stick_slip_cycles(
         r, jac_w = stick_slip_equations(system, steps, u[:-1], u[-1] * scale, with_jac)
         if not with_jac:
             return r, None
-        h = 1e-6
-        up, um = u.copy(), u.copy()
-        up[-1] += h
-        um[-1] -= h
-        jac = np.hstack([jac_w, ((segments(up, False)[0] - segments(um, False)[0]) / (2 * h))[:, None]])
-        return r, jac
+        return r, np.hstack([jac_w, fd_columns(lambda v: segments(v, False)[0], u)])
 
     def residual(u: np.ndarray) -> np.ndarray:
         return segments(u, False)[0]

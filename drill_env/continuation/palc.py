@@ -19,7 +19,16 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["Settings", "BranchPoint", "Branch", "continue_branch", "correct_at_fixed_parameter", "newton", "tangent"]
+__all__ = [
+    "Settings",
+    "BranchPoint",
+    "Branch",
+    "continue_branch",
+    "correct_at_fixed_parameter",
+    "fd_columns",
+    "newton",
+    "tangent",
+]
 
 Residual = Callable[[np.ndarray], np.ndarray]
 Jacobian = Callable[[np.ndarray], np.ndarray]
@@ -56,6 +65,21 @@ class Branch:
     points: list[BranchPoint]
     special: list[tuple[int, BranchPoint]]  # (test index, located point)
     stop_reason: str
+
+
+def fd_columns(residual: Residual, u: np.ndarray, columns: tuple[int, ...] = (-1,), h: float = 1e-6) -> np.ndarray:
+    """Central differences of ``residual`` in the unknowns ``columns`` (absolute step ``h``).
+
+    For the parameter columns of Jacobians whose state columns are exact (flow
+    sensitivities); the unknowns are scaled to O(1), so one absolute step suits them.
+    """
+    cols = []
+    for i in columns:
+        up, um = u.copy(), u.copy()
+        up[i] += h
+        um[i] -= h
+        cols.append((residual(up) - residual(um)) / (2 * h))
+    return np.array(cols).T
 
 
 def newton(

@@ -40,7 +40,7 @@ import numpy as np
 
 from drill_env.continuation.cycles import stick_slip_equations
 from drill_env.continuation.equilibria import _bilinear, first_lyapunov_coefficient
-from drill_env.continuation.palc import Branch, BranchPoint, Settings, continue_branch, newton
+from drill_env.continuation.palc import Branch, BranchPoint, Settings, continue_branch, fd_columns, newton
 from drill_env.continuation.system import ContinuationSystem, _with_value
 from drill_env.dynamics import kernels as K
 from drill_env.params import ModelParams
@@ -259,7 +259,7 @@ def _unknowns(plane: PlaneSystem, z: np.ndarray, a: float, b: float) -> np.ndarr
 def beb_problem(plane: PlaneSystem) -> _Problem:
     """The boundary equilibrium: resting, stuck string at break-away."""
     sx, sy = plane.scales
-    probe = plane.line(plane.params.__getattribute__(plane.y_model))
+    probe = plane.line(getattr(plane.params, plane.y_model))
     n, bit = probe.dim, probe.bit_speed
     free = np.array([i for i in range(n) if i != bit])
 
@@ -393,14 +393,7 @@ def grazing_problem(
 
     def jacobian(u: np.ndarray) -> np.ndarray:
         _, jac_w = equations(u, True)
-        cols = []
-        for i in (-2, -1):
-            h = 1e-6
-            up, um = u.copy(), u.copy()
-            up[i] += h
-            um[i] -= h
-            cols.append((residual(up) - residual(um)) / (2 * h))
-        return np.hstack([jac_w[:, : m + 1], np.array(cols).T])
+        return np.hstack([jac_w[:, : m + 1], fd_columns(residual, u, (-2, -1))])
 
     def describe(u: np.ndarray) -> dict[str, Any]:
         a, b = u[-2] * sx, u[-1] * sy

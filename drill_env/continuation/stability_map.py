@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
 
 from drill_env.continuation.diagram import compute_diagram
 from drill_env.continuation.equilibria import stick_equilibrium
@@ -43,6 +42,7 @@ from drill_env.continuation.plane import (
     grazing_problem,
     hopf_problem,
 )
+from drill_env.dynamics.equilibria import constant_rotation_speeds, drive_torque_line
 from drill_env.dynamics.model import StateIndex, equilibrium_state, simulate_batch
 from drill_env.io import atomic_write_text
 from drill_env.params import ModelParams
@@ -79,43 +79,12 @@ def region_key(attractors: Sequence[str]) -> str:
 # -- attractors at one point -------------------------------------------------------------------
 
 
-def _drive(q: ModelParams) -> tuple[float, float]:
-    """Drive torque at rest and its slope in table speed: ``u(w) = u0 - c_drive w``."""
-    if q.drive == "dc_motor":
-        gain = q.gear_ratio * q.torque_constant / q.armature_resistance
-        volts = min(max(q.voltage, -q.voltage_max), q.voltage_max)
-        return gain * volts, gain * q.emf_constant * q.gear_ratio
-    return q.torque, 0.0
-
-
-def slip_equilibrium_speeds(q: ModelParams) -> list[float]:
-    """Every constant-rotation speed > 0: the roots of the torque balance, fastest last."""
-    u0, c_drive = _drive(q)
-    c_total = q.c_rt + q.c_rb + c_drive
-    top = u0 / c_total
-    if top <= 0:
-        return []
-
-    def balance(w: float) -> float:
-        return u0 - c_total * w - q.R_b * q.wob * q.friction_coefficient(w)
-
-    grid = np.linspace(top * 1e-9, top, 2001)
-    vals = np.array([balance(w) for w in grid])
-    roots = []
-    for i in np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)[0]:
-        if vals[i] == 0.0:
-            roots.append(float(grid[i]))
-        elif vals[i + 1] != 0.0:
-            roots.append(float(brentq(balance, grid[i], grid[i + 1], xtol=1e-14)))
-    return sorted(set(roots))
-
-
 def attractors_at(plane: PlaneSystem, a: float, b: float) -> dict[str, Any]:
     """Stable equilibria at model values ``(a, b)``: ``{"S1": state | None, "S3": state | None}``."""
     q = plane.at(a, b)
     sys = plane.line(b)
     s1 = None
-    for w in reversed(slip_equilibrium_speeds(q)):
+    for w in reversed(constant_rotation_speeds(q)):
         z = equilibrium_state(q, w)
         eig = np.linalg.eigvals(sys.jac(sys.reduce(z), a))
         if eig.real.max() < 0:
@@ -140,9 +109,9 @@ def start_states(plane: PlaneSystem, a: float, b: float) -> dict[str, np.ndarray
     """
     q = plane.at(a, b)
     idx = StateIndex(q.n_disks)
-    u0, c_drive = _drive(q)
+    u0, c_drive = drive_torque_line(q)
     no_load = max(u0 / (q.c_rt + q.c_rb + c_drive), 0.0)
-    speeds = slip_equilibrium_speeds(q)
+    speeds = constant_rotation_speeds(q)
     s1 = equilibrium_state(q, speeds[-1] if speeds else no_load)
     s1[idx.bit_speed] *= 0.99
     sys = plane.line(b)
@@ -218,7 +187,7 @@ class StabilityMap:
 
         pt = Point(x, y)
         for r in self.regions:
-            if r["_geometry"].buffer(1e-12).contains(pt):
+            if r["_geometry"].covers(pt):
                 return r["attractors"]
         return "none"
 
@@ -296,7 +265,9 @@ def _seed_problem(plane: PlaneSystem, label: str, seed: dict[str, Any], b: float
     make = grazing_problem if label == "GR-SL" else cycle_fold_problem
     prob, u0 = make(plane, np.asarray(seed["cycle"]), a, b, steps)
 
-    def remesh(u: np.ndarray, make=make, state={"steps": steps}):  # noqa: ANN001, ANN202, B006
+    state = {"steps": steps}  # the current discretisation, raised by each remesh
+
+    def remesh(u: np.ndarray) -> Any:
         sx, sy = plane.scales
         bb = u[-1] * sy
         m = plane.line(bb).dim - 1
@@ -349,8 +320,6 @@ def compute_stability_map(
         warnings += [f"diagram at {y} = {y_line:.6g}: {w}" for w in diagram.warnings]
         for label in CURVE_LABELS:
             for seed in diagram.seeds.get(label, []):
-                if seed.get("state", 0) is None:
-                    continue
                 ax = plane.to_axis(seed["value"], bm)[0]
                 if any(_near_curve(c, ax, y_line, plane) for c in curves if c.label == label):
                     continue
@@ -438,7 +407,7 @@ def _specials(curves: list[Curve], plane: PlaneSystem) -> list[dict[str, Any]]:
 def _regions(plane: PlaneSystem, curves: list[Curve], face_settle_s: float | None) -> list[dict[str, Any]]:
     """Faces of the box cut by the curves, labelled, merged by attractor set."""
     from shapely.geometry import LineString, box
-    from shapely.ops import polygonize, unary_union
+    from shapely.ops import polygonize, polylabel, unary_union
 
     (x0, x1), (y0, y1) = plane.x_range, plane.y_range
     frame = box(x0, y0, x1, y1)
@@ -448,8 +417,6 @@ def _regions(plane: PlaneSystem, curves: list[Curve], face_settle_s: float | Non
     probes = []
     for f in faces:
         try:
-            from shapely.ops import polylabel
-
             probes.append(polylabel(f, tolerance=1e-4 * math.sqrt(f.area)))
         except Exception:  # noqa: BLE001 - polylabel rejects some degenerate rings
             probes.append(f.representative_point())

@@ -8,10 +8,20 @@ command, the command for a speed, and the field preset's DC-drive voltage.
 
 from __future__ import annotations
 
+import numpy as np
+from scipy.optimize import brentq
+
 from drill_env.dynamics import kernels as K
 from drill_env.params import ModelParams
 
-__all__ = ["friction_coefficient", "constant_rotation_speed", "drive_command_for_rotation", "field_top_drive_voltage"]
+__all__ = [
+    "friction_coefficient",
+    "drive_torque_line",
+    "constant_rotation_speeds",
+    "constant_rotation_speed",
+    "drive_command_for_rotation",
+    "field_top_drive_voltage",
+]
 
 
 def friction_coefficient(p: ModelParams, speed: float) -> float:
@@ -21,6 +31,46 @@ def friction_coefficient(p: ModelParams, speed: float) -> float:
     so the law is written once.
     """
     return p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
+
+
+def drive_torque_line(p: ModelParams, command: float | None = None) -> tuple[float, float]:
+    """The drive's table torque at constant speed ``w``: ``u(w) = u0 - c_drive w``; returns ``(u0, c_drive)``.
+
+    A torque drive gives ``u0 = command``; the DC motor at (saturated) voltage ``V`` gives
+    ``u0 = N K_t V / R`` and the back-EMF damping ``c_drive = N^2 K_t K_e / R``.
+    """
+    command = p.drive_command if command is None else command
+    if p.drive == "dc_motor":
+        gain = p.gear_ratio * p.torque_constant / p.armature_resistance
+        volts = min(max(command, -p.voltage_max), p.voltage_max)
+        return gain * volts, gain * p.emf_constant * p.gear_ratio
+    return command, 0.0
+
+
+def constant_rotation_speeds(p: ModelParams) -> list[float]:
+    """Every constant-rotation speed > 0 at the nominal WOB and command: all roots, slowest first.
+
+    The torque balance can have up to three roots (the fold of equilibria);
+    :func:`constant_rotation_speed` returns the fastest.
+    """
+    u0, c_drive = drive_torque_line(p)
+    c_total = p.c_rt + p.c_rb + c_drive
+    top = u0 / c_total
+    if top <= 0:
+        return []
+
+    def balance(w: float) -> float:
+        return u0 - c_total * w - p.R_b * p.wob * friction_coefficient(p, w)
+
+    grid = np.linspace(top * 1e-9, top, 2001)
+    vals = np.array([balance(w) for w in grid])
+    roots = []
+    for i in np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)[0]:
+        if vals[i] == 0.0:
+            roots.append(float(grid[i]))
+        elif vals[i + 1] != 0.0:
+            roots.append(float(brentq(balance, grid[i], grid[i + 1], xtol=1e-14)))
+    return sorted(set(roots))
 
 
 def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: float | None = None) -> float:
@@ -33,12 +83,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     """
     wob = p.wob if wob is None else wob
     command = p.drive_command if command is None else command
-    if p.drive == "dc_motor":
-        gain = p.gear_ratio * p.torque_constant / p.armature_resistance
-        volts = min(max(command, -p.voltage_max), p.voltage_max)
-        u0, c_drive = gain * volts, gain * p.emf_constant * p.gear_ratio
-    else:
-        u0, c_drive = command, 0.0
+    u0, c_drive = drive_torque_line(p, command)
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:

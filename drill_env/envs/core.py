@@ -16,6 +16,7 @@ import numpy as np
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
 from drill_env.dynamics.model import PARALLEL_FROM, StateIndex, batch_kernel, equilibrium_state, initial_state, pack
+from drill_env.dynamics.sensors import edge_count
 from drill_env.envs import step_kernel as SK
 from drill_env.envs.config import EnvConfig, posterior_draws
 from drill_env.params import ModelParams
@@ -220,10 +221,7 @@ class DrillBatch:
         self.prev_action[i] = 0.0
         self.steps[i] = 0
         self.clipped[i] = 0
-        rows = np.array([i])
-        self.counts[i] = self._counts(rows)[0]
-        self.history[i, :] = self._read(rows, self.counts[rows], None)[0]
-        self._obs[i] = self._observe_rows(rows)[0]
+        self._reset_sensors(i)
 
     def _fallback_state(self, attractor: str, params: ModelParams, wob: float) -> tuple[np.ndarray, int]:
         """Without a library: rest with the bit stuck for S2/S3, rotation for S1.
@@ -254,46 +252,31 @@ class DrillBatch:
         return base.replace(**changes)
 
     # -- sensing -----------------------------------------------------------------------
-    def _counts(self, rows: np.ndarray) -> np.ndarray:
-        """Encoder edge counts (top, bottom) of strings ``rows``."""
-        idx = self.index
-        z = self.states[rows]
-        top = z[:, idx.table_angle]
-        bottom = top + z[:, idx.twists()].sum(axis=1)
-        scale = self.base.encoder_cpr / (2 * np.pi)
-        return np.floor(np.stack([top, bottom], axis=1) * scale)
+    def _reset_sensors(self, i: int) -> None:
+        """Encoder counts, a first reading and the observation of string ``i`` after a reset.
 
-    def _read(self, rows: np.ndarray, counts: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
-        """Readings ``(top speed, bottom speed, current, wob)`` of strings ``rows``.
-
-        Speeds come from encoder counts over the control period (at reset, from the true
-        speeds quantised to the encoder resolution); noise from each string's own rng.
+        The counts and the observation use the step kernel's own encoder and observation
+        code; the first speeds are the true ones quantised to the encoder resolution (no
+        previous count to difference), and the noise comes from the string's own rng.
         """
-        res = 2 * np.pi / (self.base.encoder_cpr * self.cfg.control_period)
-        if prev is None:
-            speeds = np.round(self.states[rows][:, [0, self.index.bit_speed]] / res) * res
-        else:
-            speeds = (counts - prev) * res
-        noise = np.array([self.rngs[i].normal(0.0, 1.0, 2) for i in rows]).reshape(len(rows), 2)
-        current = self.states[rows, self.index.current] + self.base.current_noise_std * noise[:, 0]
-        wob = self.wob[rows] + self.cfg.wob_noise_std * noise[:, 1]
-        return np.column_stack([speeds, current, wob])
-
-    def _observe_rows(self, rows: np.ndarray) -> np.ndarray:
-        """Observations of ``rows`` from the delay ring (the reset path; steps observe in the kernel)."""
-        r = self.history[rows, 0]
-        columns = {
-            "top_speed": r[:, 0],
-            "bottom_speed": r[:, 1],
-            "motor_current": r[:, 2],
-            "wob_measured": r[:, 3],
-            "wob_target": self.target_wob[rows],
-            "bit_speed_target": self.target_speed[rows],
-            "prev_drive": self.prev_action[rows, 0],
-            "prev_wob": self.prev_action[rows, 1],
-        }
-        obs = np.column_stack([columns[k] for k in self.obs_names]).astype(np.float32)
-        return np.clip(obs, self.obs_low, self.obs_high)
+        z = self.states[i]
+        n = self.base.n_disks
+        cfg = self._cfg_packed
+        top = z[self.index.table_angle]
+        self.counts[i, 0] = edge_count(top, cfg[SK.C_COUNT_SCALE])
+        self.counts[i, 1] = edge_count(SK.bit_angle(z, self.index.table_angle, n), cfg[SK.C_COUNT_SCALE])
+        res = cfg[SK.C_SPEED_RES]
+        noise = self.rngs[i].normal(0.0, 1.0, 2)
+        self.history[i, :] = (
+            np.round(z[0] / res) * res,
+            np.round(z[self.index.bit_speed] / res) * res,
+            z[self.index.current] + self.base.current_noise_std * noise[0],
+            self.wob[i] + self.cfg.wob_noise_std * noise[1],
+        )
+        SK.observe(
+            i, self.history, self.target_wob, self.target_speed, self.prev_action,
+            self._obs_codes, self.obs_low, self.obs_high, self._obs,
+        )  # fmt: skip
 
     def observations(self) -> np.ndarray:
         """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""

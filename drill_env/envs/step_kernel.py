@@ -150,7 +150,7 @@ def pack_env_config(cfg, model) -> np.ndarray:  # noqa: ANN001 - EnvConfig, Mode
 
 
 @njit(cache=True, error_model="numpy")
-def _bit_angle(z: np.ndarray, ta: int, n: int) -> float:
+def bit_angle(z: np.ndarray, ta: int, n: int) -> float:
     """Table angle plus the twists, summed left to right as NumPy sums a short row."""
     s = z[1]
     for i in range(2, n):
@@ -212,9 +212,9 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     ctrls[i, 0] = command
     ctrls[i, 1] = w_now
     # the integrator's substeps (four-disk strings: the unrolled loop)
-    before = _bit_angle(states[i], ta, n_disks)
+    before = bit_angle(states[i], ta, n_disks)
     K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks)
-    after = _bit_angle(states[i], ta, n_disks)
+    after = bit_angle(states[i], ta, n_disks)
     # reward terms
     mean_bit_speed = (after - before) / dt
     stick_fraction = stats[i, 0] / dt
@@ -238,7 +238,7 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     # encoders and sensors: counts over the control period, noise from the row's draws
     z = states[i]
     top = z[ta]
-    bottom = _bit_angle(z, ta, n_disks)
+    bottom = bit_angle(z, ta, n_disks)
     c_top = edge_count(top, cfg[C_COUNT_SCALE])
     c_bot = edge_count(bottom, cfg[C_COUNT_SCALE])
     r_top = count_rate(c_top, counts[i, 0], cfg[C_SPEED_RES])
@@ -274,7 +274,7 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     info[i, 13] = 1.0 if clipped else 0.0
     info[i, 14] = clipped_count[i]
     info[i, 15] = 1.0 if modes[i] == K.STICK else 0.0
-    _observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
+    observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
 
 
 @njit(cache=True, error_model="numpy")
@@ -317,7 +317,7 @@ def _step_rows_parallel(rows: np.ndarray, bufs: tuple, n_disks: int) -> bool:
 
 
 @njit(cache=True, error_model="numpy")
-def _observe(
+def observe(
     i: int,
     history: np.ndarray,
     target_wob: np.ndarray,
