@@ -26,9 +26,11 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
+from agents.zoo import linear_schedule, load_hyperparams
 from drill_env.io import atomic_write_text
 
 ALGOS = ("ppo", "sac", "ppo_lstm")  # rl-zoo names; ppo_lstm is sb3-contrib's RecurrentPPO
+MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 
 
 @dataclass
@@ -45,24 +47,8 @@ class TrainArgs:
     eval_freq: int = 20_000  # env steps between evaluations
     eval_episodes: int = 8  # episodes per evaluation
     progress: bool = True  # progress bar
+    threads: int | None = None  # threads for torch and for numba; default 1 (see configure_threads)
     env_kwargs: dict[str, Any] | None = None  # extra env keywords (zoo style --env-kwargs key:value)
-
-
-def load_hyperparams(path: str, env_id: str) -> dict[str, Any]:
-    """The config entry for ``env_id`` (or ``default``), rl-zoo style."""
-    if not Path(path).is_file():
-        raise ValueError(f"--config {path}: no such file (a zoo-style YAML, e.g. configs/ppo.yml)")
-    try:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"--config {path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"--config {path}: expected a mapping of env ids to hyperparameters")
-    if env_id in data:
-        return dict(data[env_id])
-    if "default" in data:
-        return dict(data["default"])
-    raise ValueError(f"{path}: no entry for {env_id!r} and no 'default:' entry")
 
 
 def _atomic_save(save: Any, path: Path) -> None:
@@ -75,6 +61,27 @@ def _atomic_save(save: Any, path: Path) -> None:
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)
+
+
+def configure_threads(threads: int | None) -> int:
+    """Give torch and numba the same thread count (default 1); returns it.
+
+    Rollouts (numba's batched env step) and updates (torch's gradient steps) alternate,
+    and both are small: a [64, 64] network on 1024-sample minibatches and 64 strings.
+    ``python -m drill_env bench --suite training`` measures the splits: on an idle
+    machine more threads gain a few per cent at most, and with other work on the cores
+    (a second run, a test suite) threaded torch and numba collapse to a third of the
+    single-threaded rate. One thread each also lets two runs share two cores.
+    """
+    import numba
+    import torch
+
+    n = 1 if threads is None else int(threads)
+    if not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"--threads {n} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
+    torch.set_num_threads(n)
+    numba.set_num_threads(n)
+    return n
 
 
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
@@ -93,6 +100,14 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     if not 1 <= frame_stack <= 64:
         raise ValueError(f"frame_stack = {frame_stack} is out of range: allowed 1..64")
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
+    for key in ("learning_rate", "clip_range"):
+        # the rl-zoo's linear schedules: "lin_3e-4" decays from 3e-4 to 0 over training
+        if isinstance(hp.get(key), str) and hp[key].startswith("lin_"):
+            try:
+                start = float(hp[key][4:])
+            except ValueError:
+                raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
+            hp[key] = linear_schedule(start)
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
     if isinstance(policy_kwargs, str):
@@ -100,7 +115,10 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
         policy_kwargs = eval(policy_kwargs, {"dict": dict, "__builtins__": {}})  # noqa: S307
     venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_envs, **env_kwargs))
     venv.seed(args.seed)
-    eval_venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=1, **{**env_kwargs, "curriculum_level": 3}))
+    # one env per evaluation episode, stepped together: SB3's evaluate_policy spreads the
+    # episodes over the envs, and one batched policy call per step replaces eight
+    n_eval_envs = max(1, min(args.eval_episodes, MAX_EVAL_ENVS))
+    eval_venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_eval_envs, **{**env_kwargs, "curriculum_level": 3}))
     eval_venv.seed(10_000 + args.seed)
     norm_path = run / "vecnormalize.pkl"
     if normalize:
@@ -109,7 +127,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
             venv = VecNormalize.load(str(norm_path), venv)
         else:
             venv = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm_kwargs)
-        eval_venv = VecNormalize(eval_venv, training=False, norm_reward=False, **norm_kwargs)
+        eval_venv = VecNormalize(eval_venv, training=False, **{**norm_kwargs, "norm_reward": False})
     if frame_stack > 1:
         # stacked after normalising, as the rl-zoo does: the statistics are per reading
         venv, eval_venv = VecFrameStack(venv, frame_stack), VecFrameStack(eval_venv, frame_stack)
@@ -176,6 +194,11 @@ def train(args: TrainArgs) -> Path:
     total = int(args.timesteps or hp.get("n_timesteps", 200_000))
     if total < 1:
         raise ValueError(f"--timesteps = {total} must be >= 1")
+    if args.eval_freq < 1:
+        raise ValueError(f"--eval-freq = {args.eval_freq} must be >= 1 (env steps between evaluations)")
+    if args.eval_episodes < 1:
+        raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
+    configure_threads(args.threads)
     run.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run / "config.yml", yaml.safe_dump({args.env: hp}, sort_keys=False))
     atomic_write_text(run / "args.yml", yaml.safe_dump(asdict(args), sort_keys=False))
@@ -227,6 +250,12 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         type=int,
         default=d.eval_episodes,
         help=f"episodes per evaluation (default {d.eval_episodes})",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=d.threads,
+        help="threads for torch and numba (default 1, the fastest: bench --suite training)",
     )
     parser.add_argument("--quiet", dest="progress", action="store_false", help="no progress bar")
     parser.add_argument(

@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from agents.baselines import CONTROLLERS
 from agents.evaluate import (
@@ -22,7 +25,7 @@ from agents.evaluate import (
 )
 from drill_env.io import atomic_write_text
 
-__all__ = ["compare", "table", "main"]
+__all__ = ["compare", "summarise", "summary_table", "table", "variant_of", "main"]
 
 COLUMNS = (
     ("success_rate", "success", "{:.0%}"),
@@ -34,6 +37,11 @@ COLUMNS = (
 )
 
 
+def variant_of(label: str) -> str:
+    """A run's label without its seed: the runs of one variant share it."""
+    return re.sub(r" seed \S+", "", label)
+
+
 def compare(
     env_id: str,
     runs: list[str],
@@ -41,36 +49,120 @@ def compare(
     seed: int,
     surface_only: bool,
     env_kwargs: dict | None = None,
+    tiers: tuple[str, ...] = ("window",),
+    progress: bool = True,
 ) -> list[dict]:
-    """Aggregate metrics of each baseline and each run's ``best_model.zip``.
+    """One row per (tier, method): each baseline and each run's ``best_model.zip``.
 
     ``env_kwargs`` go to every env, over each run's own (e.g. evaluation on held-out
-    posterior draws: ``posterior_split: eval``).
+    posterior draws: ``posterior_split: eval``). Rows carry the tier, the run folder
+    and the variant (the label without the seed) for :func:`summarise`.
     """
+    from tqdm import tqdm
+
     kwargs = {**(env_kwargs or {}), **(SURFACE_ONLY if surface_only else {})}
+    names = [n for n in CONTROLLERS if not (surface_only and n == "d-oskil")]  # d-oskil needs the bit encoder
+    jobs = [(tier, name, None) for tier in tiers for name in names] + [
+        (tier, None, run) for tier in tiers for run in runs
+    ]
     rows = []
-    for name in CONTROLLERS:
-        if surface_only and name == "d-oskil":
-            continue  # needs the bottom encoder
-        rows.append({"method": name, **evaluate(env_id, name, episodes, seed, kwargs)["aggregate"]})
-    for run in runs:
-        model = Path(run) / "best_model.zip"
+    for tier, name, run in tqdm(jobs, desc="evaluating", unit="policy", disable=not progress):
+        if run is None:
+            result = evaluate(env_id, name, episodes, seed, kwargs, tier=tier)
+            label = name
+        else:
+            label = read_run(run).label
+            result = evaluate(env_id, "", episodes, seed, kwargs, str(Path(run) / "best_model.zip"), tier=tier)
         rows.append(
-            {"method": read_run(run).label, **evaluate(env_id, "", episodes, seed, kwargs, str(model))["aggregate"]}
+            {
+                "method": label,
+                "variant": variant_of(label),
+                "tier": tier,
+                "run": run,
+                **result["aggregate"],
+                "per_episode_success": [bool(e["success"]) for e in result["per_episode"]],
+            }
         )
     return rows
 
 
+def summarise(rows: list[dict], rng: np.random.Generator, reps: int = 5000) -> list[dict]:
+    """Per (tier, variant): IQM and 95 % stratified-bootstrap interval over the variant's seeds.
+
+    Scores are each seed's success rate and stick-time fraction on the tier's episodes
+    (:func:`agents.stats.iqm_estimates`); a baseline is one deterministic run.
+    """
+    from agents.stats import iqm_estimates
+
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["tier"], r["variant"]), []).append(r)
+    out = []
+    for (tier, variant), members in groups.items():
+        scores = {
+            "success": np.array([[m["success_rate"]] for m in members]),
+            "stick": np.array([[m["stick_time_fraction"]] for m in members]),
+        }
+        est = iqm_estimates(scores, rng, reps=reps)
+        out.append(
+            {
+                "tier": tier,
+                "variant": variant,
+                "seeds": len(members),
+                "success_iqm": est["success"].iqm,
+                "success_ci": [est["success"].lo, est["success"].hi],
+                "stick_iqm": est["stick"].iqm,
+                "stick_ci": [est["stick"].lo, est["stick"].hi],
+                "per_seed_success": [m["success_rate"] for m in members],
+                "per_seed_stick": [m["stick_time_fraction"] for m in members],
+            }
+        )
+    return out
+
+
 def table(rows: list[dict]) -> str:
-    """Markdown table of the comparison."""
+    """Markdown table of the comparison (one tier's rows)."""
     head = "| method | " + " | ".join(c[1] for c in COLUMNS) + " |"
     sep = "|---|" + "---|" * len(COLUMNS)
     body = ["| " + r["method"] + " | " + " | ".join(f.format(r[k]) for k, _, f in COLUMNS) + " |" for r in rows]
     return "\n".join([head, sep, *body])
 
 
+def summary_table(summary: list[dict]) -> str:
+    """Markdown table: one row per variant, IQM [95 % CI] of success and stick time on each tier."""
+    tiers = list(dict.fromkeys(s["tier"] for s in summary))
+    variants = list(dict.fromkeys(s["variant"] for s in summary))
+    cell = {(s["tier"], s["variant"]): s for s in summary}
+    head = "| method | seeds | " + " | ".join(f"{t}: success | {t}: stick time" for t in tiers) + " |"
+    sep = "|---|---|" + "---|---|" * len(tiers)
+    body = []
+    for v in variants:
+        parts = []
+        for t in tiers:
+            s = cell.get((t, v))
+            if s is None:
+                parts += ["", ""]
+                continue
+            one = s["seeds"] < 2
+            parts.append(
+                f"{s['success_iqm']:.0%}"
+                if one
+                else f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
+            )
+            parts.append(
+                f"{s['stick_iqm']:.4f}"
+                if one
+                else f"{s['stick_iqm']:.4f} [{s['stick_ci'][0]:.4f}, {s['stick_ci'][1]:.4f}]"
+            )
+        seeds = max(cell[(t, v)]["seeds"] for t in tiers if (t, v) in cell)
+        body.append(f"| {v} | {seeds} | " + " | ".join(parts) + " |")
+    return "\n".join([head, sep, *body])
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line."""
+    from agents.tiers import TIERS
+
     parser = argparse.ArgumentParser(
         prog="python -m agents.compare",
         description=__doc__.splitlines()[0],
@@ -80,20 +172,41 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", nargs="*", default=[], help="run folders with best_model.zip")
     parser.add_argument("--episodes", type=int, default=20, help="episodes per policy (default 20)")
     parser.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default 1000)")
+    parser.add_argument(
+        "--tier",
+        nargs="+",
+        default=["window"],
+        metavar="TIER",
+        help=f"evaluation tiers, one or more of {', '.join(TIERS)} (default window)",
+    )
     add_set_argument(parser)
     parser.add_argument("--surface-only", action="store_true", help="surface measurements, 0.25 s late")
-    parser.add_argument("--json", help="write the rows as JSON")
+    parser.add_argument("--json", help="write the per-seed rows and the seed statistics as JSON")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="env keywords for every env")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     try:
+        for t in args.tier:
+            if t not in TIERS:
+                raise ValueError(f"--tier {t!r} is unknown: allowed {', '.join(TIERS)}")
         extra = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
-        rows = compare(args.env, args.runs, args.episodes, args.seed, args.surface_only, extra)
+        rows = compare(
+            args.env, args.runs, args.episodes, args.seed, args.surface_only, extra, tuple(args.tier), not args.quiet
+        )
     except ValueError as exc:
         print(f"agents.compare: error: {exc}", file=sys.stderr)
         return 2
-    print(table(rows))
+    for t in args.tier:
+        if len(args.tier) > 1:
+            print(f"\n### tier: {t}\n")
+        print(table([r for r in rows if r["tier"] == t]))
+    summary = summarise(rows, np.random.default_rng(args.seed))
+    if any(s["seeds"] > 1 for s in summary) or len(args.tier) > 1:
+        print("\nIQM [95 % stratified-bootstrap interval] over training seeds:\n")
+        print(summary_table(summary))
     if args.json:
-        atomic_write_text(args.json, json.dumps(rows, indent=2) + "\n")
+        payload = {"tiers": args.tier, "episodes": args.episodes, "seed": args.seed, "rows": rows, "summary": summary}
+        atomic_write_text(args.json, json.dumps(payload, indent=2) + "\n")
     return 0
 
 

@@ -1,6 +1,6 @@
 """Training curves of one or more runs: evaluation return, curriculum level and success.
 
-    python -m agents.curves --runs runs/ppo-0 runs/ppo-1 --out curves.png
+    python -m agents.curves --runs runs/ppo-0 runs/ppo-1 --plot curves.png
 
 The evaluation return comes from each run's ``evaluations.npz`` (SB3's ``EvalCallback``:
 deterministic episodes on the evaluation env), the curriculum level and the training

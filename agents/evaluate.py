@@ -33,6 +33,8 @@ from drill_env.io import atomic_write_text
 # The benchmark's surface variant: what a real rig offers. No bit encoder, and every
 # reading (top encoder, motor current, hook load, all noisy) one control period late.
 SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
+# env keywords that shape training only; a run's evaluation leaves them out
+TRAINING_ONLY = ("plant_spread", "drift_probability", "curriculum_level", "curriculum_region", "posterior_split")
 
 __all__ = [
     "SURFACE_ONLY",
@@ -44,6 +46,7 @@ __all__ = [
     "model_overrides",
     "read_run",
     "run_episode",
+    "run_episodes",
     "main",
 ]
 
@@ -130,6 +133,10 @@ def read_run(folder: str | Path) -> RunRecord:
             label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
         if env_kwargs.get("surface_only"):
             label += ", surface only"
+        if env_kwargs.get("plant_spread"):
+            label += ", randomised plant"
+        if env_kwargs.get("drift_probability"):
+            label += " and drift" if env_kwargs.get("plant_spread") else ", trained with drift"
     else:
         label = str(folder)
     return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label)
@@ -196,14 +203,22 @@ def run_episode(
         rec["a1"].append(float(np.clip(action[1], -1, 1)))
         rec["bit_angle"].append(z[idx.table_angle] + z[idx.twists()].sum())
     arrays = {k: np.array(v) for k, v in rec.items()}
+    batch = base.batch
+    return _episode_result(arrays, base.cfg.control_period, batch.target_wob[0], batch.target_speed[0], options, seed)
+
+
+def _episode_result(
+    arrays: dict[str, np.ndarray], dt: float, wob_target: float, speed_target: float, options: dict, seed: int
+) -> dict[str, Any]:
+    """Metrics of one recorded episode, judged against the targets it ended with."""
     trace = EpisodeTrace(
-        dt=base.cfg.control_period,
+        dt=dt,
         stick_fraction=arrays["stick"],
         bit_speed=arrays["bit"],
         top_speed=arrays["top"],
         wob=arrays["wob"],
-        wob_target=float(base.batch.target_wob[0]),
-        bit_speed_target=float(base.batch.target_speed[0]),
+        wob_target=float(wob_target),
+        bit_speed_target=float(speed_target),
         rop_proxy=arrays["rop"],
         power=arrays["power"],
         reward=arrays["reward"],
@@ -237,6 +252,94 @@ def episode_starts(env: gym.Env, episodes: int, seed: int) -> list[dict[str, Any
     ]
 
 
+class _BatchFrameStack:
+    """:class:`_FrameStack` for a batch: one stack per env, as ``VecFrameStack`` keeps them."""
+
+    def __init__(self, n: int, frames: int, obs_dim: int) -> None:
+        self.frames = frames
+        self.stack = np.zeros((n, frames * obs_dim), dtype=np.float32)
+        self.obs_dim = obs_dim
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        """Add one observation per env; returns the stacks."""
+        self.stack = np.roll(self.stack, -self.obs_dim, axis=1)
+        self.stack[:, -self.obs_dim :] = obs
+        return self.stack.copy()
+
+
+def run_episodes(
+    venv: Any,
+    policy: Any,
+    seed: int,
+    options: list[dict[str, Any]],
+    norm: Any = None,
+    frame_stack: int = 1,
+    controller: str | None = None,
+) -> list[dict[str, Any]]:
+    """Episode ``k`` of ``options`` in env ``k`` of the native vector env, all stepped together.
+
+    Env ``k`` is seeded ``seed + k``, so episode ``k`` is the one :func:`run_episode`
+    plays with that seed and options. A trained policy acts on the whole batch in one
+    call; a classical ``controller`` gets one instance per env (they keep state).
+    """
+    n = venv.num_envs
+    if len(options) != n:
+        raise ValueError(f"{len(options)} episode options for {n} envs")
+    keys = sorted({k for o in options for k in o})
+    batched = {k: [o.get(k) for o in options] for k in keys}
+    for k in ("level", "params", "region"):
+        if k in batched and any(v != batched[k][0] for v in batched[k]):
+            raise ValueError(f"reset option {k!r} must be the same in every episode of a batch")
+        if k in batched:
+            batched[k] = batched[k][0]
+    obs, _ = venv.reset(seed=seed, options=batched)
+    controllers = [make_controller(controller, venv) for _ in range(n)] if controller else None
+    stack = _BatchFrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
+    b = venv.batch
+    idx = b.index
+    steps = venv.max_episode_steps
+    rec = {
+        k: np.zeros((steps, n))
+        for k in ("stick", "bit", "top", "wob", "rop", "power", "reward", "current", "a0", "a1", "bit_angle", "fric")
+    }
+    target_wob = np.zeros((steps, n))
+    state, start = None, np.ones(n, dtype=bool)
+    twists = idx.twists()
+    dc = b.cfg.model.drive == "dc_motor"
+    for t in range(steps):
+        if controllers is not None:
+            action = np.stack([c.act(o) for c, o in zip(controllers, obs)]).astype(np.float32)  # as predict gives
+        else:
+            o = obs if norm is None else norm.normalize_obs(obs)
+            if stack is not None:
+                o = stack.push(o)
+            action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
+        start[:] = False
+        obs, reward, _, _, info = venv.step(action)
+        z = b.states
+        rec["stick"][t] = info["stick_fraction"]
+        rec["bit"][t] = info["mean_bit_speed"]
+        rec["top"][t] = z[:, 0]
+        rec["wob"][t] = info["wob"]
+        rec["rop"][t] = info["rop_proxy"]
+        current = z[:, idx.current]
+        rec["power"][t] = info["drive_command"] * current if dc else 0.0
+        rec["reward"][t] = reward
+        rec["current"][t] = current
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(n, 2), -1, 1)
+        rec["a0"][t], rec["a1"][t] = a[:, 0], a[:, 1]
+        rec["bit_angle"][t] = z[:, idx.table_angle] + z[:, twists].sum(axis=1)
+        rec["fric"][t] = info["friction_scale"]
+        target_wob[t] = info["wob_target"]
+    results = []
+    for k in range(n):
+        arrays = {name: v[:, k].copy() for name, v in rec.items()}
+        arrays["wob_target"] = target_wob[:, k].copy()
+        dt = b.cfg.control_period
+        results.append(_episode_result(arrays, dt, b.target_wob[k], b.target_speed[k], options[k], seed + k))
+    return results
+
+
 def evaluate(
     env_id: str,
     policy_name: str,
@@ -244,24 +347,33 @@ def evaluate(
     seed: int,
     env_kwargs: dict[str, Any] | None = None,
     policy_path: str | None = None,
+    tier: str = "window",
 ) -> dict[str, Any]:
-    """Run ``episodes`` evaluation episodes; returns per-episode and aggregate metrics."""
+    """Run ``episodes`` evaluation episodes of ``tier``; returns per-episode and aggregate metrics.
+
+    The episodes run side by side in the native vector env (one env per episode).
+    """
+    from agents.tiers import TIERS, tier_options
+
     if episodes < 1:
         raise ValueError(f"--episodes = {episodes} must be >= 1")
+    if tier not in TIERS:
+        raise ValueError(f"--tier {tier!r} is unknown: allowed {', '.join(TIERS)}")
     record = read_run(Path(policy_path).parent) if policy_path else None
     if record is not None:
-        env_kwargs = {**record.env_kwargs, **(env_kwargs or {})}
-    env = gym.make(env_id, **(env_kwargs or {}))
-    norm, frame_stack = None, 1
+        # the run's observation keywords, not its training randomisation: the tier picks the plant
+        trained = {k: v for k, v in record.env_kwargs.items() if k not in TRAINING_ONLY}
+        env_kwargs = {**trained, **(env_kwargs or {})}
+    venv = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **(env_kwargs or {}))
+    norm, frame_stack, policy, controller = None, 1, None, None
     if record is not None:
         policy, norm = _load_policy(policy_path, record.algo)
         frame_stack = record.frame_stack
     else:
-        policy = make_controller(policy_name, env)
-    results = [
-        run_episode(env, policy, seed + k, options, norm, frame_stack)
-        for k, options in enumerate(episode_starts(env, episodes, seed))
-    ]
+        make_controller(policy_name, venv)  # checks the name and the env (d-oskil needs the bit encoder)
+        controller = policy_name
+    options = tier_options(venv, tier, episode_starts(venv, episodes, seed), seed)
+    results = run_episodes(venv, policy, seed, options, norm, frame_stack, controller)
     keys = [k for k in results[0]["metrics"] if k != "success"]
     aggregate = {k: float(np.mean([r["metrics"][k] for r in results])) for k in keys}
     aggregate["success_rate"] = float(np.mean([r["metrics"]["success"] for r in results]))
@@ -269,13 +381,14 @@ def evaluate(
         "env": env_id,
         "policy": policy_path or policy_name,
         "label": record.label if record is not None else policy_name,
+        "tier": tier,
         "episodes": episodes,
         "seed": seed,
         "aggregate": aggregate,
         "per_episode": [{**r["metrics"], "seed": r["seed"], **r["options"]} for r in results],
         "_first_trace": results[0]["trace"],
         "_first_target": results[0]["wob_target"],
-        "_dt": env.unwrapped.cfg.control_period,
+        "_dt": venv.cfg.control_period,
     }
 
 
@@ -295,7 +408,10 @@ def plot_episode(result: dict[str, Any], path: str) -> None:
     ax[2].plot(t, tr["current"], color="tab:green")
     ax[2].set_ylabel("motor current (A)")
     ax[3].plot(t, tr["wob"] / 1e3, color="tab:brown", label="WOB at the bit")
-    ax[3].axhline(result["_first_target"] / 1e3, color="k", ls=":", label="target")
+    if "wob_target" in tr:  # the target as it was at each step (drift moves it once)
+        ax[3].plot(t, tr["wob_target"] / 1e3, color="k", ls=":", label="target")
+    else:
+        ax[3].axhline(result["_first_target"] / 1e3, color="k", ls=":", label="target")
     ax[3].set_ylabel("WOB (kN)")
     ax[3].legend(loc="upper right")
     ax[4].plot(t, tr["a0"], label="drive action")
@@ -330,6 +446,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--surface-only", action="store_true", help="surface measurements only, 0.25 s late (the benchmark variant)"
     )
+    parser.add_argument(
+        "--tier",
+        default="window",
+        choices=("window", "mismatch", "drift"),
+        help="window: the benchmark; mismatch: a plant drawn around the model per episode; "
+        "drift: friction and WOB setpoint change mid-episode (default window)",
+    )
     add_set_argument(parser)
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     parser.add_argument("--json", help="write metrics as JSON")
@@ -338,7 +461,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         env_kwargs = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
         env_kwargs.update(SURFACE_ONLY if args.surface_only else {})
-        result = evaluate(args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy)
+        result = evaluate(
+            args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy, args.tier
+        )
     except ValueError as exc:
         print(f"agents.evaluate: error: {exc}", file=sys.stderr)
         return 2
@@ -349,7 +474,8 @@ def main(argv: list[str] | None = None) -> int:
         plot_episode(result, args.plot)
     agg = result["aggregate"]
     print(
-        f"{public['policy']}: success {agg['success_rate']:.0%}, stick time {agg['stick_time_fraction']:.4f}, "
+        f"{public['policy']} ({args.tier}): success {agg['success_rate']:.0%}, "
+        f"stick time {agg['stick_time_fraction']:.4f}, "
         f"SSI {agg['ssi_mean']:.3f}, ROP proxy {agg['rop_proxy']:.3f}, WOB error {agg['wob_tracking_error']:.4f}"
     )
     return 0

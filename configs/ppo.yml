@@ -1,11 +1,14 @@
 # PPO hyperparameters, rl-zoo format: one entry per env id, plus a default.
+# 64 envs x 64 steps keep the 4096-sample rollout of 16 x 256 but call the policy a
+# quarter as often, and 1024-sample minibatches halve the gradient steps: learn() runs
+# about twice as fast on 2 cores with the same success (docs/agents.md, docs/benchmarks.md).
 drill_env/DrillString-v0: &drill
-  n_envs: 16
+  n_envs: 64
   n_timesteps: !!float 1e6
   policy: MlpPolicy
   normalize: true
-  n_steps: 256
-  batch_size: 512
+  n_steps: 64
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95

@@ -159,6 +159,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## environments\n")
         figures["envs"] = run_env_bench(quick=args.quick)
+    if args.suite in ("training", "all"):
+        # the agents layer sits on top of the envs; imported only for this suite
+        from agents.bench import run_training_bench
+
+        print("\n## training\n")
+        figures["training"] = run_training_bench(quick=args.quick)
     if args.suite in ("calibration", "all"):
         from drill_env.calibration.bench import run_calibration_bench
 
@@ -306,7 +312,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """Calibrate the rig model on a measured record; write the model, report, plot and draws."""
     from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
 
-    _check_outputs(args.out, args.json, args.plot, args.samples)
+    _check_outputs(args.save_model, args.json, args.plot, args.samples)
     if args.steps < 0 or args.walkers < 2 or not 0 <= args.burn < max(args.steps, 1):
         raise ValueError(
             f"--steps {args.steps} must be >= 0, --walkers {args.walkers} >= 2 and --burn {args.burn} in [0, steps)"
@@ -340,8 +346,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         from drill_env.calibration.plotting import plot_fit
 
         plot_fit(result, args.plot)
-    if args.out:
-        save_model(result, args.out)
+    if args.save_model:
+        save_model(result, args.save_model)
     rep = result.report
     print(rep["law_verdict"])
     post = rep["posterior"]
@@ -446,7 +452,7 @@ def make_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
         "--suite",
-        choices=("simulator", "continuation", "map", "envs", "calibration", "all"),
+        choices=("simulator", "continuation", "map", "envs", "training", "calibration", "all"),
         default="all",
         help="which tables (continuation includes the stability map; map runs it alone)",
     )
@@ -507,7 +513,10 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--data", required=True, help=data_help)
     cal.add_argument("--columns", help=cols_help)
     cal.add_argument("--units", help=units_help)
-    cal.add_argument("--out", help="write the calibrated model config (YAML)")
+    cal.add_argument(
+        "--save-model", metavar="FILE", help="write the calibrated model config (YAML; validate reads it with --model)"
+    )
+    cal.add_argument("--out", dest="save_model", action=DeprecatedFlag, new="--save-model")
     cal.add_argument("--json", help="write the fit report (JSON)")
     cal.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     cal.add_argument("--plot", help="write the fit figure (PNG)")

@@ -91,6 +91,8 @@ class EnvConfig:
     target_speed: float | None = None
     posterior: str | None = None
     posterior_split: str = "all"
+    plant_spread: str | dict[str, float] | None = None
+    drift_probability: float = 0.0
     reward: RewardWeights = field(default_factory=RewardWeights)
 
     def __post_init__(self) -> None:
@@ -126,6 +128,12 @@ class EnvConfig:
                 raise ValueError(
                     f"posterior = {self.posterior!r}: no such samples file (or shipped name 'rig-calibrated')"
                 )
+        if not (isinstance(self.drift_probability, (int, float)) and 0.0 <= self.drift_probability <= 1.0):
+            raise ValueError(f"drift_probability = {self.drift_probability!r} is out of range: allowed [0, 1]")
+        if self.plant_spread is not None:
+            from drill_env.envs.tiers import resolve_spread
+
+            object.__setattr__(self, "plant_spread", resolve_spread(self.plant_spread))
         if self.curriculum_region is not None and self.map_starts is None:
             raise ValueError(f"curriculum_region = {self.curriculum_region!r} needs map_starts (e.g. 'field-dc-motor')")
         if not (isinstance(self.curriculum_level, int) and 0 <= self.curriculum_level <= 4):

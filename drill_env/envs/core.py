@@ -19,10 +19,15 @@ from drill_env.dynamics.model import PARALLEL_FROM, StateIndex, batch_kernel, eq
 from drill_env.dynamics.sensors import edge_count
 from drill_env.envs import step_kernel as SK
 from drill_env.envs.config import EnvConfig, posterior_draws
+from drill_env.envs.tiers import check_drift, draw_drift, draw_plant, friction_scale_at
 from drill_env.params import ModelParams
 from drill_env.starts import AttractorLibrary, MapStarts, shipped_library, shipped_map_starts
 
-__all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "observation_names"]
+__all__ = ["DrillBatch", "ATTRACTORS", "LEVELS", "RESET_OPTIONS", "observation_names"]
+
+# reset options: a start (wob, attractor, level, region), the model (params), the plant
+# around it with the references unchanged (plant), and changes within the episode (drift)
+RESET_OPTIONS = ("wob", "attractor", "level", "params", "region", "plant", "drift")
 
 ATTRACTORS = ("S1", "S2", "S3")
 
@@ -78,7 +83,8 @@ class DrillBatch:
         self.obs_dim = len(self.obs_names)
         self._bounds()
         base_row = pack(self.base)
-        self.params: list[ModelParams] = [self.base] * n
+        self.params: list[ModelParams] = [self.base] * n  # the simulated strings (the plants)
+        self.reference: list[ModelParams] = [self.base] * n  # the models the references come from
         self.packed = np.tile(base_row, (n, 1))
         self.states = np.tile(initial_state(self.base), (n, 1))
         self.modes = np.full(n, K.STICK, dtype=np.int64)
@@ -117,6 +123,11 @@ class DrillBatch:
             self.clipped, self.counts, self.history, self._obs_codes, self.obs_low, self.obs_high, self._rewards,
             self._info, self._obs,
         )  # fmt: skip
+        # drift within an episode (reset option 'drift'): per-string schedule and state
+        self.friction_scale = np.ones(n)
+        self.drift: list[dict[str, float] | None] = [None] * n
+        self._drifting = np.zeros(n, dtype=bool)
+        self._friction0 = np.zeros((n, 2))
         # domain randomisation over a calibration's posterior: one draw per episode
         self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
 
@@ -141,11 +152,11 @@ class DrillBatch:
     def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
         """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps)."""
         options = dict(options or {})
-        unknown = set(options) - {"wob", "attractor", "level", "params", "region"}
+        unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; allowed: wob, attractor, level, params, region"
-            )
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {', '.join(RESET_OPTIONS)}")
+        drift = check_drift(options["drift"], self.cfg.wob_max) if options.get("drift") is not None else None
+        draw_a_drift = drift is None and "drift" not in options and self.cfg.drift_probability > 0.0
         region = options.get("region", self.cfg.curriculum_region if "wob" not in options else None)
         if region is not None:
             if "wob" in options:
@@ -189,25 +200,29 @@ class DrillBatch:
             wob = levels[min(int(level) * len(levels) // 5, len(levels) - 1)]
         else:
             wob = self.base.wob
-        params = self._randomised(options.get("params"), rng)
-        self.params[i] = params.replace(wob=wob)
+        params = self._randomised(options.get("params"), rng).replace(wob=wob)
         if region_start is not None:
             # the drive setting is part of the drawn map point
             field_name = "voltage" if params.drive == "dc_motor" else "torque"
-            self.params[i] = self.params[i].replace(**{field_name: region_start[1]})
+            params = params.replace(**{field_name: region_start[1]})
+        self.reference[i] = params
+        # the plant: the model itself, or a mismatched string around it (references unchanged)
+        plant = options.get("plant")
+        if plant is None and self.cfg.plant_spread:
+            plant = draw_plant(params, self.cfg.plant_spread, rng)
+        if plant:
+            if not isinstance(plant, dict) or {"n_pipe", "drive", "wob"} & set(plant):
+                raise ValueError("plant must be a mapping of model fields other than n_pipe, drive and wob")
+            self.params[i] = params.replace(**plant)
+        else:
+            self.params[i] = params
         self.packed[i] = pack(self.params[i])
         self.target_wob[i] = wob
-        if region_start is not None:
-            # the target speed is the rotation the drawn drive setting holds at the drawn WOB
-            self.nominal[i] = region_start[1]
-            self.target_speed[i] = constant_rotation_speed(self.params[i], wob, region_start[1])
-        elif self.cfg.target_speed is not None:
-            # the episode's nominal drive is the one that holds the target speed at this WOB
-            self.target_speed[i] = self.cfg.target_speed
-            self.nominal[i] = drive_command_for_rotation(self.params[i], wob, self.cfg.target_speed)
-        else:
-            self.nominal[i] = self.cfg.nominal_command
-            self.target_speed[i] = constant_rotation_speed(self.params[i], wob, self.cfg.nominal_command)
+        self._set_references(i, wob, None if region_start is None else region_start[1])
+        if draw_a_drift and rng.uniform() < self.cfg.drift_probability:
+            # training on changes within episodes: the evaluation tier's distribution, from this env's stream
+            drift = draw_drift(rng, self.drift_window(), self.cfg.episode_seconds, wob)
+        self._start_drift(i, drift)
         if region_start is not None:
             z, mode = region_start[2], region_start[3]
         elif lib is not None:
@@ -222,6 +237,52 @@ class DrillBatch:
         self.steps[i] = 0
         self.clipped[i] = 0
         self._reset_sensors(i)
+
+    def _set_references(self, i: int, wob: float, command: float | None = None) -> None:
+        """Target bit speed and nominal drive of string ``i`` at target ``wob``, from its reference model.
+
+        ``command`` is a map start's drive setting: the target is the rotation it holds.
+        """
+        ref = self.reference[i]
+        if command is not None:
+            self.nominal[i] = command
+            self.target_speed[i] = constant_rotation_speed(ref, wob, command)
+        elif self.cfg.target_speed is not None:
+            # the episode's nominal drive is the one that holds the target speed at this WOB
+            self.target_speed[i] = self.cfg.target_speed
+            self.nominal[i] = drive_command_for_rotation(ref, wob, self.cfg.target_speed)
+        else:
+            self.nominal[i] = self.cfg.nominal_command
+            self.target_speed[i] = constant_rotation_speed(ref, wob, self.cfg.nominal_command)
+
+    def drift_window(self) -> tuple[float, float]:
+        """The WOB band drift setpoints are drawn in: the library's window, else the config's WOB levels."""
+        if self.library is not None:
+            return self.library.window
+        levels = self.cfg.wob_levels or (self.base.wob,)
+        return min(levels), max(levels)
+
+    def _start_drift(self, i: int, drift: dict[str, float] | None) -> None:
+        self.drift[i] = None if drift is None else {**drift, "wob_moved": False}
+        self._drifting[i] = drift is not None
+        self.friction_scale[i] = 1.0
+        self._friction0[i] = self.packed[i, K.P_MUC], self.packed[i, K.P_MUS]
+
+    def _apply_drift(self, rows: np.ndarray) -> None:
+        """Before a step: the rock's friction factor now, and the setpoint move when it is due."""
+        for i in rows.tolist():
+            d = self.drift[i]
+            if d is None:
+                continue
+            t = self.steps[i] * self.cfg.control_period
+            f = friction_scale_at(t, d["friction_time"], d["friction_ramp"], d["friction_scale"])
+            self.friction_scale[i] = f
+            self.packed[i, K.P_MUC] = self._friction0[i, 0] * f
+            self.packed[i, K.P_MUS] = self._friction0[i, 1] * f
+            if not d["wob_moved"] and t >= d["wob_time"]:
+                d["wob_moved"] = True
+                self.target_wob[i] = d["wob"]
+                self._set_references(i, d["wob"])
 
     def _fallback_state(self, attractor: str, params: ModelParams, wob: float) -> tuple[np.ndarray, int]:
         """Without a library: rest with the bit stuck for S2/S3, rotation for S1.
@@ -298,6 +359,7 @@ class DrillBatch:
         info["action_clipped"] = info["action_clipped"] > 0
         info["clipped_actions"] = self.clipped.copy()
         info["stuck"] = self.modes == K.STICK
+        info["friction_scale"] = self.friction_scale.copy()
         return self._rewards.copy(), info
 
     def step_one(self, action: np.ndarray) -> tuple[np.ndarray, float, dict[str, Any]]:
@@ -310,11 +372,14 @@ class DrillBatch:
         a = self._actions
         a[0, 0], a[0, 1] = action[0], action[1]
         self._noise[0] = self.rngs[0].normal(0.0, 1.0, 2)
+        if self._drifting[0]:
+            self._apply_drift(self._all_rows)
         self._run_kernel(self._all_rows)
         info = dict(zip(SK.INFO_KEYS, self._info[0].tolist()))
         info["action_clipped"] = info["action_clipped"] > 0
         info["clipped_actions"] = int(self.clipped[0])
         info["stuck"] = info["stuck"] > 0
+        info["friction_scale"] = float(self.friction_scale[0])
         return self._obs[0].copy(), float(self._rewards[0]), info
 
     def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
@@ -325,6 +390,8 @@ class DrillBatch:
             self._noise[i] = self.rngs[i].normal(0.0, 1.0, 2)
         if active is not None:
             self._rewards[~active] = 0.0
+        if self._drifting.any():
+            self._apply_drift(rows)
         self._run_kernel(rows)
 
     def _run_kernel(self, rows: np.ndarray) -> None:

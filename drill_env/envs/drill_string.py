@@ -92,6 +92,20 @@ class DrillStringEnv(gym.Env):
     and `params` (model parameters, exact values or `[lo, hi]` ranges drawn per episode,
     for domain randomisation). Without options the env's `curriculum_level` is used.
 
+    ## The model being wrong
+
+    `reset(options={"plant": {...}})` simulates a string whose parameters differ from the
+    model (absolute values), while the references (target bit speed, nominal drive) stay
+    the model's: what a controller designed on the model believes. The config field
+    `plant_spread` (`"mismatch"` or `{field: relative half-width}`) draws such a plant at
+    every reset, for training with domain randomisation; `"mismatch"` is stiffnesses and
+    inertias +-10 %, dampings +-20 %, friction coefficients +-3 %, Stribeck decay +-10 %.
+    `reset(options={"drift": {...}})` changes the episode as it runs: both bit friction
+    coefficients scale to `friction_scale` from `friction_time` (a step, or a linear ramp
+    over `friction_ramp` s), and the target WOB moves to `wob` at `wob_time` (the
+    references follow). `info["friction_scale"]` is the rock's factor at each step;
+    `drill_env.envs.tiers` draws these, and `python -m agents.evaluate --tier` uses them.
+
     ## Episode End
 
     No termination. Truncation after `episode_seconds` = 300 s (1200 steps), applied by
@@ -153,7 +167,10 @@ class DrillStringEnv(gym.Env):
             "bit_speed_target": float(self.batch.target_speed[0]),
             "stuck": bool(self.batch.modes[0] == 0),
             "attractor": str(self.batch.start_attractor[0]),
+            "friction_scale": 1.0,
         }
+        if self.batch.drift[0] is not None:
+            info["drift"] = {k: v for k, v in self.batch.drift[0].items() if k != "wob_moved"}
         return self.batch.observation(0), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:

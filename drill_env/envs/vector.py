@@ -17,12 +17,12 @@ __all__ = ["DrillStringVectorEnv", "DrillRigVectorEnv", "per_env_options"]
 
 
 def per_env_options(options: dict[str, Any] | None, i: int, n: int) -> dict[str, Any]:
-    """Options of env ``i``: ``wob``, ``attractor`` and ``level`` may be length-``n`` sequences."""
+    """Options of env ``i``: ``wob``, ``attractor``, ``level``, ``plant``, ``drift`` may be length-``n`` lists."""
     out = {}
     for key, value in (options or {}).items():
         if key == "reset_mask":
             continue
-        if key in ("wob", "attractor", "level") and isinstance(value, (list, tuple, np.ndarray)):
+        if key in ("wob", "attractor", "level", "plant", "drift") and isinstance(value, (list, tuple, np.ndarray)):
             if len(value) != n:
                 raise ValueError(f"options[{key!r}] has {len(value)} entries for {n} envs")
             out[key] = value[i].item() if isinstance(value, np.ndarray) else value[i]

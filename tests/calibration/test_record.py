@@ -89,7 +89,7 @@ def test_bad_record_gets_one_error_line_and_nothing_is_written(shipped, tmp_path
             "calibrate",
             "--data",
             str(path),
-            "--out",
+            "--save-model",
             str(outs[0]),
             "--json",
             str(outs[1]),

@@ -1,0 +1,87 @@
+"""Training benchmark: env-steps/s of PPO's ``learn()`` for the shipped config and thread splits.
+
+``python -m drill_env bench --suite training`` prints one row per setting, measured in one
+run: the previous config (16 envs x 256 steps, 512-sample minibatches) against the shipped
+``configs/ppo.yml`` (64 x 64, 1024), and the shipped config under each split of the cores
+between torch (the gradient steps) and numba (the batched env step).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+import numba
+import torch
+
+__all__ = ["learn_rate", "run_training_bench"]
+
+ENV_ID = "drill_env/DrillString-v0"
+OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
+SHIPPED = {"n_envs": 64, "n_steps": 64, "batch_size": 1024}
+
+
+def learn_rate(setting: dict[str, int], steps: int, torch_threads: int, numba_threads: int) -> float:
+    """Env-steps/s of ``PPO.learn(steps)`` with the default network, after one warm-up rollout.
+
+    The run is PPO exactly as ``train.py`` builds it (``VecMonitor``, ``VecNormalize``,
+    ten epochs), without the periodic evaluation, so the figure is the training loop's own.
+    """
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    import drill_env  # noqa: F401  (registration)
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    torch.set_num_threads(torch_threads)
+    numba.set_num_threads(numba_threads)
+    n_envs, n_steps = setting["n_envs"], setting["n_steps"]
+    venv = VecNormalize(VecMonitor(make_sb3_vec_env(ENV_ID, num_envs=n_envs)), gamma=0.99)
+    venv.seed(0)
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=setting["batch_size"],
+        n_epochs=10,
+        policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.5},
+        seed=0,
+        device="cpu",
+    )
+    rollout = n_envs * n_steps
+    model.learn(rollout)  # first rollout and update: torch's and numba's first calls
+    total = max(1, steps // rollout) * rollout
+    t0 = time.perf_counter()
+    model.learn(total, reset_num_timesteps=False)
+    return total / (time.perf_counter() - t0)
+
+
+def run_training_bench(quick: bool = False) -> dict[str, Any]:
+    """Measure and print the training table; returns the figures."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    steps = 16_384 if quick else 131_072
+    before = (torch.get_num_threads(), numba.get_num_threads())
+    try:
+        old = learn_rate(OLD, steps, cores, cores)
+        splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t in sorted({1, cores}) for n in sorted({1, cores})}
+    finally:
+        torch.set_num_threads(before[0])
+        numba.set_num_threads(before[1])
+    best = max(splits, key=splits.get)
+    print(f"PPO learn() on {ENV_ID}, {steps:,} env steps per row, {cores} cores, no periodic evaluation")
+    print("| setting | torch threads | numba threads | env-steps/s | ratio |")
+    print("|---|---|---|---|---|")
+    print(f"| previous config, 16 envs x 256 steps, minibatch 512 | {cores} | {cores} | {old:,.0f} | 1.00x |")
+    for (t, n), rate in splits.items():
+        mark = " (fastest)" if (t, n) == best else ""
+        print(
+            f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
+            f"| {rate / old:.2f}x{mark} |"
+        )
+    print(f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s (target: make train <= 150 s)")
+    return {
+        "previous_config_steps_per_s": old,
+        "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
+        "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},
+    }
