@@ -37,10 +37,14 @@ def test_voltage_beyond_saturation_is_rejected():
         preset("rig-shaft1").replace(voltage=20.0)
 
 
-def test_params_are_frozen():
+def test_replace_validates_and_leaves_the_original_alone():
     p = preset("field")
-    with pytest.raises(AttributeError):
-        p.J_t = 1.0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="k_b"):
+        p.replace(k_b=-1.0)
+    with pytest.raises(ValueError, match="mu_cb"):
+        p.replace(mu_cb=float("nan"))
+    q = p.replace(k_b=1000.0)
+    assert (p.k_b, q.k_b) == (910.0, 1000.0) and q.replace(k_b=910.0) == p
 
 
 def test_yaml_round_trip_and_unknown_keys(tmp_path):
@@ -57,8 +61,17 @@ def test_yaml_round_trip_and_unknown_keys(tmp_path):
 def test_shipped_configs_load():
     from pathlib import Path
 
-    for path in sorted(Path(__file__).parents[1].glob("configs/models/*.yaml")):
-        assert isinstance(load_yaml(path), ModelParams)
+    paths = sorted(Path(__file__).parents[1].glob("configs/models/*.yaml"))
+    assert {p.name for p in paths} >= {"field.yaml", "field-dc-motor.yaml", "field-karnopp-6pipe.yaml"}
+    for path in paths:
+        params = load_yaml(path)
+        assert isinstance(params, ModelParams)
+        # every key the file sets is the loaded value (a file that silently falls back to defaults fails)
+        import yaml
+
+        for key, value in (yaml.safe_load(path.read_text()) or {}).items():
+            if key != "preset":
+                assert getattr(params, key) == value, (path.name, key)
 
 
 def test_overrides_are_typed_and_checked():

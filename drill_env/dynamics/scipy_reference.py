@@ -18,10 +18,12 @@ from scipy.integrate import solve_ivp
 
 from drill_env.params import ModelParams
 
-__all__ = ["ReferenceRun", "simulate_reference", "settled_period"]
+__all__ = ["ReferenceRun", "simulate_reference", "settled_period", "slip_field", "stick_field"]
 
 
-def _f_slip(q: ModelParams, wob: float, u: float):  # noqa: ANN202 - closures for solve_ivp
+def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closure for solve_ivp
+    """``f(t, z)``: the slip-mode field at WOB ``wob`` and table torque ``u``."""
+
     def f(_t: float, z: np.ndarray) -> list[float]:
         y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
         # the law written out here (not the kernel's), so the reference stays independent
@@ -39,7 +41,9 @@ def _f_slip(q: ModelParams, wob: float, u: float):  # noqa: ANN202 - closures fo
     return f
 
 
-def _f_stick(q: ModelParams, u: float):  # noqa: ANN202
+def stick_field(q: ModelParams, u: float):  # noqa: ANN201
+    """``f(t, z)``: the stick-mode field (bit held) at table torque ``u``."""
+
     def f(_t: float, z: np.ndarray) -> list[float]:
         y_t, x_p, y_p, x_r, y_r, x_b, _y_b = z
         return [
@@ -79,7 +83,7 @@ def simulate_reference(
     wob = q.wob if wob is None else wob
     u = q.torque
     t0_break = q.mu_sb * q.R_b * wob
-    f_sl, f_st = _f_slip(q, wob, u), _f_stick(q, u)
+    f_sl, f_st = slip_field(q, wob, u), stick_field(q, u)
 
     def to_stick(_t: float, z: np.ndarray) -> float:
         return z[6]

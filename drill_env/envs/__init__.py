@@ -28,4 +28,6 @@ def register_envs() -> None:
         env_id = f"drill_env/{name}-v0"
         if env_id in gym.registry:
             continue
-        gym.register(id=env_id, entry_point=single, vector_entry_point=vector, max_episode_steps=1200)
+        # no registry step limit: each env truncates itself at its own config's episode
+        # length (episode_seconds / control_period), so changing either changes the episode
+        gym.register(id=env_id, entry_point=single, vector_entry_point=vector)

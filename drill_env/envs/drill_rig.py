@@ -29,9 +29,19 @@ class DrillRigEnv(DrillStringEnv):
     The small-scale rig of Liu et al. (2017): a 12 V DC gear motor, a flexible steel
     shaft (``shaft=1`` the softer, more damped one, ``shaft=2`` the stiffer), a BHA of
     steel cylinders and a tri-blade bit on rock; quadrature encoders top and bottom and
-    a motor-current sensor. Actions, observations, rewards, starting states, episode end
-    and arguments are as in :class:`DrillStringEnv`, with the rig's own ranges (see
+    a motor-current sensor. Actions, observations, rewards, episode end and arguments are
+    as in :class:`DrillStringEnv`, with the rig's own ranges (see
     ``drill_env/envs/configs/drill_rig.yaml``).
+
+    ## Starting State
+
+    The rig has no multistable window and ships no attractor library, so episodes start
+    as the paper's tests do: from rest with the bit stuck for ``S2`` and ``S3`` (the
+    curriculum's draws), or on the constant rotation at the target WOB for ``S1``. The
+    target WOB is one of the config's ``wob_levels`` (the three friction levels): the
+    first for curriculum levels 0-1, the middle for 2-3, the last for 4, or the
+    ``wob`` reset option. The nominal voltage of each episode is the one that holds the
+    target speed (4 rad/s) at that WOB.
 
     ``model="rig-calibrated"`` (or a model file written by ``python -m drill_env
     calibrate``) runs the rig identified from a measured record; ``posterior=`` (a samples

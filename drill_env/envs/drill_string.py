@@ -108,8 +108,10 @@ class DrillStringEnv(gym.Env):
 
     ## Episode End
 
-    No termination. Truncation after `episode_seconds` = 300 s (1200 steps), applied by
-    `TimeLimit` from `max_episode_steps`.
+    No termination. The env truncates itself after `episode_seconds` (300 s, 1200 steps
+    of `control_period` = 0.25 s; `env.unwrapped.max_episode_steps`): the episode follows
+    the config, so `control_period=0.5` gives 300 s in 600 steps. The registration sets no
+    `max_episode_steps`, so no `TimeLimit` wrapper can cut it differently.
 
     ## Arguments
 
@@ -153,6 +155,7 @@ class DrillStringEnv(gym.Env):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / cfg.control_period))}
         self.batch = DrillBatch(cfg, 1)
+        self.max_episode_steps = cfg.max_episode_steps  # the env truncates itself here
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Box(self.batch.obs_low, self.batch.obs_high, dtype=np.float32)
         self._trace: list[np.ndarray] = []
@@ -180,7 +183,8 @@ class DrillStringEnv(gym.Env):
             z = self.batch.states[0]
             self._trace.append(np.array([z[0], z[self.batch.index.bit_speed]]))
             self._trace = self._trace[-240:]
-        return obs, reward, False, False, info
+        truncated = bool(self.batch.steps[0] >= self.max_episode_steps)
+        return obs, reward, False, truncated, info
 
     def render(self) -> np.ndarray | None:
         """An RGB picture of the string and its recent speeds (``render_mode="rgb_array"``)."""

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 from drill_env.cli import main
-from drill_env.dynamics.scipy_reference import _f_slip
+from drill_env.dynamics.scipy_reference import slip_field
 from drill_env.params import preset
 
 FIELD = preset("field")
@@ -42,7 +42,7 @@ def reference_jacobian(q, wob, torque, w):
     """Jacobian of the SciPy reference's own slip field, by central differences, at rotation ``w``."""
     t_below = q.c_rb * w + q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * w))
     z = np.array([w, -t_below / q.k_p, w, -t_below / q.k_r, w, -t_below / q.k_b, w])
-    f = _f_slip(q, wob, torque)
+    f = slip_field(q, wob, torque)
     assert np.abs(f(0.0, z)).max() < 1e-9 * t_below
     jac = np.zeros((7, 7))
     for i in range(7):

@@ -40,8 +40,10 @@ def test_measurements_are_seeded_and_delayed():
         traj.__class__(**{**traj.__dict__, "params": q.replace(measurement_delay=0.0)}), np.random.default_rng(3)
     )
     np.testing.assert_array_equal(a.top_speed[5:], undelayed.top_speed[:-5])
-    noise = a.current - np.interp(a.t, traj.t, traj.current)
-    # delayed noise: compare against the delayed true current
+    # delayed noise: against the delayed true current it is zero-mean with the set spread
     true_delayed = delayed(np.interp(a.t, traj.t, traj.current), 5)
-    assert np.std(a.current - true_delayed) == pytest.approx(0.05, rel=0.15)
-    assert noise.shape == a.t.shape
+    noise = a.current - true_delayed
+    assert np.std(noise) == pytest.approx(0.05, rel=0.15)
+    assert abs(np.mean(noise)) < 4 * 0.05 / np.sqrt(len(noise))
+    # and it is white: neighbouring samples are uncorrelated (a held or filtered noise is not)
+    assert abs(np.corrcoef(noise[:-1], noise[1:])[0, 1]) < 0.1

@@ -1,4 +1,4 @@
-"""The kernels' vector field against the paper's equations written out by hand."""
+"""The kernels' vector field against the independent SciPy reference's (the paper's equations)."""
 
 import math
 
@@ -8,38 +8,8 @@ import pytest
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack
+from drill_env.dynamics.scipy_reference import slip_field, stick_field
 from drill_env.params import preset
-
-
-def paper_slip(q, wob, u, z):
-    y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
-    t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * y_b))
-    return np.array(
-        [
-            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
-            y_p - y_t,
-            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
-            y_r - y_p,
-            (q.k_b * x_b - q.k_r * x_r + q.c_b * (y_b - y_r) + q.c_r * (y_p - y_r)) / q.J_r,
-            y_b - y_r,
-            (q.c_b * (y_r - y_b) - q.c_rb * y_b - q.k_b * x_b - t_sl) / q.J_b,
-        ]
-    )
-
-
-def paper_stick(q, u, z):
-    y_t, x_p, y_p, x_r, y_r, x_b, _ = z
-    return np.array(
-        [
-            (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
-            y_p - y_t,
-            (q.k_r * x_r - q.k_p * x_p + q.c_p * (y_t - y_p) + q.c_r * (y_r - y_p)) / q.J_p,
-            y_r - y_p,
-            (q.k_b * x_b - q.k_r * x_r - q.c_b * y_r + q.c_r * (y_p - y_r)) / q.J_r,
-            -y_r,
-            0.0,
-        ]
-    )
 
 
 def field(z, mode, q, ctrl):
@@ -62,9 +32,9 @@ def test_four_disk_model_matches_the_paper_in_slip_and_stick(rng):
         wob = rng.uniform(0, 6e4)
         u = rng.uniform(0, 6000)
         ctrl = np.array([u, wob])
-        assert field(z, K.SLIP, q, ctrl)[:7] == pytest.approx(paper_slip(q, wob, u, z[:7]), rel=1e-12, abs=1e-12)
+        assert field(z, K.SLIP, q, ctrl)[:7] == pytest.approx(slip_field(q, wob, u)(0.0, z[:7]), rel=1e-12, abs=1e-12)
         z[6] = 0.0
-        assert field(z, K.STICK, q, ctrl)[:7] == pytest.approx(paper_stick(q, u, z[:7]), rel=1e-12, abs=1e-12)
+        assert field(z, K.STICK, q, ctrl)[:7] == pytest.approx(stick_field(q, u)(0.0, z[:7]), rel=1e-12, abs=1e-12)
         assert K.reaction_torque(z, pack(q)) == pytest.approx(q.c_b * z[4] - q.k_b * z[5])
 
 

@@ -33,7 +33,8 @@ def test_sb3_env_checker_passes_without_warnings():
 
 def test_spaces_and_registration():
     env = gym.make(ENV_ID)
-    assert env.spec.max_episode_steps == 1200
+    assert env.spec.max_episode_steps is None  # the env truncates itself, at its config's length
+    assert env.unwrapped.max_episode_steps == 1200
     assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
     assert env.observation_space.shape == (8,) and np.all(np.isfinite(env.observation_space.high))
     surface = gym.make(ENV_ID, surface_only=True)
@@ -284,3 +285,20 @@ def test_parallel_step_kernel_matches_the_serial_one_row_for_row():
         np.testing.assert_array_equal(r0, r1)
         np.testing.assert_array_equal(batches[0].observations(), batches[1].observations())
         np.testing.assert_array_equal(i0["stick_fraction"], i1["stick_fraction"])
+
+
+@pytest.mark.parametrize("control_period, steps", [(0.25, 1200), (0.5, 600)])
+def test_episodes_last_the_configs_seconds_single_and_vector(control_period, steps):
+    env = gym.make(ENV_ID, control_period=control_period, time_step=0.025)
+    env.reset(seed=0)
+    n = 0
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, _ = env.step(np.zeros(2, np.float32))
+        n += 1
+    assert n == steps and n * control_period == 300.0
+    vec = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", control_period=control_period)
+    vec.reset(seed=0)
+    for k in range(steps):
+        _, _, _, trunc, _ = vec.step(np.zeros((2, 2), np.float32))
+        assert trunc.all() == (k == steps - 1)
