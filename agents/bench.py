@@ -64,7 +64,9 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
     before = (torch.get_num_threads(), numba.get_num_threads())
     try:
         old = learn_rate(OLD, steps, cores, cores)
-        splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t in sorted({1, cores}) for n in sorted({1, cores})}
+        # quick (smoke) runs measure the default split only
+        pairs = [(1, 1)] if quick else [(t, n) for t in sorted({1, cores}) for n in sorted({1, cores})]
+        splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t, n in pairs}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
