@@ -139,33 +139,37 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """Run the simulator benchmark and print its table."""
     figures = {}
-    if args.suite in ("simulator", "all"):
+    chosen = set(args.suite)
+    if "all" in chosen:
+        chosen |= {"simulator", "continuation", "envs", "training", "calibration"}
+    if "simulator" in chosen:
         from drill_env.bench import run_simulator_bench
 
         print("## simulator\n")
         figures["simulator"] = run_simulator_bench(quick=args.quick)
-    if args.suite in ("continuation", "all"):
+    if "continuation" in chosen:
         from drill_env.continuation.bench import run_continuation_bench
 
         print("\n## continuation\n")
         figures["continuation"] = run_continuation_bench(quick=args.quick)
-    if args.suite == "map":
+    # the full continuation suite already includes the map; a quick one leaves it out
+    if "map" in chosen and not ("continuation" in chosen and not args.quick):
         from drill_env.continuation.bench import run_map_bench
 
         print("\n## stability map\n")
         figures["map"] = run_map_bench(quick=args.quick)
-    if args.suite in ("envs", "all"):
+    if "envs" in chosen:
         from drill_env.envs.bench import run_env_bench
 
         print("\n## environments\n")
         figures["envs"] = run_env_bench(quick=args.quick)
-    if args.suite in ("training", "all"):
+    if "training" in chosen:
         # the agents layer sits on top of the envs; imported only for this suite
         from agents.bench import run_training_bench
 
         print("\n## training\n")
         figures["training"] = run_training_bench(quick=args.quick)
-    if args.suite in ("calibration", "all"):
+    if "calibration" in chosen:
         from drill_env.calibration.bench import run_calibration_bench
 
         print("\n## calibration\n")
@@ -453,8 +457,9 @@ def make_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--suite",
         choices=("simulator", "continuation", "map", "envs", "training", "calibration", "all"),
-        default="all",
-        help="which tables (continuation includes the stability map; map runs it alone)",
+        nargs="+",
+        default=["all"],
+        help="which tables, one or more (continuation includes the stability map; map runs it alone)",
     )
     bench.add_argument("--json", help="also write the figures as JSON")
     bench.add_argument("--quick", action="store_true", help="short runs (for smoke tests)")

@@ -108,7 +108,10 @@ def test_params_command_lists_units_and_ranges(capsys):
 def test_bench_quick_runs_and_writes_json(tmp_path):
     path = tmp_path / "bench.json"
     res = subprocess.run(
-        [sys.executable, "-m", "drill_env", "bench", "--quick", "--json", str(path)],
+        # the suites this test checks (envs and calibration have their own runs in the docs;
+        # envs' under-load row would busy-loop every core beside the other test workers)
+        [sys.executable, "-m", "drill_env", "bench", "--suite", "simulator", "continuation", "training"]
+        + ["--quick", "--json", str(path)],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -123,6 +126,10 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     # the sweep's window agrees with the continuation's to its grid spacing
     assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=cont["brute_force"]["spacing_N"])
     assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=cont["brute_force"]["spacing_N"])
+    training = figures["training"]  # speeds are the benchmark's to report, not a test's to judge
+    assert set(training["shipped_config_steps_per_s"]) == {"torch1_numba1"}  # quick: the default split
+    assert training["fastest_split"] == {"torch_threads": 1, "numba_threads": 1}
+    assert "| previous config, 16 envs x 256 steps, minibatch 512 |" in res.stdout
 
 
 def test_old_flag_names_still_work_for_one_version_with_a_notice(tmp_path, capsys):
