@@ -16,5 +16,12 @@ drill_env/DrillString-v0: &drill
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
-drill_env/DrillRig-v0: *drill
+# The rig keeps the previous hyperparameters: its docs/agents.md results were trained with
+# them, and the field string's 64 x 64 setting held the rig's WOB 26 % off target (0 %
+# success on seed 0; the 16 x 256 setting gave 67 % and 11 %).
+drill_env/DrillRig-v0:
+  <<: *drill
+  n_envs: 16
+  n_steps: 256
+  batch_size: 512
 default: *drill
