@@ -2,12 +2,12 @@
 # no bit encoder, every reading 0.25 s late. The LSTM carries what a memoryless policy
 # lacks there: whether the string has already been brought back to rotation.
 # 64 envs x 64 steps (the LSTM sees 16 s sequences), 1024-sample minibatches and a
-# learning rate decaying linearly to 0 ("lin_3e-4", the rl-zoo's schedule syntax): the
-# evaluation return no longer collapses late in training, and 1M steps take ~5.5 min
-# on one core.
+# learning rate decaying linearly to 0 over 2M steps ("lin_3e-4", the rl-zoo's schedule
+# syntax): the evaluation return no longer collapses late in training. 2M steps take
+# 11-18 min on one core; at 1M steps two seeds in five reached 90 %, at 2M three.
 drill_env/DrillString-v0: &drill
   n_envs: 64
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: MlpLstmPolicy
   normalize: true
   env_kwargs:
