@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from drill_env.envs.tiers import resolve_spread
 from drill_env.params import ModelParams, load_yaml, parse_overrides, preset
 
 __all__ = [
@@ -131,8 +132,6 @@ class EnvConfig:
         if not (isinstance(self.drift_probability, (int, float)) and 0.0 <= self.drift_probability <= 1.0):
             raise ValueError(f"drift_probability = {self.drift_probability!r} is out of range: allowed [0, 1]")
         if self.plant_spread is not None:
-            from drill_env.envs.tiers import resolve_spread
-
             object.__setattr__(self, "plant_spread", resolve_spread(self.plant_spread))
         if self.curriculum_region is not None and self.map_starts is None:
             raise ValueError(f"curriculum_region = {self.curriculum_region!r} needs map_starts (e.g. 'field-dc-motor')")

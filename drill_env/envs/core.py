@@ -157,6 +157,10 @@ class DrillBatch:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {', '.join(RESET_OPTIONS)}")
         drift = check_drift(options["drift"], self.cfg.wob_max) if options.get("drift") is not None else None
         draw_a_drift = drift is None and "drift" not in options and self.cfg.drift_probability > 0.0
+        plant = options.get("plant")
+        if plant is not None and (not isinstance(plant, dict) or {"n_pipe", "drive", "wob"} & set(plant)):
+            # checked before anything of string i changes, like the other options
+            raise ValueError("plant must be a mapping of model fields other than n_pipe, drive and wob")
         region = options.get("region", self.cfg.curriculum_region if "wob" not in options else None)
         if region is not None:
             if "wob" in options:
@@ -207,12 +211,9 @@ class DrillBatch:
             params = params.replace(**{field_name: region_start[1]})
         self.reference[i] = params
         # the plant: the model itself, or a mismatched string around it (references unchanged)
-        plant = options.get("plant")
         if plant is None and self.cfg.plant_spread:
             plant = draw_plant(params, self.cfg.plant_spread, rng)
         if plant:
-            if not isinstance(plant, dict) or {"n_pipe", "drive", "wob"} & set(plant):
-                raise ValueError("plant must be a mapping of model fields other than n_pipe, drive and wob")
             self.params[i] = params.replace(**plant)
         else:
             self.params[i] = params
