@@ -83,7 +83,11 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
 
     cart = _rate(cart_step, 10 * n_steps)
     rows = [
-        ("single env via gym.make (default wrappers)", single, f"{bare / single:.1f}x the bare kernel (target <= 2x)"),
+        (
+            "single env via gym.make (default wrappers)",
+            single,
+            f"target >= 60,000; the API costs {bare / single:.1f}x the bare kernel's time",
+        ),
         ("CartPole-v1 via gym.make, same run", cart, f"drill_env single env is {single / cart:.2f}x (target >= 0.4x)"),
     ]
     rows.append(("bare kernel, same simulated time", bare, ""))
@@ -106,7 +110,7 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
             (
                 f"native vector env, {n} envs",
                 native_rate,
-                f"{native_rate / sync_rate:.0f}x SyncVectorEnv (target >= 30x)",
+                f"{native_rate / sync_rate:.0f}x SyncVectorEnv" + (" (target >= 400,000)" if n == 256 else ""),
             )
         )
         rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
@@ -126,5 +130,5 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
     print("|---|---|---|")
     for name, rate, ratio in rows:
         print(f"| {name} | {rate:,.0f} | {ratio} |")
-    print(f"\nnative vector env at 256 envs: {figures['throughput_256']:,.0f} env-steps/s (target >= 200,000)")
+    print(f"\nnative vector env at 256 envs: {figures['throughput_256']:,.0f} env-steps/s (target >= 400,000)")
     return figures

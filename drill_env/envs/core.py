@@ -61,6 +61,10 @@ def observation_names(surface_only: bool) -> list[str]:
     return [n for n in names if not (surface_only and n == "bottom_speed")]
 
 
+NOISE_BLOCK = 64
+"""Steps of sensor noise drawn per call of a string's generator (see ``DrillBatch._draw_noise``)."""
+
+
 class DrillBatch:
     """``n`` independent strings under one :class:`EnvConfig`."""
 
@@ -112,6 +116,14 @@ class DrillBatch:
         self._obs_codes = np.array([SK.OBS_CODES[k] for k in self.obs_names], dtype=np.int64)
         self._all_rows = np.arange(n, dtype=np.int64)
         self._noise = np.zeros((n, 2))
+        # Sensor noise is drawn NOISE_BLOCK steps at a time from each string's generator: one
+        # call per block instead of one per step (that loop was two thirds of a 256-env step).
+        # The values are the ones per-step draws give; release_rng() rewinds an unfinished block
+        # before the generator is used for anything else, so every seeded stream is unchanged.
+        self.noise_block = NOISE_BLOCK
+        self._noise_draws = np.zeros((n, NOISE_BLOCK, 2))
+        self._noise_next = np.full(n, NOISE_BLOCK, dtype=np.int64)  # == NOISE_BLOCK: none buffered
+        self._noise_from: list[dict[str, Any] | None] = [None] * n  # generator state before the block
         self._rewards = np.zeros(n)
         self._info = np.zeros((n, len(SK.INFO_KEYS)))
         self._obs = np.zeros((n, self.obs_dim), dtype=np.float32)
@@ -151,6 +163,7 @@ class DrillBatch:
     # -- reset -------------------------------------------------------------------------
     def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
         """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps)."""
+        self.release_rng(i)
         options = dict(options or {})
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
@@ -372,7 +385,12 @@ class DrillBatch:
             raise ValueError(f"action must have 2 entries (drive, wob), got {len(action)}")
         a = self._actions
         a[0, 0], a[0, 1] = action[0], action[1]
-        self._noise[0] = self.rngs[0].normal(0.0, 1.0, 2)
+        k = int(self._noise_next[0])  # _draw_noise for one string, without fancy indexing
+        if k >= self.noise_block:
+            self._draw_noise(self._all_rows)
+        else:
+            self._noise[0] = self._noise_draws[0, k]
+            self._noise_next[0] = k + 1
         if self._drifting[0]:
             self._apply_drift(self._all_rows)
         self._run_kernel(self._all_rows)
@@ -386,14 +404,38 @@ class DrillBatch:
     def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
         self._actions[:] = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
         rows = self._all_rows if active is None else np.nonzero(active)[0]
-        # sensor noise from each string's own generator, two draws per step as always
-        for i in rows.tolist():
-            self._noise[i] = self.rngs[i].normal(0.0, 1.0, 2)
+        self._draw_noise(rows)
         if active is not None:
             self._rewards[~active] = 0.0
         if self._drifting.any():
             self._apply_drift(rows)
         self._run_kernel(rows)
+
+    def _draw_noise(self, rows: np.ndarray) -> None:
+        """Fill the two standard normals of this step for ``rows``, each from its string's generator."""
+        nxt = self._noise_next
+        for i in rows[nxt[rows] >= self.noise_block].tolist():
+            rng = self.rngs[i]
+            self._noise_from[i] = rng.bit_generator.state
+            # (block, 2) in C order is the sequence of `block` calls of normal(0, 1, 2)
+            self._noise_draws[i] = rng.normal(0.0, 1.0, (self.noise_block, 2))
+            nxt[i] = 0
+        self._noise[rows] = self._noise_draws[rows, nxt[rows]]
+        nxt[rows] += 1
+
+    def release_rng(self, i: int) -> None:
+        """Leave string ``i``'s generator where per-step noise draws would have left it.
+
+        Rewinds to the state before the buffered block and redraws only the values the steps
+        used. Call it before using ``rngs[i]`` for anything but sensor noise.
+        """
+        used = int(self._noise_next[i])
+        if used < self.noise_block and self._noise_from[i] is not None:
+            rng = self.rngs[i]
+            rng.bit_generator.state = self._noise_from[i]
+            rng.normal(0.0, 1.0, (used, 2))
+        self._noise_next[i] = self.noise_block
+        self._noise_from[i] = None
 
     def _run_kernel(self, rows: np.ndarray) -> None:
         ok = self._step_kernel(rows, self._bufs)

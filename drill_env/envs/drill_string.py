@@ -160,6 +160,19 @@ class DrillStringEnv(gym.Env):
         self.observation_space = spaces.Box(self.batch.obs_low, self.batch.obs_high, dtype=np.float32)
         self._trace: list[np.ndarray] = []
 
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The env's generator, in the state per-step sensor-noise draws would leave it."""
+        if "batch" in self.__dict__:
+            self.batch.release_rng(0)  # the batch draws noise in blocks
+        return super().np_random
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        if "batch" in self.__dict__:
+            self.batch.release_rng(0)
+        gym.Env.np_random.fset(self, value)
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Start an episode (see Starting State)."""
         super().reset(seed=seed)

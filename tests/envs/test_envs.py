@@ -63,6 +63,31 @@ def test_seeded_rollouts_are_bit_identical():
     assert not np.array_equal(a[0], c[0])
 
 
+def test_block_noise_draws_leave_every_stream_as_per_step_draws_do():
+    """Noise is drawn 64 steps at a time; resets mid-block and user draws see per-step streams."""
+    envs = [gym.make(ENV_ID), gym.make(ENV_ID)]
+    envs[1].unwrapped.batch.noise_block = 1  # one step per draw: the per-step stream
+    traces = []
+    for env in envs:
+        a = rollout(env, 3, 100)  # 100 = 64 + 36: a reset in the middle of a block
+        b = rollout(env, None, 50)  # no seed: the reset draws continue the same generator
+        traces.append((a, b, env.unwrapped.np_random.random(3)))
+    (a0, b0, u0), (a1, b1, u1) = traces
+    np.testing.assert_array_equal(a0[0], a1[0])
+    np.testing.assert_array_equal(b0[0], b1[0])
+    np.testing.assert_array_equal(u0, u1)
+    venvs = [gym.make_vec(ENV_ID, num_envs=3), gym.make_vec(ENV_ID, num_envs=3)]
+    venvs[1].unwrapped.batch.noise_block = 1
+    obs = []
+    for venv in venvs:
+        venv.reset(seed=1)
+        for _ in range(70):
+            venv.step(np.full((3, 2), 0.3))
+        venv.reset(options={"reset_mask": np.array([True, False, True])})
+        obs.append([venv.step(np.full((3, 2), -0.2))[0] for _ in range(10)])
+    np.testing.assert_array_equal(obs[0], obs[1])
+
+
 def test_vector_env_reproduces_single_envs_exactly():
     n, steps, seed = 4, 120, 11
     venv = gym.make_vec(ENV_ID, num_envs=n)
