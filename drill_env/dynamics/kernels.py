@@ -730,7 +730,8 @@ def _simulate_recorded(
     z = z0.copy()
     mode = consistent_mode(z, mode0, p, ctrl)
     ts[0] = 0.0
-    states[0] = z
+    for i in range(d):  # element loops: an array-to-slice assignment compiles numba's
+        states[0, i] = z[i]  # shape-mismatch message formatting (~4 s of a cold start)
     modes[0] = mode
     mode, n_ev = advance(
         z,
@@ -795,7 +796,7 @@ def simulate_recorded4(
     return _simulate_recorded(z0, mode0, p, ctrl, h, n_steps, record_every, max_events, 4)
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FAST)
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def advance_string(
     b: int,
     states: np.ndarray,
@@ -954,9 +955,11 @@ def flow_with_sensitivity(
     for _ in range(n_steps):
         for s in range(4):
             c = weights[s] * h
-            if s == 0:
-                zt[:] = z
-                pt[:, :] = phi
+            if s == 0:  # element loops, not slice assignment (see _simulate_recorded)
+                for i in range(d):
+                    zt[i] = z[i]
+                    for j in range(d):
+                        pt[i, j] = phi[i, j]
             else:
                 for i in range(d):
                     zt[i] = z[i] + c * kz[s - 1, i]
@@ -965,8 +968,11 @@ def flow_with_sensitivity(
                         pt[i, j] = phi[i, j] + c * kp[s - 1, i, j]
             vector_field(zt, mode, p, ctrl, dz)
             jacobian(zt, mode, p, ctrl, jac)
-            kz[s] = dz
-            kp[s] = jac @ pt
+            prod = jac @ pt
+            for i in range(d):
+                kz[s, i] = dz[i]
+                for j in range(d):
+                    kp[s, i, j] = prod[i, j]
         for i in range(d):
             z[i] += h / 6.0 * (kz[0, i] + 2.0 * kz[1, i] + 2.0 * kz[2, i] + kz[3, i])
         for i in range(d):
@@ -983,11 +989,13 @@ def flow_samples(
     d = z0.shape[0]
     h = duration / n_steps
     out = np.empty((n_steps + 1, d))
-    out[0] = z0
     work = np.empty((6, d))
     z = z0.copy()
+    for i in range(d):  # element loops, not slice assignment (see _simulate_recorded)
+        out[0, i] = z0[i]
     for k in range(n_steps):
         rk4_step(z, mode, h, p, ctrl, work[0], work[1:5], work[5])
-        z[:] = work[0]
-        out[k + 1] = z
+        for i in range(d):
+            z[i] = work[0, i]
+            out[k + 1, i] = z[i]
     return out

@@ -158,7 +158,7 @@ def bit_angle(z: np.ndarray, ta: int, n: int) -> float:
     return z[ta] + s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     """Advance row ``i`` by one control period (see the module docstring)."""
     (
@@ -286,7 +286,7 @@ def _finite(rows: np.ndarray, actions: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_rows(rows: np.ndarray, bufs: tuple, n_disks: int) -> bool:
     """Advance ``rows`` of the batch by one control period, one after the other.
 
