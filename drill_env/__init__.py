@@ -9,12 +9,13 @@ Quick start::
 
 import os
 
-# Numba's OpenMP threads otherwise spin at the end of every parallel step and take the
-# cores from the Python thread when another process is busy: the 256-env vector env then
-# ran 3.6x slower than idle, against 1.9x when waiting threads sleep (same idle speed,
-# see docs/benchmarks.md). It must be set before the OpenMP runtime starts; a user's
-# own setting wins.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# Numba's OpenMP threads spin after each parallel step before they sleep. With GNU
+# OpenMP's default spin (300,000 polls) they kept the cores from the Python thread when
+# another process was busy: the 256-env vector env ran 3.6x slower than idle. With
+# 10,000 it loses about 2x and keeps its idle speed and launch latency (~3 us; sleeping
+# at once, OMP_WAIT_POLICY=passive, costs ~19 us a launch). See docs/benchmarks.md. Read
+# when OpenMP starts, so it is set on import; a user's own setting wins.
+os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 from drill_env.dynamics import Trajectory, simulate, simulate_batch  # noqa: E402
 from drill_env.dynamics.analysis import summarize  # noqa: E402

@@ -618,31 +618,46 @@ def advance(
     n_rec = 0
     until_record = record_every  # countdown instead of a modulo per step
     # guards at the start of the step; after a step without a switch they are the guards
-    # at its end (z is a copy of out), so each step evaluates them once
-    n_g, g0_old, g1_old = _guard_values(z, mode, c)
+    # at its end (z is a copy of out), so each step evaluates them once. ``fresh`` asks
+    # for them again (after a switch): one inlined call site instead of three, and one
+    # for RK4 below (each inlined copy is compiled code to pay for at the first call)
+    fresh = True
+    n_g, g0_old, g1_old = 0, 0.0, 0.0
     for step in range(n_steps):
         remaining = h
         n_switch = 0
         t_step = t + step * h
         while True:
-            _rk4(z, mode, remaining, p, c, out, ks, tmp)
-            _, g0_new, g1_new = _guard_values(out, mode, c)
+            if fresh:
+                n_g, g0_old, g1_old = _guard_values(z, mode, c)
+                fresh = False
+            # the whole remaining step; when a guard crosses, again to the switch, or
+            # (chattering cut-off) again the whole step in the current mode
+            theta_try = remaining
+            located = False
             best = -1
             best_theta = remaining
-            if g0_old >= 0.0 and g0_new < 0.0:
-                best_theta = _locate(z, mode, remaining, np.int64(0), g0_old, g0_new, p, c, out, ks, tmp)
-                best = 0
-            if n_g == 2 and g1_old >= 0.0 and g1_new < 0.0:
-                theta = _locate(z, mode, remaining, np.int64(1), g1_old, g1_new, p, c, out, ks, tmp)
-                if best < 0 or theta < best_theta:
-                    best = 1
-                    best_theta = theta
-            chatter = best >= 0 and n_switch >= MAX_EVENTS_PER_STEP
-            if best >= 0:
-                # _locate left a trial state in out: step to the switch, or (chattering
-                # cut-off) take the rest of the step in the current mode instead. One
-                # call site for both: each inlined RK4 step is compiled code to pay for
-                _rk4(z, mode, remaining if chatter else best_theta, p, c, out, ks, tmp)
+            chatter = False
+            g0_new, g1_new = 0.0, 0.0
+            while True:
+                _rk4(z, mode, theta_try, p, c, out, ks, tmp)
+                if located:
+                    break
+                _, g0_new, g1_new = _guard_values(out, mode, c)
+                if g0_old >= 0.0 and g0_new < 0.0:
+                    best_theta = _locate(z, mode, remaining, np.int64(0), g0_old, g0_new, p, c, out, ks, tmp)
+                    best = 0
+                if n_g == 2 and g1_old >= 0.0 and g1_new < 0.0:
+                    theta = _locate(z, mode, remaining, np.int64(1), g1_old, g1_new, p, c, out, ks, tmp)
+                    if best < 0 or theta < best_theta:
+                        best = 1
+                        best_theta = theta
+                if best < 0:
+                    break
+                # _locate left a trial state in out: the step is taken again
+                chatter = n_switch >= MAX_EVENTS_PER_STEP
+                theta_try = remaining if chatter else best_theta
+                located = True
             if best < 0 or chatter:
                 for i in range(d):
                     z[i] = out[i]
@@ -650,7 +665,7 @@ def advance(
                     g0_old = g0_new
                     g1_old = g1_new
                 else:
-                    n_g, g0_old, g1_old = _guard_values(z, mode, c)
+                    fresh = True
                 if mode == STICK:
                     stuck_time += remaining
                     stuck_since_record += remaining
@@ -676,8 +691,7 @@ def advance(
                 n_ev += 1
             mode = new_mode
             n_switch += 1
-            # the state was projected and the mode changed: fresh guards
-            n_g, g0_old, g1_old = _guard_values(z, mode, c)
+            fresh = True  # the state was projected and the mode changed
             if remaining <= 1e-15 * h:
                 break
         if record_every > 0:
