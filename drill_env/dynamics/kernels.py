@@ -982,11 +982,17 @@ def flow_with_sensitivity(
                         pt[i, j] = phi[i, j] + c * kp[s - 1, i, j]
             vector_field(zt, mode, p, ctrl, dz)
             jacobian(zt, mode, p, ctrl, jac)
-            prod = jac @ pt
+            # kp[s] = jac @ pt over jac's non-zeros (at most four a row): a BLAS call and
+            # an allocation per stage were most of the continuation's time
             for i in range(d):
                 kz[s, i] = dz[i]
                 for j in range(d):
-                    kp[s, i, j] = prod[i, j]
+                    kp[s, i, j] = 0.0
+                for m in range(d):
+                    a = jac[i, m]
+                    if a != 0.0:
+                        for j in range(d):
+                            kp[s, i, j] += a * pt[m, j]
         for i in range(d):
             z[i] += h / 6.0 * (kz[0, i] + 2.0 * kz[1, i] + 2.0 * kz[2, i] + kz[3, i])
         for i in range(d):
