@@ -423,6 +423,14 @@ def _fmt(v: float | None) -> str:
     return "-" if v is None else f"{v:.4g}"
 
 
+def cmd_compile(args: argparse.Namespace) -> int:
+    """Compile and cache every numba kernel (``make setup`` runs this once)."""
+    from drill_env.warmup import compile_kernels
+
+    compile_kernels(jobs=args.jobs, quiet=args.quiet)
+    return 0
+
+
 def cmd_params(args: argparse.Namespace) -> int:
     """Print the parameters of a preset with units, ranges and descriptions."""
     params = build_params(args)
@@ -550,6 +558,10 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")
     val.set_defaults(func=cmd_validate)
+    comp = sub.add_parser("compile", help="compile and cache the numba kernels ahead of use (make setup runs it)")
+    comp.add_argument("--jobs", type=int, default=2, help="worker processes, at most 2 (default 2)")
+    comp.add_argument("--quiet", action="store_true", help="print nothing")
+    comp.set_defaults(func=cmd_compile)
     par = sub.add_parser("params", help="print the parameters with units and allowed ranges")
     add_model_arguments(par)
     par.set_defaults(func=cmd_params)

@@ -143,5 +143,78 @@ def test_every_command_is_listed_with_one_line_of_help(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out
-    for command in ("simulate", "bench", "continuation", "stability-map", "attractors", "calibrate", "validate"):
+    for command in (
+        "simulate", "bench", "continuation", "stability-map", "attractors", "calibrate", "validate", "compile", "params"
+    ):  # fmt: skip
         assert f"    {command} " in text
+
+
+# every signature the numba dispatchers hold after some code ran, as JSON
+SIGNATURES = """
+import json
+from drill_env.dynamics import kernels, sensors
+from drill_env.envs import step_kernel
+from drill_env.calibration import replay as replay_module
+held = {}
+for module in (kernels, sensors, step_kernel, replay_module):
+    for name, obj in vars(module).items():
+        if hasattr(obj, "signatures") and hasattr(obj, "py_func"):
+            held[module.__name__ + "." + name] = sorted(map(str, obj.signatures))
+print(json.dumps(held))
+"""
+
+WARMUP = """
+from drill_env.warmup import GROUPS
+for group in GROUPS.values():
+    for _, task in group:
+        task()
+"""
+
+# everyday calls of each layer, with their own arguments (not the warm-up's)
+EVERYDAY = """
+import numpy as np, gymnasium as gym, drill_env
+from drill_env import preset, simulate, simulate_batch
+from drill_env.continuation.system import ContinuationSystem
+from drill_env.calibration.replay import replay, replay_batch
+field = preset("field")
+end = simulate(field, 20.0, wob=3.0e4).states[-1]
+simulate(field.replace(n_pipe=3), 5.0)
+simulate_batch(field, np.tile(end, (64, 1)), 1.0)
+simulate_batch(field, end[None, :], 1.0)
+env = gym.make("drill_env/DrillString-v0"); env.reset(seed=1); env.step(np.ones(2, np.float32))
+venv = gym.make_vec("drill_env/DrillString-v0", num_envs=32); venv.reset(seed=1); venv.step(np.ones((32, 2)))
+rig = gym.make("drill_env/DrillRig-v0"); rig.reset(seed=1); rig.step(np.ones(2, np.float32))
+shaft = preset("rig-shaft2")
+replay(shaft, np.full(50, 3.0), np.full(50, 900.0), 0.01, (3.0, 0.0))
+replay_batch([shaft] * 3, np.full(50, 3.0), np.full(50, 900.0), 0.01, (3.0, 0.0))
+system = ContinuationSystem(field, "wob")
+x = system.reduce(end)
+system.flow(x, 3.0e4, 2.0)
+system.samples(x, 3.0e4, 2.0)
+system.jac(x, 3.0e4)
+system.reaction_torque(x)
+"""
+
+
+def test_compile_covers_every_signature_that_everyday_calls_use():
+    """``compile`` (run by ``make setup``) leaves no kernel for a first call to compile.
+
+    Compared as the signatures each dispatcher holds after the warm-up's own calls and
+    after everyday calls, each in a fresh process (on the same cache, so both are quick).
+    """
+
+    def held(code: str) -> dict[str, set[str]]:
+        out = subprocess.run([sys.executable, "-c", code + SIGNATURES], cwd=ROOT, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        return {k: set(v) for k, v in json.loads(out.stdout.strip().splitlines()[-1]).items()}
+
+    warm, everyday = held(WARMUP), held(EVERYDAY)
+    assert any(everyday.values())
+    missing = {name: sigs - warm[name] for name, sigs in everyday.items() if sigs - warm[name]}
+    assert missing == {}
+
+
+def test_compile_runs_and_names_bad_input(capsys):
+    assert main(["compile", "--quiet", "--jobs", "1"]) == 0
+    assert main(["compile", "--jobs", "0"]) == 2
+    assert "jobs = 0 must be >= 1" in capsys.readouterr().err
