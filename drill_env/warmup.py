@@ -34,7 +34,6 @@ def _simulator() -> None:
 def _continuation() -> None:
     from drill_env import preset
     from drill_env.continuation.system import ContinuationSystem
-
     from drill_env.dynamics.model import equilibrium_state
 
     system = ContinuationSystem(preset("field"), "wob")
