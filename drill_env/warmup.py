@@ -63,12 +63,14 @@ def _envs() -> None:
 
 def _calibration() -> None:
     from drill_env import preset
+    from drill_env.calibration.fit import closed_loop_run
     from drill_env.calibration.replay import replay, replay_batch
 
     rig = preset("rig-shaft1")
     top, wob = np.full(40, 4.0), np.full(40, rig.wob)
     replay(rig, top, wob, 0.01, (4.0, 0.0))
     replay_batch([rig, rig], top, wob, 0.01, (4.0, 0.0))
+    closed_loop_run([rig], 0.01, rig.wob, 1e-3)
 
 
 GROUPS: dict[str, list[tuple[str, Callable[[], None]]]] = {

@@ -1,5 +1,8 @@
 """Shared fixtures: expensive results computed once per test process."""
 
+import os
+
+import numba
 import pytest
 
 from drill_env.continuation import compute_diagram
@@ -10,3 +13,16 @@ from drill_env.params import preset
 def field_diagram():
     """The field preset's WOB diagram over 0-40 kN (about 10 s; every module shares it)."""
     return compute_diagram(preset("field"), "wob", 0.0, 40000.0)
+
+
+if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) >= (os.cpu_count() or 1):
+    # one test worker per core already: threads inside a worker would only contend with
+    # the other workers (a busy core stalls a parallel kernel at its barrier). The tests
+    # that compare thread counts set their own.
+    numba.set_num_threads(1)
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass

@@ -713,6 +713,7 @@ def closed_loop_run(
     simulator's batch kernel. Returns ``top_speed``, ``bit_speed`` and ``bit_torque`` (the
     shaft's torque on the bit) of shape (B, n).
     """
+    from drill_env.dynamics import kernels as K
     from drill_env.dynamics.model import batch_kernel, controls, pack
 
     q0 = params_list[0]
@@ -734,18 +735,18 @@ def closed_loop_run(
     kernel(states, modes, packed, ctrls, h, settle, stats)
     n = int(round(duration / sample_period))
     ib = 2 * q0.n_disks - 2
+    # table speed, collar speed, shaft twist and bit speed before each sample's steps
+    cols = np.array([0, ib - 2, ib - 1, ib], dtype=np.int64)
+    samples = np.empty((n_b, n, 4))
+    sampled = K.advance_batch_sampled4 if q0.n_disks == 4 else K.advance_batch_sampled
+    sampled(states, modes, packed, ctrls, h, per, stats, cols, samples)
     # the shaft's torque on the bit (kernels.reaction_torque), for all strings at once
-    k_b = np.array([q.k_b for q in params_list])
-    c_b = np.array([q.c_b for q in params_list])
-    c_rb = np.array([q.c_rb for q in params_list])
-    top = np.empty((n_b, n))
-    bit = np.empty((n_b, n))
-    tq = np.empty((n_b, n))
-    for k in range(n):
-        top[:, k] = states[:, 0]
-        bit[:, k] = states[:, ib]
-        tq[:, k] = -k_b * states[:, ib - 1] + c_b * (states[:, ib - 2] - states[:, ib]) - c_rb * states[:, ib]
-        kernel(states, modes, packed, ctrls, h, per, stats)
+    k_b = np.array([q.k_b for q in params_list])[:, None]
+    c_b = np.array([q.c_b for q in params_list])[:, None]
+    c_rb = np.array([q.c_rb for q in params_list])[:, None]
+    top = samples[:, :, 0]
+    bit = samples[:, :, 3]
+    tq = -k_b * samples[:, :, 2] + c_b * (samples[:, :, 1] - samples[:, :, 3]) - c_rb * samples[:, :, 3]
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
 
 

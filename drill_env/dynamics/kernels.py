@@ -902,6 +902,67 @@ def advance_batch4(
         advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, 4)
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _sample_string(
+    b: int,
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    per: int,
+    stats: np.ndarray,
+    cols: np.ndarray,
+    samples: np.ndarray,
+    n_disks: int,
+) -> None:
+    for k in range(samples.shape[1]):
+        for j in range(cols.shape[0]):
+            samples[b, k, j] = states[b, cols[j]]
+        advance_string(b, states, modes, params, ctrls, h, per, stats, n_disks)
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
+def advance_batch_sampled(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    per: int,
+    stats: np.ndarray,
+    cols: np.ndarray,
+    samples: np.ndarray,
+) -> None:
+    """``samples.shape[1]`` calls of :func:`advance_batch` of ``per`` steps, in one call.
+
+    Before each, the state columns ``cols`` go to ``samples[b, k]`` (shape ``(B, n,
+    len(cols))``). Each string takes exactly the calls a Python loop over
+    :func:`advance_batch` would make, so the numbers are the same, without a launch per
+    sample (that loop was most of a closed-loop calibration's time).
+    """
+    n_disks = int(params[0, P_N])
+    for b in prange(states.shape[0]):
+        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, n_disks)
+
+
+@njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
+def advance_batch_sampled4(
+    states: np.ndarray,
+    modes: np.ndarray,
+    params: np.ndarray,
+    ctrls: np.ndarray,
+    h: float,
+    per: int,
+    stats: np.ndarray,
+    cols: np.ndarray,
+    samples: np.ndarray,
+) -> None:
+    """:func:`advance_batch_sampled` for four-disk strings (the unrolled loop)."""
+    for b in prange(states.shape[0]):
+        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, 4)
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
 def advance_batch_serial(
     states: np.ndarray,

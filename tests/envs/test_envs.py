@@ -292,6 +292,17 @@ def test_compiled_step_reproduces_the_numpy_step_it_replaced():
 
 def test_parallel_step_kernel_matches_the_serial_one_row_for_row():
     """Large batches spread rows over the cores; the results may not depend on it."""
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # every core, whatever the suite set
+    try:
+        _compare_parallel_and_serial_steps()
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _compare_parallel_and_serial_steps():
     from drill_env.envs import step_kernel as SK
     from drill_env.envs.config import env_config
     from drill_env.envs.core import DrillBatch
