@@ -15,9 +15,11 @@ curriculum callback raises the reset level as the training success rate rises.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -198,6 +200,14 @@ def train(args: TrainArgs) -> Path:
         raise ValueError(f"--eval-freq = {args.eval_freq} must be >= 1 (env steps between evaluations)")
     if args.eval_episodes < 1:
         raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
+    done = saved_steps(run) if args.resume else None
+    if done is not None and done >= total:  # said before torch loads, and nothing is rewritten
+        print(
+            f"--resume {run}: already trained {done} of {total} steps; nothing to do "
+            "(pass a larger --timesteps to continue)",
+            file=sys.stderr,
+        )
+        return run
     configure_threads(args.threads)
     run.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run / "config.yml", yaml.safe_dump({args.env: hp}, sort_keys=False))
@@ -275,6 +285,15 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         except ValueError as exc:
             raise SystemExit(f"train.py: error: {exc}") from None
     return TrainArgs(**values)
+
+
+def saved_steps(run: Path) -> int | None:
+    """Env steps the run's ``model.zip`` has trained, from the zip's JSON (no torch needed)."""
+    try:
+        with zipfile.ZipFile(run / "model.zip") as z:
+            return int(json.loads(z.read("data"))["num_timesteps"])
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None  # not an SB3 zip we can read without loading it: build() decides
 
 
 def main(argv: list[str] | None = None) -> int:

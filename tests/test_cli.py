@@ -108,9 +108,10 @@ def test_params_command_lists_units_and_ranges(capsys):
 def test_bench_quick_runs_and_writes_json(tmp_path):
     path = tmp_path / "bench.json"
     res = subprocess.run(
-        # the suites this test checks (envs and calibration have their own runs in the docs;
-        # envs' under-load row would busy-loop every core beside the other test workers)
-        [sys.executable, "-m", "drill_env", "bench", "--suite", "simulator", "continuation", "training"]
+        # the suites this test checks: the continuation's sweep is checked against the
+        # session's diagram in tests/continuation; envs' under-load row would busy-loop
+        # every core beside the other test workers
+        [sys.executable, "-m", "drill_env", "bench", "--suite", "simulator", "training"]
         + ["--quick", "--json", str(path)],
         capture_output=True,
         text=True,
@@ -121,11 +122,6 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     assert figures["simulator"]["speedup_vs_scipy"] > 1.0
     assert set(figures["simulator"]["throughput_substeps_per_s"]) == {"1", "64", "1024"}
     assert "SciPy solve_ivp" in res.stdout
-    cont = figures["continuation"]
-    assert set(cont["special_points"]) == {"H", "F1", "BEB", "F2", "GR-SL"}
-    # the sweep's window agrees with the continuation's to its grid spacing
-    assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=cont["brute_force"]["spacing_N"])
-    assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=cont["brute_force"]["spacing_N"])
     training = figures["training"]  # speeds are the benchmark's to report, not a test's to judge
     assert set(training["shipped_config_steps_per_s"]) == {"torch1_numba1"}  # quick: the default split
     assert training["fastest_split"] == {"torch_threads": 1, "numba_threads": 1}

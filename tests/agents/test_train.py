@@ -11,14 +11,14 @@ def run(*args):
     return subprocess.run([sys.executable, "train.py", *args], cwd=ROOT, capture_output=True, text=True)
 
 
-def evaluate_run(policy):
-    """One evaluation episode of a trained policy through the CLI."""
-    return subprocess.run(
-        [sys.executable, "-m", "agents.evaluate", "--policy", str(policy), "--episodes", "1"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-    )
+def evaluate_run(policy, capsys):
+    """One evaluation episode of a trained policy through the CLI (in this process): exit code, output."""
+    from agents.evaluate import main
+
+    capsys.readouterr()
+    code = main(["--policy", str(policy), "--episodes", "1"])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
 
 
 def test_train_smoke_writes_a_zoo_style_run_and_resume_continues(tmp_path):
@@ -68,7 +68,7 @@ def test_bad_input_is_named(tmp_path):
     assert not (tmp_path / "never").exists()
 
 
-def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
+def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path, capsys):
     hp = yaml.safe_load((ROOT / "configs" / "ppo.yml").read_text())["default"]
     config = tmp_path / "ppo.yml"
     config.write_text(yaml.safe_dump({"default": {**hp, "frame_stack": 3, "n_envs": 4}}))
@@ -79,9 +79,9 @@ def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     # evaluate picks up surface_only and the stack from the run folder (else the shapes clash)
-    ev = evaluate_run(out / "best_model.zip")
-    assert ev.returncode == 0, ev.stderr
-    assert "success" in ev.stdout
+    code, stdout, stderr = evaluate_run(out / "best_model.zip", capsys)
+    assert code == 0, stderr
+    assert "success" in stdout
 
 
 def test_evaluation_frame_stack_matches_sb3():
@@ -151,11 +151,11 @@ def test_training_curves_plot_and_name_a_missing_run(tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path):
+def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path, capsys):
     out = tmp_path / "lstm"
     res = run(*("--algo", "ppo_lstm", "--timesteps", "1024", "--eval-freq", "100000", "--out", str(out), "--quiet"))
     assert res.returncode == 0, res.stderr
     assert yaml.safe_load((out / "config.yml").read_text())["drill_env/DrillString-v0"]["policy"] == "MlpLstmPolicy"
-    ev = evaluate_run(out / "best_model.zip")
-    assert ev.returncode == 0, ev.stderr
-    assert ev.stdout.startswith(str(out / "best_model.zip"))
+    code, stdout, stderr = evaluate_run(out / "best_model.zip", capsys)
+    assert code == 0, stderr
+    assert stdout.startswith(str(out / "best_model.zip"))

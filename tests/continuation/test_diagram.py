@@ -158,7 +158,12 @@ def test_window_holds_three_attractors_in_simulation(diagram):
     assert summarize(from_rest)["stick_slip"] is True
 
 
-def test_json_and_plot_from_the_cli(tmp_path, capsys):
+def test_json_and_plot_from_the_cli(tmp_path, capsys, monkeypatch, field_diagram):
+    """The CLI writes the diagram it computes: the session's, for the same call."""
+    import drill_env.continuation as continuation
+
+    calls = []
+    monkeypatch.setattr(continuation, "compute_diagram", lambda *a, **k: calls.append(a[1:]) or field_diagram)
     out, png = tmp_path / "d.json", tmp_path / "d.png"
     assert (
         main(
@@ -195,8 +200,27 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys):
     assert doc["multistable_window"]["min"] < doc["multistable_window"]["max"]
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert "multistable window" in capsys.readouterr().out
+    assert calls == [("wob", 0.0, 40000.0)]
 
 
 def test_bad_parameter_is_named(capsys):
     assert main(["continuation", "--param", "drive", "--quiet"]) == 2
     assert "parameter = 'drive' cannot be continued" in capsys.readouterr().err
+
+
+def test_continuation_bench_sweep_finds_the_diagrams_window(field_diagram, monkeypatch, capsys):
+    """The bench's brute-force sweep brackets the continuation's window to its grid spacing.
+
+    The diagram is the session's (the same call the bench makes), so only the sweep runs.
+    """
+    from drill_env.continuation import bench
+
+    calls = []
+    monkeypatch.setattr(bench, "compute_diagram", lambda *a, **k: calls.append(a) or field_diagram)
+    cont = bench.run_continuation_bench(quick=True)
+    assert calls == [(preset("field"), "wob", 0.0, 40000.0)]
+    assert set(cont["special_points"]) == {"H", "F1", "BEB", "F2", "GR-SL"}
+    spacing = cont["brute_force"]["spacing_N"]
+    assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=spacing)
+    assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=spacing)
+    assert "| brute-force sweep," in capsys.readouterr().out

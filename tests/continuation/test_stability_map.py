@@ -149,8 +149,9 @@ def test_bad_map_input_gets_one_error_line_and_writes_nothing(tmp_path, capsys, 
 
 def test_posterior_map_gives_probabilities_per_cell_from_one_map_per_draw(tmp_path):
     samples = tmp_path / "draws.csv"
-    # two draws: the nominal static friction, and one 3 % lower (the band moves up in WOB)
-    samples.write_text("mu_sb,mu_cb\n0.8,0.45\n0.776,0.45\n")  # the first is the base model: its map is reused
+    # two draws: the nominal static friction, and one 2 % lower (the band moves up in WOB;
+    # its one-parameter diagram seeds all five curves, so each map needs one diagram)
+    samples.write_text("mu_sb,mu_cb\n0.8,0.45\n0.784,0.45\n")  # the first is the base model: its map is reused
     out = tmp_path / "map.json"
     box = ["--from", "26000", "--to", "31000", "--from2", "3150", "--to2", "3250"]
     args = ["stability-map", *box, "--samples", str(samples), "--draws", "2", "--cells", "10", "--json", str(out)]
