@@ -8,6 +8,21 @@ import pytest
 from drill_env.continuation import compute_diagram
 from drill_env.params import preset
 
+# Tests run grouped by module (`--dist loadgroup`, each module its own group), so a
+# module's fixtures are built once. These modules share the session's field diagram and
+# run on one worker, so it is built once per run rather than once per worker.
+SHARED_GROUPS = {
+    "tests/continuation/test_diagram.py": "field-diagram",
+    "tests/continuation/test_stability_map.py": "field-diagram",
+}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Give every test its module's xdist group (or the shared group above)."""
+    for item in items:
+        module = item.nodeid.split("::", 1)[0]
+        item.add_marker(pytest.mark.xdist_group(SHARED_GROUPS.get(module, module)))
+
 
 @pytest.fixture(scope="session")
 def field_diagram():
