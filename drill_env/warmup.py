@@ -98,6 +98,9 @@ def compile_kernels(jobs: int = 2, quiet: bool = False) -> dict[str, float]:
     if jobs < 1:
         raise ValueError(f"jobs = {jobs} must be >= 1")
     t0 = time.perf_counter()
+    if not quiet:
+        groups = "; ".join(GROUPS)
+        print(f"compiling the numba kernels in {min(jobs, len(GROUPS))} process(es): {groups} ...", flush=True)
     with ProcessPoolExecutor(max_workers=min(jobs, len(GROUPS)), mp_context=get_context("spawn")) as pool:
         results = dict(zip(GROUPS, pool.map(_run_group, GROUPS), strict=True))
     out = {label: secs for times in results.values() for label, secs in times}
