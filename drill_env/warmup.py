@@ -23,9 +23,11 @@ __all__ = ["GROUPS", "compile_kernels"]
 def _simulator() -> None:
     from drill_env import preset, simulate, simulate_batch
     from drill_env.dynamics.model import PARALLEL_FROM, initial_state
+    from drill_env.dynamics.sensors import measure
 
     field = preset("field")
     simulate(field, 0.5)  # the unrolled four-disk step loop
+    measure(simulate(preset("rig-shaft1"), 0.1), np.random.default_rng(0))  # the rig's encoders
     simulate(field.replace(n_pipe=2), 0.5)  # the general chain
     for n in (1, PARALLEL_FROM):  # serial and parallel batch kernels
         simulate_batch(field, np.tile(initial_state(field), (n, 1)), 0.1, time_step=0.05)

@@ -175,6 +175,8 @@ from drill_env.calibration.replay import replay, replay_batch
 field = preset("field")
 end = simulate(field, 20.0, wob=3.0e4).states[-1]
 simulate(field.replace(n_pipe=3), 5.0)
+from drill_env.dynamics.sensors import measure
+measure(simulate(preset("rig-shaft2"), 1.0), np.random.default_rng(2))
 simulate_batch(field, np.tile(end, (64, 1)), 1.0)
 simulate_batch(field, end[None, :], 1.0)
 env = gym.make("drill_env/DrillString-v0"); env.reset(seed=1); env.step(np.ones(2, np.float32))
