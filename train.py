@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
+from agents.threads import configure_threads
 from agents.zoo import linear_schedule, load_hyperparams
 from drill_env.io import atomic_write_text
 
@@ -49,7 +50,7 @@ class TrainArgs:
     eval_freq: int = 20_000  # env steps between evaluations
     eval_episodes: int = 8  # episodes per evaluation
     progress: bool = True  # progress bar
-    threads: int | None = None  # threads for torch and for numba; default 1 (see configure_threads)
+    threads: int | None = None  # threads for torch and for numba; default 1 (see agents.threads)
     env_kwargs: dict[str, Any] | None = None  # extra env keywords (zoo style --env-kwargs key:value)
 
 
@@ -63,27 +64,6 @@ def _atomic_save(save: Any, path: Path) -> None:
         os.replace(tmp, path)
     finally:
         Path(tmp).unlink(missing_ok=True)
-
-
-def configure_threads(threads: int | None) -> int:
-    """Give torch and numba the same thread count (default 1); returns it.
-
-    Rollouts (numba's batched env step) and updates (torch's gradient steps) alternate,
-    and both are small: a [64, 64] network on 1024-sample minibatches and 64 strings.
-    ``python -m drill_env bench --suite training`` measures the splits: on an idle
-    machine more threads gain a few per cent at most, and with other work on the cores
-    (a second run, a test suite) threaded torch and numba collapse to a third of the
-    single-threaded rate. One thread each also lets two runs share two cores.
-    """
-    import numba
-    import torch
-
-    n = 1 if threads is None else int(threads)
-    if not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"--threads {n} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
-    torch.set_num_threads(n)
-    numba.set_num_threads(n)
-    return n
 
 
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:

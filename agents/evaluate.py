@@ -143,27 +143,49 @@ def read_run(folder: str | Path) -> RunRecord:
 
 
 class _FrameStack:
-    """The last ``n`` (normalised) observations, oldest first, zeros before the episode.
+    """The last ``frames`` (normalised) observations of each of ``n`` envs, oldest first.
 
-    This is what SB3's ``VecFrameStack`` feeds a policy trained with ``frame_stack: n``.
+    Zeros before an episode's first observation: what SB3's ``VecFrameStack`` feeds a
+    policy trained with ``frame_stack: frames``.
     """
 
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.frames: np.ndarray | None = None
-
-    def reset(self, obs: np.ndarray) -> np.ndarray:
-        """Start an episode at ``obs``; returns the stack."""
-        self.frames = None
-        return self.push(obs)
+    def __init__(self, n: int, frames: int, obs_dim: int) -> None:
+        self.stack = np.zeros((n, frames * obs_dim), dtype=np.float32)
+        self.obs_dim = obs_dim
 
     def push(self, obs: np.ndarray) -> np.ndarray:
-        """Add ``obs`` (the first of an episode if none before); returns the stack."""
-        if self.frames is None:
-            self.frames = np.zeros(self.n * len(obs), dtype=np.float32)
-        self.frames = np.roll(self.frames, -len(obs))
-        self.frames[-len(obs) :] = obs
-        return self.frames.copy()
+        """Add one observation per env, ``(n, obs_dim)``; returns the stacks."""
+        self.stack = np.roll(self.stack, -self.obs_dim, axis=1)
+        self.stack[:, -self.obs_dim :] = obs
+        return self.stack.copy()
+
+
+# what an evaluation records at each step (arrays of shape (steps, envs))
+TRACE_KEYS = (
+    "stick", "bit", "top", "wob", "wob_target", "rop", "power", "reward", "current", "a0", "a1", "bit_angle", "fric",
+)  # fmt: skip
+
+
+def _record_step(
+    rec: dict[str, np.ndarray], t: int, batch: Any, info: dict[str, Any], action: Any, reward: Any
+) -> None:
+    """Row ``t`` of the trace after a step of ``batch`` (a single env's info holds scalars, a vector env's arrays)."""
+    idx = batch.index
+    z = batch.states
+    rec["stick"][t] = info["stick_fraction"]
+    rec["bit"][t] = info["mean_bit_speed"]
+    rec["top"][t] = z[:, 0]
+    rec["wob"][t] = info["wob"]
+    rec["wob_target"][t] = info["wob_target"]
+    rec["rop"][t] = info["rop_proxy"]
+    current = z[:, idx.current]
+    rec["power"][t] = info["drive_command"] * current if batch.cfg.model.drive == "dc_motor" else 0.0
+    rec["reward"][t] = reward
+    rec["current"][t] = current
+    a = np.clip(np.asarray(action, dtype=np.float64).reshape(batch.n, 2), -1, 1)
+    rec["a0"][t], rec["a1"][t] = a[:, 0], a[:, 1]
+    rec["bit_angle"][t] = z[:, idx.table_angle] + z[:, idx.twists()].sum(axis=1)
+    rec["fric"][t] = info["friction_scale"]
 
 
 def run_episode(
@@ -171,38 +193,24 @@ def run_episode(
 ) -> dict[str, Any]:
     """One episode; returns metrics and the trace arrays for plotting."""
     obs, info = env.reset(seed=seed, options=options)
-    stack = _FrameStack(frame_stack)
+    base = env.unwrapped
+    stack = _FrameStack(1, frame_stack, len(obs))
     if hasattr(policy, "reset"):
         policy.reset()
-    base = env.unwrapped
-    rec: dict[str, list[float]] = {
-        k: [] for k in ("stick", "bit", "top", "wob", "rop", "power", "reward", "current", "a0", "a1", "bit_angle")
-    }
-    idx = base.batch.index
-    done = False
+    rec = {k: np.zeros((base.max_episode_steps, 1)) for k in TRACE_KEYS}
+    t, done = 0, False
     state, start = None, np.array([True])  # recurrent policies carry a hidden state
     while not done:
         o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
         if frame_stack > 1:
-            o = stack.push(o)
+            o = stack.push(o[None, :])[0]
         action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
         start = np.array([False])
         obs, reward, term, trunc, info = env.step(action)
         done = term or trunc
-        z = base.batch.states[0]
-        rec["stick"].append(info["stick_fraction"])
-        rec["bit"].append(info["mean_bit_speed"])
-        rec["top"].append(z[0])
-        rec["wob"].append(info["wob"])
-        rec["rop"].append(info["rop_proxy"])
-        current = z[idx.current]
-        rec["power"].append(info["drive_command"] * current if base.cfg.model.drive == "dc_motor" else 0.0)
-        rec["reward"].append(reward)
-        rec["current"].append(current)
-        rec["a0"].append(float(np.clip(action[0], -1, 1)))
-        rec["a1"].append(float(np.clip(action[1], -1, 1)))
-        rec["bit_angle"].append(z[idx.table_angle] + z[idx.twists()].sum())
-    arrays = {k: np.array(v) for k, v in rec.items()}
+        _record_step(rec, t, base.batch, info, action, reward)
+        t += 1
+    arrays = {k: v[:t, 0].copy() for k, v in rec.items()}
     batch = base.batch
     return _episode_result(arrays, base.cfg.control_period, batch.target_wob[0], batch.target_speed[0], options, seed)
 
@@ -228,7 +236,6 @@ def _episode_result(
         "options": options,
         "seed": seed,
         "trace": arrays,
-        "wob_target": trace.wob_target,
     }
 
 
@@ -250,21 +257,6 @@ def episode_starts(env: gym.Env, episodes: int, seed: int) -> list[dict[str, Any
         {"attractor": "S2" if k % 2 == 0 else "S3", "wob": float(lo + (hi - lo) * rng.uniform(0.05, 0.95))}
         for k in range(episodes)
     ]
-
-
-class _BatchFrameStack:
-    """:class:`_FrameStack` for a batch: one stack per env, as ``VecFrameStack`` keeps them."""
-
-    def __init__(self, n: int, frames: int, obs_dim: int) -> None:
-        self.frames = frames
-        self.stack = np.zeros((n, frames * obs_dim), dtype=np.float32)
-        self.obs_dim = obs_dim
-
-    def push(self, obs: np.ndarray) -> np.ndarray:
-        """Add one observation per env; returns the stacks."""
-        self.stack = np.roll(self.stack, -self.obs_dim, axis=1)
-        self.stack[:, -self.obs_dim :] = obs
-        return self.stack.copy()
 
 
 def run_episodes(
@@ -294,19 +286,11 @@ def run_episodes(
             batched[k] = batched[k][0]
     obs, _ = venv.reset(seed=seed, options=batched)
     controllers = [make_controller(controller, venv) for _ in range(n)] if controller else None
-    stack = _BatchFrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
+    stack = _FrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
     b = venv.batch
-    idx = b.index
-    steps = venv.max_episode_steps
-    rec = {
-        k: np.zeros((steps, n))
-        for k in ("stick", "bit", "top", "wob", "rop", "power", "reward", "current", "a0", "a1", "bit_angle", "fric")
-    }
-    target_wob = np.zeros((steps, n))
+    rec = {k: np.zeros((venv.max_episode_steps, n)) for k in TRACE_KEYS}
     state, start = None, np.ones(n, dtype=bool)
-    twists = idx.twists()
-    dc = b.cfg.model.drive == "dc_motor"
-    for t in range(steps):
+    for t in range(venv.max_episode_steps):
         if controllers is not None:
             action = np.stack([c.act(o) for c, o in zip(controllers, obs)]).astype(np.float32)  # as predict gives
         else:
@@ -316,27 +300,11 @@ def run_episodes(
             action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
         start[:] = False
         obs, reward, _, _, info = venv.step(action)
-        z = b.states
-        rec["stick"][t] = info["stick_fraction"]
-        rec["bit"][t] = info["mean_bit_speed"]
-        rec["top"][t] = z[:, 0]
-        rec["wob"][t] = info["wob"]
-        rec["rop"][t] = info["rop_proxy"]
-        current = z[:, idx.current]
-        rec["power"][t] = info["drive_command"] * current if dc else 0.0
-        rec["reward"][t] = reward
-        rec["current"][t] = current
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(n, 2), -1, 1)
-        rec["a0"][t], rec["a1"][t] = a[:, 0], a[:, 1]
-        rec["bit_angle"][t] = z[:, idx.table_angle] + z[:, twists].sum(axis=1)
-        rec["fric"][t] = info["friction_scale"]
-        target_wob[t] = info["wob_target"]
+        _record_step(rec, t, b, info, action, reward)
     results = []
-    for k in range(n):
+    for k, o in enumerate(options):
         arrays = {name: v[:, k].copy() for name, v in rec.items()}
-        arrays["wob_target"] = target_wob[:, k].copy()
-        dt = b.cfg.control_period
-        results.append(_episode_result(arrays, dt, b.target_wob[k], b.target_speed[k], options[k], seed + k))
+        results.append(_episode_result(arrays, b.cfg.control_period, b.target_wob[k], b.target_speed[k], o, seed + k))
     return results
 
 
@@ -387,7 +355,6 @@ def evaluate(
         "aggregate": aggregate,
         "per_episode": [{**r["metrics"], "seed": r["seed"], **r["options"]} for r in results],
         "_first_trace": results[0]["trace"],
-        "_first_target": results[0]["wob_target"],
         "_dt": venv.cfg.control_period,
     }
 
@@ -408,10 +375,7 @@ def plot_episode(result: dict[str, Any], path: str) -> None:
     ax[2].plot(t, tr["current"], color="tab:green")
     ax[2].set_ylabel("motor current (A)")
     ax[3].plot(t, tr["wob"] / 1e3, color="tab:brown", label="WOB at the bit")
-    if "wob_target" in tr:  # the target as it was at each step (drift moves it once)
-        ax[3].plot(t, tr["wob_target"] / 1e3, color="k", ls=":", label="target")
-    else:
-        ax[3].axhline(result["_first_target"] / 1e3, color="k", ls=":", label="target")
+    ax[3].plot(t, tr["wob_target"] / 1e3, color="k", ls=":", label="target (as it was at each step)")
     ax[3].set_ylabel("WOB (kN)")
     ax[3].legend(loc="upper right")
     ax[4].plot(t, tr["a0"], label="drive action")

@@ -173,14 +173,10 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
         done = subprocess.run(command, stdout=fh, stderr=subprocess.STDOUT, cwd=str(ROOT), check=False)
     if done.returncode != 0:
         raise RuntimeError(f"train.py failed for {folder.name} (exit {done.returncode}); see {log}")
-    import numba
-    import torch
-
     from agents.evaluate import SURFACE_ONLY, evaluate
+    from agents.threads import configure_threads
 
-    # the evaluation runs in this trial's process: as many threads as its CPUs, like train.py
-    torch.set_num_threads(spec.cpus)
-    numba.set_num_threads(min(spec.cpus, numba.config.NUMBA_NUM_THREADS))
+    configure_threads(spec.cpus)  # the evaluation runs in this trial's process: its CPUs, as train.py had
     extra = {**spec.env_kwargs, **(SURFACE_ONLY if spec.surface_only else {})}
     ev = evaluate(spec.env, "", spec.episodes, 1000, extra, str(folder / "best_model.zip"), tier=spec.tier)
     out = {

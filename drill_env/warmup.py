@@ -5,7 +5,8 @@ source (``__pycache__``, or ``NUMBA_CACHE_DIR``). ``make setup`` runs this once,
 first simulation, env step, continuation or calibration starts from the cache instead
 of waiting for the compiler. The kernels are compiled with the argument types the
 library passes them, by calling the public functions on tiny problems, in two worker
-processes (the two groups share no kernel that takes long to compile).
+processes. Processes share no compiler state, so each group compiles the step loop it
+links (the simulator's and the env step's are separate entry points anyway).
 """
 
 from __future__ import annotations

@@ -2,9 +2,9 @@
 
 import os
 
-import numba
 import pytest
 
+from agents.threads import configure_threads
 from drill_env.continuation import compute_diagram
 from drill_env.params import preset
 
@@ -34,10 +34,4 @@ if int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) >= (os.cpu_count() or 1
     # one test worker per core already: threads inside a worker would only contend with
     # the other workers (a busy core stalls a parallel kernel at its barrier). The tests
     # that compare thread counts set their own.
-    numba.set_num_threads(1)
-    try:
-        import torch
-
-        torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover - torch is a dependency
-        pass
+    configure_threads(1)

@@ -62,7 +62,7 @@ def observation_names(surface_only: bool) -> list[str]:
 
 
 NOISE_BLOCK = 64
-"""Steps of sensor noise drawn per call of a string's generator (see ``DrillBatch._draw_noise``)."""
+"""Steps of sensor noise drawn per call of a string's generator (see ``DrillBatch._refill_noise``)."""
 
 
 class DrillBatch:
@@ -115,25 +115,26 @@ class DrillBatch:
         self._cfg_packed = SK.pack_env_config(cfg, self.base)
         self._obs_codes = np.array([SK.OBS_CODES[k] for k in self.obs_names], dtype=np.int64)
         self._all_rows = np.arange(n, dtype=np.int64)
-        self._noise = np.zeros((n, 2))
-        # Sensor noise is drawn NOISE_BLOCK steps at a time from each string's generator: one
+        # Sensor noise is drawn noise_block steps at a time from each string's generator: one
         # call per block instead of one per step (that loop was two thirds of a 256-env step).
-        # The values are the ones per-step draws give; release_rng() rewinds an unfinished block
-        # before the generator is used for anything else, so every seeded stream is unchanged.
-        self.noise_block = NOISE_BLOCK
+        # The step kernel takes each step's draws from the block. The values are the ones
+        # per-step draws give; release_rng() rewinds an unfinished block before the generator
+        # is used for anything else, so every seeded stream is unchanged.
+        self.noise_block = NOISE_BLOCK  # at most NOISE_BLOCK (the buffer's length)
         self._noise_draws = np.zeros((n, NOISE_BLOCK, 2))
         self._noise_next = np.full(n, NOISE_BLOCK, dtype=np.int64)  # == NOISE_BLOCK: none buffered
         self._noise_from: list[dict[str, Any] | None] = [None] * n  # generator state before the block
+        self._noise_due = 0  # steps every block still has (a plain int: the step's only check)
         self._rewards = np.zeros(n)
         self._info = np.zeros((n, len(SK.INFO_KEYS)))
         self._obs = np.zeros((n, self.obs_dim), dtype=np.float32)
         self._actions = np.zeros((n, 2))
         # the kernel's arrays as one tuple, in SK.BUFFERS order (all are updated in place)
         self._bufs = (
-            self._actions, self._noise, self._cfg_packed, self.states, self.modes, self.packed, self.ctrls,
-            self.stats, self.wob, self.target_wob, self.target_speed, self.nominal, self.prev_action, self.steps,
-            self.clipped, self.counts, self.history, self._obs_codes, self.obs_low, self.obs_high, self._rewards,
-            self._info, self._obs,
+            self._actions, self._noise_draws, self._noise_next, self._cfg_packed, self.states, self.modes,
+            self.packed, self.ctrls, self.stats, self.wob, self.target_wob, self.target_speed, self.nominal,
+            self.prev_action, self.steps, self.clipped, self.counts, self.history, self._obs_codes, self.obs_low,
+            self.obs_high, self._rewards, self._info, self._obs,
         )  # fmt: skip
         # drift within an episode (reset option 'drift'): per-string schedule and state
         self.friction_scale = np.ones(n)
@@ -385,12 +386,7 @@ class DrillBatch:
             raise ValueError(f"action must have 2 entries (drive, wob), got {len(action)}")
         a = self._actions
         a[0, 0], a[0, 1] = action[0], action[1]
-        k = int(self._noise_next[0])  # _draw_noise for one string, without fancy indexing
-        if k >= self.noise_block:
-            self._draw_noise(self._all_rows)
-        else:
-            self._noise[0] = self._noise_draws[0, k]
-            self._noise_next[0] = k + 1
+        self._refill_noise()
         if self._drifting[0]:
             self._apply_drift(self._all_rows)
         self._run_kernel(self._all_rows)
@@ -404,24 +400,29 @@ class DrillBatch:
     def _step(self, actions: np.ndarray, active: np.ndarray | None) -> None:
         self._actions[:] = np.asarray(actions, dtype=np.float64).reshape(self.n, 2)
         rows = self._all_rows if active is None else np.nonzero(active)[0]
-        self._draw_noise(rows)
+        self._refill_noise()
         if active is not None:
             self._rewards[~active] = 0.0
         if self._drifting.any():
             self._apply_drift(rows)
         self._run_kernel(rows)
 
-    def _draw_noise(self, rows: np.ndarray) -> None:
-        """Fill the two standard normals of this step for ``rows``, each from its string's generator."""
-        nxt = self._noise_next
-        for i in rows[nxt[rows] >= self.noise_block].tolist():
+    def _refill_noise(self) -> None:
+        """Before a step: a fresh block for every string whose block is used up, from its own generator.
+
+        A block drawn early (a string not stepped this time) is harmless: :meth:`release_rng`
+        rewinds it before the generator is used for anything else.
+        """
+        self._noise_due -= 1
+        if self._noise_due >= 0:
+            return  # every string has this step's draws
+        for i in np.flatnonzero(self._noise_next >= self.noise_block).tolist():
             rng = self.rngs[i]
             self._noise_from[i] = rng.bit_generator.state
             # (block, 2) in C order is the sequence of `block` calls of normal(0, 1, 2)
-            self._noise_draws[i] = rng.normal(0.0, 1.0, (self.noise_block, 2))
-            nxt[i] = 0
-        self._noise[rows] = self._noise_draws[rows, nxt[rows]]
-        nxt[rows] += 1
+            self._noise_draws[i, : self.noise_block] = rng.normal(0.0, 1.0, (self.noise_block, 2))
+            self._noise_next[i] = 0
+        self._noise_due = int(self.noise_block - self._noise_next.max()) - 1  # this step takes one
 
     def release_rng(self, i: int) -> None:
         """Leave string ``i``'s generator where per-step noise draws would have left it.
@@ -436,6 +437,7 @@ class DrillBatch:
             rng.normal(0.0, 1.0, (used, 2))
         self._noise_next[i] = self.noise_block
         self._noise_from[i] = None
+        self._noise_due = 0
 
     def _run_kernel(self, rows: np.ndarray) -> None:
         ok = self._step_kernel(rows, self._bufs)

@@ -3,9 +3,10 @@
 Actuator (action shaping, WOB lag and rate limit), the integrator's substeps, reward
 terms, encoder counts, readings with noise, the delay ring and the clipped float32
 observation, in the caller's preallocated arrays. The env config is packed once into
-:data:`CFG` slots (like the model parameters); the noise comes in as an argument, drawn
-beforehand from each env's own generator in the order the Python step drew it, so the
-random streams are unchanged.
+:data:`CFG` slots (like the model parameters); the noise comes in as blocks of standard
+normals drawn beforehand from each env's own generator (``noise_draws (n, block, 2)``,
+the next unused step of each row at ``noise_next``), in the order the Python step drew
+them, so the random streams are unchanged.
 
 No fast-math here: the arithmetic follows the NumPy step it replaced operation by
 operation. Two library functions differ from NumPy's in the last bit for a few per cent
@@ -25,7 +26,8 @@ from drill_env.dynamics.sensors import count_rate, edge_count
 
 BUFFERS = (
     "actions",
-    "noise",
+    "noise_draws",
+    "noise_next",
     "cfg",
     "states",
     "modes",
@@ -49,6 +51,7 @@ BUFFERS = (
     "obs",
 )
 """The batch arrays the kernels take, in order, as one tuple (``bufs``)."""
+_PACKED = BUFFERS.index("packed")  # the packed model parameters (their chain length)
 
 __all__ = [
     "pack_env_config",
@@ -163,7 +166,8 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     """Advance row ``i`` by one control period (see the module docstring)."""
     (
         actions,
-        noise,
+        noise_draws,
+        noise_next,
         cfg,
         states,
         modes,
@@ -245,8 +249,10 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     r_bot = count_rate(c_bot, counts[i, 1], cfg[C_SPEED_RES])
     counts[i, 0] = c_top
     counts[i, 1] = c_bot
-    r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise[i, 0]
-    r_wob_m = w_now + cfg[C_WOB_NOISE] * noise[i, 1]
+    k_noise = noise_next[i]
+    noise_next[i] = k_noise + 1
+    r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise_draws[i, k_noise, 0]
+    r_wob_m = w_now + cfg[C_WOB_NOISE] * noise_draws[i, k_noise, 1]
     for j in range(depth - 1):
         for q in range(4):
             history[i, j, q] = history[i, j + 1, q]
@@ -290,8 +296,9 @@ def _finite(rows: np.ndarray, actions: np.ndarray) -> bool:
 def _step_rows(rows: np.ndarray, bufs: tuple, n_disks: int) -> bool:
     """Advance ``rows`` of the batch by one control period, one after the other.
 
-    ``noise (n, 2)`` holds each row's two standard normal draws (current, WOB sensor);
-    ``rewards``, ``info (n, len(INFO_KEYS))`` and ``obs (n, obs_dim)`` are written for
+    Each row takes its step's two standard normals (current, WOB sensor) from
+    ``noise_draws[i, noise_next[i]]`` and moves ``noise_next[i]`` on; the caller keeps an
+    unused step in every row's block. ``rewards``, ``info (n, len(INFO_KEYS))`` and ``obs (n, obs_dim)`` are written for
     ``rows`` only. Returns ``False`` (and changes nothing) when an action is not finite.
     """
     if not _finite(rows, bufs[0]):
@@ -346,7 +353,7 @@ def observe(
 @njit(cache=True, error_model="numpy")
 def env_step(rows: np.ndarray, bufs: tuple) -> bool:
     """:func:`_step_rows` for any chain length (read from the packed parameters)."""
-    return _step_rows(rows, bufs, int(bufs[5][0, K.P_N]))
+    return _step_rows(rows, bufs, int(bufs[_PACKED][0, K.P_N]))
 
 
 @njit(cache=True, error_model="numpy")
@@ -358,7 +365,7 @@ def env_step4(rows: np.ndarray, bufs: tuple) -> bool:
 @njit(cache=True, error_model="numpy")
 def env_step_parallel(rows: np.ndarray, bufs: tuple) -> bool:
     """:func:`env_step` with the rows on all cores (batches of 16 or more)."""
-    return _step_rows_parallel(rows, bufs, int(bufs[5][0, K.P_N]))
+    return _step_rows_parallel(rows, bufs, int(bufs[_PACKED][0, K.P_N]))
 
 
 @njit(cache=True, error_model="numpy")

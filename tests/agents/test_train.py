@@ -93,13 +93,13 @@ def test_evaluation_frame_stack_matches_sb3():
 
     rng = np.random.default_rng(0)
     space = spaces.Box(-10, 10, (5,), np.float32)
-    ours, theirs = _FrameStack(4), StackedObservations(1, 4, space)
-    obs = rng.normal(size=5).astype(np.float32)
-    np.testing.assert_array_equal(ours.reset(obs), theirs.reset(obs[None])[0])
+    ours, theirs = _FrameStack(3, 4, 5), StackedObservations(3, 4, space)  # three envs, as a batch
+    obs = rng.normal(size=(3, 5)).astype(np.float32)
+    np.testing.assert_array_equal(ours.push(obs), theirs.reset(obs))
     for _ in range(6):
-        obs = rng.normal(size=5).astype(np.float32)
-        stacked, _ = theirs.update(obs[None], np.array([False]), [{}])
-        np.testing.assert_array_equal(ours.push(obs), stacked[0])
+        obs = rng.normal(size=(3, 5)).astype(np.float32)
+        stacked, _ = theirs.update(obs, np.array([False] * 3), [{}] * 3)
+        np.testing.assert_array_equal(ours.push(obs), stacked)
 
 
 def test_every_agent_config_is_zoo_format_and_builds_its_env():
