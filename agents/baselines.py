@@ -19,6 +19,20 @@ drive that holds it at the target WOB.
 * ``steer``: the multistability heuristic: when sticking or stick-slip is seen, move
   WOB below the multistable window (where only rotation is stable), wait for the
   string to rotate smoothly, then return to the target at the actuator's rate.
+* ``z-torque``: Z-Torque-style impedance matching (Dwars 2015): the speed command is
+  lowered by the top torque (from the motor current) divided by the string's
+  impedance, a stiff speed loop follows it, and a slow loop restores the mean speed.
+* ``bit-speed-pi``: PI from the bit encoder's speed to the drive (needs the bottom
+  encoder): the proportional torque gain is the string's impedance plus the friction
+  law's negative damping at the target, the integral corner a quarter of the first mode.
+* ``lqr-observer`` and ``oracle``: LQR on the linearised rig, with a Kalman filter on
+  the surface signals or with the true state (:mod:`agents.model_based`).
+
+Impedance: where the pipe disks carry most of the string's inertia (the field string)
+the pipe's own ``sqrt(k_p J_p)``, the lumped form of the wave impedance; where they do
+not (a rig: a light shaft above a heavy BHA or bit), the first mode's
+``sqrt(k_total J_below)``, with ``k_total`` the table-to-bit series stiffness and
+``J_below`` every inertia below the table.
 """
 
 from __future__ import annotations
@@ -31,8 +45,14 @@ import numpy as np
 
 from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
 from drill_env.envs.config import EnvConfig
+from drill_env.params import ModelParams
 
-__all__ = ["Controller", "CONTROLLERS", "make_controller"]
+__all__ = ["Controller", "CONTROLLERS", "make_controller", "series_stiffness"]
+
+
+def series_stiffness(m: ModelParams) -> float:
+    """Table-to-bit torsional stiffness of the chain's springs in series (N m/rad)."""
+    return 1.0 / (m.n_pipe / m.k_p + 1.0 / m.k_r + 1.0 / m.k_b)
 
 
 @dataclass
@@ -42,9 +62,12 @@ class Controller:
     cfg: EnvConfig
     obs_names: list[str]
     window: tuple[float, float] | None = None
+    batch: Any = None  # the env's DrillBatch: only the oracle reads it (the true state)
+    row: int = 0  # this controller's string in the batch
     _memory: dict[str, Any] = field(default_factory=dict)
 
     name = "constant"
+    bit_encoder = False  # True: needs the bottom encoder (no surface-only variant)
 
     def __post_init__(self) -> None:
         """Tune gains from the model (subclasses)."""
@@ -80,6 +103,19 @@ class Controller:
         return self._cached(
             "w_ref", wob_target, lambda: constant_rotation_speed(cfg.model, wob_target, cfg.nominal_command)
         )
+
+    def impedance(self) -> float:
+        """Characteristic impedance of the string (N m s/rad); see the module docstring."""
+        m = self.cfg.model
+        below = m.J_p * m.n_pipe + m.J_r + m.J_b
+        if m.J_p * m.n_pipe >= m.J_r + m.J_b:
+            return math.sqrt(m.k_p * m.J_p)
+        return math.sqrt(series_stiffness(m) * below)
+
+    def first_mode(self) -> float:
+        """Angular frequency of the string's first mode with the bit stuck (rad/s)."""
+        m = self.cfg.model
+        return math.sqrt(series_stiffness(m) / (m.J_t + m.J_p * m.n_pipe + m.J_r))
 
     def drive_per_torque(self, wob_target: float) -> float:
         """Drive span fraction per N m of table torque (before the action exponent)."""
@@ -120,11 +156,12 @@ class _SpeedPI(Controller):
 
     kp: float = 0.0  # N m per rad/s
     ki: float = 0.0  # N m per rad
+    speed_name = "top_speed"  # the reading the loop closes on
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         target = self.value(obs, "wob_target")
         w_ref = self.rotation_speed(target)
-        err = w_ref - self.value(obs, "top_speed")
+        err = w_ref - self.value(obs, self.speed_name)
         integral = self._memory.get("integral", 0.0) + err * self.cfg.control_period
         torque = self.kp * err + self.ki * integral
         u0 = torque * self.drive_per_torque(target)
@@ -139,9 +176,7 @@ class StiffPIController(_SpeedPI):
     name = "stiff-pi"
 
     def __post_init__(self) -> None:
-        m = self.cfg.model
-        impedance = math.sqrt(m.k_p * m.J_p)
-        self.kp = 10.0 * impedance
+        self.kp = 10.0 * self.impedance()
         self.ki = 2.0 * self.kp
 
 
@@ -151,19 +186,16 @@ class SoftTorqueController(_SpeedPI):
     name = "soft-torque"
 
     def __post_init__(self) -> None:
-        m = self.cfg.model
-        impedance = math.sqrt(m.k_p * m.J_p)
-        # lowest torsional mode of the string with the bit stuck, the stick-slip frequency scale
-        k_total = 1.0 / (1.0 / m.k_p + 1.0 / m.k_r + 1.0 / m.k_b)
-        omega_ss = math.sqrt(k_total / (m.J_t + m.J_p + m.J_r))
-        self.kp = impedance
-        self.ki = impedance * omega_ss / 2.0
+        # the lowest torsional mode with the bit stuck sets the stick-slip frequency scale
+        self.kp = self.impedance()
+        self.ki = self.kp * self.first_mode() / 2.0
 
 
 class DOskilController(Controller):
     """D-OSKIL-style WOB feedback on bit speed (needs the bottom encoder)."""
 
     name = "d-oskil"
+    bit_encoder = True
     gain: float = 0.0  # normalised WOB action per unit relative speed deficit
 
     def __post_init__(self) -> None:
@@ -214,16 +246,215 @@ class SteeringController(Controller):
         return self.action(0.0, u_below if phase == "below" else 0.0)
 
 
+class ZTorqueController(Controller):
+    """Z-Torque-style impedance matching with a stiff speed loop and a slow mean-speed loop.
+
+    The top torque is the motor torque (gear ratio x torque constant x measured current)
+    less the table's inertial torque; dividing it by the impedance turns the arriving
+    torsional wave into the speed change that absorbs it. The slow loop's time constant
+    is ten first-mode periods, so it restores the mean speed without fighting the wave.
+    """
+
+    name = "z-torque"
+
+    def __post_init__(self) -> None:
+        if self.cfg.model.drive != "dc_motor":
+            raise ValueError("controller 'z-torque' needs the motor current: drive = 'dc_motor'")
+        self.z = self.impedance()
+        self.kp = 10.0 * self.z  # stiff speed loop (N m per rad/s), as stiff-pi
+        self.ki = 2.0 * self.kp
+        self.slow = self.first_mode() / (10.0 * 2.0 * math.pi)  # 1/s
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        m, mem, dt = self.cfg.model, self._memory, self.cfg.control_period
+        target = self.value(obs, "wob_target")
+        w_ref = self.rotation_speed(target)
+        top = self.value(obs, "top_speed")
+        accel = (top - mem.get("top", top)) / dt
+        mem["top"] = top
+        torque = m.gear_ratio * m.torque_constant * self.value(obs, "motor_current") - m.J_t * accel
+        hold = m.c_rt * w_ref + self._load(target, w_ref)  # the top torque of steady rotation
+        offset = mem.get("offset", 0.0) + self.slow * (w_ref - top) * dt
+        mem["offset"] = offset
+        command = w_ref + offset - (torque - hold) / self.z
+        err = command - top
+        integral = mem.get("integral", 0.0) + err * dt
+        u0 = (self.kp * err + self.ki * integral) * self.drive_per_torque(target)
+        if abs(u0) < 1.0:
+            mem["integral"] = integral
+        return self.action(u0, 0.0)
+
+    def _load(self, wob_target: float, speed: float) -> float:
+        from drill_env.dynamics.kernels import slip_friction
+        from drill_env.dynamics.model import pack
+
+        m = self.cfg.model
+        return self._cached(
+            "load", wob_target, lambda: m.c_rb * speed + float(slip_friction(speed, pack(m), wob_target))
+        )
+
+
+class BitSpeedPIController(_SpeedPI):
+    """PI from the bit encoder's speed to the drive (non-collocated: it needs the bottom encoder).
+
+    The proportional torque gain is the impedance plus the friction law's negative
+    damping at the target (so the loop more than cancels it); the integral corner sits at
+    a quarter of the first mode.
+    """
+
+    name = "bit-speed-pi"
+    bit_encoder = True
+    speed_name = "bottom_speed"
+
+    def __post_init__(self) -> None:
+        if "bottom_speed" not in self.obs_names:
+            raise ValueError("controller 'bit-speed-pi' needs the bottom speed: not available with surface_only=True")
+        m = self.cfg.model
+        w = self.cfg.target_speed or 1.0
+        wob = m.wob if not self.cfg.wob_levels else max(self.cfg.wob_levels)
+        # slope of the Stribeck law at the target: the negative damping the bit sees
+        h = 1e-4 * max(w, 1.0)
+        slope = (self._friction(w + h, wob) - self._friction(w - h, wob)) / (2 * h)
+        self.kp = self.impedance() + 2.0 * max(-slope, 0.0)
+        self.ki = self.kp * self.first_mode() / 4.0
+
+    def _friction(self, w: float, wob: float) -> float:
+        from drill_env.dynamics.kernels import slip_friction
+        from drill_env.dynamics.model import pack
+
+        return float(slip_friction(w, pack(self.cfg.model), wob))
+
+
+class _LQRController(Controller):
+    """LQR about the episode's target rotation (voltage only; WOB held at the target)."""
+
+    def _design(self, params: ModelParams, wob: float, speed: float) -> tuple[Any, np.ndarray]:
+        from agents.model_based import linearise_rig, lqr_gain
+        from drill_env.dynamics.equilibria import drive_command_for_rotation
+
+        key = ("lqr", id(params), round(wob, 6), round(speed, 6))
+        if self._memory.get("key") != key:
+            volts = drive_command_for_rotation(params, wob, speed)
+            lin = linearise_rig(params, wob, speed, volts, self.cfg.control_period)
+            self._memory.update(key=key, lin=lin, gain=lqr_gain(lin))
+        return self._memory["lin"], self._memory["gain"]
+
+    def _action_for_voltage(self, volts: float, nominal: float) -> tuple[np.ndarray, float]:
+        """Action commanding ``volts`` on a drive whose action 0 is ``nominal`` V, and the voltage applied."""
+        span = self.cfg.drive_span
+        u0 = float(np.clip((volts / nominal - 1.0) / span, -1.0, 1.0))
+        applied = min(max(nominal * (1.0 + span * u0), -self.cfg.model.voltage_max), self.cfg.model.voltage_max)
+        return self.action(u0, 0.0), applied
+
+    def _predict(self, z: np.ndarray, mode: np.ndarray, ctrl: np.ndarray | None) -> None:
+        """Advance the estimate one control period under ``ctrl`` (None: the readings are not yet due)."""
+        if ctrl is not None:
+            mem = self._memory
+            mem["kernel"](z, mode, mem["packed"], ctrl, self.cfg.time_step, self.cfg.substeps, mem["stats"])
+
+
+class OracleController(_LQRController):
+    """Discrete LQR on the true state of the simulated rig (a reference row: it reads the env's batch)."""
+
+    name = "oracle"
+
+    def __post_init__(self) -> None:
+        if self.batch is None:
+            raise ValueError("controller 'oracle' reads the true state: make it with make_controller(name, env)")
+        if self.cfg.model.drive != "dc_motor":
+            raise ValueError("controller 'oracle' is the rig's: it needs drive = 'dc_motor'")
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        b, i = self.batch, self.row
+        # the plant as simulated, at the WOB the target asks for: the oracle knows both
+        lin, gain = self._design(b.params[i], float(b.target_wob[i]), float(b.target_speed[i]))
+        volts = lin.voltage - float((gain @ lin.deviation(b.states[i]))[0])
+        return self._action_for_voltage(volts, float(b.nominal[i]))[0]
+
+
+OBSERVER_SPEED_SPREAD = 0.01
+"""The lqr-observer's process noise: each disk's predicted speed is off by this fraction of the target per step."""
+
+
+class LQRObserverController(_LQRController):
+    """LQR on a model-based observer of the surface signals (top speed, motor current).
+
+    The observer runs the env's **model** (not the plant) through the project's own
+    hybrid simulator with the applied voltage, so it knows when the bit sticks, and
+    corrects the prediction each step with the steady-state Kalman gain of the sliding
+    linearisation (a stuck bit's speed stays 0). The LQR acts on the estimate.
+    """
+
+    name = "lqr-observer"
+
+    def __post_init__(self) -> None:
+        if self.cfg.model.drive != "dc_motor":
+            raise ValueError("controller 'lqr-observer' is the rig's: it needs drive = 'dc_motor'")
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        from agents.model_based import kalman_gain
+        from drill_env.dynamics import kernels as K
+        from drill_env.dynamics.model import batch_kernel, initial_state, pack
+
+        m, mem, cfg = self.cfg.model, self._memory, self.cfg
+        target = self.value(obs, "wob_target")
+        w_ref = self.rotation_speed(target)
+        lin, gain = self._design(m, target, w_ref)
+        idx, keep = lin.index, lin.keep
+        c = np.zeros((2, len(keep)))
+        c[0, idx.table_speed], c[1, idx.current] = 1.0, 1.0
+        if "kalman" not in mem:
+            res = 2.0 * math.pi / (m.encoder_cpr * cfg.control_period)  # speed from counts per period
+            meas = np.array([res, max(m.current_noise_std, 1e-3)])
+            mem["kalman"] = kalman_gain(lin, c, meas, OBSERVER_SPEED_SPREAD * w_ref)
+            mem["z"] = initial_state(m)[None, :]  # episodes start from rest
+            mem["mode"] = np.array([K.STICK], dtype=np.int64)
+            mem["packed"] = pack(m.replace(time_step=cfg.time_step))[None, :]
+            mem["stats"] = np.zeros((1, 3))
+            mem["kernel"] = batch_kernel(1, m.n_disks)
+        # mem["z"] estimates the state the readings describe (delay_steps old); the applied
+        # controls since then carry it to now
+        z, mode = mem["z"], mem["mode"]
+        y = np.array([self.value(obs, "top_speed"), self.value(obs, "motor_current")])
+        z[0, keep] += mem["kalman"] @ (y - c @ z[0, keep])
+        if mode[0] == K.STICK:
+            z[0, idx.bit_speed] = 0.0  # a stuck bit does not turn, whatever the correction says
+        if not np.all(np.isfinite(z)) or np.abs(z[0, idx.speeds()]).max() > 10.0 * cfg.speed_bound:
+            # the model's prediction left the plant behind (a draw far from the model): restart
+            # it from rotation at the target, where the readings pull it in fastest
+            z[0], mode[0] = lin.z_eq, K.SLIP
+        now, now_mode = z.copy(), mode.copy()
+        for past in mem.setdefault("controls", []):
+            self._predict(now, now_mode, past)
+        volts = lin.voltage - float((gain @ lin.deviation(now[0]))[0])
+        if not math.isfinite(volts):
+            volts = lin.voltage
+        action, applied = self._action_for_voltage(volts, self.nominal(target))
+        mem["controls"].append(np.array([[applied, self.value(obs, "wob_measured")]]))
+        self._predict(z, mode, mem["controls"].pop(0) if len(mem["controls"]) > cfg.delay_steps else None)
+        return action
+
+
 CONTROLLERS = {
     c.name: c
-    for c in (ConstantController, StiffPIController, SoftTorqueController, DOskilController, SteeringController)
+    for c in (
+        ConstantController,
+        StiffPIController,
+        SoftTorqueController,
+        DOskilController,
+        SteeringController,
+        ZTorqueController,
+        BitSpeedPIController,
+        LQRObserverController,
+        OracleController,
+    )
 }
 
 
-def make_controller(name: str, env: Any) -> Controller:
-    """Controller ``name`` for ``env`` (a Gymnasium env made by ``gym.make`` or directly)."""
+def make_controller(name: str, env: Any, row: int = 0) -> Controller:
+    """Controller ``name`` for ``env`` (a Gymnasium env made by ``gym.make`` or directly), string ``row``."""
     if name not in CONTROLLERS:
         raise ValueError(f"controller = {name!r} is unknown: allowed {', '.join(CONTROLLERS)}")
     base = env.unwrapped
     window = base.batch.library.window if base.batch.library is not None else None
-    return CONTROLLERS[name](base.cfg, list(base.batch.obs_names), window)
+    return CONTROLLERS[name](base.cfg, list(base.batch.obs_names), window, base.batch, row)

@@ -16,12 +16,12 @@ import numpy as np
 from agents.baselines import CONTROLLERS
 from agents.evaluate import (
     PICKLE_WARNING,
-    SURFACE_ONLY,
     add_set_argument,
     evaluate,
     model_overrides,
     parse_env_kwargs,
     read_run,
+    surface_only_kwargs,
 )
 from drill_env.io import atomic_write_text
 
@@ -60,8 +60,8 @@ def compare(
     """
     from tqdm import tqdm
 
-    kwargs = {**(env_kwargs or {}), **(SURFACE_ONLY if surface_only else {})}
-    names = [n for n in CONTROLLERS if not (surface_only and n == "d-oskil")]  # d-oskil needs the bit encoder
+    kwargs = surface_only_kwargs(env_id, env_kwargs) if surface_only else dict(env_kwargs or {})
+    names = [n for n, c in CONTROLLERS.items() if not (surface_only and c.bit_encoder)]
     jobs = [(tier, name, None) for tier in tiers for name in names] + [
         (tier, None, run) for tier in tiers for run in runs
     ]
@@ -180,7 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         help=f"evaluation tiers, one or more of {', '.join(TIERS)} (default window)",
     )
     add_set_argument(parser)
-    parser.add_argument("--surface-only", action="store_true", help="surface measurements, 0.25 s late")
+    parser.add_argument(
+        "--surface-only", action="store_true", help="surface measurements only, one control period late"
+    )
     parser.add_argument("--json", help="write the per-seed rows and the seed statistics as JSON")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="env keywords for every env")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

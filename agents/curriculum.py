@@ -15,12 +15,15 @@ __all__ = ["CurriculumCallback"]
 class CurriculumCallback(BaseCallback):
     """Move from level ``k`` to ``k + 1`` when ``threshold`` of the last ``window`` episodes succeed.
 
-    Success is judged on each training episode's last ``tail_steps`` steps from the
-    per-step ``info`` the environments report. The level goes to the envs through
+    Success is judged on each training episode's last ``tail_steps`` steps (by default the
+    env's own success tail, as the evaluation judges it) from the per-step ``info`` the
+    environments report. The level goes to the envs through
     ``set_attr("curriculum_level", ...)`` and applies from their next reset.
     """
 
-    def __init__(self, threshold: float = 0.8, window: int = 32, tail_steps: int = 120, max_level: int = 4) -> None:
+    def __init__(
+        self, threshold: float = 0.8, window: int = 32, tail_steps: int | None = None, max_level: int = 4
+    ) -> None:
         super().__init__()
         self.threshold = threshold
         self.window = window
@@ -31,7 +34,10 @@ class CurriculumCallback(BaseCallback):
         self._tails: list[deque] = []
 
     def _on_training_start(self) -> None:
-        self.level = int(self.training_env.get_attr("cfg")[0].curriculum_level)
+        cfg = self.training_env.get_attr("cfg")[0]
+        self.level = int(cfg.curriculum_level)
+        if self.tail_steps is None:
+            self.tail_steps = cfg.success_tail_steps
         self._tails = [deque(maxlen=self.tail_steps) for _ in range(self.training_env.num_envs)]
 
     def _on_step(self) -> bool:

@@ -31,13 +31,25 @@ from agents.metrics import EpisodeTrace, episode_metrics
 from drill_env.io import atomic_write_text
 
 # The benchmark's surface variant: what a real rig offers. No bit encoder, and every
-# reading (top encoder, motor current, hook load, all noisy) one control period late.
+# reading (top encoder, motor current, hook load, all noisy) one control period late
+# (0.25 s on the field string; surface_only_kwargs gives each env its own period).
 SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
+
+
+def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``env_kwargs`` with the surface variant: no bit encoder, readings one control period of the env late."""
+    env_kwargs = dict(env_kwargs or {})
+    probe = gym.make(env_id, **env_kwargs).unwrapped
+    overrides = {**(env_kwargs.get("overrides") or {}), "measurement_delay": probe.cfg.control_period}
+    return {**env_kwargs, "surface_only": True, "overrides": overrides}
+
+
 # env keywords that shape training only; a run's evaluation leaves them out
 TRAINING_ONLY = ("plant_spread", "drift_probability", "curriculum_level", "curriculum_region", "posterior_split")
 
 __all__ = [
     "SURFACE_ONLY",
+    "surface_only_kwargs",
     "RunRecord",
     "evaluate",
     "episode_starts",
@@ -212,13 +224,22 @@ def run_episode(
         t += 1
     arrays = {k: v[:t, 0].copy() for k, v in rec.items()}
     batch = base.batch
-    return _episode_result(arrays, base.cfg.control_period, batch.target_wob[0], batch.target_speed[0], options, seed)
+    cfg = base.cfg
+    return _episode_result(
+        arrays, cfg.control_period, batch.target_wob[0], batch.target_speed[0], options, seed, cfg.success_tail_seconds
+    )
 
 
 def _episode_result(
-    arrays: dict[str, np.ndarray], dt: float, wob_target: float, speed_target: float, options: dict, seed: int
+    arrays: dict[str, np.ndarray],
+    dt: float,
+    wob_target: float,
+    speed_target: float,
+    options: dict,
+    seed: int,
+    tail_s: float = 30.0,
 ) -> dict[str, Any]:
-    """Metrics of one recorded episode, judged against the targets it ended with."""
+    """Metrics of one recorded episode, judged against the targets it ended with over its last ``tail_s``."""
     trace = EpisodeTrace(
         dt=dt,
         stick_fraction=arrays["stick"],
@@ -232,7 +253,7 @@ def _episode_result(
         reward=arrays["reward"],
     )
     return {
-        "metrics": episode_metrics(trace),
+        "metrics": episode_metrics(trace, tail_s),
         "options": options,
         "seed": seed,
         "trace": arrays,
@@ -285,7 +306,7 @@ def run_episodes(
         if k in batched:
             batched[k] = batched[k][0]
     obs, _ = venv.reset(seed=seed, options=batched)
-    controllers = [make_controller(controller, venv) for _ in range(n)] if controller else None
+    controllers = [make_controller(controller, venv, k) for k in range(n)] if controller else None
     stack = _FrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
     b = venv.batch
     rec = {k: np.zeros((venv.max_episode_steps, n)) for k in TRACE_KEYS}
@@ -304,7 +325,9 @@ def run_episodes(
     results = []
     for k, o in enumerate(options):
         arrays = {name: v[:, k].copy() for name, v in rec.items()}
-        results.append(_episode_result(arrays, b.cfg.control_period, b.target_wob[k], b.target_speed[k], o, seed + k))
+        cfg = b.cfg
+        targets = (b.target_wob[k], b.target_speed[k])
+        results.append(_episode_result(arrays, cfg.control_period, *targets, o, seed + k, cfg.success_tail_seconds))
     return results
 
 
@@ -424,7 +447,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         env_kwargs = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
-        env_kwargs.update(SURFACE_ONLY if args.surface_only else {})
+        if args.surface_only:
+            env_kwargs = surface_only_kwargs(args.env, env_kwargs)
         result = evaluate(
             args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy, args.tier
         )

@@ -173,11 +173,11 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
         done = subprocess.run(command, stdout=fh, stderr=subprocess.STDOUT, cwd=str(ROOT), check=False)
     if done.returncode != 0:
         raise RuntimeError(f"train.py failed for {folder.name} (exit {done.returncode}); see {log}")
-    from agents.evaluate import SURFACE_ONLY, evaluate
+    from agents.evaluate import evaluate, surface_only_kwargs
     from agents.threads import configure_threads
 
     configure_threads(spec.cpus)  # the evaluation runs in this trial's process: its CPUs, as train.py had
-    extra = {**spec.env_kwargs, **(SURFACE_ONLY if spec.surface_only else {})}
+    extra = surface_only_kwargs(spec.env, spec.env_kwargs) if spec.surface_only else dict(spec.env_kwargs)
     ev = evaluate(spec.env, "", spec.episodes, 1000, extra, str(folder / "best_model.zip"), tier=spec.tier)
     out = {
         "success": ev["aggregate"]["success_rate"],

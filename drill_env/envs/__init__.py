@@ -1,11 +1,13 @@
 """Gymnasium environments on the simulator kernels and the continuation's attractor library."""
 
 from drill_env.envs.config import EnvConfig, RewardWeights, env_config
-from drill_env.envs.drill_rig import DrillRigEnv
+from drill_env.envs.drill_rig import DrillRigCalibratedEnv, DrillRigEnv
 from drill_env.envs.drill_string import DrillStringEnv
-from drill_env.envs.vector import DrillRigVectorEnv, DrillStringVectorEnv
+from drill_env.envs.vector import DrillRigCalibratedVectorEnv, DrillRigVectorEnv, DrillStringVectorEnv
 
 __all__ = [
+    "DrillRigCalibratedEnv",
+    "DrillRigCalibratedVectorEnv",
     "DrillRigEnv",
     "DrillRigVectorEnv",
     "DrillStringEnv",
@@ -18,12 +20,17 @@ __all__ = [
 
 
 def register_envs() -> None:
-    """Register ``drill_env/DrillString-v0`` and ``drill_env/DrillRig-v0`` (idempotent)."""
+    """Register ``drill_env/DrillString-v0``, ``DrillRig-v0`` and ``DrillRigCalibrated-v0`` (idempotent)."""
     import gymnasium as gym
 
     for name, single, vector in (
         ("DrillString", "drill_env.envs.drill_string:DrillStringEnv", "drill_env.envs.vector:DrillStringVectorEnv"),
         ("DrillRig", "drill_env.envs.drill_rig:DrillRigEnv", "drill_env.envs.vector:DrillRigVectorEnv"),
+        (
+            "DrillRigCalibrated",
+            "drill_env.envs.drill_rig:DrillRigCalibratedEnv",
+            "drill_env.envs.vector:DrillRigCalibratedVectorEnv",
+        ),
     ):
         env_id = f"drill_env/{name}-v0"
         if env_id in gym.registry:

@@ -87,6 +87,7 @@ class EnvConfig:
     wob_noise_std: float = 50.0
     speed_bound: float = 20.0
     surface_only: bool = False
+    twist_observation: bool = False
     curriculum_level: int = 0
     wob_levels: tuple[float, ...] | None = None
     target_speed: float | None = None
@@ -94,6 +95,7 @@ class EnvConfig:
     posterior_split: str = "all"
     plant_spread: str | dict[str, float] | None = None
     drift_probability: float = 0.0
+    success_tail_seconds: float = 30.0
     reward: RewardWeights = field(default_factory=RewardWeights)
 
     def __post_init__(self) -> None:
@@ -113,6 +115,7 @@ class EnvConfig:
         _positive("wob_rate_limit", self.wob_rate_limit)
         _positive("wob_lag", self.wob_lag, 3600.0)
         _positive("speed_bound", self.speed_bound, 1e4)
+        _positive("success_tail_seconds", self.success_tail_seconds, 86400.0)
         if not (math.isfinite(self.wob_noise_std) and self.wob_noise_std >= 0):
             raise ValueError(f"wob_noise_std = {self.wob_noise_std} must be finite and >= 0")
         if self.target_speed is not None:
@@ -156,6 +159,11 @@ class EnvConfig:
     def max_episode_steps(self) -> int:
         """Control steps per episode."""
         return int(round(self.episode_seconds / self.control_period))
+
+    @property
+    def success_tail_steps(self) -> int:
+        """Control steps at the end of an episode that the success rule judges (all, if the episode is shorter)."""
+        return min(int(round(self.success_tail_seconds / self.control_period)), self.max_episode_steps)
 
     @property
     def delay_steps(self) -> int:
@@ -220,7 +228,11 @@ def _config_dir() -> Path:
     return Path(str(resources.files("drill_env") / "envs" / "configs"))
 
 
-ENV_DEFAULTS = {"DrillString": "drill_string.yaml", "DrillRig": "drill_rig.yaml"}
+ENV_DEFAULTS = {
+    "DrillString": "drill_string.yaml",
+    "DrillRig": "drill_rig.yaml",
+    "DrillRigCalibrated": "drill_rig_calibrated.yaml",
+}
 
 
 def env_config(

@@ -46,8 +46,8 @@ LEVELS: dict[int, tuple[Component, ...]] = {
 }
 
 
-def observation_names(surface_only: bool) -> list[str]:
-    """Names of the observation entries, in order."""
+def observation_names(surface_only: bool, twist: bool = False) -> list[str]:
+    """Names of the observation entries, in order (``twist``: the encoders' twist reading last)."""
     names = [
         "top_speed",
         "bottom_speed",
@@ -58,8 +58,13 @@ def observation_names(surface_only: bool) -> list[str]:
         "prev_drive",
         "prev_wob",
     ]
+    if twist and not surface_only:
+        names.append("shaft_twist")
     return [n for n in names if not (surface_only and n == "bottom_speed")]
 
+
+TWIST_BOUND = 200.0
+"""Bound of the twist reading in the observation (rad): tens of turns, beyond any string here."""
 
 NOISE_BLOCK = 64
 """Steps of sensor noise drawn per call of a string's generator (see ``DrillBatch._refill_noise``)."""
@@ -83,7 +88,7 @@ class DrillBatch:
                     f"curriculum_region = {cfg.curriculum_region!r} is not in the map starts: "
                     f"allowed {', '.join(self.map_starts.names())}"
                 )
-        self.obs_names = observation_names(cfg.surface_only)
+        self.obs_names = observation_names(cfg.surface_only, cfg.twist_observation)
         self.obs_dim = len(self.obs_names)
         self._bounds()
         base_row = pack(self.base)
@@ -102,7 +107,7 @@ class DrillBatch:
         self.counts = np.zeros((n, 2))
         self.steps = np.zeros(n, dtype=np.int64)
         self.delay = cfg.delay_steps
-        self.history = np.zeros((n, self.delay + 1, 4))
+        self.history = np.zeros((n, self.delay + 1, 5))
         self.rngs: list[np.random.Generator] = [np.random.default_rng(0) for _ in range(n)]
         self.start_attractor = np.full(n, "S3", dtype="<U2")  # the attractor each episode began on
         self.clipped = np.zeros(n, dtype=np.int64)
@@ -157,6 +162,7 @@ class DrillBatch:
             "bit_speed_target": (0.0, s),
             "prev_drive": (-1.0, 1.0),
             "prev_wob": (-1.0, 1.0),
+            "shaft_twist": (-TWIST_BOUND, TWIST_BOUND),
         }
         self.obs_low = np.array([table[k][0] for k in self.obs_names], dtype=np.float32)
         self.obs_high = np.array([table[k][1] for k in self.obs_names], dtype=np.float32)
@@ -213,9 +219,12 @@ class DrillBatch:
             lo, hi = lib.window
             wob = lo + (hi - lo) * rng.uniform(f_lo, f_hi)
         elif self.cfg.wob_levels:
-            # no window (the rig): levels 0-1, 2-3 and 4 use the first, middle and last WOB
+            # No window (the rig): curriculum level k draws among the first k + 1 WOB levels,
+            # so from level 2 on (the evaluation's level 3 included) every friction level
+            # comes up. One WOB per curriculum level made a policy forget the level before.
             levels = self.cfg.wob_levels
-            wob = levels[min(int(level) * len(levels) // 5, len(levels) - 1)]
+            reachable = min(int(level) + 1, len(levels))
+            wob = levels[int(rng.integers(reachable))] if reachable > 1 else levels[0]
         else:
             wob = self.base.wob
         params = self._randomised(options.get("params"), rng).replace(wob=wob)
@@ -348,6 +357,7 @@ class DrillBatch:
             np.round(z[self.index.bit_speed] / res) * res,
             z[self.index.current] + self.base.current_noise_std * noise[0],
             self.wob[i] + self.cfg.wob_noise_std * noise[1],
+            (self.counts[i, 0] - self.counts[i, 1]) / cfg[SK.C_COUNT_SCALE],
         )
         SK.observe(
             i, self.history, self.target_wob, self.target_speed, self.prev_action,

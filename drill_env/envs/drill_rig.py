@@ -7,7 +7,7 @@ from typing import Any
 from drill_env.envs.drill_string import DrillStringEnv
 from drill_env.starts import SHIPPED
 
-__all__ = ["DrillRigEnv", "rig_kwargs"]
+__all__ = ["DrillRigEnv", "DrillRigCalibratedEnv", "rig_kwargs"]
 
 
 def rig_kwargs(shaft: int, kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -57,3 +57,44 @@ class DrillRigEnv(DrillStringEnv):
 
     def __init__(self, shaft: int = 1, **kwargs: Any) -> None:
         super().__init__(**rig_kwargs(shaft, kwargs))
+
+
+class DrillRigCalibratedEnv(DrillStringEnv):
+    """The rig identified from a measured record, one posterior draw per episode.
+
+    ## Description
+
+    The lab rig as ``python -m drill_env calibrate`` identified it from the shipped
+    stick-slip record (Real et al. 2018): model ``rig-calibrated``, with every episode
+    run on one draw of its posterior (``posterior="rig-calibrated"``). Actions,
+    observations, rewards and arguments are as in :class:`DrillStringEnv`, with the
+    ranges of ``drill_env/envs/configs/drill_rig_calibrated.yaml``.
+
+    The identified rig turns fast: its bit (about 1e-4 kg m^2) sits behind a soft shaft
+    (about 1.6 N m/rad), a torsional mode near 20 Hz, and rotation at 4 rad/s is unstable
+    at the record's WOBs. The env therefore runs at 100 Hz (``control_period=0.01``); at
+    20 Hz not even a full-state controller on the exact model holds it.
+
+    ## Starting State
+
+    From rest with the bit stuck, at one of the ``wob_levels`` (530, 560 and 590 N,
+    inside the record's range of 526-598 N): curriculum level ``k`` draws among the
+    first ``k + 1`` of them. The nominal voltage holds 4 rad/s at the episode's WOB on
+    the episode's posterior draw.
+
+    ## Episode End
+
+    Truncation after ``episode_seconds`` (20 s, 2000 steps); success is judged on the
+    last ``success_tail_seconds`` (10 s).
+
+    ## Arguments
+
+    As :class:`DrillStringEnv`. ``posterior_split`` defaults to ``"eval"`` (the held-out
+    draws); the shipped training configs set ``"train"``.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    family = "DrillRigCalibrated"

@@ -56,8 +56,12 @@ class DrillStringEnv(gym.Env):
     | 5 | target bit speed: constant rotation at the target WOB and nominal drive | rad/s | 0 | 20 |
     | 6 | previous drive action | - | -1 | 1 |
     | 7 | previous WOB action | - | -1 | 1 |
+    | 8 | twist between the top and bottom encoders (only with `twist_observation=True`) | rad | -200 | 200 |
 
-    Measurements 0-3 carry the model's `measurement_delay` (whole control periods).
+    Measurements 0-3 (and 8) carry the model's `measurement_delay` (whole control periods).
+    Entry 8 is the difference of the two encoders' counted angles: the string's total
+    twist, which a rig with both encoders reads for free; without the bit encoder
+    (`surface_only=True`) it is absent too.
 
     ## Rewards
 

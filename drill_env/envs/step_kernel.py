@@ -108,7 +108,8 @@ INFO_KEYS = (
     "stuck",
 )
 # observation entry -> source: 0-3 the delayed readings (top speed, bottom speed,
-# current, WOB), 4 target WOB, 5 target speed, 6-7 the previous action
+# current, WOB), 4 target WOB, 5 target speed, 6-7 the previous action, 8 the delayed
+# reading of the twist between the encoders (history slot 4)
 OBS_CODES = {
     "top_speed": 0,
     "bottom_speed": 1,
@@ -118,6 +119,7 @@ OBS_CODES = {
     "bit_speed_target": 5,
     "prev_drive": 6,
     "prev_wob": 7,
+    "shaft_twist": 8,
 }
 
 
@@ -254,12 +256,14 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise_draws[i, k_noise, 0]
     r_wob_m = w_now + cfg[C_WOB_NOISE] * noise_draws[i, k_noise, 1]
     for j in range(depth - 1):
-        for q in range(4):
+        for q in range(5):
             history[i, j, q] = history[i, j + 1, q]
     history[i, depth - 1, 0] = r_top
     history[i, depth - 1, 1] = r_bot
     history[i, depth - 1, 2] = r_cur
     history[i, depth - 1, 3] = r_wob_m
+    # the two encoders' angles differ by the string's twist: what a rig with both reads for free
+    history[i, depth - 1, 4] = (c_top - c_bot) / cfg[C_COUNT_SCALE]
     prev_action[i, 0] = a0
     prev_action[i, 1] = a1
     steps[i] += 1
@@ -340,6 +344,8 @@ def observe(
         code = obs_codes[j]
         if code < 4:
             v = history[i, 0, code]
+        elif code == 8:
+            v = history[i, 0, 4]
         elif code == 4:
             v = target_wob[i]
         elif code == 5:

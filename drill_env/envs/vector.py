@@ -152,3 +152,9 @@ class DrillRigVectorEnv(DrillStringVectorEnv):
         from drill_env.envs.drill_rig import rig_kwargs
 
         super().__init__(num_envs, **rig_kwargs(shaft, kwargs))
+
+
+class DrillRigCalibratedVectorEnv(DrillStringVectorEnv):
+    """The calibrated rig in one batch (see :class:`~drill_env.envs.DrillRigCalibratedEnv`)."""
+
+    family = "DrillRigCalibrated"

@@ -94,8 +94,11 @@ def test_rig_has_no_multistable_window_so_its_episodes_start_from_rest():
     from drill_env.envs import DrillRigEnv
 
     env = DrillRigEnv(shaft=2)
-    _, info = env.reset(seed=0, options={"level": 4})
-    assert info["stuck"] and info["wob_target"] == pytest.approx(922.5)
+    _, info = env.reset(seed=0, options={"level": 0})
+    assert info["stuck"] and info["wob_target"] == pytest.approx(230.5)
+    # from curriculum level 2 on every friction level comes up (the evaluation's level 3 too)
+    targets = {env.reset(seed=s, options={"level": 4})[1]["wob_target"] for s in range(20)}
+    assert targets == {230.5, 588.5, 922.5}
 
 
 def test_rig_env_passes_the_checkers():
