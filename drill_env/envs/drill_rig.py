@@ -38,10 +38,10 @@ class DrillRigEnv(DrillStringEnv):
     The rig has no multistable window and ships no attractor library, so episodes start
     as the paper's tests do: from rest with the bit stuck for ``S2`` and ``S3`` (the
     curriculum's draws), or on the constant rotation at the target WOB for ``S1``. The
-    target WOB is one of the config's ``wob_levels`` (the three friction levels): the
-    first for curriculum levels 0-1, the middle for 2-3, the last for 4, or the
-    ``wob`` reset option. The nominal voltage of each episode is the one that holds the
-    target speed (4 rad/s) at that WOB.
+    target WOB is one of the config's ``wob_levels`` (the three friction levels):
+    curriculum level ``k`` draws among the first ``k + 1`` of them (from level 2 on, all
+    three), or the ``wob`` reset option sets it. The nominal voltage of each episode is
+    the one that holds the target speed (4 rad/s) at that WOB.
 
     ``model="rig-calibrated"`` (or a model file written by ``python -m drill_env
     calibrate``) runs the rig identified from a measured record; ``posterior=`` (a samples
