@@ -122,6 +122,7 @@ class RunRecord:
     env_kwargs: dict[str, Any]  # the config's env_kwargs, then the command line's
     frame_stack: int  # 1 = none
     label: str  # "PPO [64, 64] seed 0 (1M steps)"; the folder path without args.yml
+    normalized: bool = False  # trained on VecNormalize statistics: vecnormalize.pkl must be beside the model
 
 
 def read_run(folder: str | Path) -> RunRecord:
@@ -151,7 +152,8 @@ def read_run(folder: str | Path) -> RunRecord:
             label += " and drift" if env_kwargs.get("plant_spread") else ", trained with drift"
     else:
         label = str(folder)
-    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label)
+    normalized = bool(args) and bool(hp.get("normalize", True))  # train.py's default
+    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label, normalized)
 
 
 class _FrameStack:
@@ -359,6 +361,9 @@ def evaluate(
     norm, frame_stack, policy, controller = None, 1, None, None
     if record is not None:
         policy, norm = _load_policy(policy_path, record.algo)
+        if record.normalized and norm is None:
+            # a policy fed raw readings instead of the statistics it learned on acts at random
+            raise ValueError(f"{policy_path}: the run trained with normalize, but no vecnormalize.pkl is beside it")
         frame_stack = record.frame_stack
     else:
         make_controller(policy_name, venv)  # checks the name and the env (d-oskil needs the bit encoder)

@@ -1,15 +1,19 @@
-# PPO for the lab rigs, rl-zoo format. The rig keeps configs/ppo.yml's 16 x 256 rollout
-# (the field string's 64 x 64 held the rig's WOB 26 % off target) and adds what a rig with
-# two encoders reads for free: the twist between them (twist_observation). Without it the
-# policy sees speeds and current only, and PPO held one friction level at a time
-# (docs/rig.md, "Why PPO learned one level": that ablation and the curriculum fix).
+# PPO for the lab rigs, rl-zoo format (docs/rig.md, "Agents on the rig").
+# * every friction level from the first update (curriculum_level: 2): the target WOB is an
+#   observation, and a curriculum that starts on one level gives VecNormalize a constant
+#   there; the next level then arrives at tens of standard deviations (clipped at 10), and
+#   the policy never broke the bit free at 588.5 N;
+# * the twist between the two encoders (twist_observation), which a rig with both reads;
+# * configs/ppo.yml's 16 x 256 rollout (the field string's 64 x 64 held the rig's WOB 26 %
+#   off target).
 drill_env/DrillRig-v0: &rig
   n_envs: 16
-  n_timesteps: !!float 8e5
+  n_timesteps: !!float 5e5
   policy: MlpPolicy
   normalize: true
   env_kwargs:
     twist_observation: true
+    curriculum_level: 2
   n_steps: 256
   batch_size: 512
   n_epochs: 10
@@ -25,5 +29,6 @@ drill_env/DrillRigCalibrated-v0:
   <<: *rig
   env_kwargs:
     twist_observation: true
+    curriculum_level: 2
     posterior_split: train
 default: *rig

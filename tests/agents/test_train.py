@@ -1,7 +1,9 @@
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 ROOT = Path(__file__).parents[2]
@@ -49,6 +51,15 @@ def test_train_smoke_writes_a_zoo_style_run_and_resume_continues(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "already trained 8192 of 8192 steps; nothing to do" in res.stderr
     assert "--no-progress is deprecated; use --quiet" in res.stderr
+    # a copy of the policy without its normalisation statistics is refused, not run on raw readings
+    from agents.evaluate import evaluate
+
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    for name in ("best_model.zip", "config.yml", "args.yml"):
+        shutil.copy(out / name, bare / name)
+    with pytest.raises(ValueError, match="trained with normalize, but no vecnormalize.pkl"):
+        evaluate("drill_env/DrillString-v0", "", 1, 0, policy_path=str(bare / "best_model.zip"))
 
 
 def test_sac_smoke(tmp_path):
