@@ -1,15 +1,17 @@
-"""Training benchmark: env-steps/s of PPO's ``learn()`` for the shipped config and thread splits.
+"""Training benchmark: env-steps/s of PPO's ``learn()`` for the shipped configs and thread splits.
 
 ``python -m drill_env bench --suite training`` prints one row per setting, measured in one
 run: the previous config (16 envs x 256 steps, 512-sample minibatches) against the shipped
-``configs/ppo.yml`` (64 x 64, 1024), and the shipped config under each split of the cores
-between torch (the gradient steps) and numba (the batched env step).
+``configs/ppo.yml`` (64 x 64, 1024), the shipped config under each split of the cores
+between torch (the gradient steps) and numba (the batched env step), and the rigs under
+``configs/ppo_rig.yml`` with the time one training seed takes there.
 """
 
 from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 from typing import Any
 
 import numba
@@ -20,9 +22,18 @@ __all__ = ["learn_rate", "run_training_bench"]
 ENV_ID = "drill_env/DrillString-v0"
 OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
 SHIPPED = {"n_envs": 64, "n_steps": 64, "batch_size": 1024}
+RIG_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo_rig.yml"
+RIG_IDS = ("drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0")
 
 
-def learn_rate(setting: dict[str, int], steps: int, torch_threads: int, numba_threads: int) -> float:
+def learn_rate(
+    setting: dict[str, int],
+    steps: int,
+    torch_threads: int,
+    numba_threads: int,
+    env_id: str = ENV_ID,
+    env_kwargs: dict[str, Any] | None = None,
+) -> float:
     """Env-steps/s of ``PPO.learn(steps)`` with the default network, after one warm-up rollout.
 
     The run is PPO exactly as ``train.py`` builds it (``VecMonitor``, ``VecNormalize``,
@@ -37,7 +48,7 @@ def learn_rate(setting: dict[str, int], steps: int, torch_threads: int, numba_th
     torch.set_num_threads(torch_threads)
     numba.set_num_threads(numba_threads)
     n_envs, n_steps = setting["n_envs"], setting["n_steps"]
-    venv = VecNormalize(VecMonitor(make_sb3_vec_env(ENV_ID, num_envs=n_envs)), gamma=0.99)
+    venv = VecNormalize(VecMonitor(make_sb3_vec_env(env_id, num_envs=n_envs, **(env_kwargs or {}))), gamma=0.99)
     venv.seed(0)
     model = PPO(
         "MlpPolicy",
@@ -57,6 +68,16 @@ def learn_rate(setting: dict[str, int], steps: int, torch_threads: int, numba_th
     return total / (time.perf_counter() - t0)
 
 
+def _rig_rate(env_id: str, steps: int) -> tuple[float, int]:
+    """Env-steps/s of the shipped rig config on ``env_id`` (one thread each), and its training length."""
+    from agents.zoo import load_hyperparams
+
+    hp = load_hyperparams(str(RIG_CONFIG), env_id)
+    setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
+    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"))
+    return rate, int(float(hp["n_timesteps"]))
+
+
 def run_training_bench(quick: bool = False) -> dict[str, Any]:
     """Measure and print the training table; returns the figures."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
@@ -67,6 +88,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         # quick (smoke) runs measure the default split only
         pairs = [(1, 1)] if quick else [(t, n) for t in sorted({1, cores}) for n in sorted({1, cores})]
         splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t, n in pairs}
+        rigs = {env_id: _rig_rate(env_id, steps) for env_id in (RIG_IDS[:1] if quick else RIG_IDS)}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -81,8 +103,16 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
             f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
             f"| {rate / old:.2f}x{mark} |"
         )
+    for env_id, (rate, _) in rigs.items():
+        print(
+            f"| {env_id}, configs/ppo_rig.yml, 16 envs x 256 steps, minibatch 512 | 1 | 1 | {rate:,.0f} "
+            f"| {rate / old:.2f}x |"
+        )
     print(f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s (target: make train <= 150 s)")
+    for env_id, (rate, total) in rigs.items():
+        print(f"{env_id}: one seed of configs/ppo_rig.yml ({total:,} steps): {total / rate:.0f} s (target <= 300 s)")
     return {
+        "rig_steps_per_s": {env_id: rate for env_id, (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
         "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},

@@ -120,3 +120,27 @@ def test_surface_variant_delays_readings_by_the_envs_own_control_period():
     assert surface_only_kwargs("drill_env/DrillRig-v0")["overrides"]["measurement_delay"] == 0.05
     kw = surface_only_kwargs("drill_env/DrillString-v0", {"overrides": {"k_p": 710.0}})
     assert kw["overrides"] == {"k_p": 710.0, "measurement_delay": 0.25} and kw["surface_only"]
+
+
+def test_rig_training_config_shows_every_friction_level_from_the_first_rollout():
+    # a one-level start gave VecNormalize a constant target WOB: the next level then arrived at
+    # tens of standard deviations (docs/rig.md)
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from agents.curriculum import CurriculumCallback
+    from agents.zoo import load_hyperparams
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    config = Path(__file__).parents[2] / "configs" / "ppo_rig.yml"
+    for env_id in ("drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0"):
+        hp = load_hyperparams(str(config), env_id)
+        venv = make_sb3_vec_env(env_id, num_envs=hp["n_envs"], **hp["env_kwargs"])
+        venv.seed(0)
+        venv.reset()
+        cfg = venv.get_attr("cfg")[0]
+        assert set(venv.vec.batch.target_wob.tolist()) == set(cfg.wob_levels)
+        callback = CurriculumCallback()
+        callback.model = SimpleNamespace(get_env=lambda venv=venv: venv)  # SB3 sets the model before training
+        callback._on_training_start()
+        assert callback.tail_steps == cfg.success_tail_steps  # the evaluation's own tail
