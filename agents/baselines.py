@@ -43,7 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from agents.model_based import kalman_gain, linearise_rig, lqr_gain
+from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
+from drill_env.dynamics.model import batch_kernel, initial_state, pack
 from drill_env.envs.config import EnvConfig
 from drill_env.params import ModelParams
 
@@ -111,6 +114,10 @@ class Controller:
         if m.J_p * m.n_pipe >= m.J_r + m.J_b:
             return math.sqrt(m.k_p * m.J_p)
         return math.sqrt(series_stiffness(m) * below)
+
+    def bit_friction(self, speed: float, wob: float) -> float:
+        """Sliding bit torque of the model's friction law at ``speed`` and ``wob`` (N m)."""
+        return float(K.slip_friction(speed, pack(self.cfg.model), wob))
 
     def first_mode(self) -> float:
         """Angular frequency of the string's first mode with the bit stuck (rad/s)."""
@@ -285,21 +292,16 @@ class ZTorqueController(Controller):
         return self.action(u0, 0.0)
 
     def _load(self, wob_target: float, speed: float) -> float:
-        from drill_env.dynamics.kernels import slip_friction
-        from drill_env.dynamics.model import pack
-
         m = self.cfg.model
-        return self._cached(
-            "load", wob_target, lambda: m.c_rb * speed + float(slip_friction(speed, pack(m), wob_target))
-        )
+        return self._cached("load", wob_target, lambda: m.c_rb * speed + self.bit_friction(speed, wob_target))
 
 
 class BitSpeedPIController(_SpeedPI):
     """PI from the bit encoder's speed to the drive (non-collocated: it needs the bottom encoder).
 
-    The proportional torque gain is the impedance plus the friction law's negative
-    damping at the target (so the loop more than cancels it); the integral corner sits at
-    a quarter of the first mode.
+    The proportional torque gain is the impedance plus twice the friction law's negative
+    damping at the target and the highest WOB (so the loop more than cancels it); the
+    integral corner sits at a quarter of the first mode.
     """
 
     name = "bit-speed-pi"
@@ -314,24 +316,15 @@ class BitSpeedPIController(_SpeedPI):
         wob = m.wob if not self.cfg.wob_levels else max(self.cfg.wob_levels)
         # slope of the Stribeck law at the target: the negative damping the bit sees
         h = 1e-4 * max(w, 1.0)
-        slope = (self._friction(w + h, wob) - self._friction(w - h, wob)) / (2 * h)
+        slope = (self.bit_friction(w + h, wob) - self.bit_friction(w - h, wob)) / (2 * h)
         self.kp = self.impedance() + 2.0 * max(-slope, 0.0)
         self.ki = self.kp * self.first_mode() / 4.0
-
-    def _friction(self, w: float, wob: float) -> float:
-        from drill_env.dynamics.kernels import slip_friction
-        from drill_env.dynamics.model import pack
-
-        return float(slip_friction(w, pack(self.cfg.model), wob))
 
 
 class _LQRController(Controller):
     """LQR about the episode's target rotation (voltage only; WOB held at the target)."""
 
     def _design(self, params: ModelParams, wob: float, speed: float) -> tuple[Any, np.ndarray]:
-        from agents.model_based import linearise_rig, lqr_gain
-        from drill_env.dynamics.equilibria import drive_command_for_rotation
-
         key = ("lqr", id(params), round(wob, 6), round(speed, 6))
         if self._memory.get("key") != key:
             volts = drive_command_for_rotation(params, wob, speed)
@@ -392,10 +385,6 @@ class LQRObserverController(_LQRController):
             raise ValueError("controller 'lqr-observer' is the rig's: it needs drive = 'dc_motor'")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        from agents.model_based import kalman_gain
-        from drill_env.dynamics import kernels as K
-        from drill_env.dynamics.model import batch_kernel, initial_state, pack
-
         m, mem, cfg = self.cfg.model, self._memory, self.cfg
         target = self.value(obs, "wob_target")
         w_ref = self.rotation_speed(target)

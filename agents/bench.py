@@ -33,6 +33,7 @@ def learn_rate(
     numba_threads: int,
     env_id: str = ENV_ID,
     env_kwargs: dict[str, Any] | None = None,
+    frame_stack: int = 1,
 ) -> float:
     """Env-steps/s of ``PPO.learn(steps)`` with the default network, after one warm-up rollout.
 
@@ -40,7 +41,7 @@ def learn_rate(
     ten epochs), without the periodic evaluation, so the figure is the training loop's own.
     """
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     import drill_env  # noqa: F401  (registration)
     from drill_env.envs.sb3 import make_sb3_vec_env
@@ -49,6 +50,8 @@ def learn_rate(
     numba.set_num_threads(numba_threads)
     n_envs, n_steps = setting["n_envs"], setting["n_steps"]
     venv = VecNormalize(VecMonitor(make_sb3_vec_env(env_id, num_envs=n_envs, **(env_kwargs or {}))), gamma=0.99)
+    if frame_stack > 1:
+        venv = VecFrameStack(venv, frame_stack)  # stacked after normalising, as train.py does
     venv.seed(0)
     model = PPO(
         "MlpPolicy",
@@ -74,7 +77,7 @@ def _rig_rate(env_id: str, steps: int) -> tuple[float, int]:
 
     hp = load_hyperparams(str(RIG_CONFIG), env_id)
     setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
-    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"))
+    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"), int(hp.get("frame_stack", 1) or 1))
     return rate, int(float(hp["n_timesteps"]))
 
 
@@ -110,7 +113,8 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         )
     print(f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s (target: make train <= 150 s)")
     for env_id, (rate, total) in rigs.items():
-        print(f"{env_id}: one seed of configs/ppo_rig.yml ({total:,} steps): {total / rate:.0f} s (target <= 300 s)")
+        seconds = total / rate
+        print(f"{env_id}: one seed of configs/ppo_rig.yml, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
     return {
         "rig_steps_per_s": {env_id: rate for env_id, (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,

@@ -24,9 +24,13 @@ drill_env/DrillRig-v0: &rig
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
 # The calibrated rig at 100 Hz: training on the posterior's train draws, evaluation on the
-# held-out ones (the env's default split).
+# held-out ones (the env's default split). Its encoders read speed in steps of 0.31 rad/s
+# over a 10 ms period, so the last 8 readings are stacked (80 ms), and it trains for 1M
+# steps: without the stack seed 0 reached 11 % at 500 k steps and 44 % at 1M.
 drill_env/DrillRigCalibrated-v0:
   <<: *rig
+  n_timesteps: !!float 1e6
+  frame_stack: 8
   env_kwargs:
     twist_observation: true
     curriculum_level: 2
