@@ -50,7 +50,12 @@ from drill_env.dynamics.model import batch_kernel, initial_state, pack
 from drill_env.envs.config import EnvConfig
 from drill_env.params import ModelParams
 
-__all__ = ["Controller", "CONTROLLERS", "make_controller", "series_stiffness"]
+__all__ = ["Controller", "CONTROLLERS", "is_rig_task", "make_controller", "series_stiffness"]
+
+
+def is_rig_task(cfg: EnvConfig) -> bool:
+    """A rig task: episodes at fixed WOB levels with a fixed target speed, no attractor library."""
+    return cfg.library is None and cfg.wob_levels is not None and cfg.target_speed is not None
 
 
 def series_stiffness(m: ModelParams) -> float:
@@ -71,6 +76,7 @@ class Controller:
 
     name = "constant"
     bit_encoder = False  # True: needs the bottom encoder (no surface-only variant)
+    rig_only = False  # True: designed for the rigs' tasks (a fixed target speed from rest)
 
     def __post_init__(self) -> None:
         """Tune gains from the model (subclasses)."""
@@ -306,14 +312,13 @@ class BitSpeedPIController(_SpeedPI):
 
     name = "bit-speed-pi"
     bit_encoder = True
+    rig_only = True  # its rule reads the rig's target speed and WOB levels
     speed_name = "bottom_speed"
 
     def __post_init__(self) -> None:
         if "bottom_speed" not in self.obs_names:
             raise ValueError("controller 'bit-speed-pi' needs the bottom speed: not available with surface_only=True")
-        m = self.cfg.model
-        w = self.cfg.target_speed or 1.0
-        wob = m.wob if not self.cfg.wob_levels else max(self.cfg.wob_levels)
+        w, wob = self.cfg.target_speed, max(self.cfg.wob_levels)
         # slope of the Stribeck law at the target: the negative damping the bit sees
         h = 1e-4 * max(w, 1.0)
         slope = (self.bit_friction(w + h, wob) - self.bit_friction(w - h, wob)) / (2 * h)
@@ -322,7 +327,13 @@ class BitSpeedPIController(_SpeedPI):
 
 
 class _LQRController(Controller):
-    """LQR about the episode's target rotation (voltage only; WOB held at the target)."""
+    """LQR about the episode's target rotation (voltage only; WOB held at the target).
+
+    Rig tasks only: the design rule's unit weights suit the rig's volts, N m and rad/s,
+    and on the field string (hundreds of volts, kN m) the same rule holds nothing.
+    """
+
+    rig_only = True
 
     def _design(self, params: ModelParams, wob: float, speed: float) -> tuple[Any, np.ndarray]:
         key = ("lqr", id(params), round(wob, 6), round(speed, 6))
@@ -445,5 +456,7 @@ def make_controller(name: str, env: Any, row: int = 0) -> Controller:
     if name not in CONTROLLERS:
         raise ValueError(f"controller = {name!r} is unknown: allowed {', '.join(CONTROLLERS)}")
     base = env.unwrapped
+    if CONTROLLERS[name].rig_only and not is_rig_task(base.cfg):
+        raise ValueError(f"controller {name!r} is for the rig tasks (DrillRig-v0, DrillRigCalibrated-v0)")
     window = base.batch.library.window if base.batch.library is not None else None
     return CONTROLLERS[name](base.cfg, list(base.batch.obs_names), window, base.batch, row)

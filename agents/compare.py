@@ -11,9 +11,10 @@ import re
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-from agents.baselines import CONTROLLERS
+from agents.baselines import CONTROLLERS, is_rig_task
 from agents.evaluate import (
     PICKLE_WARNING,
     add_set_argument,
@@ -61,7 +62,12 @@ def compare(
     from tqdm import tqdm
 
     kwargs = surface_only_kwargs(env_id, env_kwargs) if surface_only else dict(env_kwargs or {})
-    names = [n for n, c in CONTROLLERS.items() if not (surface_only and c.bit_encoder)]
+    probe = gym.make(env_id, **kwargs).unwrapped.cfg
+    names = [
+        n
+        for n, c in CONTROLLERS.items()
+        if not (surface_only and c.bit_encoder) and not (c.rig_only and not is_rig_task(probe))
+    ]
     jobs = [(tier, name, None) for tier in tiers for name in names] + [
         (tier, None, run) for tier in tiers for run in runs
     ]

@@ -73,7 +73,11 @@ def test_steering_heuristic_leaves_stick_slip_at_a_wob_inside_the_window():
 def test_every_controller_acts_within_bounds():
     env = DrillStringEnv()
     obs, _ = env.reset(seed=0)
-    for name in CONTROLLERS:
+    for name, cls in CONTROLLERS.items():
+        if cls.rig_only:
+            with pytest.raises(ValueError, match="is for the rig tasks"):
+                make_controller(name, env)
+            continue
         ctl = make_controller(name, env)
         a, _ = ctl.predict(obs)
         assert a.shape == (2,) and np.all(np.abs(a) <= 1)
@@ -120,8 +124,8 @@ def test_compare_table_lists_every_baseline(capsys):
     assert compare_main(["--episodes", "1", "--seed", "0"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| method | success |")
-    for name in CONTROLLERS:
-        assert f"| {name} |" in out
+    for name, cls in CONTROLLERS.items():
+        assert (f"| {name} |" in out) != cls.rig_only  # the LQR rows are the rigs' only
 
 
 def test_rig_baselines_use_the_episode_nominal_drive_and_target_speed():

@@ -111,9 +111,12 @@ def test_rig_controllers_refuse_what_they_cannot_do():
             with pytest.raises(ValueError, match="needs the bottom speed"):
                 make_controller(name, surface)
     torque_drive = gym.make("drill_env/DrillString-v0", model="field")
-    for name in ("oracle", "lqr-observer", "z-torque"):
+    with pytest.raises(ValueError, match="dc_motor"):
+        make_controller("z-torque", torque_drive)
+    torque_rig = gym.make("drill_env/DrillRig-v0", overrides={"drive": "torque"})
+    for name in ("oracle", "lqr-observer"):
         with pytest.raises(ValueError, match="dc_motor"):
-            make_controller(name, torque_drive)
+            make_controller(name, torque_rig)
 
 
 def test_surface_variant_delays_readings_by_the_envs_own_control_period():
