@@ -23,10 +23,11 @@ drive that holds it at the target WOB.
   lowered by the top torque (from the motor current) divided by the string's
   impedance, a stiff speed loop follows it, and a slow loop restores the mean speed.
 * ``bit-speed-pi``: PI from the bit encoder's speed to the drive (needs the bottom
-  encoder): the proportional torque gain is the string's impedance plus the friction
-  law's negative damping at the target, the integral corner a quarter of the first mode.
-* ``lqr-observer`` and ``oracle``: LQR on the linearised rig, with a Kalman filter on
-  the surface signals or with the true state (:mod:`agents.model_based`).
+  encoder): the proportional torque gain is the string's impedance plus twice the
+  friction law's negative damping at the target, the integral corner a quarter of the
+  first mode.
+* ``lqr-observer`` and ``oracle``: LQR on the linearised rig, on a model-based observer
+  of the surface signals or on the true state (:mod:`agents.model_based`).
 
 Impedance: where the pipe disks carry most of the string's inertia (the field string)
 the pipe's own ``sqrt(k_p J_p)``, the lumped form of the wave impedance; where they do
@@ -77,6 +78,7 @@ class Controller:
     name = "constant"
     bit_encoder = False  # True: needs the bottom encoder (no surface-only variant)
     rig_only = False  # True: designed for the rigs' tasks (a fixed target speed from rest)
+    dc_motor = False  # True: reads or commands the DC motor (its current, its voltage)
 
     def __post_init__(self) -> None:
         """Tune gains from the model (subclasses)."""
@@ -116,10 +118,9 @@ class Controller:
     def impedance(self) -> float:
         """Characteristic impedance of the string (N m s/rad); see the module docstring."""
         m = self.cfg.model
-        below = m.J_p * m.n_pipe + m.J_r + m.J_b
         if m.J_p * m.n_pipe >= m.J_r + m.J_b:
             return math.sqrt(m.k_p * m.J_p)
-        return math.sqrt(series_stiffness(m) * below)
+        return math.sqrt(series_stiffness(m) * (m.J_p * m.n_pipe + m.J_r + m.J_b))
 
     def bit_friction(self, speed: float, wob: float) -> float:
         """Sliding bit torque of the model's friction law at ``speed`` and ``wob`` (N m)."""
@@ -269,10 +270,9 @@ class ZTorqueController(Controller):
     """
 
     name = "z-torque"
+    dc_motor = True
 
     def __post_init__(self) -> None:
-        if self.cfg.model.drive != "dc_motor":
-            raise ValueError("controller 'z-torque' needs the motor current: drive = 'dc_motor'")
         self.z = self.impedance()
         self.kp = 10.0 * self.z  # stiff speed loop (N m per rad/s), as stiff-pi
         self.ki = 2.0 * self.kp
@@ -334,6 +334,7 @@ class _LQRController(Controller):
     """
 
     rig_only = True
+    dc_motor = True
 
     def _design(self, params: ModelParams, wob: float, speed: float) -> tuple[Any, np.ndarray]:
         key = ("lqr", id(params), round(wob, 6), round(speed, 6))
@@ -350,12 +351,6 @@ class _LQRController(Controller):
         applied = min(max(nominal * (1.0 + span * u0), -self.cfg.model.voltage_max), self.cfg.model.voltage_max)
         return self.action(u0, 0.0), applied
 
-    def _predict(self, z: np.ndarray, mode: np.ndarray, ctrl: np.ndarray | None) -> None:
-        """Advance the estimate one control period under ``ctrl`` (None: the readings are not yet due)."""
-        if ctrl is not None:
-            mem = self._memory
-            mem["kernel"](z, mode, mem["packed"], ctrl, self.cfg.time_step, self.cfg.substeps, mem["stats"])
-
 
 class OracleController(_LQRController):
     """Discrete LQR on the true state of the simulated rig (a reference row: it reads the env's batch)."""
@@ -365,8 +360,6 @@ class OracleController(_LQRController):
     def __post_init__(self) -> None:
         if self.batch is None:
             raise ValueError("controller 'oracle' reads the true state: make it with make_controller(name, env)")
-        if self.cfg.model.drive != "dc_motor":
-            raise ValueError("controller 'oracle' is the rig's: it needs drive = 'dc_motor'")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         b, i = self.batch, self.row
@@ -391,19 +384,16 @@ class LQRObserverController(_LQRController):
 
     name = "lqr-observer"
 
-    def __post_init__(self) -> None:
-        if self.cfg.model.drive != "dc_motor":
-            raise ValueError("controller 'lqr-observer' is the rig's: it needs drive = 'dc_motor'")
-
     def act(self, obs: np.ndarray) -> np.ndarray:
         m, mem, cfg = self.cfg.model, self._memory, self.cfg
         target = self.value(obs, "wob_target")
         w_ref = self.rotation_speed(target)
         lin, gain = self._design(m, target, w_ref)
         idx, keep = lin.index, lin.keep
-        c = np.zeros((2, len(keep)))
-        c[0, idx.table_speed], c[1, idx.current] = 1.0, 1.0
         if "kalman" not in mem:
+            c = np.zeros((2, len(keep)))  # the readings: top speed and motor current
+            c[0, idx.table_speed], c[1, idx.current] = 1.0, 1.0
+            mem["c"] = c
             res = 2.0 * math.pi / (m.encoder_cpr * cfg.control_period)  # speed from counts per period
             meas = np.array([res, max(m.current_noise_std, 1e-3)])
             mem["kalman"] = kalman_gain(lin, c, meas, OBSERVER_SPEED_SPREAD * w_ref)
@@ -414,7 +404,7 @@ class LQRObserverController(_LQRController):
             mem["kernel"] = batch_kernel(1, m.n_disks)
         # mem["z"] estimates the state the readings describe (delay_steps old); the applied
         # controls since then carry it to now
-        z, mode = mem["z"], mem["mode"]
+        z, mode, c = mem["z"], mem["mode"], mem["c"]
         y = np.array([self.value(obs, "top_speed"), self.value(obs, "motor_current")])
         z[0, keep] += mem["kalman"] @ (y - c @ z[0, keep])
         if mode[0] == K.STICK:
@@ -433,6 +423,12 @@ class LQRObserverController(_LQRController):
         mem["controls"].append(np.array([[applied, self.value(obs, "wob_measured")]]))
         self._predict(z, mode, mem["controls"].pop(0) if len(mem["controls"]) > cfg.delay_steps else None)
         return action
+
+    def _predict(self, z: np.ndarray, mode: np.ndarray, ctrl: np.ndarray | None) -> None:
+        """Advance the estimate one control period under ``ctrl`` (None: the readings are not yet due)."""
+        if ctrl is not None:
+            mem = self._memory
+            mem["kernel"](z, mode, mem["packed"], ctrl, self.cfg.time_step, self.cfg.substeps, mem["stats"])
 
 
 CONTROLLERS = {
@@ -456,7 +452,10 @@ def make_controller(name: str, env: Any, row: int = 0) -> Controller:
     if name not in CONTROLLERS:
         raise ValueError(f"controller = {name!r} is unknown: allowed {', '.join(CONTROLLERS)}")
     base = env.unwrapped
-    if CONTROLLERS[name].rig_only and not is_rig_task(base.cfg):
+    cls = CONTROLLERS[name]
+    if cls.rig_only and not is_rig_task(base.cfg):
         raise ValueError(f"controller {name!r} is for the rig tasks (DrillRig-v0, DrillRigCalibrated-v0)")
+    if cls.dc_motor and base.cfg.model.drive != "dc_motor":
+        raise ValueError(f"controller {name!r} reads or commands the DC motor: it needs drive = 'dc_motor'")
     window = base.batch.library.window if base.batch.library is not None else None
-    return CONTROLLERS[name](base.cfg, list(base.batch.obs_names), window, base.batch, row)
+    return cls(base.cfg, list(base.batch.obs_names), window, base.batch, row)

@@ -30,14 +30,13 @@ from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
 from drill_env.io import atomic_write_text
 
-# The benchmark's surface variant: what a real rig offers. No bit encoder, and every
-# reading (top encoder, motor current, hook load, all noisy) one control period late
-# (0.25 s on the field string; surface_only_kwargs gives each env its own period).
-SURFACE_ONLY: dict[str, Any] = {"surface_only": True, "overrides": {"measurement_delay": 0.25}}
-
 
 def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``env_kwargs`` with the surface variant: no bit encoder, readings one control period of the env late."""
+    """``env_kwargs`` with the benchmark's surface variant: what a real rig offers.
+
+    No bit encoder, and every reading (top encoder, motor current, hook load, all noisy)
+    one control period of the env late: 0.25 s on the field string, 0.05 s on the rig.
+    """
     env_kwargs = dict(env_kwargs or {})
     probe = gym.make(env_id, **env_kwargs).unwrapped
     overrides = {**(env_kwargs.get("overrides") or {}), "measurement_delay": probe.cfg.control_period}
@@ -48,7 +47,6 @@ def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -
 TRAINING_ONLY = ("plant_spread", "drift_probability", "curriculum_level", "curriculum_region", "posterior_split")
 
 __all__ = [
-    "SURFACE_ONLY",
     "surface_only_kwargs",
     "RunRecord",
     "evaluate",

@@ -8,9 +8,10 @@ with a zero-order hold at the env's control period:
   env's batch, so it is a reference row, not a deployable controller). It shows that a
   task is solvable: where the oracle fails, the task (target, drive limits, control
   rate) is wrong, not the learner.
-* ``lqr-observer``: the same gain on a steady-state Kalman filter of the state from the
-  surface signals a rig has (top encoder speed and motor current) and the applied
-  voltage; designed on the env's **model** (the references' model), not the plant.
+* ``lqr-observer``: the same gain on an estimate from the surface signals a rig has
+  (top encoder speed and motor current): the env's **model** (not the plant) run by the
+  hybrid simulator under the applied voltage, corrected each step with the
+  steady-state Kalman gain of this linearisation (:func:`kalman_gain`).
 
 The design rule (documented in ``docs/rig.md``): state weights ``1`` per SI unit on
 every speed, twist and the current, ``q_bit`` on the bit speed error, ``r`` per V^2 on
