@@ -402,18 +402,38 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
         plot_validation(report, data, predicted, args.plot)
     keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
-    print(f"{'window':9s} " + " ".join(f"{k:>22s}" for k in keys) + f" {'NRMSE':>6s}")
-    for w in report["windows"]:
+    sticks = ("n_sticks", "longest_stick_s")
+    print(
+        f"{'window':9s} "
+        + " ".join(f"{k:>22s}" for k in keys)
+        + f" {'NRMSE':>6s} "
+        + " ".join(f"{k:>16s}" for k in sticks)
+    )
+
+    def row(label: str, w: dict) -> str:
         cells = []
         for k in keys:
             m, p = w["measured"][k], w["predicted"][k]
             mark = "" if w["errors"][k]["ok"] else "*"
             cells.append(f"{_fmt(m):>9s}/{_fmt(p):<9s}{mark:>2s}")
-        print(
-            f"{w['t0']:4.0f}-{w['t1']:<4.0f}s " + " ".join(f"{c:>22s}" for c in cells) + f" {w['bit_speed_nrmse']:6.3f}"
-        )
-    print("(measured/predicted; * outside the target)")
+        nr = w.get("bit_speed_nrmse")
+        extra = [f"{_fmt(w['measured'][k]):>7s}/{_fmt(w['predicted'][k]):<8s}" for k in sticks]
+        return (
+            f"{label:9s} "
+            + " ".join(f"{c:>22s}" for c in cells)
+            + f" {'-' if nr is None else f'{nr:.3f}':>6s} "
+            + " ".join(f"{c:>16s}" for c in extra)
+        ).rstrip()
+
+    for w in report["windows"]:
+        print(row(f"{w['t0']:4.0f}-{w['t1']:<4.0f}s", w))
     whole = report["whole_record"]
+    print(row("record", whole))
+    print("(measured/predicted; * outside the target)")
+    longs = whole["long_sticks"]
+    for side in ("measured", "predicted"):
+        spans = ", ".join(f"{a:.2f}-{b:.2f} s ({b - a:.2f} s)" for a, b in longs[side]) or "none"
+        print(f"sticks of {longs['at_least_s']:g} s or longer, {side}: {spans}")
     if "top_speed_swing_error" in whole:
         print(f"top-speed swing error {whole['top_speed_swing_error']:.1%}")
     return 0

@@ -22,15 +22,17 @@ import numpy as np
 from drill_env.calibration import fit as F
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.metrics import (
+    LONG_STICK_S,
     NRMSE_TARGET,
     SWING_TARGET,
     WINDOW_S,
     compare_windows,
+    long_sticks,
     measure_errors,
     nrmse,
     window_measures,
 )
-from drill_env.calibration.record import Record, shipped_record_path
+from drill_env.calibration.record import SHIPPED_RECORDS, Record
 from drill_env.io import atomic_write_text
 from drill_env.params import ModelParams, save_yaml
 
@@ -210,7 +212,7 @@ def calibrate(
     report: dict[str, Any] = {
         "data": {
             "source": record.source,
-            "citation": CITATION if Path(record.source).name == shipped_record_path().name else None,
+            "citation": CITATION if Path(record.source).name in SHIPPED_RECORDS.values() else None,
             "duration_s": record.duration,
             "sample_rate_hz": 1.0 / record.dt,
             "replaced_samples": data.cleaning,
@@ -362,6 +364,11 @@ def validate(
         "measured": whole_m,
         "predicted": whole_p,
         "errors": measure_errors(whole_m, whole_p),
+        "long_sticks": {
+            "measured": long_sticks(lp["bit_speed"], data.fs),
+            "predicted": long_sticks(lpp["bit_speed"], data.fs),
+            "at_least_s": LONG_STICK_S,
+        },
     }
     if mode == "replay":
         whole["bit_speed_nrmse"] = nrmse(lpp["bit_speed"], lp["bit_speed"])

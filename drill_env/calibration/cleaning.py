@@ -31,6 +31,7 @@ __all__ = [
     "reject_glitches",
     "onset_times",
     "stick_onsets",
+    "stick_phases",
     "stuck_mask",
 ]
 
@@ -165,22 +166,40 @@ def stuck_mask(bit_speed: np.ndarray, fs: float) -> np.ndarray:
     return lowpass(bit_speed, fs, STICK_FILTER_HZ) < STUCK_SPEED
 
 
+def stick_phases(stuck: np.ndarray, fs: float) -> np.ndarray:
+    """Stick phases of ``stuck`` as rows ``(start, end)`` in s from the first sample.
+
+    A slip phase shorter than :data:`MIN_SLIP_S` does not end a stick phase (filter ripple
+    at the threshold): the two stuck stretches around it are one phase. A phase still
+    running at the last sample ends there, and one running at the first sample starts
+    there, so a window's phases are the ones it sees.
+    """
+    stuck = np.asarray(stuck, dtype=bool)
+    if stuck.size == 0:
+        return np.empty((0, 2))
+    edges = np.diff(np.concatenate([[0], stuck.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)  # first slipping sample after each stuck stretch
+    phases: list[list[int]] = []
+    for s, e in zip(starts, ends):
+        if phases and (s - phases[-1][1]) < MIN_SLIP_S * fs:
+            phases[-1][1] = int(e)
+        else:
+            phases.append([int(s), int(e)])
+    return np.asarray(phases, dtype=float).reshape(-1, 2) / fs
+
+
 def onset_times(stuck: np.ndarray, fs: float) -> np.ndarray:
     """Times (s, from the first sample) at which ``stuck`` turns on.
 
     A slip phase shorter than :data:`MIN_SLIP_S` does not start a new stick phase
-    (filter ripple at the threshold).
+    (filter ripple at the threshold). A stick already running at the first sample has no
+    onset.
     """
-    change = np.diff(np.asarray(stuck).astype(np.int8))
-    starts = np.flatnonzero(change == 1) + 1
-    ends = np.flatnonzero(change == -1) + 1  # first slipping sample after a stuck phase
-    onsets: list[int] = []
-    for s in starts:
-        prev_end = ends[ends <= s]
-        if onsets and len(prev_end) and (s - prev_end[-1]) < MIN_SLIP_S * fs:
-            continue
-        onsets.append(int(s))
-    return np.asarray(onsets, dtype=float) / fs
+    phases = stick_phases(stuck, fs)
+    if len(phases) and np.asarray(stuck)[0]:
+        phases = phases[1:]
+    return phases[:, 0].copy()
 
 
 def stick_onsets(rec: Record) -> np.ndarray:

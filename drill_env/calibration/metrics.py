@@ -11,10 +11,19 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times
+from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times, stick_phases
 from drill_env.calibration.record import STUCK_SPEED
 
-__all__ = ["TARGETS", "WINDOW_S", "nrmse", "window_measures", "compare_windows", "measure_errors"]
+__all__ = [
+    "LONG_STICK_S",
+    "TARGETS",
+    "WINDOW_S",
+    "compare_windows",
+    "long_sticks",
+    "measure_errors",
+    "nrmse",
+    "window_measures",
+]
 
 WINDOW_S = 4.0
 """Length (s) of the validation windows, counted from the record's start."""
@@ -27,6 +36,8 @@ TARGETS: dict[str, tuple[str, float]] = {
     "tob_p95": ("relative", 0.10),
 }
 """Allowed error of each window measure: (kind, limit)."""
+LONG_STICK_S = 0.5
+"""A stick phase at least this long (s) is a long stick: on the lab rig a regular one lasts 0.03-0.06 s."""
 NRMSE_TARGET = 0.2
 """Largest 10 Hz low-passed bit-speed NRMSE on a held-out window."""
 SWING_TARGET = 0.2
@@ -40,10 +51,14 @@ def window_measures(
 
     ``stick_fraction`` (stuck samples), ``period_s`` (median time between stick onsets,
     ``None`` with fewer than two), ``bit_speed_p99`` (rad/s), ``tob_p5`` and ``tob_p95``
-    (torque-on-bit band ends, N m), and with ``top_speed_lp`` the top speed's 5-95 % band.
+    (torque-on-bit band ends, N m), ``n_sticks`` and ``longest_stick_s`` (stick phases
+    seen in the window, one cut by its edge included, as long as the window sees it),
+    and with ``top_speed_lp`` the top speed's 5-95 % band.
     """
     stuck = bit_speed_lp < STUCK_SPEED
     onsets = onset_times(stuck, fs)
+    phases = stick_phases(stuck, fs)
+    durations = phases[:, 1] - phases[:, 0]
     out: dict[str, Any] = {
         "stick_fraction": float(stuck.mean()),
         "period_s": float(np.median(np.diff(onsets))) if len(onsets) >= 2 else None,
@@ -51,11 +66,19 @@ def window_measures(
         "tob_p5": float(np.percentile(torque_lp, 5)),
         "tob_p95": float(np.percentile(torque_lp, 95)),
         "n_stick_onsets": int(len(onsets)),
+        "n_sticks": int(len(phases)),
+        "longest_stick_s": float(durations.max()) if len(durations) else 0.0,
     }
     if top_speed_lp is not None:
         lo, hi = np.percentile(top_speed_lp, [5, 95])
         out.update(top_speed_p5=float(lo), top_speed_p95=float(hi), top_speed_swing=float(hi - lo))
     return out
+
+
+def long_sticks(bit_speed_lp: np.ndarray, fs: float, t0: float = 0.0) -> list[list[float]]:
+    """Stick phases of at least :data:`LONG_STICK_S` as ``[start, end]`` (s, from ``t0``)."""
+    phases = stick_phases(bit_speed_lp < STUCK_SPEED, fs)
+    return [[t0 + float(a), t0 + float(b)] for a, b in phases if b - a >= LONG_STICK_S]
 
 
 def nrmse(predicted: np.ndarray, measured: np.ndarray) -> float:

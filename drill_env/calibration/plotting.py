@@ -122,11 +122,28 @@ def plot_validation(
     pb = lowpass(predicted["bit_speed"], fs, STICK_FILTER_HZ)
     pt = lowpass(predicted["bit_torque"], fs, STICK_FILTER_HZ)
     closed = report["mode"] == "closed-loop"
-    fig = plt.figure(figsize=(14, 9))
-    gs = fig.add_gridspec(3, 3)
+    fig = plt.figure(figsize=(14, 11.5))
+    gs = fig.add_gridspec(4, 3, height_ratios=(0.8, 1.0, 1.0, 1.0))
+    # the whole record first, long sticks shaded: they are what a 2 s excerpt would hide
+    ax_all = fig.add_subplot(gs[0, :])
+    ax_all.plot(data.t, data.bit_speed, color="k", lw=0.6, label="bit, measured")
+    ax_all.plot(data.t, pb, color="C3", lw=0.6, alpha=0.8, label="bit, predicted")
+    longs = report["whole_record"]["long_sticks"]
+    for side, color, y in (("measured", "0.3", (0.5, 1.0)), ("predicted", "C3", (0.0, 0.5))):
+        for i, (a, b) in enumerate(longs[side]):
+            label = f"stick >= {longs['at_least_s']:g} s, {side}" if i == 0 else None
+            ax_all.axvspan(a, b, ymin=y[0], ymax=y[1], color=color, alpha=0.25, label=label)
+    ax_all.set_xlim(float(data.t[0]), float(data.t[-1]))
+    ax_all.set_ylabel("bit speed (rad/s)")
+    ax_all.set_xlabel("t (s)")
+    ax_all.legend(fontsize=8, ncol=4, loc="upper right")
+    ax_all.set_title(
+        f"{report['mode']}: {report['model']} on {report['data']}, the whole record (10 Hz low-passed)"
+        + (" (closed loop runs on its own: phases drift)" if closed else "")
+    )
     m = _span(data, max(0.0, float(data.t[-1]) - SHOW_S - 1.0))
     t = data.t[m]
-    ax0 = fig.add_subplot(gs[0, :2])
+    ax0 = fig.add_subplot(gs[1, :2])
     ax0.plot(t, data.bit_speed[m], color="k", lw=1.4, label="bit, measured")
     ax0.plot(t, pb[m], color="C3", lw=1.2, ls="--", label="bit, predicted")
     if closed:
@@ -144,17 +161,14 @@ def plot_validation(
     ax0.axhline(0.5, color="0.5", lw=0.6, ls=":")
     ax0.set_ylabel("speed (rad/s)")
     ax0.legend(fontsize=8, ncol=2)
-    ax0.set_title(
-        f"{report['mode']}: {report['model']} on {report['data']}"
-        + (" (closed loop runs on its own: phases drift)" if closed else "")
-    )
-    _torque_panel(fig.add_subplot(gs[1, :2], sharex=ax0), t, data.bit_torque[m], pt[m], "predicted")
+    ax0.set_title(f"the last {SHOW_S:g} s but one")
+    _torque_panel(fig.add_subplot(gs[2, :2], sharex=ax0), t, data.bit_torque[m], pt[m], "predicted")
     lim_w = (min(-0.5, float(np.nanmin(pb))), max(float(data.bit_speed.max()), float(np.nanmax(pb))) * 1.05)
     lim_t = (0.0, max(float(data.bit_torque.max()), float(np.nanmax(pt))) * 1.1)
     for j, (name, w, tq, color) in enumerate(
         (("measured", data.bit_speed, data.bit_torque, "k"), ("predicted", pb, pt, "C3"))
     ):
-        ax = fig.add_subplot(gs[j, 2])
+        ax = fig.add_subplot(gs[j + 1, 2])
         ax.plot(w, tq, color=color, lw=0.3, alpha=0.7)
         ax.set_xlim(*lim_w)
         ax.set_ylim(*lim_t)
@@ -162,8 +176,8 @@ def plot_validation(
         ax.set_xlabel("bit speed (rad/s)")
         ax.set_ylabel("torque on bit (N m)")
     # per-window measures
-    ax = fig.add_subplot(gs[2, :2])
-    keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
+    ax = fig.add_subplot(gs[3, :2])
+    keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95", "longest_stick_s")
     windows = report["windows"]
     x = np.arange(len(windows))
     width = 0.8 / len(keys)

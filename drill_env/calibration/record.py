@@ -107,9 +107,22 @@ class Record:
         atomic_write_text(path, buf.getvalue())
 
 
-def shipped_record_path() -> Path:
-    """Path of the shipped lab-rig record (Real et al. 2018), a gzipped CSV."""
-    return Path(__file__).resolve().parent.parent / "data" / "lab-rig-stick-slip.csv.gz"
+SHIPPED_RECORDS = {
+    "short": "lab-rig-stick-slip.csv.gz",
+    "long": "lab-rig-stick-slip-long.csv.gz",
+}
+"""The shipped lab-rig records (Real et al. 2018): 16 s, and the 36 s it is the last 16 s of."""
+
+
+def shipped_record_path(which: str = "short") -> Path:
+    """Path of a shipped lab-rig record (Real et al. 2018), a gzipped CSV.
+
+    ``"short"``: 16 s (t = 20-36 s of the long one); ``"long"``: 36 s, with changing
+    WOB (526-598 N per 4 s window) and one stick of about 1.4 s.
+    """
+    if which not in SHIPPED_RECORDS:
+        raise ValueError(f"which = {which!r} is not a shipped record: one of {', '.join(SHIPPED_RECORDS)}")
+    return Path(__file__).resolve().parent.parent / "data" / SHIPPED_RECORDS[which]
 
 
 def parse_mapping(text: str | None, what: str) -> dict[str, str]:

@@ -6,6 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from drill_env.calibration.calibrate import validate
+from drill_env.calibration.record import load_record, shipped_record_path
 from drill_env.cli import main
 from drill_env.params import load_yaml, preset
 
@@ -90,8 +92,25 @@ def test_validate_reports_every_window(calibrated, excerpt, tmp_path, capsys, mo
         assert {"t0", "t1", "measured", "predicted"} <= set(w)
         assert WINDOW_KEYS <= set(w["measured"]) and WINDOW_KEYS <= set(w["predicted"])
     assert "errors" in rep["whole_record"]
+    assert {"n_sticks", "longest_stick_s"} <= set(rep["whole_record"]["predicted"])
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "measured/predicted" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "measured/predicted" in out and "\nrecord " in out and "longest_stick_s" in out
+
+
+def test_validate_finds_the_long_stick_of_the_long_record(capsys):
+    """The 36 s record (Real et al. 2018) holds one stick of 1.43 s (t = 16.05-17.48 s), the motor stalled too."""
+    rec = load_record(shipped_record_path("long"))
+    params = preset("rig-calibrated")
+    report, _, _ = validate(params, rec.window(12.0, 24.0))
+    longs = report["whole_record"]["long_sticks"]["measured"]
+    assert len(longs) == 1
+    np.testing.assert_allclose(longs[0], [4.05, 5.48], atol=0.03)
+    by_window = {w["t0"]: w["measured"] for w in report["windows"]}
+    assert by_window[4.0]["longest_stick_s"] == pytest.approx(1.43, abs=0.03)
+    # a regular stick lasts a few hundredths of a second, a few per cycle of ~0.37 s
+    assert by_window[0.0]["longest_stick_s"] < 0.1 and 8 <= by_window[0.0]["n_sticks"] <= 12
+    assert report["whole_record"]["measured"]["longest_stick_s"] == pytest.approx(1.43, abs=0.03)
 
 
 def test_validate_needs_an_existing_model(excerpt, tmp_path, capsys):

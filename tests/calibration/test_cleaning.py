@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from drill_env.calibration.cleaning import clean_record, reject_bursts, reject_glitches, stick_onsets, stuck_mask
+from drill_env.calibration.cleaning import (
+    clean_record,
+    onset_times,
+    reject_bursts,
+    reject_glitches,
+    stick_onsets,
+    stick_phases,
+    stuck_mask,
+)
 
 
 def test_shipped_record_glitches_are_the_encoder_spikes(shipped):
@@ -60,3 +68,18 @@ def test_stuck_is_the_10hz_lowpassed_bit_speed_below_half_a_rad_per_s():
     assert not stuck[(phase > 0.4) & (phase < 0.9)].any()
     onsets = np.asarray(stick_onsets(type("R", (), {"bit_speed": w, "dt": 1 / fs})()))
     np.testing.assert_allclose(np.diff(onsets), 0.5, atol=2e-3)
+
+
+def test_stick_phases_merge_filter_ripple_and_keep_the_window_edges():
+    fs = 1000.0
+    stuck = np.zeros(3000, dtype=bool)
+    stuck[:50] = True  # a phase already running at the first sample
+    stuck[500:800] = True
+    stuck[805:1200] = True  # 5 ms of slip (ripple, < MIN_SLIP_S): the same phase
+    stuck[2000:2040] = True
+    stuck[2900:] = True  # still running at the last sample
+    phases = stick_phases(stuck, fs)
+    np.testing.assert_allclose(phases, [[0.0, 0.05], [0.5, 1.2], [2.0, 2.04], [2.9, 3.0]])
+    # onsets: the phase running at the start has none
+    np.testing.assert_allclose(onset_times(stuck, fs), [0.5, 2.0, 2.9])
+    assert stick_phases(np.zeros(10, dtype=bool), fs).shape == (0, 2)
