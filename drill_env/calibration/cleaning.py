@@ -13,7 +13,7 @@ Stuck, everywhere in this package: the 10 Hz low-passed bit speed below 0.5 rad/
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
@@ -25,6 +25,7 @@ from drill_env.calibration.record import CHANNELS, STUCK_SPEED, Record
 __all__ = [
     "STICK_FILTER_HZ",
     "CleanRecord",
+    "average_dither",
     "clean_record",
     "lowpass",
     "reject_bursts",
@@ -39,6 +40,12 @@ STICK_FILTER_HZ = 10.0
 """Cut-off (Hz) of the low-pass applied to the bit speed before the stuck test."""
 MIN_SLIP_S = 0.02
 """A slip phase shorter than this (s) between two stuck phases is not a new stick onset."""
+DITHER_WINDOW_S = 0.2
+"""Window (s) over which the share of glitch-flagged samples is counted."""
+DITHER_RUNS = 3
+"""A speed stretch with this many separate glitches within :data:`DITHER_WINDOW_S` is dither."""
+SPEED_CHANNELS = ("top_speed", "bit_speed")
+"""Channels read by encoders: what they measure is an angle, so a fill must keep it."""
 
 
 def lowpass(x: np.ndarray, fs: float, cutoff: float, order: int = 4) -> np.ndarray:
@@ -110,6 +117,39 @@ def reject_bursts(
     return out, mask
 
 
+def average_dither(
+    raw: np.ndarray, mask: np.ndarray, fs: float, window_s: float = DITHER_WINDOW_S, runs: int = DITHER_RUNS
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stretches where "glitches" are dense: an encoder's speed dithering about a standstill.
+
+    An encoder measures an angle. An isolated spike of its speed is a glitch, and filling
+    it changes the angle by one sample's worth. When the shaft stands still, the speed
+    estimate can alternate between small positive readings and large negative ones, many
+    times a second: the Hampel test flags the negative ones, and filling them turns a
+    standstill into steady turning (on the 36 s lab record, 3.6 rad/s for 1.3 s, 4.7 rad of
+    angle the shaft never turned). Where ``runs`` separate flagged stretches (glitches)
+    fall within ``window_s``, the raw signal is averaged over that window instead, which
+    keeps the angle; a lone glitch, however long, is left to the fill. Returns
+    ``(values, stretch)``: the averages, and where they apply.
+    """
+    k = _odd(window_s * fs)
+    onsets = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8)])) == 1
+    count = uniform_filter1d(onsets.astype(float), size=k, mode="constant") * k
+    stretch = count > runs - 0.5
+    if not stretch.any():
+        return raw, stretch
+    stretch = binary_dilation(stretch, iterations=k // 2)
+    raw = np.asarray(raw, dtype=float)
+    mean = uniform_filter1d(raw, size=k, mode="nearest")
+    # the box average keeps the angle over the whole record, not over each stretch (its
+    # window straddles the stretch's edges): shift each stretch to keep its own angle
+    runs, n = label(stretch)
+    for i in range(1, n + 1):
+        part = runs == i
+        mean[part] += np.mean(raw[part] - mean[part])
+    return mean, stretch
+
+
 def _long_runs(mask: np.ndarray, min_len: int) -> np.ndarray:
     out = np.zeros_like(mask)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
@@ -134,31 +174,42 @@ class CleanRecord:
     record: Record
     raw: Record
     masks: dict[str, np.ndarray]
+    averaged: dict[str, np.ndarray] = field(default_factory=dict)  # dither stretches (see average_dither)
 
     @property
     def rejected(self) -> np.ndarray:
-        """Samples replaced in any channel."""
+        """Samples replaced in any channel (dither averages keep the angle, so they stay usable)."""
         out = np.zeros(len(self.record), dtype=bool)
         for m in self.masks.values():
             out |= m
         return out
 
     def summary(self) -> dict[str, int]:
-        """Replaced samples per channel."""
-        return {name: int(m.sum()) for name, m in self.masks.items()}
+        """Replaced samples per channel, and samples averaged over dither (``<channel>_dither``)."""
+        out = {name: int(m.sum()) for name, m in self.masks.items()}
+        out.update({f"{name}_dither": int(m.sum()) for name, m in self.averaged.items() if m.any()})
+        return out
 
 
 def clean_record(rec: Record) -> CleanRecord:
-    """Reject glitches (Hampel) and noisy bursts in every channel; time is left alone."""
+    """Reject glitches (Hampel) and noisy bursts in every channel; average encoder dither; time is left alone."""
     fs = 1.0 / rec.dt
     channels = {}
     masks = {}
+    averaged = {}
     for name in CHANNELS[1:]:
-        x, m_g = reject_glitches(getattr(rec, name), fs)
+        raw = getattr(rec, name)
+        x, m_g = reject_glitches(raw, fs)
+        if name in SPEED_CHANNELS:
+            mean, dither = average_dither(raw, m_g, fs)
+            if dither.any():
+                x = np.where(dither, mean, x)
+                m_g = m_g & ~dither
+                averaged[name] = dither
         x, m_b = reject_bursts(x, fs)
         channels[name] = x
         masks[name] = m_g | m_b
-    return CleanRecord(replace(rec, **channels), rec, masks)
+    return CleanRecord(replace(rec, **channels), rec, masks, averaged)
 
 
 def stuck_mask(bit_speed: np.ndarray, fs: float) -> np.ndarray:

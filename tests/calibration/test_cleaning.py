@@ -11,6 +11,7 @@ from drill_env.calibration.cleaning import (
     stick_phases,
     stuck_mask,
 )
+from drill_env.calibration.record import Record
 
 
 def test_shipped_record_glitches_are_the_encoder_spikes(shipped):
@@ -83,3 +84,28 @@ def test_stick_phases_merge_filter_ripple_and_keep_the_window_edges():
     # onsets: the phase running at the start has none
     np.testing.assert_allclose(onset_times(stuck, fs), [0.5, 2.0, 2.9])
     assert stick_phases(np.zeros(10, dtype=bool), fs).shape == (0, 2)
+
+
+def test_encoder_dither_at_standstill_keeps_the_angle_and_a_lone_glitch_is_filled():
+    """A standing shaft read as +2 rad/s with bursts at -18 (mean 0, as on the 36 s record) must not turn."""
+    fs = 1000.0
+    t = np.arange(6000) / fs
+    speed = np.where((t > 2.0) & (t < 3.5), 0.0, 8.0 + 2.0 * np.sin(2 * np.pi * 1.3 * t))
+    raw = speed + np.random.default_rng(0).normal(0.0, 0.05, len(t))  # encoder noise
+    still = np.flatnonzero((t > 2.0) & (t < 3.5))
+    raw[still] = np.where(np.arange(len(still)) % 30 >= 27, -18.0, 2.0)  # angle kept: 27 x 2 - 3 x 18 = 0
+    raw[4500] = -20.0  # a lone glitch while turning
+    rec = Record(
+        t=t, top_speed=raw, bit_speed=speed, bit_torque=np.ones_like(t), wob=np.full_like(t, 500.0), source="x"
+    )
+    cleaned = clean_record(rec)
+    top = cleaned.record.top_speed
+    # the standstill: no angle gained (filling the negative readings alone would add 3 rad)
+    around = (t > 1.5) & (t < 4.0)
+    assert abs(np.sum(top[around] - raw[around]) / fs) < 0.05
+    assert abs(np.mean(top[still[100:-100]])) < 0.1
+    assert cleaned.averaged["top_speed"][still].all()
+    # the lone glitch is replaced from its neighbours, and the averaged stretch is not left out of the cost
+    assert cleaned.masks["top_speed"][4500] and abs(top[4500] - speed[4500]) < 0.3
+    assert not cleaned.rejected[still[200:-200]].any()
+    assert cleaned.summary()["top_speed_dither"] > 1400
