@@ -33,6 +33,8 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check drill_env agents tests train.py
 
 test: $(STAMP) lint
+	# a cache compiled from older sources is dropped and rebuilt (numba keys it on one file only)
+	$(BIN)/python -m drill_env compile --quiet
 	$(BIN)/python -m pytest -n 2 -q --durations=10
 
 bench: $(STAMP)

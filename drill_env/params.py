@@ -115,6 +115,22 @@ class ModelParams:
         hi=4.0,
         lo_open=False,
     )
+    wob_exponent: float = _num(
+        1.0,
+        "-",
+        "exponent alpha of the WOB in the bit torque R_b mu_b(w) W_ref (W / W_ref)^alpha: 1 is the paper's "
+        "torque, proportional to the WOB; below 1 the torque grows slower than the WOB",
+        lo=0.1,
+        hi=3.0,
+        lo_open=False,
+    )
+    wob_reference: float = _num(
+        0.0,
+        "N",
+        "reference WOB W_ref of that law, where mu_sb and mu_cb hold as they are; needed (> 0) when "
+        "wob_exponent is not 1, unused otherwise",
+        lo_open=False,
+    )
     mu_cb: float = _num(0.45, "-", "Coulomb (kinetic) friction coefficient of the bit", lo_open=False)
     mu_sb: float = _num(0.8, "-", "static friction coefficient of the bit", lo_open=False)
     bit_law: str = _choice(
@@ -146,6 +162,11 @@ class ModelParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             _validate_field(f, getattr(self, f.name))
+        if self.wob_exponent != 1.0 and self.wob_reference <= 0.0:
+            raise ValueError(
+                f"wob_reference = {self.wob_reference:g} N: with wob_exponent = {self.wob_exponent:g} the WOB law "
+                "needs a reference WOB, allowed range wob_reference > 0 N"
+            )
         if self.mu_cb > self.mu_sb:
             raise ValueError(
                 f"mu_cb = {self.mu_cb:g} must not exceed mu_sb = {self.mu_sb:g}: allowed range is "
@@ -168,10 +189,28 @@ class ModelParams:
         """Number of disks: table, ``n_pipe`` pipe disks, collar, bit."""
         return self.n_pipe + 3
 
+    def bit_load(self, wob: float) -> float:
+        """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
+
+        The kernels' own law (:func:`drill_env.dynamics.kernels.bit_load`); ``wob`` itself
+        for ``wob_exponent = 1``.
+        """
+        if self.wob_exponent == 1.0:
+            return wob
+        ref = self.wob_reference
+        return math.copysign(ref * (abs(wob) / ref) ** self.wob_exponent, wob)
+
+    def wob_for_load(self, load: float) -> float:
+        """The WOB (N) at which the friction sees the normal load ``load``: the inverse of :meth:`bit_load`."""
+        if self.wob_exponent == 1.0:
+            return load
+        ref = self.wob_reference
+        return math.copysign(ref * (abs(load) / ref) ** (1.0 / self.wob_exponent), load)
+
     @property
     def breakaway_torque(self) -> float:
         """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m)."""
-        return self.mu_sb * self.R_b * self.wob
+        return self.mu_sb * self.R_b * self.bit_load(self.wob)
 
     def friction_coefficient(self, speed: float) -> float:
         """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s).

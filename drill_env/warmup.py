@@ -11,14 +11,55 @@ links (the simulator's and the env step's are separate entry points anyway).
 
 from __future__ import annotations
 
+import hashlib
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["GROUPS", "compile_kernels"]
+__all__ = ["GROUPS", "clear_stale_cache", "compile_kernels"]
+
+_STAMP = ".kernel-sources"
+"""File (in ``drill_env/__pycache__``) holding the hash of the sources the cache was compiled from."""
+
+
+def _package() -> Path:
+    return Path(__file__).resolve().parent
+
+
+def clear_stale_cache() -> bool:
+    """Drop the package's numba cache when any of its sources changed since it was compiled.
+
+    Numba keys a cached kernel on its own file only, and inlines other files' kernels and
+    constants into it: after a change of :mod:`drill_env.dynamics.kernels` (a new packed
+    parameter, say) the env step kernel would load stale machine code, with the old
+    offsets, and read the wrong parameters. A hash over every source of the package
+    catches that. Returns whether anything was dropped. With ``NUMBA_CACHE_DIR`` set the
+    cache lives elsewhere and is left alone.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return False
+    root = _package()
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    stamp = root / "__pycache__" / _STAMP
+    current = digest.hexdigest()
+    if stamp.exists() and stamp.read_text().strip() == current:
+        return False
+    dropped = False
+    for pattern in ("*.nbi", "*.nbc"):
+        for path in root.rglob(f"__pycache__/{pattern}"):
+            path.unlink(missing_ok=True)
+            dropped = True
+    stamp.parent.mkdir(exist_ok=True)
+    stamp.write_text(current + "\n")
+    return dropped
 
 
 def _simulator() -> None:
@@ -96,11 +137,14 @@ def compile_kernels(jobs: int = 2, quiet: bool = False) -> dict[str, float]:
     """Compile (or load from the cache) every kernel; returns seconds per task.
 
     ``jobs`` worker processes (at most one per group). Run it again after changing a
-    kernel's source: numba recompiles what changed and loads the rest.
+    kernel's source: when any source changed, the cache is dropped first
+    (:func:`clear_stale_cache`) and everything compiles afresh.
     """
     if jobs < 1:
         raise ValueError(f"jobs = {jobs} must be >= 1")
     t0 = time.perf_counter()
+    if clear_stale_cache() and not quiet:
+        print("the package's sources changed since the last compile: its numba cache was dropped", flush=True)
     if not quiet:
         groups = "; ".join(GROUPS)
         print(f"compiling the numba kernels in {min(jobs, len(GROUPS))} process(es): {groups} ...", flush=True)

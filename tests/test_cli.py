@@ -219,3 +219,23 @@ def test_compile_runs_and_names_bad_input(capsys):
     assert main(["compile", "--quiet", "--jobs", "1"]) == 0
     assert main(["compile", "--jobs", "0"]) == 2
     assert "jobs = 0 must be >= 1" in capsys.readouterr().err
+
+
+def test_a_changed_source_drops_the_numba_cache(tmp_path, monkeypatch):
+    """Numba keys a cache on one file; a change anywhere in the package must drop all of it."""
+    from drill_env import warmup
+
+    pkg = tmp_path / "pkg"
+    (pkg / "sub" / "__pycache__").mkdir(parents=True)
+    (pkg / "__pycache__").mkdir()
+    (pkg / "kernels.py").write_text("P_CHAIN = 17\n")
+    (pkg / "sub" / "step.py").write_text("x = 1\n")
+    cached = pkg / "sub" / "__pycache__" / "step.f-1.py311.nbi"
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(warmup, "_package", lambda: pkg)
+    cached.write_text("stale")
+    assert warmup.clear_stale_cache() and not cached.exists()  # no stamp yet: dropped
+    cached.write_text("fresh")
+    assert not warmup.clear_stale_cache() and cached.exists()  # same sources: kept
+    (pkg / "kernels.py").write_text("P_CHAIN = 19\n")  # another file than the cached one
+    assert warmup.clear_stale_cache() and not cached.exists()

@@ -71,12 +71,14 @@ def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
     ax = fig.add_subplot(gs[1, 2])
     slip = data.bit_speed > 1.0
     r_b = result.params.R_b
+    q = result.params
+    load = np.array([q.bit_load(float(w)) for w in data.wob])
     ax.plot(
         data.bit_speed[slip][::7],
-        (data.bit_torque / (r_b * data.wob))[slip][::7],
+        (data.bit_torque / (r_b * load))[slip][::7],
         ",",
         color="0.6",
-        label="T / (R_b W), measured",
+        label="T / (R_b W), measured" if q.wob_exponent == 1.0 else "T / (R_b W_ref (W/W_ref)^alpha), measured",
     )
     w = np.linspace(0.0, max(1.0, float(data.bit_speed.max())), 200)
     for i, (name, f) in enumerate(result.fits.items()):

@@ -97,7 +97,7 @@ def _rk4_driven(
 def _guard(z: np.ndarray, mode: int, p: np.ndarray, wob: float, ib: int) -> float:
     """Positive inside the mode: bit speed while slipping, break-away margin while stuck."""
     if mode == K.STICK:
-        return p[K.P_MUS] * p[K.P_RB] * wob - K.reaction_torque(z, p)
+        return p[K.P_MUS] * p[K.P_RB] * K.bit_load(p, wob) - K.reaction_torque(z, p)
     return z[ib]
 
 
@@ -164,7 +164,7 @@ def replay_string(
                     mode = K.SLIP
                 else:
                     ze[ib] = 0.0
-                    if K.reaction_torque(ze, p) < p[K.P_MUS] * p[K.P_RB] * wm:
+                    if K.reaction_torque(ze, p) < p[K.P_MUS] * p[K.P_RB] * K.bit_load(p, wm):
                         mode = K.STICK
                 _rk4_driven(ze, mode, (1.0 - theta) * h, ym, yb, wm, wb, p, ctrl, out, k1, k2, k3, k4, tmp)
                 if mode == K.SLIP and out[ib] < 0.0:
@@ -227,7 +227,7 @@ def bit_side_rate(params: ModelParams) -> float:
     adds to the damping rate (in either sign).
     """
     q = params
-    slope = q.R_b * q.wob * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
+    slope = q.R_b * q.bit_load(q.wob) * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
     return (q.c_b + q.c_rb + slope) / q.J_b + math.sqrt(q.k_b / q.J_b)
 
 

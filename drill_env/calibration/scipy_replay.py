@@ -37,7 +37,8 @@ def scipy_replay(
         return float(np.interp(s, t, top_speed))
 
     def weight(s: float) -> float:
-        return float(np.interp(s, t, wob))
+        # the normal load the law sees at the WOB of that instant (the WOB itself when proportional)
+        return q.bit_load(float(np.interp(s, t, wob)))
 
     def law(w: float, s: float) -> float:
         decay = math.exp(-(abs(q.lambda_b * w) ** q.stribeck_exponent))

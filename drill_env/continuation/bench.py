@@ -46,7 +46,7 @@ def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_s
     n = len(wobs)
     s1 = (stats[:n, 1] == 0) & (modes[:n] != K.STICK)
     s2 = stats[n:, 1] > 0
-    s3 = np.array([q.torque < q.mu_sb * q.R_b * q.wob for q in plist])  # resting string stays stuck
+    s3 = np.array([q.torque < q.breakaway_torque for q in plist])  # resting string stays stuck
     inside = s1 & s2 & s3
     if not inside.any():
         return {"window": None, "n_wob": n, "simulations": 2 * n}

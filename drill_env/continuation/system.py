@@ -170,7 +170,7 @@ class ContinuationSystem:
     def breakaway_torque(self, value: float) -> float:
         """Static torque ``mu_sb R_b W_b`` at ``value`` (N m)."""
         q = self.at(value)
-        return q.mu_sb * q.R_b * q.wob
+        return q.mu_sb * q.R_b * q.bit_load(q.wob)
 
 
 @lru_cache(maxsize=4096)

@@ -60,7 +60,7 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        return u0 - c_total * w - p.R_b * p.wob * friction_coefficient(p, w)
+        return u0 - c_total * w - p.R_b * p.bit_load(p.wob) * friction_coefficient(p, w)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -87,7 +87,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        return u0 - c_total * w - p.R_b * wob * friction_coefficient(p, w)
+        return u0 - c_total * w - p.R_b * p.bit_load(wob) * friction_coefficient(p, w)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -113,7 +113,7 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     The inverse of :func:`constant_rotation_speed`: at constant rotation the table
     delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
     """
-    torque = (p.c_rt + p.c_rb) * speed + p.R_b * wob * friction_coefficient(p, speed)
+    torque = (p.c_rt + p.c_rb) * speed + p.R_b * p.bit_load(wob) * friction_coefficient(p, speed)
     if p.drive == "torque":
         return torque
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed

@@ -47,7 +47,9 @@ P_KT = 13
 P_KE = 14
 P_GEAR = 15
 P_DELTA = 16  # Stribeck exponent delta of the bit law (1: the paper's exponential)
-P_CHAIN = 17  # 1/J of each disk, then stiffnesses, then dampings
+P_WEXP = 17  # exponent alpha of the WOB in the bit torque (1: proportional, the paper)
+P_WREF = 18  # reference WOB of that law (N)
+P_CHAIN = 19  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
@@ -88,6 +90,21 @@ def reaction_torque(z: np.ndarray, p: np.ndarray) -> float:
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def bit_load(p: np.ndarray, wob: float) -> float:
+    """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
+
+    ``alpha = 1`` returns ``wob`` itself (the paper's torque, proportional to the WOB).
+    Odd in ``W``, so a continuation step to a WOB just below 0 stays defined.
+    """
+    alpha = p[P_WEXP]
+    ref = p[P_WREF]  # read before the branch (see the note on reference counts below)
+    if alpha == 1.0:
+        return wob
+    x = abs(wob) / ref
+    return (ref * x**alpha) if wob >= 0.0 else -(ref * x**alpha)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
     """Sliding bit torque ``R_b W_b mu_b(w)`` for forward sliding at speed ``w`` (N m).
 
@@ -97,7 +114,8 @@ def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
     ``delta = 2`` is the Gaussian Stribeck law (Armstrong-Helouvry), and other values the
     generalised law of Bo and Pavelescu. Backward sliding uses ``-slip_friction(-w)``.
     """
-    return p[P_RB] * wob * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * speed, p[P_DELTA]))
+    load = bit_load(p, wob)
+    return p[P_RB] * load * (p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * speed, p[P_DELTA]))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -180,7 +198,7 @@ _Consts = namedtuple(
         "ra",  # armature resistance
         "la",  # 1/L
         "paper",  # True for the paper's bit law
-        "rbw",  # R_b * W_b
+        "rbw",  # R_b * W_b (W_b: the friction's normal load, bit_load)
         "muc",  # mu_c
         "dmu",  # mu_s - mu_c
         "lam",  # Stribeck decay
@@ -200,7 +218,7 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
     """
     gear = p[P_GEAR]
     vmax = p[P_VMAX]
-    wob = ctrl[1]
+    wob = bit_load(p, ctrl[1])
     return _Consts(
         n,
         2 * n - 2,
@@ -404,7 +422,8 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
             s_w = p[P_LAMBDA] * w
             delta = p[P_DELTA]
             slope = 1.0 if delta == 1.0 else delta * abs(s_w) ** (delta - 1.0) * (1.0 if s_w >= 0 else -1.0)
-            dmu = -p[P_RB] * ctrl[1] * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * slope * stribeck_decay(s_w, delta)
+            load = bit_load(p, ctrl[1])
+            dmu = -p[P_RB] * load * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * slope * stribeck_decay(s_w, delta)
             jac[2 * n - 2, 2 * n - 2] -= dmu * jb_inv
 
 
@@ -438,7 +457,7 @@ def guards(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, g: np.ndar
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _band_mode(z: np.ndarray, p: np.ndarray, ctrl: np.ndarray) -> int:
-    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
+    tau_s = p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1])
     tau_r = reaction_torque(z, p)
     if tau_r > tau_s:
         return BAND_FWD
@@ -456,7 +475,7 @@ def transition(z: np.ndarray, mode: int, guard: int, p: np.ndarray, ctrl: np.nda
         if mode == STICK:
             return SLIP
         z[ib] = 0.0
-        if reaction_torque(z, p) < p[P_MUS] * p[P_RB] * ctrl[1]:
+        if reaction_torque(z, p) < p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1]):
             return STICK
         return SLIP
     dv = p[P_DV]
@@ -488,7 +507,7 @@ def consistent_mode(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray) -
     """
     n = int(p[P_N])
     yb = z[2 * n - 2]
-    tau_s = p[P_MUS] * p[P_RB] * ctrl[1]
+    tau_s = p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1])
     tau_r = reaction_torque(z, p)
     if int(p[P_LAW]) == LAW_PAPER:
         if yb > 0.0:

@@ -53,6 +53,8 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_KE] = params.emf_constant
     head[K.P_GEAR] = params.gear_ratio
     head[K.P_DELTA] = params.stribeck_exponent
+    head[K.P_WEXP] = params.wob_exponent
+    head[K.P_WREF] = params.wob_reference
     inertia = [params.J_t] + [params.J_p] * params.n_pipe + [params.J_r, params.J_b]
     stiffness = [params.k_p] * params.n_pipe + [params.k_r, params.k_b]
     damping = [params.c_p] * params.n_pipe + [params.c_r, params.c_b]
@@ -226,7 +228,7 @@ class Trajectory:
         """Bit-rock torque T_b (N m): reaction torque while stuck, sliding friction otherwise."""
         p = pack(self.params)
         wob = self.ctrl[1]
-        static = self.params.mu_sb * self.params.R_b * wob
+        static = self.params.mu_sb * self.params.R_b * self.params.bit_load(wob)
         out = np.empty(len(self.t))
         for k, z in enumerate(self.states):
             mode, w = self.mode[k], z[self.index.bit_speed]

@@ -47,7 +47,7 @@ class RigTest:
 
 def rig_wob(params: ModelParams, level: int) -> float:
     """WOB (N) that gives friction level ``level``'s break-away torque."""
-    return RIG_FRICTION_LEVELS[level] / (params.mu_sb * params.R_b)
+    return params.wob_for_load(RIG_FRICTION_LEVELS[level] / (params.mu_sb * params.R_b))
 
 
 def _run(params: ModelParams, wob: float, volts: float) -> Trajectory:
@@ -55,7 +55,7 @@ def _run(params: ModelParams, wob: float, volts: float) -> Trajectory:
 
 
 def _voltage_guess(params: ModelParams, wob: float, speed: float) -> float:
-    kinetic = params.R_b * wob * params.friction_coefficient(speed)
+    kinetic = params.R_b * params.bit_load(wob) * params.friction_coefficient(speed)
     load = kinetic + (params.c_rt + params.c_rb) * speed
     return params.gear_ratio * params.emf_constant * speed + params.armature_resistance * load / (
         params.gear_ratio * params.torque_constant

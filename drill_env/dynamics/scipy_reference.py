@@ -27,7 +27,9 @@ def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closur
     def f(_t: float, z: np.ndarray) -> list[float]:
         y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
         # the law written out here (not the kernel's), so the reference stays independent
-        t_sl = q.R_b * wob * (q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-(abs(q.lambda_b * y_b) ** q.stribeck_exponent)))
+        load = wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent
+        decay = math.exp(-(abs(q.lambda_b * y_b) ** q.stribeck_exponent))
+        t_sl = q.R_b * load * (q.mu_cb + (q.mu_sb - q.mu_cb) * decay)
         return [
             (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
             y_p - y_t,
@@ -82,7 +84,11 @@ def simulate_reference(
         raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, drive='torque', bit_law='paper'")
     wob = q.wob if wob is None else wob
     u = q.torque
-    t0_break = q.mu_sb * q.R_b * wob
+    t0_break = (
+        q.mu_sb
+        * q.R_b
+        * (wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent)
+    )
     f_sl, f_st = slip_field(q, wob, u), stick_field(q, u)
 
     def to_stick(_t: float, z: np.ndarray) -> float:

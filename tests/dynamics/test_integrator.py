@@ -168,3 +168,12 @@ def test_generalised_stribeck_law_matches_scipy(field, delta):
     traj = simulate(q, 120.0, time_step=0.01)
     assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 10
     np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-4)
+
+
+def test_wob_power_law_matches_scipy(field):
+    # a torque on bit that grows slower than the WOB: switch times against solve_ivp
+    q = field.replace(wob_exponent=0.7, wob_reference=2.5e4)
+    ref = simulate_reference(q, 120.0, rtol=1e-11, atol=1e-11)
+    traj = simulate(q, 120.0, time_step=0.01)
+    assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 10
+    np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-4)

@@ -83,6 +83,7 @@ def test_general_chain_matches_the_matrix_form(rng):
         ("field", {"bit_law": "karnopp"}, K.SLIP_NEG),
         ("field", {"bit_law": "karnopp"}, K.BAND_FWD),
         ("rig-shaft1", {}, K.SLIP),
+        ("field", {"wob_exponent": 0.6, "wob_reference": 2.5e4}, K.SLIP),
     ],
 )
 def test_jacobian_matches_finite_differences(rng, name, changes, mode):
@@ -103,7 +104,9 @@ def test_jacobian_matches_finite_differences(rng, name, changes, mode):
     assert jac == pytest.approx(fd, rel=1e-6, abs=1e-6 * np.abs(fd).max())
 
 
-@pytest.mark.parametrize("changes", [{}, {"n_pipe": 5}, {"drive": "dc_motor"}])
+@pytest.mark.parametrize(
+    "changes", [{}, {"n_pipe": 5}, {"drive": "dc_motor"}, {"wob_exponent": 0.6, "wob_reference": 2.5e4}]
+)
 def test_constant_rotation_equilibrium_is_a_fixed_point(changes):
     q = preset("field").replace(**changes)
     w = constant_rotation_speed(q, 2.0e4)
@@ -122,3 +125,31 @@ def test_dc_motor_saturates_the_voltage():
     dz_sat = field(z, K.STICK, q, np.array([50.0, 100.0]))
     dz_max = field(z, K.STICK, q, np.array([12.0, 100.0]))
     assert dz_sat[StateIndex(4).current] == dz_max[StateIndex(4).current] == pytest.approx(12.0 / q.armature_inductance)
+
+
+@pytest.mark.parametrize("alpha", [0.5, 1.5])
+def test_wob_law_scales_the_bit_torque_by_a_power_of_the_wob(alpha):
+    """T_b = R_b mu_b(w) W_ref (W / W_ref)^alpha, by hand: in slip, at break-away, and the WOB it inverts to."""
+    w_ref, wob, w = 2.5e4, 3.1e4, 1.3
+    q = preset("field").replace(wob_exponent=alpha, wob_reference=w_ref)
+    load = w_ref * (wob / w_ref) ** alpha
+    mu = q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * w)
+    assert K.slip_friction(w, pack(q), wob) == pytest.approx(q.R_b * load * mu, rel=1e-13)
+    assert q.bit_load(wob) == pytest.approx(load, rel=1e-13) and q.wob_for_load(load) == pytest.approx(wob)
+    # the stuck bit breaks away when the reaction torque reaches mu_s R_b W_ref (W/W_ref)^alpha
+    idx = StateIndex(q.n_disks)
+    z = np.zeros(idx.dim)
+    z[2 * q.n_disks - 3] = -q.mu_sb * q.R_b * load / q.k_b * (1.0 - 1e-9)
+    assert K.consistent_mode(z, -1, pack(q), np.array([0.0, wob])) == K.STICK
+    z[2 * q.n_disks - 3] = -q.mu_sb * q.R_b * load / q.k_b * (1.0 + 1e-9)
+    assert K.consistent_mode(z, -1, pack(q), np.array([0.0, wob])) == K.SLIP
+    # at the reference WOB the law is the proportional one, and alpha = 1 ignores the reference
+    assert K.slip_friction(w, pack(q), w_ref) == pytest.approx(K.slip_friction(w, pack(preset("field")), w_ref))
+    assert preset("field").replace(wob_reference=123.0).bit_load(wob) == wob
+
+
+def test_wob_law_needs_a_reference():
+    with pytest.raises(ValueError, match="wob_reference.*allowed range wob_reference > 0"):
+        preset("field").replace(wob_exponent=0.7)
+    with pytest.raises(ValueError, match="wob_exponent"):
+        preset("field").replace(wob_exponent=5.0, wob_reference=1.0)
