@@ -336,6 +336,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         steps=args.steps,
         burn=args.burn,
         cross_validate=not args.no_cv,
+        folds=args.folds,
         closed_loop=not args.no_closed_loop,
         continuation=args.continuation,
         seed=args.seed,
@@ -353,6 +354,15 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.save_model:
         save_model(result, args.save_model)
     rep = result.report
+    for note in rep["notes"]:
+        print(f"note: {note}")
+    print(f"{'law':16s} {'params':>6s} {'cost':>8s} {'BIC':>9s} {'held-out':>9s}  per fold")
+    for row in rep["laws"]:
+        per = row["heldout_cost_per_fold"]
+        cells = " / ".join(f"{c:.4f}" for c in per) if per else "-"
+        held = f"{row['heldout_cost']:.4f}" if row["heldout_cost"] is not None else "-"
+        mark = "  (selected)" if row["selected"] else ""
+        print(f"{row['law']:16s} {row['parameters']:6d} {row['cost']:8.4f} {row['bic']:9.1f} {held:>9s}  {cells}{mark}")
     print(rep["law_verdict"])
     post = rep["posterior"]
     if post:
@@ -366,8 +376,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     print(f"replay, in sample: targets met {s['all_within_targets']}, worst bit-speed NRMSE {worst:.3f}")
     for fold in rep["cross_validation"]:
         s = fold["summary"]
+        a, b = fold["predict_s"]
         print(
-            f"cross-validation, fit {fold['fit_s'][0]:g}-{fold['fit_s'][1]:g} s: held-out targets met "
+            f"cross-validation, predict {a:g}-{b:g} s (fit on the rest): held-out targets met "
             f"{s['all_within_targets']}, worst NRMSE {s['bit_speed_nrmse_max']:.3f}"
         )
     if rep["closed_loop"]:
@@ -554,14 +565,23 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     cal.add_argument("--plot", help="write the fit figure (PNG)")
     cal.add_argument("--samples", help="write the posterior draws (CSV, one model field per column)")
-    cal.add_argument("--laws", help="bit-rock laws to compare (default all: exponential,gaussian,generalised)")
+    cal.add_argument(
+        "--laws", help="bit-rock laws to compare (default all: exponential,gaussian,generalised,exponential-wob)"
+    )
     cal.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     cal.add_argument(
         "--steps", type=int, default=300, help="emcee steps per walker; 0 skips the posterior (default 300)"
     )
     cal.add_argument("--burn", type=int, default=100, help="steps discarded as burn-in (default 100)")
     cal.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
-    cal.add_argument("--no-cv", action="store_true", help="skip the time-window cross-validation")
+    cal.add_argument(
+        "--folds",
+        type=int,
+        default=None,
+        help="cross-validation folds: contiguous blocks of whole 4 s windows, each predicted by a fit on the rest; "
+        "the law with the lowest held-out cost is selected (default 3, or 2 on a record of two windows)",
+    )
+    cal.add_argument("--no-cv", action="store_true", help="skip the cross-validation (then BIC selects the law)")
     cal.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop drive fit")
     cal.add_argument(
         "--continuation", action="store_true", help="also continue the calibrated model in WOB (H, BEB, GR-SL; ~2 min)"

@@ -1,9 +1,10 @@
 """``calibrate`` and ``validate``: the whole workflow from a record to a model config and reports.
 
-:func:`calibrate` cleans the record, fits every bit-rock law by replay, selects one by
-BIC, samples its posterior with ``emcee``, cross-validates in time (fit on one half of the
-record, predict the other), fits the drive in closed loop and, optionally, continues the
-calibrated model in WOB. :func:`validate` runs a model config on a record, by replay or in
+:func:`calibrate` cleans the record, fits every bit-rock law by replay, cross-validates
+each by contiguous blocks of the record (fit on the rest, predict the block), selects the
+law with the lowest held-out cost (BIC beside it, and alone without cross-validation),
+samples its posterior with ``emcee``, fits the drive in closed loop and, optionally,
+continues the calibrated model in WOB. :func:`validate` runs a model config on a record, by replay or in
 closed loop, and compares per 4 s window.
 """
 
@@ -62,8 +63,12 @@ CLOSED_LOOP_MEASURES = (
 )
 """Measures of the closed-loop run the report compares with the record."""
 
-SAMPLE_FIELDS = ("k_b", "c_b", "J_b", "mu_sb", "mu_cb", "lambda_b", "stribeck_exponent")
+SAMPLE_FIELDS = ("k_b", "c_b", "J_b", "mu_sb", "mu_cb", "lambda_b", "stribeck_exponent", "wob_exponent")
 """Model fields a posterior draw sets (the samples file's columns)."""
+
+
+FOLD_NFEV = 30
+"""Least-squares evaluations of a cross-validation fold, warm-started from the whole record's optimum."""
 
 
 def _summarise_windows(windows: list[dict[str, Any]], held_out_only: bool = False) -> dict[str, Any]:
@@ -119,6 +124,7 @@ def calibrate(
     steps: int = 300,
     burn: int = 100,
     cross_validate: bool = True,
+    folds: int | None = None,
     closed_loop: bool = True,
     continuation: bool = False,
     seed: int = 0,
@@ -132,6 +138,24 @@ def calibrate(
     t_all = time.perf_counter()
     data = F.prepare(record)
     say(f"cleaned: replaced samples per channel {data.cleaning}")
+    # the blocks first: a fold count the record cannot hold is refused before any fit
+    if folds is None:  # three blocks where the record holds them, else one per 4 s window
+        folds = max(2, min(3, int(math.floor(len(data.t) * data.dt / WINDOW_S + 1e-9))))
+    blocks = F.record_blocks(data, folds) if cross_validate else []
+
+    notes: list[str] = []
+    spread = F.wob_spread(data)
+    wob_laws = [law for law in laws if F.LAWS[law]["wob"]]
+    if wob_laws and spread < F.WOB_SPREAD_MIN:
+        laws = tuple(law for law in laws if law not in wob_laws)
+        notes.append(
+            f"the WOB hardly varies (5-95 % spread {spread:.2%} of its median, below {F.WOB_SPREAD_MIN:.0%}): "
+            f"a WOB law cannot be identified, so {', '.join(wob_laws)} {'was' if len(wob_laws) == 1 else 'were'} "
+            "left out and the rest fitted"
+        )
+        say(notes[-1])
+        if not laws:
+            raise ValueError("--laws: every law asked for is a WOB law, and this record's WOB is constant")
 
     t0 = time.perf_counter()
     fits = {}
@@ -139,9 +163,31 @@ def calibrate(
         fits[law] = F.fit_replay(data, law)
         say(f"replay fit, {law} law: cost {fits[law].cost:.4f} ({fits[law].evaluations} replays)")
     _common_information(fits)
-    best, law_table = F.select_law(fits)
     timings["replay_fits_s"] = time.perf_counter() - t0
-    say(f"selected law: {best} (lowest BIC)")
+
+    # cross-validation by contiguous blocks: each law fitted on the rest, scored on the block
+    cv: list[dict[str, Any]] = []
+    heldout: dict[str, list[float]] = {}
+    fold_fits: dict[str, list[F.ReplayFit]] = {}
+    if cross_validate:
+        t0 = time.perf_counter()
+        for law in laws:
+            heldout[law], fold_fits[law] = [], []
+            for t_a, t_b in blocks:
+                held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
+                fold = F.fit_replay(
+                    data, law, mask=data.mask() & ~held, start=fits[law].values, screen=False, max_nfev=FOLD_NFEV
+                )
+                fold_fits[law].append(fold)
+                heldout[law].append(F.heldout_cost(fold.params, data, held))
+            say(
+                f"cross-validation, {law} law: held-out cost "
+                + " / ".join(f"{c:.4f}" for c in heldout[law])
+                + f" on blocks {', '.join(f'{a:g}-{b:g} s' for a, b in blocks)}"
+            )
+        timings["cross_validation_s"] = time.perf_counter() - t0
+    best, law_table = F.select_law(fits, heldout or None)
+    say(f"selected law: {best} ({'lowest held-out cost' if heldout else 'lowest BIC'})")
 
     posterior = None
     params = fits[best].params
@@ -152,31 +198,22 @@ def calibrate(
         )
         timings["posterior_s"] = time.perf_counter() - t0
         med = {n: float(np.median(posterior.draws[:, i])) for i, n in enumerate(posterior.names)}
-        params = F.apply_values(F.rig_template(), best, med)
+        params = F.apply_values(fits[best].params, best, med)
     in_sample = F.replay_windows(params, data)
 
-    cv: list[dict[str, Any]] = []
-    if cross_validate:
-        t0 = time.perf_counter()
-        duration = len(data.t) * data.dt
-        half = 0.5 * duration
-        half = math.floor(half / WINDOW_S + 1e-9) * WINDOW_S or half
-        for fit_span, test_span in (((0.0, half), (half, math.inf)), ((half, math.inf), (0.0, half))):
-            mask = data.mask(*fit_span)
-            fold = F.fit_replay(data, best, mask=mask)
-            held = (data.t >= test_span[0] - 1e-9) & (data.t < test_span[1] - 1e-9)
-            windows = F.replay_windows(fold.params, data, held_out=held)
-            cv.append(
-                {
-                    "fit_s": [fit_span[0], min(fit_span[1], duration)],
-                    "predict_s": [test_span[0], min(test_span[1], duration)],
-                    "values": fold.values,
-                    "windows": [w for w in windows if w["held_out"]],
-                    "summary": _summarise_windows(windows, held_out_only=True),
-                }
-            )
-            say(f"cross-validation: fit {fit_span[0]:g}-{min(fit_span[1], duration):g} s, predict the rest")
-        timings["cross_validation_s"] = time.perf_counter() - t0
+    for (t_a, t_b), fold in zip(blocks, fold_fits.get(best, [])):
+        held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
+        windows = F.replay_windows(fold.params, data, held_out=held)
+        cv.append(
+            {
+                "fit_s": "the rest of the record",
+                "predict_s": [t_a, t_b],
+                "values": fold.values,
+                "heldout_cost": heldout[best][len(cv)],
+                "windows": [w for w in windows if w["held_out"]],
+                "summary": _summarise_windows(windows, held_out_only=True),
+            }
+        )
 
     closed: dict[str, Any] | None = None
     if closed_loop:
@@ -239,6 +276,9 @@ def calibrate(
         "posterior": posterior.summary(free) if posterior is not None else None,
         "replay_in_sample": {"windows": in_sample, "summary": _summarise_windows(in_sample)},
         "cross_validation": cv,
+        "cross_validation_blocks_s": [list(b) for b in blocks],
+        "wob_spread": spread,
+        "notes": notes,
         "closed_loop": closed,
         "continuation": cont,
         "timings_s": timings,
@@ -247,15 +287,23 @@ def calibrate(
 
 
 def _verdict(table: list[dict[str, Any]]) -> str:
-    rows = sorted(table, key=lambda r: r["bic"])
-    best = rows[0]
-    if len(rows) == 1:
-        return f"only the {best['law']} law was fitted"
-    gap = rows[1]["delta_bic"]
+    if len(table) == 1:
+        return f"only the {table[0]['law']} law was fitted"
+    by_bic = sorted(table, key=lambda r: r["bic"])
+    gap = by_bic[1]["bic"] - by_bic[0]["bic"]
     strength = "very strong" if gap > 10 else "strong" if gap > 6 else "positive" if gap > 2 else "weak"
-    return (
-        f"the data support the {best['law']} law: BIC lower by {gap:.1f} than the {rows[1]['law']} law "
+    bic_says = (
+        f"BIC prefers the {by_bic[0]['law']} law by {gap:.1f} over the {by_bic[1]['law']} law "
         f"({strength} evidence on Kass and Raftery's scale)"
+    )
+    if table[0]["heldout_cost"] is None:
+        return "selected by " + bic_says
+    by_cv = sorted(table, key=lambda r: r["heldout_cost"])
+    ratio = by_cv[1]["heldout_cost"] / by_cv[0]["heldout_cost"]
+    return (
+        f"selected by held-out prediction: the {by_cv[0]['law']} law, its held-out cost {ratio:.2f} times lower "
+        f"than the next ({by_cv[1]['law']}); {bic_says}"
+        + ("" if by_bic[0]["law"] == by_cv[0]["law"] else " (the two disagree: held-out prediction decides)")
     )
 
 

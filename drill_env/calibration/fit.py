@@ -36,7 +36,7 @@ from scipy.optimize import curve_fit, least_squares, minimize
 from scipy.stats import qmc
 
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass, onset_times
-from drill_env.calibration.metrics import compare_windows, window_measures
+from drill_env.calibration.metrics import WINDOW_S, compare_windows, window_measures
 from drill_env.calibration.record import STUCK_SPEED, Record
 from drill_env.calibration.replay import bit_side_rate, replay_batch
 from drill_env.params import ModelParams, preset
@@ -59,6 +59,10 @@ __all__ = [
     "with_top_assembly",
     "predict_replay",
     "stable_time_step",
+    "record_blocks",
+    "heldout_cost",
+    "law_template",
+    "wob_spread",
 ]
 
 INPUT_FILTER_HZ = 30.0
@@ -114,24 +118,35 @@ REPLAY_PARAMETERS: tuple[FreeParameter, ...] = (
     FreeParameter("mu_ratio", 0.001, 0.999, "logit", "-", "mu_cb / mu_sb: Coulomb over static friction"),
     FreeParameter("lambda_b", 1e-3, 5.0, "log", "s/rad", "Stribeck decay rate"),
     FreeParameter("stribeck_exponent", 1.0, 4.0, "linear", "-", "Stribeck exponent delta"),
+    FreeParameter("wob_exponent", 0.2, 2.0, "linear", "-", "exponent alpha of the WOB in the bit torque"),
 )
-"""Parameters the replay fits (the exponent only for the generalised law)."""
+"""Parameters the replay fits (the Stribeck exponent for the generalised law, the WOB's for a WOB law)."""
 
 LAWS: dict[str, dict[str, Any]] = {
     "exponential": {
         "delta": 1.0,
+        "wob": False,
         "doc": "exponential Stribeck law mu_c + (mu_s - mu_c) exp(-lambda w) (the paper's, Liu et al. 2017)",
     },
     "gaussian": {
         "delta": 2.0,
+        "wob": False,
         "doc": "Gaussian Stribeck law mu_c + (mu_s - mu_c) exp(-(lambda w)^2) (Armstrong-Helouvry 1991)",
     },
     "generalised": {
         "delta": None,
+        "wob": False,
         "doc": "generalised exponent mu_c + (mu_s - mu_c) exp(-(lambda w)^delta), delta fitted (Bo and Pavelescu 1982)",
     },
+    "exponential-wob": {
+        "delta": 1.0,
+        "wob": True,
+        "doc": "exponential Stribeck law on the load W_ref (W / W_ref)^alpha, alpha fitted: a torque on bit "
+        "not proportional to the WOB",
+    },
 }
-"""The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted."""
+"""The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted and the
+torque on bit proportional to the WOB or a fitted power of it (``W_ref``: the record's median WOB)."""
 
 
 def rig_template() -> ModelParams:
@@ -200,18 +215,33 @@ def stable_time_step(params: ModelParams) -> float:
 
 
 def _free(law: str) -> tuple[FreeParameter, ...]:
-    if LAWS[law]["delta"] is None:
-        return REPLAY_PARAMETERS
-    return REPLAY_PARAMETERS[:-1]
+    skip = set()
+    if LAWS[law]["delta"] is not None:
+        skip.add("stribeck_exponent")
+    if not LAWS[law]["wob"]:
+        skip.add("wob_exponent")
+    return tuple(p for p in REPLAY_PARAMETERS if p.name not in skip)
+
+
+def law_template(template: ModelParams, law: str, wob: np.ndarray) -> ModelParams:
+    """``template`` ready for ``law``: a WOB law's reference is the record's median WOB (to 1 N)."""
+    if LAWS[law]["wob"]:
+        return template.replace(wob_reference=float(np.round(np.median(wob))))
+    return template.replace(wob_exponent=1.0)
 
 
 def apply_values(template: ModelParams, law: str, values: dict[str, float]) -> ModelParams:
-    """Model parameters from fitted values (names of :data:`REPLAY_PARAMETERS`)."""
+    """Model parameters from fitted values (names of :data:`REPLAY_PARAMETERS`).
+
+    A WOB law needs ``template.wob_reference`` set (:func:`law_template`).
+    """
     delta = LAWS[law]["delta"]
     changes = {k: v for k, v in values.items() if k != "mu_ratio"}
     changes["mu_cb"] = values["mu_ratio"] * values["mu_sb"]
     if delta is not None:
         changes["stribeck_exponent"] = delta
+    if not LAWS[law]["wob"]:
+        changes["wob_exponent"] = 1.0
     return template.replace(**changes)
 
 
@@ -366,7 +396,21 @@ def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: M
     }
     if delta0 is None:
         out["stribeck_exponent"] = float(popt[4])
+    if LAWS[law]["wob"]:
+        out["wob_exponent"] = 1.0  # from the proportional law, which it holds at W_ref
     return out
+
+
+WOB_SPREAD_MIN = 0.02
+"""Least 5-95 % spread of the WOB, relative to its median, from which a WOB law can be identified."""
+
+
+def wob_spread(data: FitData, mask: np.ndarray | None = None) -> float:
+    """5-95 % spread of the (30 Hz low-passed) WOB over its median: how much the record varies the WOB."""
+    w = data.wob if mask is None else data.wob[mask]
+    lo, hi = np.percentile(w, [5, 95])
+    med = float(np.median(w))
+    return float(hi - lo) / abs(med) if med != 0 else 0.0
 
 
 STARTS: tuple[tuple[float, float], ...] = ((0.05, 1.0), (0.3, 2.0), (0.6, 0.5), (0.05, 3.0))
@@ -423,11 +467,17 @@ def fit_replay(
     mask: np.ndarray | None = None,
     template: ModelParams | None = None,
     start: dict[str, float] | None = None,
+    screen: bool = True,
+    max_nfev: int = 100,
 ) -> ReplayFit:
-    """Least-squares replay fit of ``law`` on the samples in ``mask`` (default: all usable)."""
+    """Least-squares replay fit of ``law`` on the samples in ``mask`` (default: all usable).
+
+    ``screen``: try a few starts briefly first (the law's shape has local optima); a fit
+    warm-started from a neighbouring optimum (a cross-validation fold) can skip it.
+    """
     if law not in LAWS:
         raise ValueError(f"law = {law!r} is not known: one of {', '.join(LAWS)}")
-    template = rig_template() if template is None else template
+    template = law_template(rig_template() if template is None else template, law, data.wob)
     mask = data.mask() if mask is None else mask
     obj = _Objective(data, template, law, mask)
     free = obj.free
@@ -459,12 +509,16 @@ def fit_replay(
 
     # the law's shape has local optima: screen a few starts briefly, then polish the best
     starts = [to_u(start)]
-    for ratio, lam_factor in STARTS:
-        starts.append(to_u({**start, "mu_ratio": ratio, "lambda_b": start["lambda_b"] * lam_factor}))
+    if screen:
+        for ratio, lam_factor in STARTS:
+            starts.append(to_u({**start, "mu_ratio": ratio, "lambda_b": start["lambda_b"] * lam_factor}))
     x_scale = np.maximum(0.1, 0.05 * span)
-    screened = [least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=8) for u0 in starts]
-    u0 = min(screened, key=lambda s: s.cost).x
-    sol = least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=100)
+    if len(starts) > 1:
+        screened = [least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=8) for u0 in starts]
+        u0 = min(screened, key=lambda s: s.cost).x
+    else:
+        u0 = starts[0]
+    sol = least_squares(fun, u0, jac=jac, bounds=(lo, hi), x_scale=x_scale, max_nfev=max_nfev)
     r = sol.fun.reshape(3, -1)
     ms = np.mean(r**2, axis=1)
     # errors of a replay recur cycle after cycle (a shape the model misses, noise on the
@@ -497,9 +551,29 @@ def fit_replay(
     )
 
 
-def select_law(fits: dict[str, ReplayFit]) -> tuple[str, list[dict[str, Any]]]:
-    """The law the data support (lowest BIC) and a comparison table of all fitted laws."""
-    best = min(fits, key=lambda k: fits[k].bic)
+HELDOUT_TIE = 0.01
+"""Relative margin of held-out cost within which the law with fewer parameters is selected."""
+
+
+def select_law(
+    fits: dict[str, ReplayFit], heldout: dict[str, list[float]] | None = None
+) -> tuple[str, list[dict[str, Any]]]:
+    """The law the data support and a comparison table of all fitted laws.
+
+    With ``heldout`` (each law's held-out cost per cross-validation fold) the law with the
+    lowest mean held-out cost: prediction on data the fit never saw is the evidence that
+    counts for a model meant to run outside its fit window. A law with fewer parameters
+    within :data:`HELDOUT_TIE` of it wins the tie (an extra parameter the data do not need
+    predicts as well, not better). Without ``heldout``, the lowest BIC.
+    """
+    if heldout:
+        mean = {k: float(np.mean(heldout[k])) for k in fits}
+        best = min(fits, key=lambda k: mean[k])
+        ties = [k for k in fits if fits[k].k < fits[best].k and mean[k] <= mean[best] * (1.0 + HELDOUT_TIE)]
+        if ties:
+            best = min(ties, key=lambda k: (fits[k].k, mean[k]))
+    else:
+        best = min(fits, key=lambda k: fits[k].bic)
     table = []
     for name, f in fits.items():
         table.append(
@@ -512,6 +586,8 @@ def select_law(fits: dict[str, ReplayFit]) -> tuple[str, list[dict[str, Any]]]:
                 "aic": f.aic,
                 "bic": f.bic,
                 "delta_bic": f.bic - fits[best].bic,
+                "heldout_cost": float(np.mean(heldout[name])) if heldout else None,
+                "heldout_cost_per_fold": [float(c) for c in heldout[name]] if heldout else None,
                 "values": f.values,
                 "selected": name == best,
             }
@@ -669,6 +745,50 @@ def predict_replay(params: ModelParams, data: FitData, t_start: float = 0.0) -> 
     bit[k0:] = res.bit_speed[0]
     tq[k0:] = res.bit_torque[0]
     return {"bit_speed": bit, "bit_torque": tq}
+
+
+def record_blocks(data: FitData, folds: int, window_s: float = WINDOW_S) -> list[tuple[float, float]]:
+    """``folds`` contiguous blocks ``(t0, t1)`` of whole validation windows, the last up to the end.
+
+    Each block is one fold's held-out part: the fit sees the rest of the record.
+    """
+    duration = len(data.t) * data.dt
+    n_windows = int(math.floor(duration / window_s + 1e-9))
+    if folds < 2 or folds > n_windows:
+        raise ValueError(
+            f"folds = {folds}: a {duration:.3g} s record holds {n_windows} window(s) of {window_s:g} s; "
+            f"allowed range 2 <= folds <= {n_windows}"
+        )
+    parts = np.array_split(np.arange(n_windows), folds)
+    blocks = [(float(p[0] * window_s), float((p[-1] + 1) * window_s)) for p in parts]
+    blocks[-1] = (blocks[-1][0], duration)
+    return blocks
+
+
+def heldout_cost(params: ModelParams, data: FitData, held: np.ndarray) -> float:
+    """The fit's own cost on samples it never saw: replay from the record's start, score ``held``.
+
+    Mean squared residual of the 10 Hz bit speed and torque (each over its spread in the
+    record's usable samples) and of the soft stuck indicator, on every
+    :data:`FIT_DECIMATION`-th usable sample of ``held``: comparable across laws and folds.
+    """
+    pred = predict_replay(params, data)
+    b = lowpass(pred["bit_speed"], data.fs, STICK_FILTER_HZ)
+    tq = lowpass(pred["bit_torque"], data.fs, STICK_FILTER_HZ)
+    usable = data.mask(SETTLE_S)
+    idx = np.flatnonzero(held & usable)[::FIT_DECIMATION]
+    if len(idx) < 10:
+        raise ValueError("the held-out block holds too few usable samples")
+    sb, st = float(np.std(data.bit_speed[usable])), float(np.std(data.bit_torque[usable]))
+    r = np.concatenate(
+        [
+            (b[idx] - data.bit_speed[idx]) / sb,
+            (tq[idx] - data.bit_torque[idx]) / st,
+            STUCK_WEIGHT * (_soft_stuck(b[idx]) - _soft_stuck(data.bit_speed[idx])),
+        ]
+    )
+    r = np.where(np.isfinite(r), r, 1e3)
+    return float(np.mean(r**2))
 
 
 # -- closed loop -------------------------------------------------------------------------

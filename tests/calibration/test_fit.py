@@ -106,3 +106,69 @@ def test_closed_loop_reproduces_the_top_speed_swing(shipped_fit):
     measured = np.subtract(*np.percentile(data.record.top_speed, [95, 5]))
     assert m["top_speed_swing"] == pytest.approx(measured, rel=0.2)
     assert 0.05 < m["stick_fraction"] < 0.25
+
+
+def _replayed_record(truth, shipped, seed):
+    """The record's measured top speed and WOB driving ``truth``'s bit side, with sensor noise."""
+    rng = np.random.default_rng(seed)
+    data = F.prepare(shipped)
+    pred = F.predict_replay(truth, data)
+    n = len(data.t)
+    rec = Record(
+        data.t.copy(),
+        data.top_speed + rng.normal(0, 0.2, n),
+        pred["bit_speed"] + rng.normal(0, 0.05, n),
+        pred["bit_torque"] + rng.normal(0, 0.03, n),
+        data.wob + rng.normal(0, 2.0, n),
+        source="synthetic",
+    )
+    return F.prepare(rec)
+
+
+@pytest.mark.parametrize(("alpha", "law"), [(0.4, "exponential-wob"), (1.0, "exponential")])
+def test_block_cross_validation_picks_the_wob_law_the_data_were_made_with(shipped, alpha, law):
+    """Data from a torque on bit ~ W^0.4 select the WOB law and recover alpha; proportional data keep the plain law."""
+    base = F.fit_replay(F.prepare(shipped.window(0.0, 8.0)), "exponential").params
+    truth = base.replace(wob_exponent=alpha, wob_reference=560.0)
+    data = _replayed_record(truth, shipped.window(0.0, 8.0), seed=2)
+    blocks = F.record_blocks(data, 2)
+    assert blocks == [(0.0, 4.0), (4.0, pytest.approx(8.0))]
+    fits, heldout = {}, {}
+    for name in ("exponential", "exponential-wob"):
+        fits[name] = F.fit_replay(data, name)
+        heldout[name] = []
+        for a, b in blocks:
+            held = (data.t >= a) & (data.t < b)
+            fold = F.fit_replay(data, name, mask=data.mask() & ~held, start=fits[name].values, screen=False)
+            heldout[name].append(F.heldout_cost(fold.params, data, held))
+    best, table = F.select_law(fits, heldout)
+    assert best == law, table
+    assert next(r for r in table if r["selected"])["heldout_cost_per_fold"] == heldout[law]
+    wob_fit = fits["exponential-wob"]
+    assert wob_fit.params.wob_reference == pytest.approx(float(np.round(np.median(data.wob))))
+    if law == "exponential-wob":
+        post = F.sample_posterior(wob_fit, walkers=16, steps=120, burn=60, rng=np.random.default_rng(4), progress=False)
+        q = post.summary(wob_fit.objective.free)["parameters"]["wob_exponent"]
+        # the exponent is defined against the fit's own reference (the median WOB, 560 N here too)
+        assert q["q05"] <= alpha <= q["q95"] and q["q95"] - q["q05"] < 0.5, q
+
+
+def test_record_blocks_refuse_more_folds_than_windows(synthetic):
+    _, data = synthetic  # 8 s: two windows
+    assert F.record_blocks(data, 2) == [(0.0, 4.0), (4.0, pytest.approx(8.0))]
+    with pytest.raises(ValueError, match="allowed range 2 <= folds <= 2"):
+        F.record_blocks(data, 3)
+
+
+def test_a_constant_wob_leaves_the_wob_law_out_and_fits_the_rest(synthetic):
+    from drill_env.calibration.calibrate import calibrate
+
+    _, data = synthetic  # the WOB held at one value, read with 2 N of noise
+    assert F.wob_spread(data) < F.WOB_SPREAD_MIN
+    result = calibrate(
+        data.raw, laws=("exponential", "exponential-wob"), steps=0, cross_validate=False, closed_loop=False
+    )
+    assert set(result.fits) == {"exponential"} and result.params.wob_exponent == 1.0
+    assert any("cannot be identified" in n and "exponential-wob" in n for n in result.report["notes"])
+    with pytest.raises(ValueError, match="every law asked for is a WOB law"):
+        calibrate(data.raw, laws=("exponential-wob",), steps=0, cross_validate=False, closed_loop=False)
