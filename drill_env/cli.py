@@ -41,7 +41,9 @@ class DeprecatedFlag(argparse.Action):
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """``--preset``, ``--config`` and ``--set`` (shared by every model command)."""
     parser.add_argument(
-        "--preset", default="field", help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated (default field)"
+        "--preset",
+        default="field",
+        help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-16s (default field)",
     )
     parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
     parser.add_argument(

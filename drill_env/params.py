@@ -16,7 +16,11 @@ Presets (:func:`preset`):
 ``rig-calibrated``
     A lab rig identified from a measured stick-slip record (Real et al. 2018) by
     ``python -m drill_env calibrate``: ``drill_env/data/rig-calibrated.yaml``, with its
-    posterior draws beside it.
+    posterior draws beside it. Fitted on the 36 s record across its regimes (mean WOB
+    526-598 N per 4 s window), with a torque on bit that grows slower than the WOB.
+``rig-calibrated-16s``
+    The earlier fit on the record's last 16 s alone (WOB-proportional torque on bit), kept
+    for results that depend on it.
 """
 
 from __future__ import annotations
@@ -398,9 +402,9 @@ def _field() -> ModelParams:
     return base.replace(voltage=field_top_drive_voltage(base))
 
 
-def _rig_calibrated() -> ModelParams:
-    # written by `python -m drill_env calibrate` on the shipped lab-rig record (see its header)
-    return load_yaml(Path(__file__).resolve().parent / "data" / "rig-calibrated.yaml")
+def _rig_calibrated(name: str = "rig-calibrated") -> ModelParams:
+    # written by `python -m drill_env calibrate` on a shipped lab-rig record (see its header)
+    return load_yaml(Path(__file__).resolve().parent / "data" / f"{name}.yaml")
 
 
 PRESETS: dict[str, Any] = {
@@ -408,11 +412,12 @@ PRESETS: dict[str, Any] = {
     "rig-shaft1": lambda: _rig(1),
     "rig-shaft2": lambda: _rig(2),
     "rig-calibrated": _rig_calibrated,
+    "rig-calibrated-16s": lambda: _rig_calibrated("rig-calibrated-16s"),
 }
 
 
 def preset(name: str) -> ModelParams:
-    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``, ``rig-calibrated``)."""
+    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``, ``rig-calibrated``, ``rig-calibrated-16s``)."""
     try:
         return PRESETS[name]()
     except KeyError:

@@ -59,26 +59,40 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     ]
     figures: dict[str, Any] = {"replay_ms": ours * 1e3, "scipy_replay_ms": scipy_s * 1e3, "batch24_ms": batched * 1e3}
     if not quick:
-        t0 = time.perf_counter()
-        result = calibrate(rec, continuation=False, progress_bars=False)
-        total = time.perf_counter() - t0
-        tim = result.report["timings_s"]
+        # both shipped records in one run: the 16 s one, and the 36 s one it is cut from
+        totals = {}
+        for which in ("short", "long"):
+            record = load_record(shipped_record_path(which))
+            t0 = time.perf_counter()
+            result = calibrate(record, continuation=False, progress_bars=False)
+            total = time.perf_counter() - t0
+            totals[which] = total
+            tim = result.report["timings_s"]
+            n_laws, n_folds = len(result.fits), len(result.report["cross_validation_blocks_s"])
+            label = f"{record.duration:.0f} s record"
+            rows += [
+                (f"calibrate, {label}: replay fits of {n_laws} laws", f"{tim['replay_fits_s']:.1f} s", ""),
+                (
+                    f"calibrate, {label}: cross-validation ({n_laws} laws x {n_folds} blocks)",
+                    f"{tim['cross_validation_s']:.1f} s",
+                    "",
+                ),
+                (f"calibrate, {label}: posterior (emcee, 24 walkers x 300 steps)", f"{tim['posterior_s']:.1f} s", ""),
+                (f"calibrate, {label}: closed-loop drive fit", f"{tim['closed_loop_s']:.1f} s", ""),
+                (
+                    f"whole calibration with posterior, {label}",
+                    f"{total:.1f} s",
+                    f"{total / CALIBRATION_TARGET_S:.2f}x the {CALIBRATION_TARGET_S:.0f} s target"
+                    + (f"; {total / totals['short']:.2f}x the 16 s record" if which == "long" else ""),
+                ),
+            ]
+            figures[f"calibration_{which}_s"] = total
+            figures[f"steps_{which}"] = tim
         t0 = time.perf_counter()
         continuation_summary(result.params)
         cont = time.perf_counter() - t0
-        rows += [
-            ("calibrate: replay fits of 3 laws", f"{tim['replay_fits_s']:.1f} s", ""),
-            ("calibrate: posterior (emcee, 24 walkers x 300 steps)", f"{tim['posterior_s']:.1f} s", ""),
-            ("calibrate: cross-validation (2 folds)", f"{tim['cross_validation_s']:.1f} s", ""),
-            ("calibrate: closed-loop drive fit", f"{tim['closed_loop_s']:.1f} s", ""),
-            (
-                "whole calibration with posterior",
-                f"{total:.1f} s",
-                f"{total / CALIBRATION_TARGET_S:.2f}x the {CALIBRATION_TARGET_S:.0f} s target",
-            ),
-            ("continuation of the calibrated rig in WOB", f"{cont:.1f} s", "(optional step of calibrate)"),
-        ]
-        figures.update(calibration_s=total, continuation_s=cont, steps=tim)
+        rows.append(("continuation of the calibrated rig in WOB", f"{cont:.1f} s", "(optional step of calibrate)"))
+        figures.update(calibration_s=totals["long"], continuation_s=cont)
     widths = [max(len(r[i]) for r in rows) for i in range(3)]
     head = ("measure", "time", "ratio")
     widths = [max(w, len(h)) for w, h in zip(widths, head)]

@@ -130,7 +130,8 @@ class EnvConfig:
             path = posterior_path(self.posterior)
             if not path.exists():
                 raise ValueError(
-                    f"posterior = {self.posterior!r}: no such samples file (or shipped name 'rig-calibrated')"
+                    f"posterior = {self.posterior!r}: no such samples file (or a shipped name: "
+                    f"{', '.join(SHIPPED_POSTERIORS)})"
                 )
         if not (isinstance(self.drift_probability, (int, float)) and 0.0 <= self.drift_probability <= 1.0):
             raise ValueError(f"drift_probability = {self.drift_probability!r} is out of range: allowed [0, 1]")
@@ -193,10 +194,14 @@ Training on ``train`` and evaluating on ``eval`` keeps the evaluation's models u
 """
 
 
+SHIPPED_POSTERIORS = ("rig-calibrated", "rig-calibrated-16s")
+"""Posterior draws shipped beside the calibrated presets of the same names."""
+
+
 def posterior_path(spec: str) -> Path:
-    """The samples file of ``spec``: a path, or ``rig-calibrated`` for the shipped draws."""
-    if spec == "rig-calibrated":
-        return Path(str(resources.files("drill_env") / "data" / "rig-calibrated-samples.csv"))
+    """The samples file of ``spec``: a path, or a shipped name (:data:`SHIPPED_POSTERIORS`)."""
+    if spec in SHIPPED_POSTERIORS:
+        return Path(str(resources.files("drill_env") / "data" / f"{spec}-samples.csv"))
     return Path(spec)
 
 

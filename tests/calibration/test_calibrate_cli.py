@@ -147,6 +147,20 @@ def test_shipped_calibrated_preset_and_posterior_randomisation():
     base = preset("rig-calibrated")
     assert base.name == "rig-calibrated" and base.drive == "dc_motor"
     assert {d["k_b"] for d in train} != {base.k_b}
+    # the cross-regime fit: a torque on bit growing slower than the WOB, every draw with its own exponent
+    assert 0.1 < base.wob_exponent < 0.6 and base.wob_reference == pytest.approx(585.0, abs=10.0)
+    assert len({d["wob_exponent"] for d in train}) > 100
+    drawn = env.unwrapped.batch.params[0]
+    assert drawn.wob_reference == base.wob_reference and drawn.wob_exponent != base.wob_exponent
+
+
+def test_the_16_s_fit_stays_loadable_by_name():
+    old = preset("rig-calibrated-16s")
+    assert old.name == "rig-calibrated-16s" and old.wob_exponent == 1.0
+    env = gym.make("drill_env/DrillRig-v0", model="rig-calibrated-16s", posterior="rig-calibrated-16s")
+    env.reset(seed=0)
+    q = env.unwrapped.batch.params[0]
+    assert q.wob_exponent == 1.0 and q.k_b != preset("rig-calibrated").k_b
 
 
 def test_bad_env_model_and_posterior_are_refused():

@@ -10,8 +10,8 @@ from drill_env.params import preset
 
 @pytest.fixture(scope="module")
 def synthetic():
-    """8 s of the calibrated rig in closed loop, read by noisy sensors with encoder glitches."""
-    truth = preset("rig-calibrated")
+    """8 s of a calibrated rig (the 16 s fit: WOB-proportional) in closed loop, read by noisy sensors with glitches."""
+    truth = preset("rig-calibrated-16s")
     rng = np.random.default_rng(1)
     run = F.closed_loop_run([truth], 8.0, truth.wob, 1e-3, (8.0, 8.0, 2.5))
     n = run["top_speed"].shape[1]
