@@ -77,7 +77,7 @@ def _summarise_windows(windows: list[dict[str, Any]], held_out_only: bool = Fals
     worst = {
         k: max((w["errors"][k]["error"] for w in use if w["errors"][k]["error"] is not None), default=None) for k in ok
     }
-    nrmse = [w["bit_speed_nrmse"] for w in use]
+    nrmse = [w["bit_speed_nrmse"] for w in use if w["bit_speed_nrmse"] is not None]
     return {
         "windows": len(use),
         "all_within_targets": ok,
@@ -387,10 +387,11 @@ def validate(
     Returns the report (JSON-ready), the cleaned data and the predicted signals.
 
     ``mode="replay"``: the bit side driven by the measured top speed and WOB.
-    ``mode="closed-loop"``: the whole model on its own at its voltage and the record's median
-    WOB, from the record's first state and settled for
-    :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S` first; its own top speed is
-    compared too (phases drift apart, so only the window measures compare).
+    ``mode="closed-loop"``: the whole model on its own at its voltage, from the record's
+    first state and settled for :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S`
+    first: each window by a run at that window's median WOB, the whole-record figures by
+    one run at the record's median WOB; its own top speed is compared too (phases drift
+    apart, so only the window measures compare).
     """
     if mode not in ("replay", "closed-loop"):
         raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
@@ -404,6 +405,8 @@ def validate(
         predicted = {k: v[0][: len(data.t)] for k, v in run.items()}
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
+    if mode == "closed-loop":
+        windows = _closed_loop_windows(params, data, windows, window_s)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
@@ -436,6 +439,53 @@ def validate(
         "replaced_samples": data.cleaning,
     }
     return _jsonable(report), data, predicted
+
+
+WINDOW_MARGIN_S = 0.5
+"""Seconds simulated on each side of a closed-loop window, so that its filtered signals have no edge."""
+
+
+def _closed_loop_windows(
+    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], window_s: float
+) -> list[dict[str, Any]]:
+    """Each window predicted by its own closed-loop run at that window's median WOB.
+
+    The model runs on its own (its voltage, from the record's first state, settled), so
+    only the window measures compare; at one WOB for the whole record its windows could
+    not follow the record's changing WOB. Each run lasts the window plus
+    :data:`WINDOW_MARGIN_S` on either side, filtered whole, and the middle is measured.
+    """
+    fs = data.fs
+    rel = data.t - data.t[0]
+    masks = [(rel >= w["t0"] - 1e-9) & (rel < w["t1"] - 1e-9) for w in windows]
+    wobs = np.array([float(np.median(data.record.wob[m])) for m in masks])
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    run = F.closed_loop_run([params] * len(windows), window_s + 2.0 * WINDOW_MARGIN_S, wobs, data.dt, start)
+    measured = {
+        k: lowpass(v, fs, STICK_FILTER_HZ)
+        for k, v in (
+            ("bit_speed", data.record.bit_speed),
+            ("bit_torque", data.record.bit_torque),
+            ("top_speed", data.record.top_speed),
+        )
+    }
+    k0 = int(round(WINDOW_MARGIN_S * fs))
+    out = []
+    for i, (w, m) in enumerate(zip(windows, masks)):
+        n = int(m.sum())
+        pred = {
+            k: lowpass(run[k][i], fs, STICK_FILTER_HZ)[k0 : k0 + n] for k in ("bit_speed", "bit_torque", "top_speed")
+        }
+        entry = {"t0": w["t0"], "t1": w["t1"], "wob_N": float(wobs[i])}
+        entry["measured"] = window_measures(
+            measured["bit_speed"][m], measured["bit_torque"][m], fs, measured["top_speed"][m]
+        )
+        entry["predicted"] = window_measures(pred["bit_speed"], pred["bit_torque"], fs, pred["top_speed"])
+        entry["errors"] = measure_errors(entry["measured"], entry["predicted"])
+        entry["bit_speed_nrmse"] = None  # phases of a free run drift: no sample-by-sample error
+        entry["bit_torque_nrmse"] = None
+        out.append(entry)
+    return out
 
 
 def save_model(result: CalibrationResult, path: str | Path) -> None:

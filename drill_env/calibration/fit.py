@@ -821,11 +821,13 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
 def closed_loop_run(
     params_list: list[ModelParams],
     duration: float,
-    wob: float,
+    wob: float | np.ndarray,
     sample_period: float,
     start: tuple[float, float, float] | None = None,
 ) -> dict[str, np.ndarray]:
     """Simulate strings at constant voltage and WOB; samples every ``sample_period``.
+
+    ``wob``: one WOB (N) for every string, or one per string.
 
     Each string starts from rest, or with ``start = (top speed, bit speed, torque on bit)``
     from :func:`closed_loop_initial_state` (a rig already in stick-slip, as a record is),
@@ -848,7 +850,8 @@ def closed_loop_run(
         states = np.stack([closed_loop_initial_state(q, *start) for q in params_list])
     modes = np.full(n_b, -1, dtype=np.int64)
     packed = np.stack([pack(q) for q in params_list])
-    ctrls = np.stack([controls(q, wob=wob) for q in params_list])
+    wobs = np.broadcast_to(np.asarray(wob, dtype=float), (n_b,))
+    ctrls = np.stack([controls(q, wob=float(w)) for q, w in zip(params_list, wobs)])
     stats = np.zeros((n_b, 3))
     kernel = batch_kernel(n_b, q0.n_disks)
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))

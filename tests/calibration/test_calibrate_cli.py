@@ -93,6 +93,11 @@ def test_validate_reports_every_window(calibrated, excerpt, tmp_path, capsys, mo
         assert WINDOW_KEYS <= set(w["measured"]) and WINDOW_KEYS <= set(w["predicted"])
     assert "errors" in rep["whole_record"]
     assert {"n_sticks", "longest_stick_s"} <= set(rep["whole_record"]["predicted"])
+    if mode == "closed-loop":  # each window run at its own measured WOB
+        data_wob = load_record(excerpt).wob
+        for w in rep["windows"]:
+            part = data_wob[int(w["t0"] * 1000) : int(w["t1"] * 1000)]
+            assert w["wob_N"] == pytest.approx(float(np.median(part)), rel=1e-6)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = capsys.readouterr().out
     assert "measured/predicted" in out and "\nrecord " in out and "longest_stick_s" in out
@@ -168,3 +173,14 @@ def test_bad_env_model_and_posterior_are_refused():
         gym.make("drill_env/DrillRig-v0", model="no-such-model")
     with pytest.raises(ValueError, match="posterior_split"):
         gym.make("drill_env/DrillRig-v0", model="rig-calibrated", posterior="rig-calibrated", posterior_split="test")
+
+
+def test_closed_loop_windows_answer_their_own_wob():
+    """Free-running at each window's WOB: more WOB, more sticking (velocity weakening grows with the load)."""
+    rec = load_record(shipped_record_path("long"))
+    report, _, _ = validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop")
+    windows = report["windows"]
+    assert all(w["bit_speed_nrmse"] is None for w in windows)
+    by_wob = sorted(windows, key=lambda w: w["wob_N"])
+    assert by_wob[-1]["wob_N"] - by_wob[0]["wob_N"] > 50.0  # 536 against 597 N
+    assert by_wob[-1]["predicted"]["stick_fraction"] > by_wob[0]["predicted"]["stick_fraction"] + 0.05
