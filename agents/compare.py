@@ -19,6 +19,7 @@ from agents.evaluate import (
     PICKLE_WARNING,
     add_set_argument,
     evaluate,
+    finite_json,
     model_overrides,
     parse_env_kwargs,
     read_run,
@@ -130,7 +131,13 @@ def table(rows: list[dict]) -> str:
     """Markdown table of the comparison (one tier's rows)."""
     head = "| method | " + " | ".join(c[1] for c in COLUMNS) + " |"
     sep = "|---|" + "---|" * len(COLUMNS)
-    body = ["| " + r["method"] + " | " + " | ".join(f.format(r[k]) for k, _, f in COLUMNS) + " |" for r in rows]
+
+    def cell(r: dict, k: str, f: str) -> str:
+        if r.get(k) is None:
+            return "stuck" if k == "ssi_mean" else "-"
+        return f.format(r[k])
+
+    body = ["| " + r["method"] + " | " + " | ".join(cell(r, k, f) for k, _, f in COLUMNS) + " |" for r in rows]
     return "\n".join([head, sep, *body])
 
 
@@ -214,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         print(summary_table(summary))
     if args.json:
         payload = {"tiers": args.tier, "episodes": args.episodes, "seed": args.seed, "rows": rows, "summary": summary}
-        atomic_write_text(args.json, json.dumps(payload, indent=2) + "\n")
+        atomic_write_text(args.json, json.dumps(finite_json(payload), indent=2, allow_nan=False) + "\n")
     return 0
 
 

@@ -331,6 +331,28 @@ def run_episodes(
     return results
 
 
+def mean_defined(values: list[float | None]) -> float | None:
+    """Mean over the defined values (an SSI is undefined in an episode whose bit never turned); None if none is."""
+    defined = [float(v) for v in values if v is not None and np.isfinite(v)]
+    return float(np.mean(defined)) if defined else None
+
+
+def format_ssi(value: float | None) -> str:
+    """An SSI for a table: three decimals, or "stuck" when the bit never turned (no index defined)."""
+    return "stuck" if value is None else f"{value:.3f}"
+
+
+def finite_json(obj: Any) -> Any:
+    """``obj`` with every non-finite float as None: what ``json.dumps`` writes is then valid JSON."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_json(v) for v in obj]
+    return obj
+
+
 def evaluate(
     env_id: str,
     policy_name: str,
@@ -369,7 +391,7 @@ def evaluate(
     options = tier_options(venv, tier, episode_starts(venv, episodes, seed), seed)
     results = run_episodes(venv, policy, seed, options, norm, frame_stack, controller)
     keys = [k for k in results[0]["metrics"] if k != "success"]
-    aggregate = {k: float(np.mean([r["metrics"][k] for r in results])) for k in keys}
+    aggregate = {k: mean_defined([r["metrics"][k] for r in results]) for k in keys}
     aggregate["success_rate"] = float(np.mean([r["metrics"]["success"] for r in results]))
     return {
         "env": env_id,
@@ -460,14 +482,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     public = {k: v for k, v in result.items() if not k.startswith("_")}
     if args.json:
-        atomic_write_text(args.json, json.dumps(public, indent=2) + "\n")
+        atomic_write_text(args.json, json.dumps(finite_json(public), indent=2, allow_nan=False) + "\n")
     if args.plot:
         plot_episode(result, args.plot)
     agg = result["aggregate"]
     print(
         f"{public['policy']} ({args.tier}): success {agg['success_rate']:.0%}, "
         f"stick time {agg['stick_time_fraction']:.4f}, "
-        f"SSI {agg['ssi_mean']:.3f}, ROP proxy {agg['rop_proxy']:.3f}, WOB error {agg['wob_tracking_error']:.4f}"
+        f"SSI {format_ssi(agg['ssi_mean'])}, ROP proxy {agg['rop_proxy']:.3f}, "
+        f"WOB error {agg['wob_tracking_error']:.4f}"
     )
     return 0
 

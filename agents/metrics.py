@@ -34,7 +34,9 @@ class EpisodeTrace:
 def ssi_windows(bit_speed: np.ndarray, dt: float, window_s: float = 20.0) -> np.ndarray:
     """Stick-slip index ``(max - min) / (2 mean)`` over consecutive windows of ``window_s``.
 
-    A window whose mean speed is not positive (the bit stuck throughout) gets ``inf``.
+    A window whose mean speed is not positive (the bit stuck throughout) has no index, and
+    gets NaN: the ratio is undefined there, and counting it as infinitely severe would make
+    one stuck window decide every mean.
     """
     n = int(round(window_s / dt))
     if n < 1:
@@ -43,7 +45,7 @@ def ssi_windows(bit_speed: np.ndarray, dt: float, window_s: float = 20.0) -> np.
     for k in range(len(bit_speed) // n):
         w = bit_speed[k * n : (k + 1) * n]
         mean = w.mean()
-        out.append((w.max() - w.min()) / (2 * mean) if mean > 0 else np.inf)
+        out.append((w.max() - w.min()) / (2 * mean) if mean > 0 else np.nan)
     return np.array(out)
 
 
@@ -71,12 +73,14 @@ def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, floa
     success = tail_success(
         trace.stick_fraction[tail], trace.wob[tail], trace.wob_target, trace.bit_speed[tail], trace.bit_speed_target
     )
-    finite_ssi = ssi[np.isfinite(ssi)]
+    turning = ssi[np.isfinite(ssi)]
     return {
         "success": success,
         "stick_time_fraction": float(trace.stick_fraction.mean()),
-        "ssi_mean": float(finite_ssi.mean()) if len(finite_ssi) else float("inf"),
-        "ssi_last": float(ssi[-1]) if len(ssi) else float("nan"),
+        # over the windows in which the bit turned; None when it never did (JSON null, "stuck" in tables)
+        "ssi_mean": float(turning.mean()) if len(turning) else None,
+        "ssi_last": float(ssi[-1]) if len(ssi) and np.isfinite(ssi[-1]) else None,
+        "ssi_stuck_windows": float(np.mean(~np.isfinite(ssi))) if len(ssi) else 0.0,
         "wob_tracking_error": float(np.mean(np.abs(trace.wob - trace.wob_target)) / trace.wob_target),
         "rop_proxy": float(trace.rop_proxy.mean()),
         "energy_MJ": float(np.sum(trace.power) * dt / 1e6),

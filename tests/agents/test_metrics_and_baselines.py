@@ -20,7 +20,29 @@ def test_ssi_of_a_known_waveform():
     ssi = ssi_windows(speed, dt)
     assert len(ssi) == 3
     np.testing.assert_allclose(ssi, 1.5 / 2.0, rtol=1e-3)
-    assert np.isinf(ssi_windows(np.zeros(80), dt)).all()
+    assert np.isnan(ssi_windows(np.zeros(80), dt)).all()  # a bit that never turns has no index
+
+
+def test_an_episode_whose_bit_never_turns_has_a_defined_ssi_and_valid_json():
+    import json
+
+    from agents.compare import table
+    from agents.evaluate import finite_json, format_ssi, mean_defined
+
+    n = 240  # three 20 s windows at 0.25 s
+    stuck = episode_metrics(synthetic(np.ones(n), np.full(n, 28000.0), np.zeros(n)))
+    assert stuck["ssi_mean"] is None and stuck["ssi_last"] is None and stuck["ssi_stuck_windows"] == 1.0
+    speed = np.r_[np.zeros(80), 2.0 + 1.5 * np.sin(2 * np.pi * np.arange(160) * 0.25 / 5.0)]
+    half = episode_metrics(synthetic(np.zeros(n), np.full(n, 28000.0), speed))
+    assert half["ssi_mean"] == pytest.approx(0.75, rel=1e-3) and half["ssi_stuck_windows"] == pytest.approx(1 / 3)
+    # across episodes: the mean of the defined values; None (JSON null) when none is
+    assert mean_defined([None, 0.5, 1.0]) == pytest.approx(0.75) and mean_defined([None, None]) is None
+    text = json.dumps(finite_json({"ssi": None, "x": float("inf"), "rows": [float("nan"), 1.0]}), allow_nan=False)
+    assert json.loads(text) == {"ssi": None, "x": None, "rows": [None, 1.0]}
+    assert format_ssi(None) == "stuck"
+    row = {"method": "constant", "success_rate": 0.0, "stick_time_fraction": 1.0, "ssi_mean": None}
+    row.update(rop_proxy=0.0, wob_tracking_error=0.0, **{"return": -1.0})
+    assert "| stuck |" in table([row])
 
 
 def synthetic(stick, wob, bit, target_wob=28000.0, target_speed=2.0):
