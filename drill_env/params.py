@@ -457,7 +457,16 @@ def load_yaml(path: str | os.PathLike[str]) -> ModelParams:
 
     Unknown keys raise ``ValueError`` naming the key and the known ones.
     """
-    data = yaml.safe_load(Path(path).read_text()) or {}
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read ({exc})") from None
+    except yaml.YAMLError as exc:
+        where = getattr(exc, "problem_mark", None)
+        line = f" at line {where.line + 1}" if where is not None else ""
+        raise ValueError(f"{path}: not valid YAML{line}: expected a mapping of parameter names to values") from None
+    if data is None:
+        raise ValueError(f"{path}: the file is empty: expected a mapping of parameter names to values")
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of parameter names to values")
     base = preset(str(data.pop("preset"))) if "preset" in data else ModelParams()

@@ -111,3 +111,28 @@ def test_field_top_drive_voltage_reproduces_the_paper_operating_point():
     w_motor = constant_rotation_speed(p.replace(drive="dc_motor"), 3.0e4, p.voltage)
     assert w_motor == pytest.approx(w_paper, rel=1e-9)
     assert p.voltage == pytest.approx(field_top_drive_voltage(p))
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"), [("", "the file is empty"), ("k_b: [1,\n", "not valid YAML at line 2"), ("- 1\n", "mapping")]
+)
+def test_bad_parameter_files_get_one_line_naming_the_file(tmp_path, text, needle):
+    path = tmp_path / "model.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=needle) as err:
+        load_yaml(path)
+    assert str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_bad_posterior_files_get_one_line_naming_the_file(tmp_path):
+    from drill_env.calibration.calibrate import read_samples
+
+    for text, needle in (
+        ("", "the file is empty"),
+        ("k_b,c_b\n", "a header row but no draws"),
+        ("k_b\nx\n", "non-numeric"),
+    ):
+        path = tmp_path / "draws.csv"
+        path.write_text(text)
+        with pytest.raises(ValueError, match=needle):
+            read_samples(path)

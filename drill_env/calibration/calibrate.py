@@ -369,14 +369,32 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
 
 def read_samples(path: str | Path) -> list[dict[str, float]]:
     """Posterior draws written by :func:`write_samples` (or any CSV of model fields)."""
-    arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
+    try:
+        lines = [line for line in Path(path).read_text(encoding="utf-8").splitlines() if line.strip()]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the posterior draws ({exc})") from None
+    if not lines:
+        raise ValueError(f"{path}: the file is empty: expected a header row of model fields and one draw per row")
+    if len(lines) < 2:
+        raise ValueError(f"{path}: a header row but no draws")
+    try:
+        arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
+    except ValueError:
+        raise ValueError(f"{path}: missing or non-numeric values; every draw needs a number per column") from None
     names = arr.dtype.names or ()
     known = set(ModelParams.__dataclass_fields__)
     unknown = [n for n in names if n not in known]
     if unknown:
         raise ValueError(f"{path}: column(s) {unknown} are not model parameters")
     arr = np.atleast_1d(arr)
-    return [{n: float(row[n]) for n in names} for row in arr]
+    try:
+        bad = [n for n in names if not np.isfinite(np.asarray(arr[n], dtype=float)).all()]
+        rows = [{n: float(row[n]) for n in names} for row in arr]
+    except (TypeError, ValueError):
+        bad = list(names)
+    if bad:
+        raise ValueError(f"{path}: column(s) {bad} hold missing or non-numeric values; every draw needs a number")
+    return rows
 
 
 def validate(

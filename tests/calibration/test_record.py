@@ -75,11 +75,29 @@ def _bad_records(shipped, tmp_path):
     short = {k: v[:300] for k, v in base.items()}
     case("too_short", short, "complete stick-slip cycle")
     case("rpm_as_rad_s", {"bit_speed_rad_s": rec.bit_speed * 60 / (2 * math.pi)}, "bit_speed: mean")
+    t = rec.t.copy()
+    t[1500:] += 0.25  # a quarter of a second lost in the logger
+    case("time_gap", {"t_s": t}, "t: irregular sample rate: step 0.251 s at t = 1.499 s")
+    (tmp_path / "empty.csv").write_text("")
+    cases["empty"] = (tmp_path / "empty.csv", "empty.csv: the file is empty")
+    (tmp_path / "header_only.csv").write_text(",".join(base) + "\n")
+    cases["header_only"] = (tmp_path / "header_only.csv", "header_only.csv: a header row but no data rows")
     return cases
 
 
 @pytest.mark.parametrize(
-    "name", ["misnamed_column", "time_not_increasing", "irregular_rate", "nan_gap", "too_short", "rpm_as_rad_s"]
+    "name",
+    [
+        "misnamed_column",
+        "time_not_increasing",
+        "irregular_rate",
+        "nan_gap",
+        "too_short",
+        "rpm_as_rad_s",
+        "time_gap",
+        "empty",
+        "header_only",
+    ],
 )
 def test_bad_record_gets_one_error_line_and_nothing_is_written(shipped, tmp_path, capsys, name):
     path, message = _bad_records(shipped, tmp_path)[name]
