@@ -1,4 +1,4 @@
-"""Files written so that nothing is ever half-written: a temporary file, then a rename."""
+"""Files written so that nothing is ever half-written (a temporary file, then a rename), and read with a check."""
 
 from __future__ import annotations
 
@@ -6,7 +6,24 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_text"]
+__all__ = ["atomic_write_text", "check_csv_has_rows"]
+
+
+def check_csv_has_rows(path: str | os.PathLike[str], rows: str = "data rows") -> None:
+    """Refuse, in one line naming the file, a CSV (optionally gzipped) that is empty or holds a header only."""
+    import gzip
+
+    path = Path(path)
+    opener = gzip.open if path.suffix.lower() == ".gz" else open
+    try:
+        with opener(path, "rt", encoding="utf-8") as fh:
+            lines = [line for _, line in zip(range(2), (x for x in fh if x.strip()))]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read as CSV ({exc})") from None
+    if not lines:
+        raise ValueError(f"{path}: the file is empty: expected a header row and {rows}")
+    if len(lines) < 2:
+        raise ValueError(f"{path}: a header row but no {rows}")
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:

@@ -34,7 +34,7 @@ from drill_env.calibration.metrics import (
     window_measures,
 )
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, check_csv_has_rows
 from drill_env.params import ModelParams, save_yaml
 
 __all__ = [
@@ -369,14 +369,7 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
 
 def read_samples(path: str | Path) -> list[dict[str, float]]:
     """Posterior draws written by :func:`write_samples` (or any CSV of model fields)."""
-    try:
-        lines = [line for line in Path(path).read_text(encoding="utf-8").splitlines() if line.strip()]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read the posterior draws ({exc})") from None
-    if not lines:
-        raise ValueError(f"{path}: the file is empty: expected a header row of model fields and one draw per row")
-    if len(lines) < 2:
-        raise ValueError(f"{path}: a header row but no draws")
+    check_csv_has_rows(path, rows="draws (one per row, a model field per column)")
     try:
         arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
     except ValueError:

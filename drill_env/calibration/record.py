@@ -146,18 +146,12 @@ def parse_mapping(text: str | None, what: str) -> dict[str, str]:
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
-    import gzip
+    from drill_env.io import check_csv_has_rows
 
-    opener = gzip.open if path.suffix.lower() == ".gz" else open
     try:
-        with opener(path, "rt", encoding="utf-8") as fh:
-            lines = [line for _, line in zip(range(2), fh) if line.strip()]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RecordError(f"{path}: cannot read as CSV ({exc})") from None
-    if not lines:
-        raise RecordError(f"{path}: the file is empty: expected a header row and data rows")
-    if len(lines) < 2:
-        raise RecordError(f"{path}: a header row but no data rows")
+        check_csv_has_rows(path)
+    except ValueError as exc:
+        raise RecordError(str(exc)) from None
     try:
         data = np.genfromtxt(path, delimiter=",", names=True, dtype=float, encoding="utf-8", deletechars="")
     except (OSError, ValueError, IndexError) as exc:
