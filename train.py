@@ -29,8 +29,8 @@ import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
 from agents.threads import configure_threads
-from agents.zoo import linear_schedule, load_hyperparams
-from drill_env.io import atomic_write_text
+from agents.zoo import linear_schedule, load_hyperparams, parse_policy_kwargs
+from drill_env.io import INTERRUPTED, atomic_write_text
 
 ALGOS = ("ppo", "sac", "ppo_lstm")  # rl-zoo names; ppo_lstm is sb3-contrib's RecurrentPPO
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
@@ -93,8 +93,9 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
     if isinstance(policy_kwargs, str):
-        # zoo files write policy_kwargs as a Python expression such as "dict(net_arch=[64, 64])"
-        policy_kwargs = eval(policy_kwargs, {"dict": dict, "__builtins__": {}})  # noqa: S307
+        # zoo files write policy_kwargs as a Python expression such as "dict(net_arch=[64, 64])":
+        # parsed, never evaluated (an attribute chain escapes an eval with empty builtins)
+        policy_kwargs = parse_policy_kwargs(policy_kwargs, f"{args.config or args.algo + '.yml'}: policy_kwargs")
     venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_envs, **env_kwargs))
     venv.seed(args.seed)
     # one env per evaluation episode, stepped together: SB3's evaluate_policy spreads the
@@ -202,6 +203,7 @@ def train(args: TrainArgs) -> Path:
             file=sys.stderr,
         )
         return run
+    interrupted = False
     try:
         if remaining > 0:
             model.learn(
@@ -212,12 +214,15 @@ def train(args: TrainArgs) -> Path:
                 tb_log_name=args.algo,
             )
     except KeyboardInterrupt:
-        print("\ninterrupted: saving a loadable model", file=sys.stderr)
+        print("\ntrain.py: interrupted; saving a loadable model", file=sys.stderr)
+        interrupted = True
     finally:
         save_run(model, run)
     if not (run / "best_model.zip").exists():
         _atomic_save(lambda tmp: model.save(tmp), run / "best_model.zip")
     print(f"run folder: {run} ({model.num_timesteps} steps)")
+    if interrupted:
+        raise KeyboardInterrupt  # saved; main reports it and exits 130
     return run
 
 
@@ -283,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"train.py: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return INTERRUPTED  # the run folder holds a loadable model (said above)
     return 0
 
 

@@ -25,7 +25,7 @@ from agents.evaluate import (
     read_run,
     surface_only_kwargs,
 )
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, interruptible
 
 __all__ = ["compare", "summarise", "summary_table", "table", "variant_of", "main"]
 
@@ -172,6 +172,7 @@ def summary_table(summary: list[dict]) -> str:
     return "\n".join([head, sep, *body])
 
 
+@interruptible("python -m agents.compare")
 def main(argv: list[str] | None = None) -> int:
     """Command line."""
     from agents.tiers import TIERS

@@ -28,7 +28,7 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, interruptible
 
 
 def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -440,6 +440,7 @@ PICKLE_WARNING = (
 )
 
 
+@interruptible("python -m agents.evaluate")
 def main(argv: list[str] | None = None) -> int:
     """Command line; bad input prints one line naming the problem and exits 2."""
     parser = argparse.ArgumentParser(

@@ -7,7 +7,85 @@ from typing import Any
 
 import yaml
 
-__all__ = ["linear_schedule", "load_hyperparams", "read_yaml_mapping"]
+__all__ = ["linear_schedule", "load_hyperparams", "parse_policy_kwargs", "read_yaml_mapping"]
+
+# the names a zoo file's policy_kwargs may use besides literals: what SB3 policies take
+_POLICY_NAMES = {
+    "nn.ReLU": ("torch.nn", "ReLU"),
+    "nn.Tanh": ("torch.nn", "Tanh"),
+    "nn.ELU": ("torch.nn", "ELU"),
+    "nn.LeakyReLU": ("torch.nn", "LeakyReLU"),
+    "nn.SiLU": ("torch.nn", "SiLU"),
+    "nn.GELU": ("torch.nn", "GELU"),
+    "th.optim.Adam": ("torch.optim", "Adam"),
+    "th.optim.AdamW": ("torch.optim", "AdamW"),
+    "th.optim.RMSprop": ("torch.optim", "RMSprop"),
+    "th.optim.SGD": ("torch.optim", "SGD"),
+}
+for _short, _target in list(_POLICY_NAMES.items()):
+    if _short.startswith("th.optim."):
+        _POLICY_NAMES["torch.optim." + _short.rsplit(".", 1)[1]] = _target
+    else:
+        _POLICY_NAMES["torch." + _short] = _target
+
+
+def parse_policy_kwargs(text: str, where: str = "policy_kwargs") -> dict[str, Any]:
+    """A zoo file's ``policy_kwargs`` string, such as ``"dict(net_arch=[64, 64], activation_fn=nn.ReLU)"``.
+
+    Parsed with :mod:`ast`, never evaluated: the ``dict(...)`` call or a ``{...}`` literal,
+    holding literals (numbers, strings, booleans, None, lists, tuples, dicts) and the
+    activation functions and optimisers SB3 policies take (``nn.ReLU``, ``th.optim.Adam``,
+    ...). Anything else is refused in one line naming it.
+    """
+    import ast
+    import importlib
+
+    def refuse(node: ast.AST, why: str) -> ValueError:
+        return ValueError(
+            f"{where}: {ast.unparse(node)!r} {why}; allowed: literals and {', '.join(sorted(_POLICY_NAMES))}"
+        )
+
+    def dotted(node: ast.AST) -> str | None:
+        if isinstance(node, ast.Name):
+            return node.id
+        if isinstance(node, ast.Attribute):
+            head = dotted(node.value)
+            return None if head is None else f"{head}.{node.attr}"
+        return None
+
+    def value(node: ast.AST) -> Any:
+        if isinstance(node, ast.Constant):
+            return node.value
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            inner = value(node.operand)
+            if isinstance(inner, (int, float)) and not isinstance(inner, bool):
+                return -inner if isinstance(node.op, ast.USub) else inner
+            raise refuse(node, "is not a number")
+        if isinstance(node, (ast.List, ast.Tuple)):
+            items = [value(e) for e in node.elts]
+            return items if isinstance(node, ast.List) else tuple(items)
+        if isinstance(node, ast.Dict):
+            if any(k is None for k in node.keys):
+                raise refuse(node, "unpacks a mapping")
+            return {value(k): value(v) for k, v in zip(node.keys, node.values)}
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+            if any(k.arg is None for k in node.keywords):
+                raise refuse(node, "unpacks a mapping")
+            return {k.arg: value(k.value) for k in node.keywords}
+        name = dotted(node)
+        if name is not None and name in _POLICY_NAMES:
+            module, attr = _POLICY_NAMES[name]
+            return getattr(importlib.import_module(module), attr)
+        raise refuse(node, "is not allowed")
+
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ValueError(f"{where}: {text!r} is not a Python expression ({exc.msg})") from None
+    out = value(tree.body)
+    if not isinstance(out, dict):
+        raise ValueError(f"{where}: {text!r} must be dict(...) or a {{...}} mapping")
+    return out
 
 
 def read_yaml_mapping(path: str, what: str) -> dict[str, Any]:

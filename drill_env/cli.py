@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, interruptible
 from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset
 
 __all__ = ["main", "build_params", "add_model_arguments"]
@@ -610,8 +610,9 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@interruptible("drill-env")
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; bad input prints one clear line and exits with status 2."""
+    """Entry point; bad input prints one clear line and exits with status 2, Ctrl-C one line and 130."""
     parser = make_parser()
     args = parser.parse_args(argv)
     try:

@@ -2,11 +2,39 @@
 
 from __future__ import annotations
 
+import functools
 import os
+import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_write_text", "check_csv_has_rows"]
+__all__ = ["INTERRUPTED", "atomic_write_text", "check_csv_has_rows", "interruptible"]
+
+INTERRUPTED = 130
+"""Exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it)."""
+
+
+def interruptible(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
+    """Wrap a command's ``main``: Ctrl-C prints one line and exits :data:`INTERRUPTED`, no traceback.
+
+    Every file the package writes goes through :func:`atomic_write_text` (or a temporary
+    file and a rename), so an interrupted command leaves each output whole or absent.
+    """
+
+    def wrap(main: Callable[..., int]) -> Callable[..., int]:
+        @functools.wraps(main)
+        def run(*args: Any, **kwargs: Any) -> int:
+            try:
+                return main(*args, **kwargs)
+            except KeyboardInterrupt:
+                print(f"{prog}: interrupted; no file is half-written (each output is whole or absent)", file=sys.stderr)
+                return INTERRUPTED
+
+        return run
+
+    return wrap
 
 
 def check_csv_has_rows(path: str | os.PathLike[str], rows: str = "data rows") -> None:

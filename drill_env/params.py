@@ -50,6 +50,8 @@ __all__ = [
 ]
 
 INF = math.inf
+WOB_LAW_KNEE = 0.05
+"""W / W_ref below which the WOB law is a quadratic through 0 (the kernels keep the same value, tested)."""
 
 
 def _num(
@@ -196,20 +198,31 @@ class ModelParams:
     def bit_load(self, wob: float) -> float:
         """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
 
+        Below ``WOB_LAW_KNEE W_ref`` a quadratic through 0 with the power's value and slope at
+        the knee (the power's slope is infinite at 0 for ``alpha < 1``).
+
         The kernels' own law (:func:`drill_env.dynamics.kernels.bit_load`); ``wob`` itself
         for ``wob_exponent = 1``.
         """
         if self.wob_exponent == 1.0:
             return wob
-        ref = self.wob_reference
-        return math.copysign(ref * (abs(wob) / ref) ** self.wob_exponent, wob)
+        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
+        x = abs(wob) / ref
+        g = x**alpha if x >= knee else knee ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / knee)
+        return math.copysign(ref * g, wob)
 
     def wob_for_load(self, load: float) -> float:
         """The WOB (N) at which the friction sees the normal load ``load``: the inverse of :meth:`bit_load`."""
         if self.wob_exponent == 1.0:
             return load
-        ref = self.wob_reference
-        return math.copysign(ref * (abs(load) / ref) ** (1.0 / self.wob_exponent), load)
+        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
+        y = abs(load) / ref
+        if y >= knee**alpha:
+            x = y ** (1.0 / alpha)
+        else:  # the quadratic below the knee: b x^2 + a x = y, the root in [0, knee]
+            a, b = knee ** (alpha - 1.0) * (2.0 - alpha), knee ** (alpha - 2.0) * (alpha - 1.0)
+            x = y / a if b == 0.0 else (-a + math.sqrt(a * a + 4.0 * b * y)) / (2.0 * b)
+        return math.copysign(ref * x, load)
 
     @property
     def breakaway_torque(self) -> float:

@@ -239,3 +239,24 @@ def test_a_changed_source_drops_the_numba_cache(tmp_path, monkeypatch):
     assert not warmup.clear_stale_cache() and cached.exists()  # same sources: kept
     (pkg / "kernels.py").write_text("P_CHAIN = 19\n")  # another file than the cached one
     assert warmup.clear_stale_cache() and not cached.exists()
+
+
+def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
+    """A long command stopped by SIGINT: one line on stderr, status 130, no traceback, no output file."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "diagram.json"
+    cmd = [sys.executable, "-m", "drill_env", "continuation", "--preset", "field", "--json", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = proc.stdout.readline()  # the first progress line: past the imports, inside the continuation
+    assert first.strip(), first
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert lines[-1].startswith("drill-env: interrupted") and "Traceback" not in err, err
+    assert not out.exists()

@@ -65,6 +65,8 @@ BAND_BWD = 4
 
 MAX_EVENTS_PER_STEP = 16
 
+WOB_LAW_KNEE = 0.05  # W / W_ref below which the WOB law is a quadratic through 0 (see bit_load)
+
 # IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible
 _FAST = {"contract", "arcp", "nsz", "reassoc"}
 
@@ -94,14 +96,22 @@ def bit_load(p: np.ndarray, wob: float) -> float:
     """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
 
     ``alpha = 1`` returns ``wob`` itself (the paper's torque, proportional to the WOB).
-    Odd in ``W``, so a continuation step to a WOB just below 0 stays defined.
+    Below :data:`WOB_LAW_KNEE` times ``W_ref`` a quadratic through 0 takes over, matching
+    the power's value and slope at the knee: ``x^alpha`` has an infinite slope at 0 for
+    ``alpha < 1``, which a continuation from zero WOB cannot step through. Odd in ``W``,
+    so a step to a WOB just below 0 stays defined.
     """
     alpha = p[P_WEXP]
     ref = p[P_WREF]  # read before the branch (see the note on reference counts below)
     if alpha == 1.0:
         return wob
     x = abs(wob) / ref
-    return (ref * x**alpha) if wob >= 0.0 else -(ref * x**alpha)
+    if x >= WOB_LAW_KNEE:
+        g = x**alpha
+    else:
+        k = WOB_LAW_KNEE
+        g = k ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / k)
+    return ref * g if wob >= 0.0 else -(ref * g)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")

@@ -170,3 +170,42 @@ def test_recurrent_ppo_smoke_trains_and_evaluates_with_its_hidden_state(tmp_path
     code, stdout, stderr = evaluate_run(out / "best_model.zip", capsys)
     assert code == 0, stderr
     assert stdout.startswith(str(out / "best_model.zip"))
+
+
+def test_policy_kwargs_are_parsed_not_evaluated():
+    import torch
+
+    from agents.zoo import parse_policy_kwargs
+
+    assert parse_policy_kwargs("dict(net_arch=[64, 64], log_std_init=-0.5, ortho_init=False)") == {
+        "net_arch": [64, 64],
+        "log_std_init": -0.5,
+        "ortho_init": False,
+    }
+    got = parse_policy_kwargs(
+        "dict(net_arch=dict(pi=[32], vf=[32]), activation_fn=nn.ReLU, optimizer_class=th.optim.Adam)"
+    )
+    assert got["net_arch"] == {"pi": [32], "vf": [32]}
+    assert got["activation_fn"] is torch.nn.ReLU and got["optimizer_class"] is torch.optim.Adam
+    assert parse_policy_kwargs("{'net_arch': [8]}") == {"net_arch": [8]}
+    # the escape an eval with empty builtins lets through, and other code
+    escape = "dict(x=().__class__.__base__.__subclasses__())"
+    for text, needle in (
+        (escape, "is not allowed"),
+        ("__import__('os').system('true')", "is not allowed"),
+        ("dict(**{'a': 1})", "unpacks a mapping"),
+        ("[64, 64]", "must be dict"),
+        ("dict(net_arch=[64,", "not a Python expression"),
+    ):
+        with pytest.raises(ValueError, match=needle) as err:
+            parse_policy_kwargs(text, "ppo.yml: policy_kwargs")
+        assert str(err.value).startswith("ppo.yml: policy_kwargs: ") and "\n" not in str(err.value)
+    # every shipped config parses
+    from pathlib import Path
+
+    import yaml
+
+    for path in Path(__file__).resolve().parents[2].glob("configs/*.yml"):
+        for name, entry in yaml.safe_load(path.read_text()).items():
+            if isinstance(entry, dict) and isinstance(entry.get("policy_kwargs"), str):
+                assert isinstance(parse_policy_kwargs(entry["policy_kwargs"], f"{path.name}: {name}"), dict)

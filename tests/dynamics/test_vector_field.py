@@ -153,3 +153,26 @@ def test_wob_law_needs_a_reference():
         preset("field").replace(wob_exponent=0.7)
     with pytest.raises(ValueError, match="wob_exponent"):
         preset("field").replace(wob_exponent=5.0, wob_reference=1.0)
+
+
+@pytest.mark.parametrize("alpha", [0.27, 1.6])
+def test_wob_law_is_smooth_through_zero_wob(alpha):
+    """Below 5 % of W_ref the load is a quadratic through 0 with the power's value and slope at the knee."""
+    from drill_env.params import WOB_LAW_KNEE
+
+    assert K.WOB_LAW_KNEE == WOB_LAW_KNEE
+    q = preset("field").replace(wob_exponent=alpha, wob_reference=2.0e4)
+    p = pack(q)
+    knee = WOB_LAW_KNEE * 2.0e4
+    h = 1e-3
+    for w in (knee, 0.0):
+        left, right = K.bit_load(p, w - h), K.bit_load(p, w + h)
+        slope = (right - left) / (2 * h)
+        assert np.isfinite(slope) and slope > 0
+        # one-sided slopes agree (C1), and the value is continuous
+        assert (K.bit_load(p, w + h) - K.bit_load(p, w)) / h == pytest.approx(slope, rel=1e-3)
+    assert K.bit_load(p, knee) == pytest.approx(2.0e4 * WOB_LAW_KNEE**alpha, rel=1e-12)
+    assert K.bit_load(p, 0.0) == 0.0 and K.bit_load(p, -100.0) == -K.bit_load(p, 100.0)
+    for w in (10.0, 500.0, 3.0e4):  # the inverse, on both sides of the knee
+        assert q.wob_for_load(q.bit_load(w)) == pytest.approx(w, rel=1e-10)
+        assert q.bit_load(w) == pytest.approx(K.bit_load(p, w), rel=1e-12)
