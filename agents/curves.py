@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluate import read_run
-from drill_env.cli import DeprecatedFlag
+from drill_env.cli_support import DeprecatedFlag
 
 __all__ = ["evaluation_curve", "curriculum_curves", "plot_curves", "main"]
 

@@ -11,7 +11,7 @@ import json
 import os
 import platform
 import time
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -20,20 +20,12 @@ from drill_env.dynamics.model import controls, initial_state, pack, simulate, si
 from drill_env.dynamics.scipy_reference import settled_period, simulate_reference
 from drill_env.io import atomic_write_text
 from drill_env.params import preset
+from drill_env.timing import best_time
 
 __all__ = ["run_simulator_bench"]
 
 PERIOD_RTOL = 1e-4
 WOB = 3.0e4
-
-
-def _best_time(fn: Callable[[], Any], repeats: int) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return float(best)
 
 
 def _our_period(t_end: float, h: float) -> float:
@@ -63,7 +55,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     if scipy_choice is None:
         raise RuntimeError("no SciPy tolerance reached the period accuracy")
     rtol = scipy_choice[0]
-    scipy_time = _best_time(
+    scipy_time = best_time(
         lambda: simulate_reference(field, t_end, wob=WOB, rtol=rtol, atol=rtol * 1e-2, method="RK45"), repeats
     )
 
@@ -80,7 +72,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     if our_choice is None:
         raise RuntimeError("no step reached the period accuracy")
     h = our_choice[0]
-    our_time = _best_time(lambda: simulate(field, t_end, wob=WOB, time_step=h), repeats * 3)
+    our_time = best_time(lambda: simulate(field, t_end, wob=WOB, time_step=h), repeats * 3)
 
     # batched throughput on a spread of WOBs (a mix of rotation, stick-slip and sticking)
     rng = np.random.default_rng(0)
@@ -91,7 +83,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         z0 = np.tile(initial_state(field), (n_b, 1))
         steps = max(200, int((2e5 if quick else 2e7) / n_b))
         simulate_batch(plist, z0, dt * 2, time_step=dt)
-        secs = _best_time(
+        secs = best_time(
             lambda plist=plist, z0=z0, steps=steps: simulate_batch(plist, z0, steps * dt, time_step=dt), repeats
         )
         throughput[n_b] = n_b * steps / secs

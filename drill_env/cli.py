@@ -17,25 +17,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from drill_env.cli_support import DeprecatedFlag
 from drill_env.io import atomic_write_text, interruptible
 from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset
 
 __all__ = ["main", "build_params", "add_model_arguments"]
-
-
-class DeprecatedFlag(argparse.Action):
-    """An old flag name kept for one version: stores into the new flag's dest, with a notice."""
-
-    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs: Any) -> None:
-        kwargs.setdefault("help", f"deprecated spelling of {new}")
-        super().__init__(option_strings, dest, **kwargs)
-        self.new = new
-
-    def __call__(
-        self, parser: argparse.ArgumentParser, ns: argparse.Namespace, values: Any, option: Any = None
-    ) -> None:
-        print(f"{parser.prog}: {option} is deprecated and will be removed; use {self.new}", file=sys.stderr)
-        setattr(ns, self.dest, values)
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
@@ -166,11 +152,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print("\n## environments\n")
         figures["envs"] = run_env_bench(quick=args.quick)
     if "training" in chosen:
-        # the agents layer sits on top of the envs; imported only for this suite
-        from agents.bench import run_training_bench
+        # the agents layer sits above drill_env and registers its suite as an entry point,
+        # so drill_env never imports it
+        from importlib.metadata import entry_points
 
+        suites = {ep.name: ep for ep in entry_points(group="drill_env.bench")}
+        if "training" not in suites:
+            raise ValueError(
+                "--suite training: no package registers it (the agents package does, under the "
+                "'drill_env.bench' entry points; reinstall the project)"
+            )
         print("\n## training\n")
-        figures["training"] = run_training_bench(quick=args.quick)
+        figures["training"] = suites["training"].load()(quick=args.quick)
     if "calibration" in chosen:
         from drill_env.calibration.bench import run_calibration_bench
 
@@ -194,7 +187,9 @@ def cmd_continuation(args: argparse.Namespace) -> int:
     if args.json:
         diagram.save(args.json)
     if args.plot:
-        diagram.plot(args.plot)
+        from drill_env.continuation.plotting import plot_diagram
+
+        plot_diagram(diagram, args.plot)
     print(f"{'label':6s} {args.param:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after")
     for s in diagram.special_points:
         period = f"{s.period_s:11.4f}" if s.period_s is not None else f"{'-':>11s}"
@@ -243,7 +238,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
     draws = None
     if args.samples:
-        from drill_env.calibration.calibrate import read_samples
+        from drill_env.params import read_samples
 
         rows = read_samples(args.samples)
         if not rows:

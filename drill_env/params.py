@@ -32,9 +32,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, check_csv_has_rows
 
 __all__ = [
     "ModelParams",
@@ -43,6 +44,7 @@ __all__ = [
     "preset",
     "load_yaml",
     "save_yaml",
+    "read_samples",
     "parse_overrides",
     "field_table",
     "rig_torsion_stiffness",
@@ -232,11 +234,13 @@ class ModelParams:
     def friction_coefficient(self, speed: float) -> float:
         """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s).
 
-        The kernels' own law (:func:`drill_env.dynamics.equilibria.friction_coefficient`).
+        The kernels' law (:func:`drill_env.dynamics.kernels.stribeck_decay`) written in plain
+        Python, so that the parameters need no physics; a test holds the two equal.
         """
-        from drill_env.dynamics.equilibria import friction_coefficient
-
-        return friction_coefficient(self, speed)
+        s = self.lambda_b * speed
+        delta = self.stribeck_exponent
+        decay = math.exp(-s) if delta == 1.0 else math.exp(-(abs(s) ** delta))
+        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay
 
     @property
     def motor_damping(self) -> float:
@@ -408,11 +412,16 @@ def _rig(shaft: int) -> ModelParams:
     )
 
 
-def _field() -> ModelParams:
-    base = ModelParams(name="field", **FIELD_TOP_DRIVE)
-    from drill_env.dynamics.equilibria import field_top_drive_voltage
+FIELD_TOP_DRIVE_VOLTAGE = 647.4955180258097
+"""Armature voltage (V) at which the field string's DC drive delivers the paper's 3200 N m at 30 kN.
 
-    return base.replace(voltage=field_top_drive_voltage(base))
+Solved by :func:`drill_env.dynamics.equilibria.field_top_drive_voltage` (the constant-rotation
+balance); kept as a number so that the parameters need no physics, and a test solves it again.
+"""
+
+
+def _field() -> ModelParams:
+    return ModelParams(name="field", **FIELD_TOP_DRIVE).replace(voltage=FIELD_TOP_DRIVE_VOLTAGE)
 
 
 def _rig_calibrated(name: str = "rig-calibrated") -> ModelParams:
@@ -489,6 +498,33 @@ def load_yaml(path: str | os.PathLike[str]) -> ModelParams:
     return base.replace(**{k: _coerce(k, v) for k, v in data.items()})
 
 
+def read_samples(path: str | os.PathLike[str]) -> list[dict[str, float]]:
+    """Posterior draws: a CSV with one model field per column and one draw per row.
+
+    ``calibrate --samples`` writes them (:func:`drill_env.calibration.calibrate.write_samples`);
+    the envs read them for posterior randomisation. Every bad file gets one line naming it.
+    """
+    check_csv_has_rows(path, rows="draws (one per row, a model field per column)")
+    try:
+        arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
+    except ValueError:
+        raise ValueError(f"{path}: missing or non-numeric values; every draw needs a number per column") from None
+    names = arr.dtype.names or ()
+    known = _FIELD_NAMES
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ValueError(f"{path}: column(s) {unknown} are not model parameters")
+    arr = np.atleast_1d(arr)
+    try:
+        bad = [n for n in names if not np.isfinite(np.asarray(arr[n], dtype=float)).all()]
+        rows = [{n: float(row[n]) for n in names} for row in arr]
+    except (TypeError, ValueError):
+        bad = list(names)
+    if bad:
+        raise ValueError(f"{path}: column(s) {bad} hold missing or non-numeric values; every draw needs a number")
+    return rows
+
+
 def save_yaml(params: ModelParams, path: str | os.PathLike[str], header: str | None = None) -> None:
     """Write all fields of ``params`` to a YAML file, atomically; ``header`` lines go first as comments."""
     text = yaml.safe_dump(params.to_dict(), sort_keys=False)
@@ -501,10 +537,8 @@ _MOVED_TO_DYNAMICS = ("constant_rotation_speed", "drive_command_for_rotation", "
 
 
 def __getattr__(name: str) -> Any:
-    # the equilibrium solvers moved to drill_env.dynamics.equilibria (they need the
-    # kernels' friction law); old imports from here keep working
+    # the equilibrium solvers moved to drill_env.dynamics.equilibria a release ago; the
+    # parameters sit below the physics, so the old names now say where to import from
     if name in _MOVED_TO_DYNAMICS:
-        from drill_env.dynamics import equilibria
-
-        return getattr(equilibria, name)
+        raise AttributeError(f"drill_env.params.{name} moved: import it from drill_env.dynamics.equilibria")
     raise AttributeError(f"module 'drill_env.params' has no attribute {name!r}")

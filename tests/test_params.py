@@ -125,7 +125,7 @@ def test_bad_parameter_files_get_one_line_naming_the_file(tmp_path, text, needle
 
 
 def test_bad_posterior_files_get_one_line_naming_the_file(tmp_path):
-    from drill_env.calibration.calibrate import read_samples
+    from drill_env.params import read_samples
 
     for text, needle in (
         ("", "the file is empty"),
@@ -136,3 +136,18 @@ def test_bad_posterior_files_get_one_line_naming_the_file(tmp_path):
         path.write_text(text)
         with pytest.raises(ValueError, match=needle):
             read_samples(path)
+
+
+def test_the_parameters_need_no_physics_and_agree_with_it():
+    """The field voltage is a number solved once, and the friction law is the kernels' one, in plain Python."""
+    import drill_env.params as P
+    from drill_env.dynamics import equilibria
+
+    base = ModelParams(name="field", **P.FIELD_TOP_DRIVE)
+    assert P.FIELD_TOP_DRIVE_VOLTAGE == pytest.approx(equilibria.field_top_drive_voltage(base), rel=1e-12)
+    for delta in (1.0, 1.5, 2.0):
+        q = preset("field").replace(stribeck_exponent=delta)
+        for w in (0.0, 0.3, 2.0, 9.0):
+            assert q.friction_coefficient(w) == pytest.approx(equilibria.friction_coefficient(q, w), rel=1e-14)
+    with pytest.raises(AttributeError, match="import it from drill_env.dynamics.equilibria"):
+        P.constant_rotation_speed  # noqa: B018

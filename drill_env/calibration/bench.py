@@ -10,12 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.bench import _best_time
 from drill_env.calibration import fit as F
 from drill_env.calibration.record import load_record, shipped_record_path
 from drill_env.calibration.replay import replay, replay_batch
 from drill_env.calibration.scipy_replay import scipy_replay
 from drill_env.params import preset
+from drill_env.timing import best_time
 
 __all__ = ["run_calibration_bench"]
 
@@ -35,7 +35,7 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     top, wob = data.top_speed[:n], data.wob[:n]
     start = (float(data.bit_speed[0]), float(data.bit_torque[0]))
     replay(q, top, wob, data.dt, start)  # compile
-    ours = _best_time(lambda: replay(q, top, wob, data.dt, start), 5)
+    ours = best_time(lambda: replay(q, top, wob, data.dt, start), 5)
     t = np.arange(n) * data.dt
     t0 = time.perf_counter()
     ref = scipy_replay(q, t, top, wob, start, rtol=1e-6, atol=1e-8)
@@ -43,7 +43,7 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     err = float(np.max(np.abs(replay(q, top, wob, data.dt, start).bit_speed - ref)))
     batch = [q] * 24
     replay_batch(batch, top, wob, data.dt, start)
-    batched = _best_time(lambda: replay_batch(batch, top, wob, data.dt, start), 3)
+    batched = best_time(lambda: replay_batch(batch, top, wob, data.dt, start), 3)
     rows = [
         ("one replay, SciPy solve_ivp LSODA with events, rtol 1e-6", f"{scipy_s * 1e3:.0f} ms", "1x"),
         (

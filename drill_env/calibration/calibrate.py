@@ -34,8 +34,8 @@ from drill_env.calibration.metrics import (
     window_measures,
 )
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
-from drill_env.io import atomic_write_text, check_csv_has_rows
-from drill_env.params import ModelParams, save_yaml
+from drill_env.io import atomic_write_text
+from drill_env.params import ModelParams, read_samples, save_yaml
 
 __all__ = [
     "CITATION",
@@ -365,29 +365,6 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
     for r in rows:
         buf.write(",".join(f"{r[k]:.9g}" for k in SAMPLE_FIELDS) + "\n")
     atomic_write_text(path, buf.getvalue())
-
-
-def read_samples(path: str | Path) -> list[dict[str, float]]:
-    """Posterior draws written by :func:`write_samples` (or any CSV of model fields)."""
-    check_csv_has_rows(path, rows="draws (one per row, a model field per column)")
-    try:
-        arr = np.genfromtxt(path, delimiter=",", names=True, dtype=float)
-    except ValueError:
-        raise ValueError(f"{path}: missing or non-numeric values; every draw needs a number per column") from None
-    names = arr.dtype.names or ()
-    known = set(ModelParams.__dataclass_fields__)
-    unknown = [n for n in names if n not in known]
-    if unknown:
-        raise ValueError(f"{path}: column(s) {unknown} are not model parameters")
-    arr = np.atleast_1d(arr)
-    try:
-        bad = [n for n in names if not np.isfinite(np.asarray(arr[n], dtype=float)).all()]
-        rows = [{n: float(row[n]) for n in names} for row in arr]
-    except (TypeError, ValueError):
-        bad = list(names)
-    if bad:
-        raise ValueError(f"{path}: column(s) {bad} hold missing or non-numeric values; every draw needs a number")
-    return rows
 
 
 def validate(

@@ -18,9 +18,19 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.ndimage import binary_dilation, label, median_filter, uniform_filter1d
-from scipy.signal import butter, sosfiltfilt
 
-from drill_env.calibration.record import CHANNELS, STUCK_SPEED, Record
+from drill_env.calibration.record import (  # noqa: F401  (the stick detection's old home re-exports it)
+    CHANNELS,
+    MIN_SLIP_S,
+    STICK_FILTER_HZ,
+    STUCK_SPEED,
+    Record,
+    lowpass,
+    onset_times,
+    stick_onsets,
+    stick_phases,
+    stuck_mask,
+)
 
 __all__ = [
     "STICK_FILTER_HZ",
@@ -36,24 +46,12 @@ __all__ = [
     "stuck_mask",
 ]
 
-STICK_FILTER_HZ = 10.0
-"""Cut-off (Hz) of the low-pass applied to the bit speed before the stuck test."""
-MIN_SLIP_S = 0.02
-"""A slip phase shorter than this (s) between two stuck phases is not a new stick onset."""
 DITHER_WINDOW_S = 0.2
 """Window (s) over which the share of glitch-flagged samples is counted."""
 DITHER_RUNS = 3
 """A speed stretch with this many separate glitches within :data:`DITHER_WINDOW_S` is dither."""
 SPEED_CHANNELS = ("top_speed", "bit_speed")
 """Channels read by encoders: what they measure is an angle, so a fill must keep it."""
-
-
-def lowpass(x: np.ndarray, fs: float, cutoff: float, order: int = 4) -> np.ndarray:
-    """Zero-phase Butterworth low-pass of ``x`` sampled at ``fs`` Hz (``cutoff`` in Hz)."""
-    if not 0 < cutoff < 0.5 * fs:
-        raise ValueError(f"cutoff = {cutoff} Hz must be in (0, {0.5 * fs:g}) Hz (below Nyquist)")
-    sos = butter(order, cutoff, fs=fs, output="sos")
-    return sosfiltfilt(sos, np.asarray(x, dtype=float))
 
 
 def _odd(n: float) -> int:
@@ -210,50 +208,3 @@ def clean_record(rec: Record) -> CleanRecord:
         channels[name] = x
         masks[name] = m_g | m_b
     return CleanRecord(replace(rec, **channels), rec, masks, averaged)
-
-
-def stuck_mask(bit_speed: np.ndarray, fs: float) -> np.ndarray:
-    """Stuck samples: the 10 Hz low-passed bit speed below 0.5 rad/s."""
-    return lowpass(bit_speed, fs, STICK_FILTER_HZ) < STUCK_SPEED
-
-
-def stick_phases(stuck: np.ndarray, fs: float) -> np.ndarray:
-    """Stick phases of ``stuck`` as rows ``(start, end)`` in s from the first sample.
-
-    A slip phase shorter than :data:`MIN_SLIP_S` does not end a stick phase (filter ripple
-    at the threshold): the two stuck stretches around it are one phase. A phase still
-    running at the last sample ends there, and one running at the first sample starts
-    there, so a window's phases are the ones it sees.
-    """
-    stuck = np.asarray(stuck, dtype=bool)
-    if stuck.size == 0:
-        return np.empty((0, 2))
-    edges = np.diff(np.concatenate([[0], stuck.astype(np.int8), [0]]))
-    starts = np.flatnonzero(edges == 1)
-    ends = np.flatnonzero(edges == -1)  # first slipping sample after each stuck stretch
-    phases: list[list[int]] = []
-    for s, e in zip(starts, ends):
-        if phases and (s - phases[-1][1]) < MIN_SLIP_S * fs:
-            phases[-1][1] = int(e)
-        else:
-            phases.append([int(s), int(e)])
-    return np.asarray(phases, dtype=float).reshape(-1, 2) / fs
-
-
-def onset_times(stuck: np.ndarray, fs: float) -> np.ndarray:
-    """Times (s, from the first sample) at which ``stuck`` turns on.
-
-    A slip phase shorter than :data:`MIN_SLIP_S` does not start a new stick phase
-    (filter ripple at the threshold). A stick already running at the first sample has no
-    onset.
-    """
-    phases = stick_phases(stuck, fs)
-    if len(phases) and np.asarray(stuck)[0]:
-        phases = phases[1:]
-    return phases[:, 0].copy()
-
-
-def stick_onsets(rec: Record) -> np.ndarray:
-    """Times (s, from the record's start) at which the bit becomes stuck (see :func:`onset_times`)."""
-    fs = 1.0 / rec.dt
-    return onset_times(stuck_mask(rec.bit_speed, fs), fs)

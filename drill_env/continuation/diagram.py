@@ -157,12 +157,6 @@ class Diagram:
         """Write the JSON document atomically."""
         atomic_write_text(path, json.dumps(self.to_json(), indent=1) + "\n")
 
-    def plot(self, path: str | os.PathLike[str]) -> None:
-        """Mean bit speed against the parameter, in the style of the paper's Fig. 4a."""
-        from drill_env.continuation.plotting import plot_diagram
-
-        plot_diagram(self, path)
-
 
 def load_diagram(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a diagram JSON document."""

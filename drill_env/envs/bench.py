@@ -53,7 +53,7 @@ def _under_load(measure: Any) -> float:
 
 def run_env_bench(quick: bool = False) -> dict[str, Any]:
     """Measure and print the environment table; returns the figures."""
-    import drill_env  # noqa: F401  (registration)
+    import drill_env.envs  # noqa: F401  (registration)
 
     n_steps = 300 if quick else 3000
     cfg = env_config("DrillString")

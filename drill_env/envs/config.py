@@ -207,7 +207,7 @@ def posterior_path(spec: str) -> Path:
 
 def posterior_draws(spec: str, split: str = "all") -> list[dict[str, float]]:
     """Posterior draws (model-field dicts) of ``spec``, restricted to ``split``."""
-    from drill_env.calibration.calibrate import read_samples
+    from drill_env.params import read_samples
 
     draws = read_samples(posterior_path(spec))
     if split == "train":

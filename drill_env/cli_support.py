@@ -1,0 +1,25 @@
+"""Helpers both command lines use (``drill-env`` and the ``agents`` modules), below either of them."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+__all__ = ["DeprecatedFlag"]
+
+
+class DeprecatedFlag(argparse.Action):
+    """An old flag name kept for one version: stores into the new flag's dest, with a notice."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs: Any) -> None:
+        kwargs.setdefault("help", f"deprecated spelling of {new}")
+        super().__init__(option_strings, dest, **kwargs)
+        self.new = new
+
+    def __call__(
+        self, parser: argparse.ArgumentParser, ns: argparse.Namespace, values: Any, option: Any = None
+    ) -> None:
+        """Say the flag is deprecated, then store its value as the new flag would."""
+        print(f"{parser.prog}: {option} is deprecated and will be removed; use {self.new}", file=sys.stderr)
+        setattr(ns, self.dest, values)
