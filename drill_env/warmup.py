@@ -53,12 +53,16 @@ def clear_stale_cache() -> bool:
     if stamp.exists() and stamp.read_text().strip() == current:
         return False
     dropped = False
-    for pattern in ("*.nbi", "*.nbc"):
-        for path in root.rglob(f"__pycache__/{pattern}"):
-            path.unlink(missing_ok=True)
-            dropped = True
-    stamp.parent.mkdir(exist_ok=True)
-    stamp.write_text(current + "\n")
+    try:
+        for pattern in ("*.nbi", "*.nbc"):
+            for path in root.rglob(f"__pycache__/{pattern}"):
+                path.unlink(missing_ok=True)
+                dropped = True
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(current + "\n")
+    except OSError:
+        # an install the user cannot write to (numba then caches nowhere here either)
+        return dropped
     return dropped
 
 
