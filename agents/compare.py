@@ -19,13 +19,12 @@ from agents.evaluate import (
     PICKLE_WARNING,
     add_set_argument,
     evaluate,
-    finite_json,
     model_overrides,
     parse_env_kwargs,
     read_run,
     surface_only_kwargs,
 )
-from drill_env.io import atomic_write_text, interruptible
+from drill_env.io import atomic_write_text, interruptible, jsonable
 
 __all__ = ["compare", "summarise", "summary_table", "table", "variant_of", "main"]
 
@@ -222,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         print(summary_table(summary))
     if args.json:
         payload = {"tiers": args.tier, "episodes": args.episodes, "seed": args.seed, "rows": rows, "summary": summary}
-        atomic_write_text(args.json, json.dumps(finite_json(payload), indent=2, allow_nan=False) + "\n")
+        atomic_write_text(args.json, json.dumps(jsonable(payload), indent=2, allow_nan=False) + "\n")
     return 0
 
 

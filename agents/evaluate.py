@@ -28,7 +28,7 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
-from drill_env.io import atomic_write_text, interruptible
+from drill_env.io import atomic_write_text, interruptible, jsonable
 
 
 def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -342,17 +342,6 @@ def format_ssi(value: float | None) -> str:
     return "stuck" if value is None else f"{value:.3f}"
 
 
-def finite_json(obj: Any) -> Any:
-    """``obj`` with every non-finite float as None: what ``json.dumps`` writes is then valid JSON."""
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite_json(v) for v in obj]
-    return obj
-
-
 def evaluate(
     env_id: str,
     policy_name: str,
@@ -483,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     public = {k: v for k, v in result.items() if not k.startswith("_")}
     if args.json:
-        atomic_write_text(args.json, json.dumps(finite_json(public), indent=2, allow_nan=False) + "\n")
+        atomic_write_text(args.json, json.dumps(jsonable(public), indent=2, allow_nan=False) + "\n")
     if args.plot:
         plot_episode(result, args.plot)
     agg = result["aggregate"]

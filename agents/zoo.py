@@ -9,24 +9,14 @@ import yaml
 
 __all__ = ["linear_schedule", "load_hyperparams", "parse_policy_kwargs", "read_yaml_mapping"]
 
-# the names a zoo file's policy_kwargs may use besides literals: what SB3 policies take
+# the names a zoo file's policy_kwargs may use besides literals: what SB3 policies take,
+# in the zoo's spellings (nn., th.optim.) and torch's own
+_ACTIVATIONS = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")
+_OPTIMISERS = ("Adam", "AdamW", "RMSprop", "SGD")
 _POLICY_NAMES = {
-    "nn.ReLU": ("torch.nn", "ReLU"),
-    "nn.Tanh": ("torch.nn", "Tanh"),
-    "nn.ELU": ("torch.nn", "ELU"),
-    "nn.LeakyReLU": ("torch.nn", "LeakyReLU"),
-    "nn.SiLU": ("torch.nn", "SiLU"),
-    "nn.GELU": ("torch.nn", "GELU"),
-    "th.optim.Adam": ("torch.optim", "Adam"),
-    "th.optim.AdamW": ("torch.optim", "AdamW"),
-    "th.optim.RMSprop": ("torch.optim", "RMSprop"),
-    "th.optim.SGD": ("torch.optim", "SGD"),
+    **{f"{head}.{a}": ("torch.nn", a) for head in ("nn", "torch.nn") for a in _ACTIVATIONS},
+    **{f"{head}.{o}": ("torch.optim", o) for head in ("th.optim", "torch.optim") for o in _OPTIMISERS},
 }
-for _short, _target in list(_POLICY_NAMES.items()):
-    if _short.startswith("th.optim."):
-        _POLICY_NAMES["torch.optim." + _short.rsplit(".", 1)[1]] = _target
-    else:
-        _POLICY_NAMES["torch." + _short] = _target
 
 
 def parse_policy_kwargs(text: str, where: str = "policy_kwargs") -> dict[str, Any]:

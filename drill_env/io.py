@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["INTERRUPTED", "atomic_write_text", "check_csv_has_rows", "interruptible"]
+__all__ = ["INTERRUPTED", "atomic_write_text", "check_csv_has_rows", "interruptible", "jsonable"]
 
 INTERRUPTED = 130
 """Exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it)."""
@@ -67,3 +67,27 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` as plain JSON types: numpy scalars and arrays converted, every non-finite float as None.
+
+    ``json.dumps(jsonable(x), allow_nan=False)`` then writes valid JSON (no ``NaN`` or ``Infinity``).
+    """
+    import math
+
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(float(obj)) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj

@@ -34,7 +34,7 @@ from drill_env.calibration.metrics import (
     window_measures,
 )
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
-from drill_env.io import atomic_write_text
+from drill_env.io import atomic_write_text, jsonable
 from drill_env.params import ModelParams, read_samples, save_yaml
 
 __all__ = [
@@ -283,7 +283,7 @@ def calibrate(
         "continuation": cont,
         "timings_s": timings,
     }
-    return CalibrationResult(params, posterior, _jsonable(report), data, fits)
+    return CalibrationResult(params, posterior, jsonable(report), data, fits)
 
 
 def _verdict(table: list[dict[str, Any]]) -> str:
@@ -337,22 +337,6 @@ def continuation_summary(params: ModelParams, progress: Callable[[str], None] | 
             + (f"; window {w['min']:.4g}-{w['max']:.4g} N" if w else "; no multistable window")
         )
     return out
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return None if not math.isfinite(float(obj)) else float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    return obj
 
 
 def write_samples(result: CalibrationResult, path: str | Path) -> None:
@@ -426,7 +410,7 @@ def validate(
         "summary": _summarise_windows(windows),
         "replaced_samples": data.cleaning,
     }
-    return _jsonable(report), data, predicted
+    return jsonable(report), data, predicted
 
 
 WINDOW_MARGIN_S = 0.5
@@ -442,6 +426,7 @@ def _closed_loop_windows(
     only the window measures compare; at one WOB for the whole record its windows could
     not follow the record's changing WOB. Each run lasts the window plus
     :data:`WINDOW_MARGIN_S` on either side, filtered whole, and the middle is measured.
+    The measured side is the one ``windows`` already holds.
     """
     fs = data.fs
     rel = data.t - data.t[0]
@@ -449,14 +434,6 @@ def _closed_loop_windows(
     wobs = np.array([float(np.median(data.record.wob[m])) for m in masks])
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
     run = F.closed_loop_run([params] * len(windows), window_s + 2.0 * WINDOW_MARGIN_S, wobs, data.dt, start)
-    measured = {
-        k: lowpass(v, fs, STICK_FILTER_HZ)
-        for k, v in (
-            ("bit_speed", data.record.bit_speed),
-            ("bit_torque", data.record.bit_torque),
-            ("top_speed", data.record.top_speed),
-        )
-    }
     k0 = int(round(WINDOW_MARGIN_S * fs))
     out = []
     for i, (w, m) in enumerate(zip(windows, masks)):
@@ -465,9 +442,7 @@ def _closed_loop_windows(
             k: lowpass(run[k][i], fs, STICK_FILTER_HZ)[k0 : k0 + n] for k in ("bit_speed", "bit_torque", "top_speed")
         }
         entry = {"t0": w["t0"], "t1": w["t1"], "wob_N": float(wobs[i])}
-        entry["measured"] = window_measures(
-            measured["bit_speed"][m], measured["bit_torque"][m], fs, measured["top_speed"][m]
-        )
+        entry["measured"] = w["measured"]
         entry["predicted"] = window_measures(pred["bit_speed"], pred["bit_torque"], fs, pred["top_speed"])
         entry["errors"] = measure_errors(entry["measured"], entry["predicted"])
         entry["bit_speed_nrmse"] = None  # phases of a free run drift: no sample-by-sample error

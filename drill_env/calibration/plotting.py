@@ -72,7 +72,7 @@ def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
     slip = data.bit_speed > 1.0
     r_b = result.params.R_b
     q = result.params
-    load = np.array([q.bit_load(float(w)) for w in data.wob])
+    load = data.wob if q.wob_exponent == 1.0 else np.array([q.bit_load(float(w)) for w in data.wob])
     ax.plot(
         data.bit_speed[slip][::7],
         (data.bit_torque / (r_b * load))[slip][::7],

@@ -27,7 +27,8 @@ def test_an_episode_whose_bit_never_turns_has_a_defined_ssi_and_valid_json():
     import json
 
     from agents.compare import table
-    from agents.evaluate import finite_json, format_ssi, mean_defined
+    from agents.evaluate import format_ssi, mean_defined
+    from drill_env.io import jsonable
 
     n = 240  # three 20 s windows at 0.25 s
     stuck = episode_metrics(synthetic(np.ones(n), np.full(n, 28000.0), np.zeros(n)))
@@ -37,7 +38,7 @@ def test_an_episode_whose_bit_never_turns_has_a_defined_ssi_and_valid_json():
     assert half["ssi_mean"] == pytest.approx(0.75, rel=1e-3) and half["ssi_stuck_windows"] == pytest.approx(1 / 3)
     # across episodes: the mean of the defined values; None (JSON null) when none is
     assert mean_defined([None, 0.5, 1.0]) == pytest.approx(0.75) and mean_defined([None, None]) is None
-    text = json.dumps(finite_json({"ssi": None, "x": float("inf"), "rows": [float("nan"), 1.0]}), allow_nan=False)
+    text = json.dumps(jsonable({"ssi": None, "x": float("inf"), "rows": [float("nan"), 1.0]}), allow_nan=False)
     assert json.loads(text) == {"ssi": None, "x": None, "rows": [None, 1.0]}
     assert format_ssi(None) == "stuck"
     row = {"method": "constant", "success_rate": 0.0, "stick_time_fraction": 1.0, "ssi_mean": None}
