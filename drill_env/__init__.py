@@ -17,12 +17,41 @@ import os
 # when OpenMP starts, so it is set on import; a user's own setting wins.
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
-from drill_env.dynamics import Trajectory, simulate, simulate_batch  # noqa: E402
-from drill_env.dynamics.analysis import summarize  # noqa: E402
-from drill_env.envs import register_envs  # noqa: E402
-from drill_env.params import ModelParams, load_yaml, preset  # noqa: E402
+from importlib import import_module  # noqa: E402
+from typing import Any  # noqa: E402
 
+from drill_env.envs import register_envs  # noqa: E402
+
+# Registering the envs needs only their entry-point strings; the kernels, the env modules
+# and the convenience names below load on first use (``import drill_env`` stays light:
+# every ``--help`` and every worker process pays it).
 register_envs()
 
-__version__ = "0.1.0"
-__all__ = ["ModelParams", "Trajectory", "load_yaml", "preset", "simulate", "simulate_batch", "summarize", "__version__"]
+__version__ = "0.2.0"
+"""The package version (the one number; ``pyproject.toml`` reads it from here)."""
+
+_LAZY = {
+    "ModelParams": "drill_env.params",
+    "load_yaml": "drill_env.params",
+    "preset": "drill_env.params",
+    "Trajectory": "drill_env.dynamics.model",
+    "simulate": "drill_env.dynamics.model",
+    "simulate_batch": "drill_env.dynamics.model",
+    "summarize": "drill_env.dynamics.analysis",
+}
+
+__all__ = [*_LAZY, "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    """The convenience names, imported on first access (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'drill_env' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """Module attributes with the lazy names."""
+    return sorted(set(globals()) | set(_LAZY))

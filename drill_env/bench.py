@@ -22,7 +22,7 @@ from drill_env.io import atomic_write_text
 from drill_env.params import preset
 from drill_env.timing import best_time
 
-__all__ = ["run_simulator_bench"]
+__all__ = ["run_simulator_bench", "run_rigid_top_bench"]
 
 PERIOD_RTOL = 1e-4
 WOB = 3.0e4
@@ -211,3 +211,80 @@ def _print_table(f: dict[str, Any]) -> None:
         print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
     m = f["machine"]
     print(f"\n{m['cpus']} CPUs, numba threads {m['numba_threads']}, Python {m['python']}")
+
+
+def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
+    """The calibrated rig with its top assembly rigid (the preset) against the stiff springs it replaces.
+
+    One run, side by side: the WOB diagram's continuation (wall time and special points),
+    a free-running closed-loop record (wall time, stick fraction, period) and the
+    calibrated env's control steps per second. ``quick`` leaves out the stiff chain's
+    continuation (minutes).
+    """
+    import gymnasium as gym
+
+    from drill_env.calibration.fit import _closed_loop_measures, closed_loop_run
+    from drill_env.continuation.diagram import compute_diagram
+
+    rigid = preset("rig-calibrated")
+    stiff = rigid.replace(rigid_joint_ratio=0.0, time_step=1.0e-4)
+    chains = {"rigid top (preset)": rigid, "stiff springs": stiff}
+    rows: dict[str, dict[str, Any]] = {}
+    for name, q in chains.items():
+        row: dict[str, Any] = {"bodies": q.n_disks, "time_step_s": q.time_step}
+        closed_loop_run([q], 0.1, q.wob, 1e-3)  # compile outside the timing
+        t0 = time.perf_counter()
+        run = closed_loop_run([q], 20.0, q.wob, 1e-3)
+        row["closed_loop_s"] = time.perf_counter() - t0
+        m = _closed_loop_measures(run, 1000.0)[0]
+        row["stick_fraction"], row["period_s"] = m["stick_fraction"], m["period_s"]
+        env = gym.make("drill_env/DrillRig-v0", model="rig-calibrated", overrides=_changes(q, rigid))
+        env.reset(seed=0)
+        action = env.action_space.sample() * 0.0
+        n_steps = 300 if quick else 2000
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            _, _, term, trunc, _ = env.step(action)
+            if term or trunc:
+                env.reset()
+        row["env_steps_per_s"] = n_steps / (time.perf_counter() - t0)
+        env.close()
+        if not (quick and q is stiff):
+            compute_diagram(q, "wob", 0.0, 1000.0)  # warm caches, as for the field diagram
+            t0 = time.perf_counter()
+            diagram = compute_diagram(q, "wob", 0.0, 1000.0)
+            row["continuation_s"] = time.perf_counter() - t0
+            row["special_points"] = {s.label: s.value for s in diagram.special_points}
+        rows[name] = row
+    a, b = rows["rigid top (preset)"], rows["stiff springs"]
+    print(
+        "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) | closed loop 20 s "
+        "| stick fraction, period | env steps/s |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for name, r in rows.items():
+        sp = r.get("special_points", {})
+        points = " / ".join(f"{sp[k]:.1f}" if k in sp else "-" for k in ("F2", "GR-SL", "H", "BEB"))
+        cont = f"{r['continuation_s']:.1f} s" if "continuation_s" in r else "(not run: --quick)"
+        period = f"{r['period_s']:.3f} s" if r["period_s"] else "-"
+        print(
+            f"| {name} | {r['bodies']}, {r['time_step_s'] * 1e3:g} ms | {cont} | {points} | {r['closed_loop_s']:.3f} s "
+            f"| {r['stick_fraction']:.3f}, {period} | {r['env_steps_per_s']:.0f} |"
+        )
+    ratio = {
+        "closed_loop": b["closed_loop_s"] / a["closed_loop_s"],
+        "env_steps": a["env_steps_per_s"] / b["env_steps_per_s"],
+    }
+    if "continuation_s" in b:
+        ratio["continuation"] = b["continuation_s"] / a["continuation_s"]
+    print(
+        "\nrigid over stiff: "
+        + ", ".join(f"{k.replace('_', ' ')} {v:.1f}x faster" for k, v in ratio.items())
+        + " (target: continuation <= 20 s)"
+    )
+    return {"rows": rows, "speedup": ratio}
+
+
+def _changes(q: Any, base: Any) -> dict[str, float]:
+    """The fields of ``q`` that differ from ``base`` (the env's model overrides)."""
+    return {k: v for k, v in q.to_dict().items() if v != getattr(base, k)}

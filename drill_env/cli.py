@@ -72,7 +72,7 @@ def _write_csv(traj: Any, path: str) -> None:
     from drill_env.dynamics.model import MODE_NAMES
 
     idx = traj.index
-    names = ["table"] + [f"pipe{i}" for i in range(1, traj.params.n_disks - 2)] + ["collar", "bit"]
+    names = list(traj.params.chain().bodies)
     cols = {"t_s": traj.t, "mode": traj.mode.astype(float)}
     for i, n in enumerate(names):
         cols[f"speed_{n}_rad_s"] = traj.states[:, idx.speed(i)]
@@ -129,7 +129,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     figures = {}
     chosen = set(args.suite)
     if "all" in chosen:
-        chosen |= {"simulator", "continuation", "envs", "training", "calibration"}
+        chosen |= {"simulator", "continuation", "rigid-top", "envs", "training", "calibration"}
     if "simulator" in chosen:
         from drill_env.bench import run_simulator_bench
 
@@ -146,6 +146,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## stability map\n")
         figures["map"] = run_map_bench(quick=args.quick)
+    if "rigid-top" in chosen:
+        from drill_env.bench import run_rigid_top_bench
+
+        print("\n## the calibrated rig's rigid top assembly\n")
+        figures["rigid-top"] = run_rigid_top_bench(quick=args.quick)
     if "envs" in chosen:
         from drill_env.envs.bench import run_env_bench
 
@@ -492,7 +497,7 @@ def make_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
         "--suite",
-        choices=("simulator", "continuation", "map", "envs", "training", "calibration", "all"),
+        choices=("simulator", "continuation", "map", "rigid-top", "envs", "training", "calibration", "all"),
         nargs="+",
         default=["all"],
         help="which tables, one or more (continuation includes the stability map; map runs it alone)",

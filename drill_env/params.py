@@ -30,7 +30,7 @@ import math
 import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import yaml
@@ -39,6 +39,7 @@ from drill_env.io import atomic_write_text, check_csv_has_rows
 
 __all__ = [
     "ModelParams",
+    "Chain",
     "PRESETS",
     "RIG_ASSUMPTIONS",
     "preset",
@@ -82,6 +83,19 @@ def _choice(default: str, doc: str, choices: tuple[str, ...]) -> Any:
     return field(default=default, metadata={"unit": "-", "doc": doc, "choices": choices, "type": str})
 
 
+class Chain(NamedTuple):
+    """The lumped chain as the simulator integrates it (:meth:`ModelParams.chain`), top to bit."""
+
+    bodies: tuple[str, ...]
+    """Name of each body: its disks joined by ``+`` (``"table+pipe1+collar"``)."""
+    inertia: tuple[float, ...]
+    """Inertia of each body (kg m^2)."""
+    stiffness: tuple[float, ...]
+    """Stiffness of each connection between neighbouring bodies (N m/rad)."""
+    damping: tuple[float, ...]
+    """Damping of each connection (N m s/rad)."""
+
+
 @dataclass(frozen=True)
 class ModelParams:
     """All parameters of the torsional drill-string model (SI units).
@@ -111,6 +125,14 @@ class ModelParams:
     k_p: float = _num(700.0, "N m/rad", "torsional stiffness of each drill-pipe segment")
     k_r: float = _num(1080.0, "N m/rad", "stiffness between last pipe disk and collar")
     k_b: float = _num(910.0, "N m/rad", "stiffness between collar and bit")
+    rigid_joint_ratio: float = _num(
+        0.0,
+        "-",
+        "connections at least this many times stiffer than the softest one are rigid: the disks they join "
+        "turn as one body, so the integrator steps at the time scale of the springs that remain; 0 keeps "
+        "every connection a spring",
+        lo_open=False,
+    )
     R_b: float = _num(0.15, "m", "bit radius")
     wob: float = _num(3.0e4, "N", "weight on bit W_b (nominal; simulations may override it)", lo_open=False)
     lambda_b: float = _num(0.85, "s/rad", "Stribeck decay rate gamma_b / v_f of bit friction", lo_open=False)
@@ -185,6 +207,11 @@ class ModelParams:
                 f"voltage = {self.voltage:g} V is outside the drive's range "
                 f"[-voltage_max, voltage_max] = [{-self.voltage_max:g}, {self.voltage_max:g}] V"
             )
+        if 0.0 < self.rigid_joint_ratio < 2.0:
+            raise ValueError(
+                f"rigid_joint_ratio = {self.rigid_joint_ratio:g}: allowed 0 (no rigid connections) or at least 2 "
+                "(a connection is rigid when it is that many times stiffer than the softest one)"
+            )
         if self.measurement_delay > 0 and self.measurement_delay < self.sample_period * 0.999999:
             raise ValueError(
                 f"measurement_delay = {self.measurement_delay} s must be 0 or at least one "
@@ -194,8 +221,51 @@ class ModelParams:
     # -- derived quantities -------------------------------------------------------------
     @property
     def n_disks(self) -> int:
-        """Number of disks: table, ``n_pipe`` pipe disks, collar, bit."""
-        return self.n_pipe + 3
+        """Number of bodies the simulator integrates.
+
+        Table, ``n_pipe`` pipe disks, collar and bit, less one for every rigid connection
+        (see :meth:`chain`).
+        """
+        return len(self.chain().inertia)
+
+    def chain(self) -> Chain:
+        """The lumped chain the simulator integrates, top to bit (see :meth:`_uncached_chain`).
+
+        Cached on the instance: every field is frozen, and copies made with :meth:`replace`
+        compute their own.
+        """
+        cached = self.__dict__.get("_chain")
+        if cached is None:
+            cached = self._uncached_chain()
+            object.__setattr__(self, "_chain", cached)
+        return cached
+
+    def _uncached_chain(self) -> Chain:
+        """The lumped chain the simulator integrates, top to bit.
+
+        Disks joined by a rigid connection (``rigid_joint_ratio``) are one body: their
+        inertias add and the connection, with its stiffness and damping, is gone. The top
+        body holds the table (the drive and ``c_rt`` act on it), the last one holds the bit
+        (the bit-rock friction and ``c_rb`` act on it).
+        """
+        names = ["table"] + [f"pipe{i}" for i in range(1, self.n_pipe + 1)] + ["collar", "bit"]
+        inertia = [self.J_t] + [self.J_p] * self.n_pipe + [self.J_r, self.J_b]
+        stiffness = [self.k_p] * self.n_pipe + [self.k_r, self.k_b]
+        damping = [self.c_p] * self.n_pipe + [self.c_r, self.c_b]
+        if self.rigid_joint_ratio == 0.0:
+            return Chain(tuple(names), tuple(inertia), tuple(stiffness), tuple(damping))
+        rigid = [k >= self.rigid_joint_ratio * min(stiffness) for k in stiffness]
+        bodies, masses, ks, cs = [names[0]], [inertia[0]], [], []
+        for i, is_rigid in enumerate(rigid):
+            if is_rigid:
+                bodies[-1] += "+" + names[i + 1]
+                masses[-1] += inertia[i + 1]
+            else:
+                bodies.append(names[i + 1])
+                masses.append(inertia[i + 1])
+                ks.append(stiffness[i])
+                cs.append(damping[i])
+        return Chain(tuple(bodies), tuple(masses), tuple(ks), tuple(cs))
 
     def bit_load(self, wob: float) -> float:
         """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.

@@ -91,6 +91,7 @@ def _continuation() -> None:
     system.f(x, system.value)
     system.jac(x, system.value)
     system.flow(x, system.value, 0.1, n_steps=2)
+    system.flow_end(x, system.value, 0.1, n_steps=2)
     system.samples(x, system.value, 0.1, n_steps=2)
 
 
@@ -100,7 +101,8 @@ def _envs() -> None:
     import drill_env  # noqa: F401  (registration)
     from drill_env.dynamics.model import PARALLEL_FROM
 
-    for env_id in ("drill_env/DrillString-v0", "drill_env/DrillRig-v0"):
+    # the calibrated rig: a two-body chain (its rigid top assembly), the general step kernel
+    for env_id in ("drill_env/DrillString-v0", "drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0"):
         env = gym.make(env_id)
         env.reset(seed=0)
         env.step(env.action_space.sample())
@@ -119,6 +121,8 @@ def _calibration() -> None:
     replay(rig, top, wob, 0.01, (4.0, 0.0))
     replay_batch([rig, rig], top, wob, 0.01, (4.0, 0.0))
     closed_loop_run([rig], 0.01, rig.wob, 1e-3)
+    calibrated = preset("rig-calibrated")  # two bodies: the general chain's kernels
+    closed_loop_run([calibrated], 0.01, calibrated.wob, 1e-3)
 
 
 GROUPS: dict[str, list[tuple[str, Callable[[], None]]]] = {

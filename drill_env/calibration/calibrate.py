@@ -256,7 +256,8 @@ def calibrate(
             "stuck_definition": "10 Hz low-passed bit speed below 0.5 rad/s",
         },
         "model": {
-            "structure": "top assembly (table, pipe disk, collar; stiff) -> shaft (k_b, c_b) -> BHA and bit (J_b)",
+            "structure": "top assembly (table, pipe disk, collar; one rigid body) -> shaft (k_b, c_b) "
+            "-> BHA and bit (J_b)",
             "assumed": {
                 "R_b": params.R_b,
                 "c_rt": params.c_rt,
@@ -265,7 +266,7 @@ def calibrate(
                 "armature_inductance": params.armature_inductance,
                 "gear_ratio": params.gear_ratio,
                 "top_assembly": "J_t = J_top / 2, J_p = J_r = J_top / 4, k_p = k_r = 1000 k_b, "
-                "damped at half the critical rate",
+                "damped at half the critical rate, rigid (rigid_joint_ratio 100)",
                 "note": "only R_b mu enters the law, so R_b stays assumed and mu_sb, mu_cb absorb it",
             },
             "parameters": {k: v for k, v in params.to_dict().items()},
@@ -458,7 +459,10 @@ def save_model(result: CalibrationResult, path: str | Path) -> None:
         f"{result.report['data']['source']}.\n"
         + (f"Data: {result.report['data']['citation']}.\n" if result.report["data"].get("citation") else "")
         + "One parameter set for both ways of running it: replay against a record (validate) and on its own\n"
-        "(simulate, continuation, envs). Posterior draws: calibrate --samples."
+        "(simulate, continuation, envs). The top assembly (table, pipe disk, collar) is one rigid body\n"
+        "(rigid_joint_ratio), so the simulator steps at the shaft's time scale; rigid_joint_ratio: 0 restores\n"
+        "the stiff springs of the fit (same results within the posterior spread).\n"
+        "Posterior draws: calibrate --samples."
     )
     save_yaml(result.params, path, header=header)
 

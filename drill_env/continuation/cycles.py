@@ -124,15 +124,15 @@ def smooth_cycles_from_hopf(
 
     def residual(u: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
-        x1, _ = system.flow(x0, v, period, K.SLIP, steps)
+        x1 = system.flow_end(x0, v, period, K.SLIP, steps)
         return np.append(x1 - x0, (x0 - ref["x"]) @ ref["f"])
 
     def jacobian(u: np.ndarray) -> np.ndarray:
         x0, period, v = u[:n], u[n], u[n + 1] * scale
         x1, phi = system.flow(x0, v, period, K.SLIP, steps)
         h = 1e-6 * scale
-        xp, _ = system.flow(x0, v + h, period, K.SLIP, steps)
-        xm, _ = system.flow(x0, v - h, period, K.SLIP, steps)
+        xp = system.flow_end(x0, v + h, period, K.SLIP, steps)
+        xm = system.flow_end(x0, v - h, period, K.SLIP, steps)
         jac = np.zeros((n + 1, n + 2))
         jac[:n, :n] = phi - np.eye(n)
         jac[:n, n] = system.f(x1, v)
@@ -290,10 +290,16 @@ def stick_slip_equations(
     xs = np.zeros(n)
     xs[free] = w[:m]
     t_sl, t_st = w[m], w[m + 1]
-    x1, phi1 = system.flow(xs, value, t_sl, K.SLIP, steps)
+    if with_jac:
+        x1, phi1 = system.flow(xs, value, t_sl, K.SLIP, steps)
+    else:
+        x1 = system.flow_end(xs, value, t_sl, K.SLIP, steps)
     x1p = x1.copy()
     x1p[bit] = 0.0
-    x2, phi2 = system.flow(x1p, value, t_st, K.STICK, steps)
+    if with_jac:
+        x2, phi2 = system.flow(x1p, value, t_st, K.STICK, steps)
+    else:
+        x2 = system.flow_end(x1p, value, t_st, K.STICK, steps)
     t0 = system.breakaway_torque(value)
     grad = system.reaction_torque_gradient(value) / t0
     r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - 1.0]])

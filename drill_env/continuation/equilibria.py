@@ -106,7 +106,20 @@ def slip_equilibria(
         return None
 
     branch = continue_branch(residual, jacobian, u0, t0, settings, tests=tests, stop=stop_fn)
+    # the Hopf test jumps where a complex pair becomes two real eigenvalues (an unstable pair
+    # turning into a real pair, say): its sign changes there without a crossing of the axis
+    branch.special = [
+        (k, pt)
+        for k, pt in branch.special
+        if k != TEST_HOPF or _has_imaginary_pair(np.linalg.eigvals(system.jac(pt.u[:-1], pt.u[-1] * scale)))
+    ]
     return SlipEquilibriumBranch(system, scale, branch)
+
+
+def _has_imaginary_pair(eig: np.ndarray) -> bool:
+    """A complex pair on the imaginary axis (to the located point's accuracy): a Hopf point."""
+    pairs = eig[eig.imag > 1e-8]
+    return bool(np.any(np.abs(pairs.real) <= 1e-3 * np.abs(pairs.imag)))
 
 
 def stick_equilibrium(system: ContinuationSystem, value: float) -> tuple[np.ndarray, np.ndarray]:

@@ -36,12 +36,12 @@ class ContinuationSystem:
             raise ValueError(f"parameter = {self.parameter!r} cannot be continued: allowed {', '.join(floats)}")
 
     # -- layout ------------------------------------------------------------------------
-    @property
+    @cached_property
     def index(self) -> StateIndex:
         """Kernel state layout."""
         return StateIndex(self.params.n_disks)
 
-    @property
+    @cached_property
     def keep(self) -> np.ndarray:
         """Kernel-state indices that form the reduced state."""
         idx = self.index
@@ -49,7 +49,7 @@ class ContinuationSystem:
         extra = [idx.current] if self.params.drive == "dc_motor" else []
         return np.array(list(range(n_mech)) + extra)
 
-    @property
+    @cached_property
     def dim(self) -> int:
         """Reduced state dimension."""
         return len(self.keep)
@@ -59,7 +59,7 @@ class ContinuationSystem:
         """Reduced-state index of the bit speed (same as the kernel's)."""
         return self.index.bit_speed
 
-    @property
+    @cached_property
     def scales(self) -> np.ndarray:
         """Reduced coordinate = kernel coordinate times this.
 
@@ -131,6 +131,13 @@ class ContinuationSystem:
         sc = self.scales
         return self.reduce(z), phi[np.ix_(self.keep, self.keep)] * sc[:, None] / sc[None, :]
 
+    def flow_end(
+        self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400
+    ) -> np.ndarray:
+        """:meth:`flow`'s end state alone (the same numbers, without the sensitivity's cost)."""
+        p, c = self.packed(value)
+        return self.reduce(K.flow_end(self.full(x), mode, p, c, float(duration), int(n_steps)))
+
     def samples(
         self, x: np.ndarray, value: float, duration: float, mode: int = K.SLIP, n_steps: int = 400
     ) -> np.ndarray:
@@ -162,9 +169,11 @@ class ContinuationSystem:
         q = self.at(value)
         g = np.zeros(self.dim)
         idx = self.index
-        g[idx.bit_twist] = -q.k_b
-        g[idx.collar_speed] = q.c_b
-        g[idx.bit_speed] = -q.c_b - q.c_rb
+        chain = q.chain()
+        k_last, c_last = chain.stiffness[-1], chain.damping[-1]  # the connection to the bit's body
+        g[idx.bit_twist] = -k_last
+        g[idx.collar_speed] = c_last
+        g[idx.bit_speed] = -c_last - q.c_rb
         return g
 
     def breakaway_torque(self, value: float) -> float:
@@ -179,4 +188,5 @@ def _with_value(params: ModelParams, name: str, value: float) -> ModelParams:
     # physical range (a WOB of -1e-6 N next to 0); the branch's own points are checked
     q = copy.copy(params)
     object.__setattr__(q, name, value)
+    q.__dict__.pop("_chain", None)  # the chain cached on params may depend on this field
     return q

@@ -1,7 +1,10 @@
 # Rig model calibrated by `python -m drill_env calibrate` on lab-rig-stick-slip-long.csv.gz.
 # Data: F. F. Real, D. M. Lobo, T. G. Ritto, F. A. N. C. Pinto, Experimental analysis of stick-slip in drilling dynamics in a laboratory test-rig, J. Pet. Sci. Eng. 170 (2018) 755-762, doi:10.1016/j.petrol.2018.07.008.
 # One parameter set for both ways of running it: replay against a record (validate) and on its own
-# (simulate, continuation, envs). Posterior draws: calibrate --samples.
+# (simulate, continuation, envs). The top assembly (table, pipe disk, collar) is one rigid body
+# (rigid_joint_ratio), so the simulator steps at the shaft's time scale; rigid_joint_ratio: 0 restores
+# the stiff springs of the fit (same results within the posterior spread).
+# Posterior draws: calibrate --samples.
 name: rig-calibrated
 n_pipe: 1
 J_t: 0.002147912784748266
@@ -16,6 +19,7 @@ c_rb: 0.0001
 k_p: 1274.5979796794502
 k_r: 1274.5979796794502
 k_b: 1.2745979796794502
+rigid_joint_ratio: 100.0
 R_b: 0.0125
 wob: 584.965
 lambda_b: 0.03478352049354603
@@ -39,4 +43,4 @@ encoder_cpr: 2048
 sample_period: 0.001
 current_noise_std: 0.02
 measurement_delay: 0.0
-time_step: 0.0001
+time_step: 0.001

@@ -1092,6 +1092,37 @@ def flow_with_sensitivity(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
+def flow_end(z0: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, duration: float, n_steps: int) -> np.ndarray:
+    """:func:`flow_with_sensitivity`'s end state without the sensitivity (the same arithmetic, bit for bit).
+
+    The continuation's residuals need only the state; its finite-difference columns call
+    them twice for every Jacobian.
+    """
+    d = z0.shape[0]
+    h = duration / n_steps
+    z = z0.copy()
+    kz = np.empty((4, d))
+    zt = np.empty(d)
+    dz = np.empty(d)
+    weights = (0.0, 0.5, 0.5, 1.0)
+    for _ in range(n_steps):
+        for s in range(4):
+            c = weights[s] * h
+            if s == 0:
+                for i in range(d):
+                    zt[i] = z[i]
+            else:
+                for i in range(d):
+                    zt[i] = z[i] + c * kz[s - 1, i]
+            vector_field(zt, mode, p, ctrl, dz)
+            for i in range(d):
+                kz[s, i] = dz[i]
+        for i in range(d):
+            z[i] += h / 6.0 * (kz[0, i] + 2.0 * kz[1, i] + 2.0 * kz[2, i] + kz[3, i])
+    return z
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def flow_samples(
     z0: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, duration: float, n_steps: int
 ) -> np.ndarray:

@@ -34,9 +34,9 @@ MODE_NAMES = {K.STICK: "stick", K.SLIP_POS: "slip", K.SLIP_NEG: "slip-", K.BAND_
 
 def pack(params: ModelParams) -> np.ndarray:
     """Packed float64 parameter vector for the kernels (layout ``kernels.P_*``)."""
-    n = params.n_disks
+    chain = params.chain()
     head = np.zeros(K.P_CHAIN)
-    head[K.P_N] = n
+    head[K.P_N] = len(chain.inertia)
     head[K.P_CRT] = params.c_rt
     head[K.P_CRB] = params.c_rb
     head[K.P_RB] = params.R_b
@@ -55,10 +55,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_DELTA] = params.stribeck_exponent
     head[K.P_WEXP] = params.wob_exponent
     head[K.P_WREF] = params.wob_reference
-    inertia = [params.J_t] + [params.J_p] * params.n_pipe + [params.J_r, params.J_b]
-    stiffness = [params.k_p] * params.n_pipe + [params.k_r, params.k_b]
-    damping = [params.c_p] * params.n_pipe + [params.c_r, params.c_b]
-    return np.concatenate([head, 1.0 / np.asarray(inertia), stiffness, damping]).astype(np.float64)
+    return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
 def controls(params: ModelParams, wob: float | None = None, command: float | None = None) -> np.ndarray:

@@ -1,9 +1,34 @@
 """Gymnasium environments on the simulator kernels and the continuation's attractor library."""
 
-from drill_env.envs.config import EnvConfig, RewardWeights, env_config
-from drill_env.envs.drill_rig import DrillRigCalibratedEnv, DrillRigEnv
-from drill_env.envs.drill_string import DrillStringEnv
-from drill_env.envs.vector import DrillRigCalibratedVectorEnv, DrillRigVectorEnv, DrillStringVectorEnv
+from importlib import import_module
+from typing import Any
+
+_LAZY = {
+    "EnvConfig": "drill_env.envs.config",
+    "RewardWeights": "drill_env.envs.config",
+    "env_config": "drill_env.envs.config",
+    "DrillRigCalibratedEnv": "drill_env.envs.drill_rig",
+    "DrillRigEnv": "drill_env.envs.drill_rig",
+    "DrillStringEnv": "drill_env.envs.drill_string",
+    "DrillRigCalibratedVectorEnv": "drill_env.envs.vector",
+    "DrillRigVectorEnv": "drill_env.envs.vector",
+    "DrillStringVectorEnv": "drill_env.envs.vector",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """The env classes and config, imported on first access (``register_envs`` needs none of them)."""
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'drill_env.envs' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """Module attributes with the lazy names."""
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "DrillRigCalibratedEnv",

@@ -76,7 +76,7 @@ class EnvConfig:
     map_starts: str | None = None
     curriculum_region: str | None = None
     control_period: float = 0.25
-    time_step: float = 0.025
+    time_step: float | None = 0.025  # None: the model's own time_step (its stiffest mode's choice)
     episode_seconds: float = 300.0
     drive_span: float = 0.3
     wob_span: float = 8000.0
@@ -100,6 +100,8 @@ class EnvConfig:
 
     def __post_init__(self) -> None:
         _positive("control_period", self.control_period, 60.0)
+        if self.time_step is None:
+            object.__setattr__(self, "time_step", self.model.time_step)
         _positive("time_step", self.time_step, self.control_period)
         n = self.control_period / self.time_step
         if abs(n - round(n)) > 1e-9:

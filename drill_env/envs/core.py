@@ -240,6 +240,13 @@ class DrillBatch:
             self.params[i] = params.replace(**plant)
         else:
             self.params[i] = params
+        if self.params[i].n_disks != self.base.n_disks:
+            # a stiffness drawn past rigid_joint_ratio would merge or split bodies: another state layout
+            raise ValueError(
+                f"the drawn plant has {self.params[i].n_disks} bodies, the env's model {self.base.n_disks} "
+                f"(rigid_joint_ratio = {self.base.rigid_joint_ratio:g}): keep the randomised stiffnesses on one "
+                "side of that ratio"
+            )
         self.packed[i] = pack(self.params[i])
         self.target_wob[i] = wob
         self._set_references(i, wob, None if region_start is None else region_start[1])

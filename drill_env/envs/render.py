@@ -19,7 +19,7 @@ def render_string(batch: DrillBatch, i: int, trace: np.ndarray) -> np.ndarray:
     fig, (ax_s, ax_t) = plt.subplots(1, 2, figsize=(6.4, 3.6), dpi=100, gridspec_kw={"width_ratios": [1, 2]})
     ys = np.linspace(0.9, 0.1, n)
     ax_s.plot([0.5, 0.5], [ys[0], ys[-1]], color="0.6", lw=3, zorder=0)
-    names = ["table"] + ["pipe"] * (n - 3) + ["collar", "bit"]
+    names = batch.base.chain().bodies
     stuck = batch.modes[i] == 0
     for k, (y, a) in enumerate(zip(ys, angles, strict=True)):
         colour = "tab:red" if (k == n - 1 and stuck) else "tab:blue"

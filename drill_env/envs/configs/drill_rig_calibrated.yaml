@@ -13,7 +13,8 @@ posterior: rig-calibrated
 posterior_split: eval        # held-out draws by default; training configs ask for 'train'
 wob_levels: [530.0, 560.0, 590.0]   # N: inside the record's range
 control_period: 0.01         # s (100 Hz)
-time_step: 0.0001            # s
+time_step: null              # the model's own: 1 ms for rig-calibrated (its top assembly is one
+                             # rigid body), 0.1 ms for rig-calibrated-16s (four stiff disks)
 episode_seconds: 20.0        # 2000 control steps, about 50 stick-slip periods of the record
 success_tail_seconds: 10.0   # success is judged on the last 10 s
 target_speed: 4.0            # rad/s
