@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup train demo test lint bench clean
+.PHONY: setup train demo test lint wheel-check bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m venv $(VENV)
@@ -36,6 +36,11 @@ test: $(STAMP) lint
 	# a cache compiled from older sources is dropped and rebuilt (numba keys it on one file only)
 	$(BIN)/python -m drill_env compile --quiet
 	$(BIN)/python -m pytest -n 2 -q --durations=10
+	bash .ci/wheel-check
+
+# Install as users do: the wheel, into a fresh venv, run outside the tree (part of `make test`).
+wheel-check: $(STAMP)
+	bash .ci/wheel-check
 
 bench: $(STAMP)
 	$(BIN)/python -m drill_env bench --json out/bench.json

@@ -144,6 +144,8 @@ def read_run(folder: str | Path) -> RunRecord:
             label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
         if env_kwargs.get("surface_only"):
             label += ", surface only"
+        if env_kwargs.get("observer"):
+            label += ", bit observer"
         if env_kwargs.get("plant_spread"):
             label += ", randomised plant"
         if env_kwargs.get("drift_probability"):

@@ -1,16 +1,19 @@
 # PPO for the rig's surface variant, rl-zoo format: motor current, the top encoder and the
 # WOB load cell only (no bit encoder, so no twist reading either), every reading one control
 # period (0.05 s) late, as `agents.compare --surface-only` evaluates. configs/ppo_rig.yml's
-# settings, with the last 8 readings stacked (0.4 s): what a memoryless policy needs to
-# tell the shaft's wind-up from the current's noise.
+# settings, with the last 8 readings stacked (0.4 s), and the bit observer's estimates
+# (observer: true, drill_env.envs.observer): the model-based estimate of the bit speed and
+# the twist from those same readings, which the stack alone did not let PPO infer
+# (33 % on seed 0 without it; docs/rig.md has the ablation).
 drill_env/DrillRig-v0: &rig
   n_envs: 16
-  n_timesteps: !!float 5e5
+  n_timesteps: !!float 1e6  # 500 k with the observer: 33 % on seed 0, 1M: 67 %
   policy: MlpPolicy
   normalize: true
   frame_stack: 8
   env_kwargs:
     surface_only: true
+    observer: true
     curriculum_level: 2
     overrides:
       measurement_delay: 0.05

@@ -88,6 +88,7 @@ class EnvConfig:
     speed_bound: float = 20.0
     surface_only: bool = False
     twist_observation: bool = False
+    observer: bool = False  # append the bit observer's estimates (drill_env.envs.observer)
     curriculum_level: int = 0
     wob_levels: tuple[float, ...] | None = None
     target_speed: float | None = None

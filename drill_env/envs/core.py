@@ -19,6 +19,7 @@ from drill_env.dynamics.model import PARALLEL_FROM, StateIndex, batch_kernel, eq
 from drill_env.dynamics.sensors import edge_count
 from drill_env.envs import step_kernel as SK
 from drill_env.envs.config import EnvConfig, posterior_draws
+from drill_env.envs.observer import OBSERVER_NAMES, BitObserver
 from drill_env.envs.tiers import check_drift, draw_drift, draw_plant, friction_scale_at
 from drill_env.params import ModelParams
 from drill_env.starts import AttractorLibrary, MapStarts, shipped_library, shipped_map_starts
@@ -46,8 +47,12 @@ LEVELS: dict[int, tuple[Component, ...]] = {
 }
 
 
-def observation_names(surface_only: bool, twist: bool = False) -> list[str]:
-    """Names of the observation entries, in order (``twist``: the encoders' twist reading last)."""
+def observation_names(surface_only: bool, twist: bool = False, observer: bool = False) -> list[str]:
+    """Names of the observation entries, in order.
+
+    ``twist``: the encoders' twist reading; ``observer``: the bit observer's two estimates
+    (:data:`~drill_env.envs.observer.OBSERVER_NAMES`), last.
+    """
     names = [
         "top_speed",
         "bottom_speed",
@@ -60,6 +65,8 @@ def observation_names(surface_only: bool, twist: bool = False) -> list[str]:
     ]
     if twist and not surface_only:
         names.append("shaft_twist")
+    if observer:
+        names.extend(OBSERVER_NAMES)
     return [n for n in names if not (surface_only and n == "bottom_speed")]
 
 
@@ -88,7 +95,7 @@ class DrillBatch:
                     f"curriculum_region = {cfg.curriculum_region!r} is not in the map starts: "
                     f"allowed {', '.join(self.map_starts.names())}"
                 )
-        self.obs_names = observation_names(cfg.surface_only, cfg.twist_observation)
+        self.obs_names = observation_names(cfg.surface_only, cfg.twist_observation, cfg.observer)
         self.obs_dim = len(self.obs_names)
         self._bounds()
         base_row = pack(self.base)
@@ -148,6 +155,7 @@ class DrillBatch:
         self._friction0 = np.zeros((n, 2))
         # domain randomisation over a calibration's posterior: one draw per episode
         self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
+        self.observer = BitObserver(self) if cfg.observer else None
 
     # -- spaces ------------------------------------------------------------------------
     def _bounds(self) -> None:
@@ -163,6 +171,8 @@ class DrillBatch:
             "prev_drive": (-1.0, 1.0),
             "prev_wob": (-1.0, 1.0),
             "shaft_twist": (-TWIST_BOUND, TWIST_BOUND),
+            "bit_speed_estimate": (-s, s),
+            "twist_estimate": (-TWIST_BOUND, TWIST_BOUND),
         }
         self.obs_low = np.array([table[k][0] for k in self.obs_names], dtype=np.float32)
         self.obs_high = np.array([table[k][1] for k in self.obs_names], dtype=np.float32)
@@ -370,6 +380,8 @@ class DrillBatch:
             i, self.history, self.target_wob, self.target_speed, self.prev_action,
             self._obs_codes, self.obs_low, self.obs_high, self._obs,
         )  # fmt: skip
+        if self.observer is not None:
+            self.observer.reset(i)
 
     def observations(self) -> np.ndarray:
         """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
@@ -407,6 +419,8 @@ class DrillBatch:
         if self._drifting[0]:
             self._apply_drift(self._all_rows)
         self._run_kernel(self._all_rows)
+        if self.observer is not None:
+            self.observer.update(self._all_rows)
         info = dict(zip(SK.INFO_KEYS, self._info[0].tolist()))
         info["action_clipped"] = info["action_clipped"] > 0
         info["clipped_actions"] = int(self.clipped[0])
@@ -423,6 +437,8 @@ class DrillBatch:
         if self._drifting.any():
             self._apply_drift(rows)
         self._run_kernel(rows)
+        if self.observer is not None:
+            self.observer.update(rows)
 
     def _refill_noise(self) -> None:
         """Before a step: a fresh block for every string whose block is used up, from its own generator.

@@ -57,11 +57,15 @@ class DrillStringEnv(gym.Env):
     | 6 | previous drive action | - | -1 | 1 |
     | 7 | previous WOB action | - | -1 | 1 |
     | 8 | twist between the top and bottom encoders (only with `twist_observation=True`) | rad | -200 | 200 |
+    | +1 | bit speed estimated from the surface readings (only with `observer=True`) | rad/s | -20 | 20 |
+    | +2 | twist (top less bit angle) estimated from them (only with `observer=True`) | rad | -200 | 200 |
 
     Measurements 0-3 (and 8) carry the model's `measurement_delay` (whole control periods).
     Entry 8 is the difference of the two encoders' counted angles: the string's total
     twist, which a rig with both encoders reads for free; without the bit encoder
-    (`surface_only=True`) it is absent too.
+    (`surface_only=True`) it is absent too. The two estimates (`observer=True`, see
+    `drill_env.envs.observer`) come last: a Kalman-corrected run of the env's model on the
+    top speed and motor current readings, as old as the readings.
 
     ## Rewards
 

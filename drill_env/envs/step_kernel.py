@@ -120,6 +120,8 @@ OBS_CODES = {
     "prev_drive": 6,
     "prev_wob": 7,
     "shaft_twist": 8,
+    "bit_speed_estimate": 9,  # 9 and up: written outside the kernel (drill_env.envs.observer)
+    "twist_estimate": 10,
 }
 
 
@@ -350,8 +352,10 @@ def observe(
             v = target_wob[i]
         elif code == 5:
             v = target_speed[i]
-        else:
+        elif code < 8:
             v = prev_action[i, code - 6]
+        else:
+            continue  # the observer's estimates: written after the step
         x = np.float32(v)
         obs[i, j] = min(max(x, obs_low[j]), obs_high[j])
 

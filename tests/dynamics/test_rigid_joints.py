@@ -112,3 +112,14 @@ def test_the_continuation_points_agree_with_the_stiff_chain(rigid: ModelParams, 
     # the posterior's 90 % interval of the WOB law's reference alone spans tens of newtons
     assert h_rigid == pytest.approx(h_stiff, abs=2.0)
     assert beb_rigid == pytest.approx(beb_stiff, abs=0.05)
+
+
+def test_the_calibrated_env_steps_at_its_models_own_time_step() -> None:
+    import gymnasium as gym
+
+    import drill_env  # noqa: F401  (registers the envs)
+
+    rigid_env = gym.make("drill_env/DrillRigCalibrated-v0").unwrapped
+    assert rigid_env.cfg.time_step == 1e-3 and rigid_env.batch.index.dim == 5
+    stiff_env = gym.make("drill_env/DrillRigCalibrated-v0", model="rig-calibrated-16s", posterior="rig-calibrated-16s")
+    assert stiff_env.unwrapped.cfg.time_step == 1e-4 and stiff_env.unwrapped.batch.index.dim == 9
