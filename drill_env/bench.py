@@ -213,6 +213,10 @@ def _print_table(f: dict[str, Any]) -> None:
     print(f"\n{m['cpus']} CPUs, numba threads {m['numba_threads']}, Python {m['python']}")
 
 
+CLOSED_LOOP_S = 200.0
+"""Simulated seconds of the rigid-top bench's closed-loop run (long enough that the kernel, not the call, is timed)."""
+
+
 def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
     """The calibrated rig with its top assembly rigid (the preset) against the stiff springs it replaces.
 
@@ -234,14 +238,19 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
         row: dict[str, Any] = {"bodies": q.n_disks, "time_step_s": q.time_step}
         closed_loop_run([q], 0.1, q.wob, 1e-3)  # compile outside the timing
         t0 = time.perf_counter()
-        run = closed_loop_run([q], 20.0, q.wob, 1e-3)
+        run = closed_loop_run([q], CLOSED_LOOP_S, q.wob, 1e-3)
         row["closed_loop_s"] = time.perf_counter() - t0
         m = _closed_loop_measures(run, 1000.0)[0]
         row["stick_fraction"], row["period_s"] = m["stick_fraction"], m["period_s"]
-        env = gym.make("drill_env/DrillRig-v0", model="rig-calibrated", overrides=_changes(q, rigid))
+        z0 = initial_state(q)[None, :]
+        simulate_batch(q, z0, 0.1)  # compile outside the timing
+        row["simulate_s"] = best_time(lambda q=q, z0=z0: simulate_batch(q, z0, CLOSED_LOOP_S), 3)
+        # the calibrated task's own env, at its model's time step (time_step: null)
+        env = gym.make("drill_env/DrillRigCalibrated-v0", overrides=_changes(q, rigid))
+        row["env_time_step_s"] = env.unwrapped.cfg.time_step
         env.reset(seed=0)
         action = env.action_space.sample() * 0.0
-        n_steps = 300 if quick else 2000
+        n_steps = 1000 if quick else 5000
         t0 = time.perf_counter()
         for _ in range(n_steps):
             _, _, term, trunc, _ = env.step(action)
@@ -258,20 +267,23 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
         rows[name] = row
     a, b = rows["rigid top (preset)"], rows["stiff springs"]
     print(
-        "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) | closed loop 20 s "
-        "| stick fraction, period | env steps/s |"
+        "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) "
+        f"| simulate {CLOSED_LOOP_S:g} s | closed loop {CLOSED_LOOP_S:g} s, sampled at 1 kHz | stick fraction, period "
+        "| DrillRigCalibrated-v0 steps/s |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name, r in rows.items():
         sp = r.get("special_points", {})
         points = " / ".join(f"{sp[k]:.1f}" if k in sp else "-" for k in ("F2", "GR-SL", "H", "BEB"))
         cont = f"{r['continuation_s']:.1f} s" if "continuation_s" in r else "(not run: --quick)"
         period = f"{r['period_s']:.3f} s" if r["period_s"] else "-"
         print(
-            f"| {name} | {r['bodies']}, {r['time_step_s'] * 1e3:g} ms | {cont} | {points} | {r['closed_loop_s']:.3f} s "
+            f"| {name} | {r['bodies']}, {r['time_step_s'] * 1e3:g} ms | {cont} | {points} | {r['simulate_s']:.3f} s "
+            f"| {r['closed_loop_s']:.3f} s "
             f"| {r['stick_fraction']:.3f}, {period} | {r['env_steps_per_s']:.0f} |"
         )
     ratio = {
+        "simulate": b["simulate_s"] / a["simulate_s"],
         "closed_loop": b["closed_loop_s"] / a["closed_loop_s"],
         "env_steps": a["env_steps_per_s"] / b["env_steps_per_s"],
     }
