@@ -49,6 +49,7 @@ from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed, drive_command_for_rotation
 from drill_env.dynamics.model import batch_kernel, initial_state, pack
 from drill_env.envs.config import EnvConfig
+from drill_env.envs.observer import OBSERVER_SPEED_SPREAD  # the env's observer and the lqr-observer share it
 from drill_env.params import ModelParams
 
 __all__ = ["Controller", "CONTROLLERS", "is_rig_task", "make_controller", "series_stiffness"]
@@ -367,10 +368,6 @@ class OracleController(_LQRController):
         lin, gain = self._design(b.params[i], float(b.target_wob[i]), float(b.target_speed[i]))
         volts = lin.voltage - float((gain @ lin.deviation(b.states[i]))[0])
         return self._action_for_voltage(volts, float(b.nominal[i]))[0]
-
-
-OBSERVER_SPEED_SPREAD = 0.01
-"""The lqr-observer's process noise: each disk's predicted speed is off by this fraction of the target per step."""
 
 
 class LQRObserverController(_LQRController):

@@ -17,10 +17,8 @@ import os
 # when OpenMP starts, so it is set on import; a user's own setting wins.
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
-from importlib import import_module  # noqa: E402
-from typing import Any  # noqa: E402
-
 from drill_env.envs import register_envs  # noqa: E402
+from drill_env.lazy import lazy_attributes  # noqa: E402
 
 # Registering the envs needs only their entry-point strings; the kernels, the env modules
 # and the convenience names below load on first use (``import drill_env`` stays light:
@@ -43,15 +41,4 @@ _LAZY = {
 __all__ = [*_LAZY, "__version__"]
 
 
-def __getattr__(name: str) -> Any:
-    """The convenience names, imported on first access (PEP 562)."""
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'drill_env' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """Module attributes with the lazy names."""
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)

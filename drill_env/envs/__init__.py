@@ -1,7 +1,6 @@
 """Gymnasium environments on the simulator kernels and the continuation's attractor library."""
 
-from importlib import import_module
-from typing import Any
+from drill_env.lazy import lazy_attributes
 
 _LAZY = {
     "EnvConfig": "drill_env.envs.config",
@@ -16,32 +15,9 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    """The env classes and config, imported on first access (``register_envs`` needs none of them)."""
-    if name in _LAZY:
-        value = getattr(import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'drill_env.envs' has no attribute {name!r}")
+__all__ = [*_LAZY, "register_envs"]
 
-
-def __dir__() -> list[str]:
-    """Module attributes with the lazy names."""
-    return sorted(set(globals()) | set(_LAZY))
-
-
-__all__ = [
-    "DrillRigCalibratedEnv",
-    "DrillRigCalibratedVectorEnv",
-    "DrillRigEnv",
-    "DrillRigVectorEnv",
-    "DrillStringEnv",
-    "DrillStringVectorEnv",
-    "EnvConfig",
-    "RewardWeights",
-    "env_config",
-    "register_envs",
-]
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 def register_envs() -> None:
