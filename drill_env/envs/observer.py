@@ -68,6 +68,8 @@ class BitObserver:
         self.packed = np.tile(pack(self.model), (n, 1))
         self.z = np.tile(initial_state(self.model), (n, 1))
         self.modes = np.full(n, K.STICK, dtype=np.int64)
+        self._stats = np.zeros((n, 3))  # the kernel's counters (unused here)
+        self._kernel = batch_kernel(n, self.model.n_disks)
         self.gains = np.zeros((n, dim - 1, 2))
         self.delay = cfg.delay_steps
         self.controls = np.zeros((n, self.delay + 1, 2))  # the controls since the readings' time
@@ -117,13 +119,16 @@ class BitObserver:
         self.controls[rows, -1, 1] = b.history[rows, -1, 3]  # the WOB load cell's latest reading
         self.age[rows] += 1
         due = rows[self.age[rows] > self.delay]  # the readings have moved on by one period
-        if len(due):
+        cfg = b.cfg
+        if len(due) == b.n:
+            # every string (the usual step): advance the estimates in place, no gathering
+            ctrls = np.ascontiguousarray(self.controls[:, 0])
+            self._kernel(self.z, self.modes, self.packed, ctrls, cfg.time_step, cfg.substeps, self._stats)
+        elif len(due):
             z, modes = self.z[due], self.modes[due]
             ctrls = np.ascontiguousarray(self.controls[due, 0])
-            stats = np.zeros((len(due), 3))
-            cfg = b.cfg
             batch_kernel(len(due), self.model.n_disks)(
-                z, modes, np.ascontiguousarray(self.packed[due]), ctrls, cfg.time_step, cfg.substeps, stats
+                z, modes, self.packed[due], ctrls, cfg.time_step, cfg.substeps, self._stats[: len(due)]
             )
             self.z[due], self.modes[due] = z, modes
         self._correct(rows)
