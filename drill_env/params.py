@@ -161,6 +161,19 @@ class ModelParams:
         "wob_exponent is not 1, unused otherwise",
         lo_open=False,
     )
+    contact_ageing: float = _num(
+        0.0,
+        "-",
+        "friction with memory: b in mu += b ln(1 + theta / ageing_time), where theta is the bit-rock contact's "
+        "age, which grows by 1 s per s while the bit is stuck and is renewed over memory_slip of sliding "
+        "(Dieterich's ageing law, theta' = 1 - theta |w| / memory_slip); 0 is a memoryless law",
+        hi=2.0,
+        lo_open=False,
+    )
+    ageing_time: float = _num(0.05, "s", "contact age theta_c at which the memory term reaches b ln 2", hi=1.0e4)
+    memory_slip: float = _num(
+        0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3
+    )
     mu_cb: float = _num(0.45, "-", "Coulomb (kinetic) friction coefficient of the bit", lo_open=False)
     mu_sb: float = _num(0.8, "-", "static friction coefficient of the bit", lo_open=False)
     bit_law: str = _choice(
@@ -302,15 +315,33 @@ class ModelParams:
         return self.mu_sb * self.R_b * self.bit_load(self.wob)
 
     def friction_coefficient(self, speed: float) -> float:
-        """Sliding friction coefficient ``mu_b(w)`` of the bit law at forward speed ``w`` (rad/s).
+        """Friction coefficient of the bit in steady sliding at forward speed ``w`` (rad/s).
 
-        The kernels' law (:func:`drill_env.dynamics.kernels.stribeck_decay`) written in plain
-        Python, so that the parameters need no physics; a test holds the two equal.
+        ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-(lambda_b w)^delta)``, plus, for friction
+        with memory, ``b ln(1 + D_c / (theta_c w))`` (steady sliding holds the contact age at
+        ``D_c / w``). The kernels' law (:func:`drill_env.dynamics.kernels.stribeck_decay`,
+        :func:`~drill_env.dynamics.kernels.steady_memory_torque`) written in plain Python, so
+        that the parameters need no physics; a test holds the two equal.
         """
         s = self.lambda_b * speed
         delta = self.stribeck_exponent
         decay = math.exp(-s) if delta == 1.0 else math.exp(-(abs(s) ** delta))
-        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay
+        mu = self.mu_cb + (self.mu_sb - self.mu_cb) * decay
+        if self.contact_ageing > 0.0:
+            mu += self.contact_ageing * math.log1p(self.memory_slip / (self.ageing_time * max(abs(speed), 1e-300)))
+        return mu
+
+    def static_friction_coefficient(self, contact_age: float = 0.0) -> float:
+        """Break-away friction coefficient after the bit has been stuck for ``contact_age`` (s).
+
+        ``mu_sb + b ln(1 + theta / theta_c)``: ``mu_sb`` for a fresh contact or a memoryless law.
+        """
+        return self.mu_sb + self.contact_ageing * math.log1p(max(contact_age, 0.0) / self.ageing_time)
+
+    @property
+    def memory(self) -> bool:
+        """True for friction with memory (``contact_ageing > 0``): the state's contact age acts."""
+        return self.contact_ageing > 0.0
 
     @property
     def motor_damping(self) -> float:

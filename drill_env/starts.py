@@ -22,6 +22,7 @@ from typing import Any, Callable
 import numpy as np
 
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.model import StateIndex
 from drill_env.params import ModelParams, preset
 
 __all__ = [
@@ -86,13 +87,16 @@ def _from_doc(doc: dict[str, Any]) -> AttractorLibrary:
     if doc.get("version") != VERSION:
         raise ValueError(f"attractor library version {doc.get('version')} is not supported (expected {VERSION})")
     entries = doc["entries"]
+    model = ModelParams(**doc["model"])
+    # libraries written before the state held the contact age: a memoryless model's age is 0
+    complete = StateIndex(model.n_disks).complete
     return AttractorLibrary(
-        model=ModelParams(**doc["model"]),
+        model=model,
         window=(float(doc["window"][0]), float(doc["window"][1])),
         wob=np.array([e["wob"] for e in entries]),
-        rotation=np.array([e["S1"] for e in entries]),
-        sticking=np.array([e["S3"] for e in entries]),
-        cycle_states=np.array([e["S2"]["states"] for e in entries]),
+        rotation=complete(np.array([e["S1"] for e in entries])),
+        sticking=complete(np.array([e["S3"] for e in entries])),
+        cycle_states=complete(np.array([e["S2"]["states"] for e in entries])),
         cycle_modes=np.array([e["S2"]["modes"] for e in entries]),
         cycle_period=np.array([e["S2"]["period_s"] for e in entries]),
     )
@@ -163,7 +167,13 @@ def load_map_starts(path: str | os.PathLike[str]) -> MapStarts:
         name: {k: np.asarray(v, dtype=np.int64 if k == "S2_modes" else np.float64) for k, v in r.items()}
         for name, r in doc["regions"].items()
     }
-    return MapStarts(ModelParams(**doc["model"]), doc["x"], doc["y"], regions)
+    model = ModelParams(**doc["model"])
+    complete = StateIndex(model.n_disks).complete  # files written before the contact age: age 0
+    for r in regions.values():
+        for key in ("S1", "S3", "S2"):
+            if key in r:
+                r[key] = complete(r[key])
+    return MapStarts(model, doc["x"], doc["y"], regions)
 
 
 def shipped_map_starts(name_or_path: str) -> MapStarts:

@@ -2,7 +2,9 @@ import math
 
 import pytest
 
+from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed, field_top_drive_voltage
+from drill_env.dynamics.model import pack
 from drill_env.params import ModelParams, load_yaml, parse_overrides, preset, rig_torsion_stiffness, save_yaml
 
 
@@ -145,9 +147,16 @@ def test_the_parameters_need_no_physics_and_agree_with_it():
 
     base = ModelParams(name="field", **P.FIELD_TOP_DRIVE)
     assert P.FIELD_TOP_DRIVE_VOLTAGE == pytest.approx(equilibria.field_top_drive_voltage(base), rel=1e-12)
-    for delta in (1.0, 1.5, 2.0):
-        q = preset("field").replace(stribeck_exponent=delta)
+    for delta, ageing in ((1.0, 0.0), (1.5, 0.0), (2.0, 0.0), (1.0, 0.03)):
+        q = preset("field").replace(stribeck_exponent=delta, contact_ageing=ageing)
         for w in (0.0, 0.3, 2.0, 9.0):
             assert q.friction_coefficient(w) == pytest.approx(equilibria.friction_coefficient(q, w), rel=1e-14)
+            # the steady memory term is the kernels' own
+            memory = K.steady_memory_torque(w, pack(q), q.wob) / (q.R_b * q.wob)
+            assert memory == pytest.approx(
+                q.friction_coefficient(w) - preset("field").replace(stribeck_exponent=delta).friction_coefficient(w),
+                rel=1e-12,
+                abs=1e-15,
+            )
     with pytest.raises(AttributeError, match="import it from drill_env.dynamics.equilibria"):
         P.constant_rotation_speed  # noqa: B018

@@ -204,9 +204,9 @@ TIME_STEPS = (1.0e-3, 5.0e-4, 2.5e-4, 1.0e-4, 5.0e-5, 2.5e-5, 1.0e-5)
 
 def _fastest_rate(params: ModelParams) -> float:
     from drill_env.dynamics import kernels as K
-    from drill_env.dynamics.model import pack
+    from drill_env.dynamics.model import StateIndex, pack
 
-    dim = 2 * params.n_disks + 1
+    dim = StateIndex(params.n_disks).dim
     jac = np.zeros((dim, dim))
     K.jacobian(np.zeros(dim), K.SLIP, pack(params), np.array([params.drive_command, params.wob]), jac)
     return float(np.max(np.abs(np.linalg.eigvals(jac))))
@@ -824,9 +824,14 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
     The top assembly turns at the top speed and the bit at its speed; every connection
     carries the measured torque, and the armature current delivers it.
     """
+    from drill_env.dynamics.model import StateIndex
+
     n = params.n_disks
-    z = np.zeros(2 * n + 1)
+    index = StateIndex(n)
+    z = np.zeros(index.dim)
     w = max(bit_speed, 0.0) if bit_speed > 0.05 else 0.0
+    if params.memory and w > 0:
+        z[index.contact_age] = params.memory_slip / w  # the age steady sliding holds
     for i in range(n - 1):
         z[2 * i] = top_speed
     z[2 * n - 2] = w
@@ -857,7 +862,7 @@ def closed_loop_run(
     shaft's torque on the bit) of shape (B, n).
     """
     from drill_env.dynamics import kernels as K
-    from drill_env.dynamics.model import batch_kernel, controls, pack
+    from drill_env.dynamics.model import StateIndex, batch_kernel, controls, pack
 
     q0 = params_list[0]
     h = min(q.time_step for q in params_list)  # one step for the batch: the smallest any string needs
@@ -865,7 +870,7 @@ def closed_loop_run(
     if per < 1 or abs(per * h - sample_period) > 1e-9:
         raise ValueError(f"sample_period {sample_period} s must be a whole number of time steps ({h} s)")
     n_b = len(params_list)
-    dim = 2 * q0.n_disks + 1
+    dim = StateIndex(q0.n_disks).dim
     states = np.zeros((n_b, dim))
     if start is not None:
         states = np.stack([closed_loop_initial_state(q, *start) for q in params_list])

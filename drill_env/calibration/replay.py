@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit, prange
 
 from drill_env.dynamics import kernels as K
-from drill_env.dynamics.model import pack
+from drill_env.dynamics.model import StateIndex, pack
 from drill_env.params import ModelParams
 
 __all__ = [
@@ -97,7 +97,7 @@ def _rk4_driven(
 def _guard(z: np.ndarray, mode: int, p: np.ndarray, wob: float, ib: int) -> float:
     """Positive inside the mode: bit speed while slipping, break-away margin while stuck."""
     if mode == K.STICK:
-        return p[K.P_MUS] * p[K.P_RB] * K.bit_load(p, wob) - K.reaction_torque(z, p)
+        return K.static_torque(z, p, wob) - K.reaction_torque(z, p)
     return z[ib]
 
 
@@ -164,7 +164,7 @@ def replay_string(
                     mode = K.SLIP
                 else:
                     ze[ib] = 0.0
-                    if K.reaction_torque(ze, p) < p[K.P_MUS] * p[K.P_RB] * K.bit_load(p, wm):
+                    if K.reaction_torque(ze, p) < K.static_torque(ze, p, wm):
                         mode = K.STICK
                 _rk4_driven(ze, mode, (1.0 - theta) * h, ym, yb, wm, wb, p, ctrl, out, k1, k2, k3, k4, tmp)
                 if mode == K.SLIP and out[ib] < 0.0:
@@ -239,11 +239,13 @@ def replay_initial_state(
     The bit turns at its measured speed, or is stuck if it hardly turns; the shaft's twist
     makes the torque on bit, ``-k_b x + c_b (w_top - w_bit) - c_rb w_bit``, the measured one.
     """
-    z = np.zeros(5)
+    z = np.zeros(StateIndex(2).dim)
     z[0] = top_speed
     w = bit_speed if bit_speed > 0.05 else 0.0
     z[2] = w
     z[1] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
+    if params.memory and w > 0:
+        z[StateIndex(2).contact_age] = params.memory_slip / w  # the age steady sliding holds
     return z, (K.SLIP if w > 0 else K.STICK)
 
 

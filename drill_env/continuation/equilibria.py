@@ -126,10 +126,11 @@ def stick_equilibrium(system: ContinuationSystem, value: float) -> tuple[np.ndar
     """The string at rest with the bit stuck: state, and eigenvalues of the stick mode.
 
     The stick-mode field is affine in the state, so the equilibrium is one linear
-    solve with the bit speed held at 0.
+    solve with the bit speed held at 0. With memory the contact age is no part of it
+    (it grows for as long as the bit stays stuck): the state holds a fresh contact's 0.
     """
     d = system.dim
-    free = np.array([i for i in range(d) if i != system.bit_speed])
+    free = np.array([i for i in range(d) if i not in (system.bit_speed, system.contact_age)])
     x = np.zeros(d)
     a = system.jac(x, value, K.STICK)[np.ix_(free, free)]
     b = system.f(x, value, K.STICK)[free]

@@ -1,8 +1,10 @@
 """The model as the continuation sees it: reduced state, one free parameter, flows.
 
 The continuation works on the *reduced* state: the kernels' state without the table
-angle (it never feeds back) and, for the torque drive, without the armature current
-(constant there). Vector field, Jacobian and flows are the simulator's own kernels.
+angle (it never feeds back), without the armature current for the torque drive (constant
+there), and without the contact age for a memoryless friction law (it acts on nothing
+there). With memory the contact age is the last reduced coordinate. Vector field,
+Jacobian and flows are the simulator's own kernels.
 """
 
 from __future__ import annotations
@@ -47,7 +49,14 @@ class ContinuationSystem:
         idx = self.index
         n_mech = 2 * self.params.n_disks - 1
         extra = [idx.current] if self.params.drive == "dc_motor" else []
+        if self.params.contact_ageing > 0.0:
+            extra.append(idx.contact_age)
         return np.array(list(range(n_mech)) + extra)
+
+    @cached_property
+    def contact_age(self) -> int | None:
+        """Reduced-state index of the contact age, or None for a memoryless law."""
+        return self.dim - 1 if self.params.contact_ageing > 0.0 else None
 
     @cached_property
     def dim(self) -> int:
@@ -70,7 +79,7 @@ class ContinuationSystem:
         s = np.ones(self.dim)
         if self.params.drive == "dc_motor":
             q = self.params
-            s[-1] = q.gear_ratio * q.torque_constant / q.k_p
+            s[self.keep.tolist().index(self.index.current)] = q.gear_ratio * q.torque_constant / q.k_p
         return s
 
     def full(self, x: np.ndarray) -> np.ndarray:
@@ -177,7 +186,11 @@ class ContinuationSystem:
         return g
 
     def breakaway_torque(self, value: float) -> float:
-        """Static torque ``mu_sb R_b W_b`` at ``value`` (N m)."""
+        """Static torque ``mu_sb R_b W_b`` of a fresh contact at ``value`` (N m).
+
+        With memory, a contact that has aged holds more (:meth:`ModelParams.static_friction_coefficient`);
+        the boundaries the continuation draws are a fresh contact's.
+        """
         q = self.at(value)
         return q.mu_sb * q.R_b * q.bit_load(q.wob)
 

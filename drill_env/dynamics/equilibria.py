@@ -25,12 +25,16 @@ __all__ = [
 
 
 def friction_coefficient(p: ModelParams, speed: float) -> float:
-    """Sliding friction coefficient ``mu_b(w)`` at forward speed ``w`` (rad/s).
+    """Friction coefficient in steady sliding at forward speed ``w`` (rad/s).
 
     The Stribeck factor is the simulator kernels' :func:`~drill_env.dynamics.kernels.stribeck_decay`,
-    so the law is written once.
+    so the law is written once; friction with memory adds ``b ln(1 + D_c / (theta_c w))``,
+    the contact age that steady sliding holds (``D_c / w``).
     """
-    return p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
+    mu = p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
+    if p.contact_ageing > 0.0:
+        mu += p.contact_ageing * np.log1p(p.memory_slip / (p.ageing_time * max(abs(speed), 1e-300)))
+    return float(mu)
 
 
 def drive_torque_line(p: ModelParams, command: float | None = None) -> tuple[float, float]:

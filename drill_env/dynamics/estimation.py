@@ -38,15 +38,23 @@ class RigLinearisation:
     index: StateIndex
     dt: float  # sampling period (s)
 
+    memory: bool = False  # friction with memory: the contact age is a state of the linear model
+
     @property
     def keep(self) -> np.ndarray:
-        """Kernel state entries the linear model uses (all but the table angle)."""
-        return np.arange(self.index.dim - 1)
+        """Kernel state entries the linear model uses (all but the table angle and a memoryless law's contact age)."""
+        return linear_states(self.index, self.memory)
 
     def deviation(self, z: np.ndarray) -> np.ndarray:
         """Deviation of a full kernel state ``z`` from the equilibrium, in the model's states."""
         keep = self.keep
         return z[keep] - self.z_eq[keep]
+
+
+def linear_states(index: StateIndex, memory: bool) -> np.ndarray:
+    """Kernel state entries of the rig's linear model: speeds, twists, current, and the contact age with memory."""
+    drop = {index.table_angle} | (set() if memory else {index.contact_age})
+    return np.array([i for i in range(index.dim) if i not in drop])
 
 
 def linearise_rig(params: ModelParams, wob: float, speed: float, voltage: float, dt: float) -> RigLinearisation:
@@ -66,13 +74,14 @@ def linearise_rig(params: ModelParams, wob: float, speed: float, voltage: float,
     f0, f1 = np.zeros(n), np.zeros(n)
     K.vector_field(z, K.SLIP, p, ctrl, f0)
     K.vector_field(z, K.SLIP, p, np.array([voltage + 1.0, wob]), f1)
-    keep = np.arange(n - 1)
+    index = StateIndex(params.n_disks)
+    keep = linear_states(index, params.memory)
     a, b = jac[np.ix_(keep, keep)], (f1 - f0)[keep][:, None]
     m = len(keep)
     block = np.zeros((m + 1, m + 1))
     block[:m, :m], block[:m, m:] = a, b
     e = sl.expm(block * dt)
-    return RigLinearisation(e[:m, :m], e[:m, m:], z, float(voltage), StateIndex(params.n_disks), dt)
+    return RigLinearisation(e[:m, :m], e[:m, m:], z, float(voltage), index, dt, params.memory)
 
 
 def kalman_gain(lin: RigLinearisation, c: np.ndarray, meas_std: np.ndarray, speed_std: float) -> np.ndarray:
@@ -85,8 +94,10 @@ def kalman_gain(lin: RigLinearisation, c: np.ndarray, meas_std: np.ndarray, spee
     """
     m = lin.A.shape[0]
     w = np.zeros((m, m))
-    for k in range(0, m, 2):  # speeds sit at the even entries
-        w[k, k] = speed_std**2
+    speeds = set(range(lin.index.dim)[lin.index.speeds()])
+    for k, entry in enumerate(lin.keep):
+        if entry in speeds:
+            w[k, k] = speed_std**2
     v = np.diag(np.asarray(meas_std, dtype=float) ** 2)
     p = sl.solve_discrete_are(lin.A.T, c.T, w, v)
     return p @ c.T @ np.linalg.inv(c @ p @ c.T + v)

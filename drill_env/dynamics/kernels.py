@@ -15,6 +15,14 @@ State layout for a chain of ``N`` disks (table 0, pipe disks, collar ``N-2``, bi
     z[2i]     y_i   speed of disk i (rad/s)
     z[2N-1]   armature current (A); constant for the torque drive
     z[2N]     table angle phi_t (rad); the bit angle is phi_t + sum(x_i)
+    z[2N+1]   contact age theta of the bit-rock contact (s): the friction's memory. With
+              ``contact_ageing = 0`` (memoryless laws) it stays where it starts and acts on nothing.
+
+Friction with memory (Dieterich's ageing law): the bit's friction coefficient gains
+``b ln(1 + theta / theta_c)``; the contact age grows at one second per second while the
+bit is stuck and relaxes over a slip distance ``D_c``: ``theta' = 1 - theta |w| / D_c``.
+The longer the bit sticks, the more torque it takes to break it free; in steady sliding
+``theta = D_c / w`` and the friction is ``mu(w) + b ln(1 + D_c / (theta_c w))``.
 
 Modes: ``STICK`` (bit at rest, or inside the Karnopp band below break-away), ``SLIP``
 (``SLIP_POS``), and for the Karnopp law ``SLIP_NEG``, ``BAND_FWD``, ``BAND_BWD`` (inside the
@@ -49,7 +57,10 @@ P_GEAR = 15
 P_DELTA = 16  # Stribeck exponent delta of the bit law (1: the paper's exponential)
 P_WEXP = 17  # exponent alpha of the WOB in the bit torque (1: proportional, the paper)
 P_WREF = 18  # reference WOB of that law (N)
-P_CHAIN = 19  # 1/J of each disk, then stiffnesses, then dampings
+P_AGEING = 19  # contact ageing b: friction coefficient gained per e-fold of contact age (0: no memory)
+P_AGE_RATE = 20  # 1 / theta_c (1/s)
+P_SLIP_RATE = 21  # 1 / D_c (1/rad)
+P_CHAIN = 22  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
@@ -74,7 +85,7 @@ _FAST = {"contract", "arcp", "nsz", "reassoc"}
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
 def state_dim(n_disks: int) -> int:
     """Length of the state vector for a chain of ``n_disks`` disks."""
-    return 2 * n_disks + 1
+    return 2 * n_disks + 2
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -138,6 +149,38 @@ def stribeck_decay(s: float, delta: float) -> float:
     if delta == 1.0:
         return np.exp(-s)
     return np.exp(-(abs(s) ** delta))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
+    """Memory's share of the bit torque in steady sliding at ``speed`` (N m): ``R_b W_b b ln(1 + D_c / (theta_c |w|))``.
+
+    Steady sliding holds the contact age at ``D_c / |w|``; 0 without memory. Diverges
+    (slowly) as the speed goes to 0, where steady sliding ends.
+    """
+    ageing = p[P_AGEING]
+    if ageing == 0.0:
+        return 0.0
+    w = max(abs(speed), 1e-300)
+    return p[P_RB] * bit_load(p, wob) * ageing * np.log1p(p[P_AGE_RATE] / (p[P_SLIP_RATE] * w))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def ageing_factor(theta: float, age_rate: float) -> float:
+    """Memory term ``ln(1 + theta / theta_c)`` of the friction coefficient (multiplied by ``b``).
+
+    A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
+    """
+    return np.log1p(max(theta, 0.0) * age_rate)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def static_torque(z: np.ndarray, p: np.ndarray, wob: float) -> float:
+    """Break-away torque of the bit at state ``z``: ``R_b W_b (mu_sb + b ln(1 + theta / theta_c))`` (N m)."""
+    n = int(p[P_N])
+    theta = z[2 * n + 1]
+    load = p[P_RB] * bit_load(p, wob)
+    return load * p[P_MUS] + load * p[P_AGEING] * ageing_factor(theta, p[P_AGE_RATE])
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -213,8 +256,12 @@ _Consts = namedtuple(
         "dmu",  # mu_s - mu_c
         "lam",  # Stribeck decay
         "delta",  # Stribeck exponent
-        "tau_s",  # static torque mu_s R_b W_b
+        "tau_s",  # static torque mu_s R_b W_b of a fresh contact
         "dv",  # Karnopp velocity band
+        "mem",  # True for friction with memory (contact_ageing > 0)
+        "rbwa",  # R_b * W_b * b: torque per unit of the ageing factor
+        "age_rate",  # 1 / theta_c
+        "slip_rate",  # 1 / D_c
     ],
 )
 
@@ -256,6 +303,10 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
         p[P_DELTA],
         p[P_MUS] * p[P_RB] * wob,
         p[P_DV],
+        p[P_AGEING] > 0.0,
+        p[P_RB] * wob * p[P_AGEING],
+        p[P_AGE_RATE],
+        p[P_SLIP_RATE],
     )
 
 
@@ -275,6 +326,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
     n = c.n
     ib = c.ib
     yb = z[ib]
+    theta = z[2 * n + 1]
     # the Stribeck exponential first: exp is a call, and every xmm register is
     # caller-saved, so calling it before the chain's values are live avoids spills
     if mode == SLIP_POS:
@@ -283,6 +335,13 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
         e = stribeck_decay(c.lam * -yb, c.delta)
     else:
         e = 0.0
+    # the memory: its torque and the contact age's rate (scalars; zero without memory)
+    if c.mem:
+        t_mem = c.rbwa * ageing_factor(theta, c.age_rate)
+        age_dot = 1.0 - theta * abs(yb) * c.slip_rate
+    else:
+        t_mem = 0.0
+        age_dot = 0.0
     # torque transmitted by each connection: acts + on disk i-1, - on disk i
     # (first pass stores it in dz's twist slots, which are overwritten below)
     for i in range(1, n):
@@ -297,6 +356,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
         di = 0.0
     dz[row, 2 * n - 1] = di
     dz[row, 2 * n] = y0
+    dz[row, 2 * n + 1] = age_dot
     # accelerations of the table and the inner disks (speed slots are even, torques odd)
     dz[row, 0] = (u - c.crt * y0 + dz[row, 1]) * c.jt
     for i in range(1, n - 1):
@@ -308,13 +368,13 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
     else:
         tau_r = -fb - c.crb * yb
         if mode == SLIP_POS:
-            tb = c.rbw * (c.muc + c.dmu * e)
+            tb = c.rbw * (c.muc + c.dmu * e) + t_mem
         elif mode == SLIP_NEG:
-            tb = -(c.rbw * (c.muc + c.dmu * e))
+            tb = -(c.rbw * (c.muc + c.dmu * e) + t_mem)
         elif mode == BAND_FWD:
-            tb = c.tau_s
+            tb = c.tau_s + t_mem
         else:
-            tb = -c.tau_s
+            tb = -(c.tau_s + t_mem)
         ab = (tau_r - tb) * c.jb
     dz[row, ib] = ab
     # twist rates last (they overwrite the connection torques)
@@ -335,7 +395,7 @@ def _rk4(
 ) -> None:
     """:func:`rk4_step` on hoisted constants; the stage derivatives go to ``ks (4, d)``."""
     # state_dim, not z.shape[0]: with a literal n the trip count is a constant (see above)
-    d = 2 * c.n + 1
+    d = 2 * c.n + 2
     for i in range(d):
         tmp[i] = z[i]
     for s in range(4):
@@ -356,9 +416,12 @@ def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, flo
     """
     ib = c.ib
     yb = z[ib]
+    theta = z[ib + 3]
     # reaction_torque: -k_b x_b + c_b (y_r - y_b) - c_rb y_b
     tau_r = -c.kb * z[ib - 1] + c.cb * (z[ib - 2] - yb) - c.crb * yb
     tau_s = c.tau_s
+    if c.mem:  # the static torque grows with the contact's age
+        tau_s += c.rbwa * ageing_factor(theta, c.age_rate)
     dv = c.dv
     n_g = 1
     g1 = 0.0
@@ -417,6 +480,21 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         jac[2 * i, 2 * i - 2] += c * jinv
     jac[0, 0] -= p[P_CRT] * p[j0]
     jac[2 * n, 0] = 1.0
+    ageing = p[P_AGEING]
+    ia = 2 * n + 1  # contact age
+    ib = 2 * n - 2  # bit speed
+    if ageing > 0.0:
+        theta = z[ia]
+        yb = z[ib]
+        # theta' = 1 - theta |w| / D_c
+        jac[ia, ia] = -abs(yb) * p[P_SLIP_RATE]
+        jac[ia, ib] = -theta * p[P_SLIP_RATE] * (1.0 if yb > 0.0 else (-1.0 if yb < 0.0 else 0.0))
+        if mode == SLIP_POS or mode == SLIP_NEG or mode == BAND_FWD or mode == BAND_BWD:
+            # the bit torque's memory term +-R_b W b ln(1 + theta / theta_c)
+            rate = p[P_AGE_RATE]
+            dt_dtheta = p[P_RB] * bit_load(p, ctrl[1]) * ageing * rate / (1.0 + max(theta, 0.0) * rate)
+            sign = 1.0 if mode == SLIP_POS or mode == BAND_FWD else -1.0
+            jac[ib, ia] = -sign * dt_dtheta * p[j0 + n - 1]
     if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
         gear = p[P_GEAR]
         jac[0, 2 * n - 1] = gear * p[P_KT] * p[j0]
@@ -467,7 +545,7 @@ def guards(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, g: np.ndar
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _band_mode(z: np.ndarray, p: np.ndarray, ctrl: np.ndarray) -> int:
-    tau_s = p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1])
+    tau_s = static_torque(z, p, ctrl[1])
     tau_r = reaction_torque(z, p)
     if tau_r > tau_s:
         return BAND_FWD
@@ -485,7 +563,7 @@ def transition(z: np.ndarray, mode: int, guard: int, p: np.ndarray, ctrl: np.nda
         if mode == STICK:
             return SLIP
         z[ib] = 0.0
-        if reaction_torque(z, p) < p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1]):
+        if reaction_torque(z, p) < static_torque(z, p, ctrl[1]):
             return STICK
         return SLIP
     dv = p[P_DV]
@@ -517,7 +595,7 @@ def consistent_mode(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray) -
     """
     n = int(p[P_N])
     yb = z[2 * n - 2]
-    tau_s = p[P_MUS] * p[P_RB] * bit_load(p, ctrl[1])
+    tau_s = static_torque(z, p, ctrl[1])
     tau_r = reaction_torque(z, p)
     if int(p[P_LAW]) == LAW_PAPER:
         if yb > 0.0:
@@ -641,7 +719,7 @@ def advance(
     ks = work[1:5]
     tmp = work[5]
     c = _consts_n(p, ctrl, n)
-    d = 2 * n + 1  # state_dim (a constant in the n = 4 copy)
+    d = 2 * n + 2  # state_dim (a constant in the n = 4 copy)
     stuck_since_record = 0.0
     stuck_time = acc[0]  # accumulated in a register, same sums in the same order
     n_rec = 0

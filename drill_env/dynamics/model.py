@@ -55,6 +55,9 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_DELTA] = params.stribeck_exponent
     head[K.P_WEXP] = params.wob_exponent
     head[K.P_WREF] = params.wob_reference
+    head[K.P_AGEING] = params.contact_ageing
+    head[K.P_AGE_RATE] = 1.0 / params.ageing_time
+    head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
@@ -74,8 +77,8 @@ class StateIndex:
 
     @property
     def dim(self) -> int:
-        """State dimension ``2 N + 1``."""
-        return 2 * self.n_disks + 1
+        """State dimension ``2 N + 2``."""
+        return 2 * self.n_disks + 2
 
     def speed(self, disk: int) -> int:
         """Index of the angular speed of ``disk`` (0 = table, -1 = bit)."""
@@ -118,6 +121,19 @@ class StateIndex:
         """Index of the table angle."""
         return 2 * self.n_disks
 
+    @property
+    def contact_age(self) -> int:
+        """Index of the bit-rock contact's age (s), the friction's memory."""
+        return 2 * self.n_disks + 1
+
+    def complete(self, z: np.ndarray) -> np.ndarray:
+        """A state of this layout from ``z``; a state saved before the contact age (``2 N + 1`` long) gets age 0."""
+        z = np.asarray(z, dtype=np.float64)
+        if z.shape[-1] == self.dim - 1:
+            pad = np.zeros((*z.shape[:-1], 1))
+            return np.concatenate([z, pad], axis=-1)
+        return z
+
     def twists(self) -> slice:
         """Slice of all twists (use with step 2)."""
         return slice(1, 2 * self.n_disks - 2, 2)
@@ -128,8 +144,8 @@ class StateIndex:
 
 
 def initial_state(params: ModelParams) -> np.ndarray:
-    """The state at rest: all speeds, twists, current and angles zero (bit stuck)."""
-    return np.zeros(2 * params.n_disks + 1)
+    """The state at rest: all speeds, twists, current, angles and the contact's age zero (bit stuck)."""
+    return np.zeros(StateIndex(params.n_disks).dim)
 
 
 def equilibrium_state(params: ModelParams, speed: float, wob: float | None = None) -> np.ndarray:
@@ -146,6 +162,10 @@ def equilibrium_state(params: ModelParams, speed: float, wob: float | None = Non
     p = pack(params)
     n = params.n_disks
     t_sl = K.slip_friction(speed, p, wob) if speed >= 0 else -K.slip_friction(-speed, p, wob)
+    if params.contact_ageing > 0.0 and speed != 0.0:
+        # steady sliding holds the contact age at D_c / |w|, and the friction with it
+        z[idx.contact_age] = params.memory_slip / abs(speed)
+        t_sl += np.copysign(K.steady_memory_torque(speed, p, wob), speed)
     z[idx.speeds()] = speed
     torque_below = params.c_rb * speed + t_sl
     stiff = p[K.P_CHAIN + n : K.P_CHAIN + 2 * n - 1]
@@ -225,18 +245,22 @@ class Trajectory:
         """Bit-rock torque T_b (N m): reaction torque while stuck, sliding friction otherwise."""
         p = pack(self.params)
         wob = self.ctrl[1]
-        static = self.params.mu_sb * self.params.R_b * self.params.bit_load(wob)
+        # the memory's share of the torque at each sample's contact age (0 without memory)
+        load = self.params.R_b * self.params.bit_load(wob)
+        age = np.maximum(self.states[:, self.index.contact_age], 0.0)
+        memory = load * p[K.P_AGEING] * np.log1p(age * p[K.P_AGE_RATE])
+        static = self.params.mu_sb * load + memory
         out = np.empty(len(self.t))
         for k, z in enumerate(self.states):
             mode, w = self.mode[k], z[self.index.bit_speed]
             if mode == K.STICK:
                 out[k] = K.reaction_torque(z, p)
             elif mode == K.SLIP_POS:
-                out[k] = K.slip_friction(w, p, wob)
+                out[k] = K.slip_friction(w, p, wob) + memory[k]
             elif mode == K.SLIP_NEG:
-                out[k] = -K.slip_friction(-w, p, wob)
+                out[k] = -(K.slip_friction(-w, p, wob) + memory[k])
             else:
-                out[k] = static if mode == K.BAND_FWD else -static
+                out[k] = static[k] if mode == K.BAND_FWD else -static[k]
         return out
 
     def events_of(self, kind: str) -> list[SwitchEvent]:
@@ -273,8 +297,8 @@ def simulate(
     ctrl = controls(params, wob, command)
     if ctrl[1] < 0 or not np.isfinite(ctrl).all():
         raise ValueError(f"wob = {ctrl[1]} N must be finite and >= 0; command = {ctrl[0]} must be finite")
-    z0 = initial_state(params) if initial is None else np.asarray(initial, dtype=np.float64).copy()
     idx = StateIndex(params.n_disks)
+    z0 = initial_state(params) if initial is None else idx.complete(initial).copy()
     if z0.shape != (idx.dim,) or not np.isfinite(z0).all():
         raise ValueError(f"initial state must be {idx.dim} finite numbers, got shape {z0.shape}")
     if params.bit_law == "paper" and z0[idx.bit_speed] < 0:

@@ -5,7 +5,10 @@ switching rules), sharing no code with the numba kernels. ``solve_ivp`` integrat
 mode at a time and stops at the located switch (``events`` with a direction), where the
 state is projected and integration restarts in the other mode. Torque drive only.
 
-State: ``z = (y_t, x_p, y_p, x_r, y_r, x_b, y_b)``.
+State: ``z = (y_t, x_p, y_p, x_r, y_r, x_b, y_b)``, and for friction with memory
+(``contact_ageing > 0``) the contact age ``theta`` after them: the bit's friction
+coefficient gains ``b ln(1 + theta / theta_c)``, and ``theta' = 1 - theta |y_b| / D_c``
+(1 while stuck).
 """
 
 from __future__ import annotations
@@ -25,11 +28,16 @@ def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closur
     """``f(t, z)``: the slip-mode field at WOB ``wob`` and table torque ``u``."""
 
     def f(_t: float, z: np.ndarray) -> list[float]:
-        y_t, x_p, y_p, x_r, y_r, x_b, y_b = z
+        y_t, x_p, y_p, x_r, y_r, x_b, y_b = z[:7]
         # the law written out here (not the kernel's), so the reference stays independent
         load = wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent
         decay = math.exp(-(abs(q.lambda_b * y_b) ** q.stribeck_exponent))
         t_sl = q.R_b * load * (q.mu_cb + (q.mu_sb - q.mu_cb) * decay)
+        memory = []
+        if len(z) == 8:  # friction with memory: Dieterich's ageing law
+            theta = z[7]
+            t_sl += q.R_b * load * q.contact_ageing * math.log(1.0 + max(theta, 0.0) / q.ageing_time)
+            memory = [1.0 - theta * abs(y_b) / q.memory_slip]
         return [
             (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
             y_p - y_t,
@@ -38,6 +46,7 @@ def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closur
             (q.k_b * x_b - q.k_r * x_r + q.c_b * (y_b - y_r) + q.c_r * (y_p - y_r)) / q.J_r,
             y_b - y_r,
             (q.c_b * (y_r - y_b) - q.c_rb * y_b - q.k_b * x_b - t_sl) / q.J_b,
+            *memory,
         ]
 
     return f
@@ -47,7 +56,7 @@ def stick_field(q: ModelParams, u: float):  # noqa: ANN201
     """``f(t, z)``: the stick-mode field (bit held) at table torque ``u``."""
 
     def f(_t: float, z: np.ndarray) -> list[float]:
-        y_t, x_p, y_p, x_r, y_r, x_b, _y_b = z
+        y_t, x_p, y_p, x_r, y_r, x_b, _y_b = z[:7]
         return [
             (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
             y_p - y_t,
@@ -56,6 +65,7 @@ def stick_field(q: ModelParams, u: float):  # noqa: ANN201
             (q.k_b * x_b - q.k_r * x_r - q.c_b * y_r + q.c_r * (y_p - y_r)) / q.J_r,
             -y_r,
             0.0,
+            *([1.0] if len(z) == 8 else []),  # the contact ages while the bit is held
         ]
 
     return f
@@ -79,16 +89,22 @@ def simulate_reference(
     atol: float = 1e-11,
     method: str = "DOP853",
 ) -> ReferenceRun:
-    """Integrate the four-disk torque-driven model from rest for ``t_end`` seconds."""
+    """Integrate the four-disk torque-driven model from rest for ``t_end`` seconds.
+
+    With memory the state carries the contact age (8 entries) and the bit breaks away when
+    the reaction torque reaches ``R_b W (mu_sb + b ln(1 + theta / theta_c))``.
+    """
     if q.n_pipe != 1 or q.drive != "torque" or q.bit_law != "paper":
         raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, drive='torque', bit_law='paper'")
     wob = q.wob if wob is None else wob
     u = q.torque
-    t0_break = (
-        q.mu_sb
-        * q.R_b
-        * (wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent)
-    )
+    load = q.R_b * (wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent)
+    memory = q.contact_ageing > 0.0
+
+    def break_torque(z: np.ndarray) -> float:
+        aged = q.contact_ageing * math.log(1.0 + max(z[7], 0.0) / q.ageing_time) if memory else 0.0
+        return load * (q.mu_sb + aged)
+
     f_sl, f_st = slip_field(q, wob, u), stick_field(q, u)
 
     def to_stick(_t: float, z: np.ndarray) -> float:
@@ -98,12 +114,12 @@ def simulate_reference(
     to_stick.direction = -1  # type: ignore[attr-defined]
 
     def to_slip(_t: float, z: np.ndarray) -> float:
-        return (q.c_b * z[4] - q.k_b * z[5]) - t0_break
+        return (q.c_b * z[4] - q.k_b * z[5]) - break_torque(z)
 
     to_slip.terminal = True  # type: ignore[attr-defined]
     to_slip.direction = 1  # type: ignore[attr-defined]
 
-    z = np.zeros(7)
+    z = np.zeros(8 if memory else 7)
     t = 0.0
     stuck = True
     times: list[float] = []
@@ -129,7 +145,7 @@ def simulate_reference(
                 kinds.append("stick->slip")
             else:
                 z[6] = 0.0
-                if q.c_b * z[4] - q.k_b * z[5] < t0_break:
+                if q.c_b * z[4] - q.k_b * z[5] < break_torque(z):
                     stuck = True
                     times.append(t)
                     kinds.append("slip->stick")

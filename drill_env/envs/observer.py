@@ -27,7 +27,7 @@ import numpy as np
 
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import drive_command_for_rotation
-from drill_env.dynamics.estimation import kalman_gain, linearise_rig
+from drill_env.dynamics.estimation import kalman_gain, linear_states, linearise_rig
 from drill_env.dynamics.model import batch_kernel, equilibrium_state, initial_state, pack
 
 __all__ = ["BitObserver", "OBSERVER_NAMES", "OBSERVER_SPEED_SPREAD"]
@@ -58,9 +58,9 @@ class BitObserver:
         self.batch = batch
         self.model = batch.base  # the env's model at the env's step: what a controller knows
         self.index = batch.index
-        n, dim = batch.n, self.index.dim
-        self.keep = np.arange(dim - 1)  # every state but the table angle
-        self.c = np.zeros((2, dim - 1))  # the readings: top speed and motor current
+        n = batch.n
+        self.keep = linear_states(self.index, self.model.memory)  # every state but the table angle
+        self.c = np.zeros((2, len(self.keep)))  # the readings: top speed and motor current
         self.c[0, self.index.table_speed] = 1.0
         self.c[1, self.index.current] = 1.0
         res = 2.0 * np.pi / (self.model.encoder_cpr * cfg.control_period)  # speed from counts per period
@@ -70,7 +70,7 @@ class BitObserver:
         self.modes = np.full(n, K.STICK, dtype=np.int64)
         self._stats = np.zeros((n, 3))  # the kernel's counters (unused here)
         self._kernel = batch_kernel(n, self.model.n_disks)
-        self.gains = np.zeros((n, dim - 1, 2))
+        self.gains = np.zeros((n, len(self.keep), 2))
         self.delay = cfg.delay_steps
         self.controls = np.zeros((n, self.delay + 1, 2))  # the controls since the readings' time
         self.age = np.zeros(n, dtype=np.int64)  # control steps into the episode

@@ -25,7 +25,7 @@ def test_equilibrium_holds_and_the_sampled_model_matches_the_nonlinear_flow():
     z = lin.z_eq.copy()
     dz = np.zeros_like(z)
     K.vector_field(z, K.SLIP, pack(m), np.array([volts, 588.5]), dz)
-    assert np.abs(dz[:-1]).max() < 1e-9  # the nominal voltage holds the rotation: a fixed point
+    assert np.abs(dz[lin.keep]).max() < 1e-9  # the nominal voltage holds the rotation: a fixed point
     # a small voltage step over one period, run by the hybrid simulator, against B dv
     dv = 1e-3
     states, modes = z[None, :].copy(), np.array([K.SLIP])

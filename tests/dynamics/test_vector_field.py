@@ -26,7 +26,7 @@ def rng():
 def test_four_disk_model_matches_the_paper_in_slip_and_stick(rng):
     q = preset("field")
     for _ in range(20):
-        z = np.zeros(9)
+        z = np.zeros(StateIndex(4).dim)
         z[:7] = rng.normal(size=7) * [1, 3, 1, 3, 1, 3, 1]
         z[6] = abs(z[6])
         wob = rng.uniform(0, 6e4)
@@ -84,6 +84,11 @@ def test_general_chain_matches_the_matrix_form(rng):
         ("field", {"bit_law": "karnopp"}, K.BAND_FWD),
         ("rig-shaft1", {}, K.SLIP),
         ("field", {"wob_exponent": 0.6, "wob_reference": 2.5e4}, K.SLIP),
+        # friction with memory: the contact age couples to the bit in every sliding mode
+        ("field", {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5}, K.SLIP),
+        ("field", {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5}, K.STICK),
+        ("field", {"contact_ageing": 0.01, "bit_law": "karnopp"}, K.SLIP_NEG),
+        ("field", {"contact_ageing": 0.01, "bit_law": "karnopp"}, K.BAND_FWD),
     ],
 )
 def test_jacobian_matches_finite_differences(rng, name, changes, mode):
@@ -93,6 +98,7 @@ def test_jacobian_matches_finite_differences(rng, name, changes, mode):
     d = StateIndex(q.n_disks).dim
     z = rng.normal(size=d) * 0.5
     z[2 * q.n_disks - 2] = -0.7 if mode == K.SLIP_NEG else 0.8
+    z[StateIndex(q.n_disks).contact_age] = 0.9  # an age > 0 (the law counts one below 0 as 0)
     jac = np.empty((d, d))
     K.jacobian(z, mode, p, ctrl, jac)
     fd = np.empty((d, d))
@@ -102,6 +108,8 @@ def test_jacobian_matches_finite_differences(rng, name, changes, mode):
         fp, fm = field(z + e, mode, q, ctrl), field(z - e, mode, q, ctrl)
         fd[:, j] = (fp - fm) / (2 * e[j])
     assert jac == pytest.approx(fd, rel=1e-6, abs=1e-6 * np.abs(fd).max())
+    idx = StateIndex(q.n_disks)
+    assert (jac[idx.bit_speed, idx.contact_age] != 0.0) == (q.memory and mode != K.STICK)
 
 
 @pytest.mark.parametrize(
@@ -121,7 +129,7 @@ def test_dc_motor_saturates_the_voltage():
     p = pack(q)
     assert K.drive_voltage(p, 50.0) == 12.0
     assert K.drive_voltage(p, -50.0) == -12.0
-    z = np.zeros(9)
+    z = np.zeros(StateIndex(4).dim)
     dz_sat = field(z, K.STICK, q, np.array([50.0, 100.0]))
     dz_max = field(z, K.STICK, q, np.array([12.0, 100.0]))
     assert dz_sat[StateIndex(4).current] == dz_max[StateIndex(4).current] == pytest.approx(12.0 / q.armature_inductance)
