@@ -325,7 +325,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     record = _read_record(args)
     laws = tuple(x.strip() for x in args.laws.split(",")) if args.laws else None
-    from drill_env.calibration.fit import LAWS
+    from drill_env.calibration.fit import DEFAULT_LAWS, LAWS
 
     for law in laws or ():
         if law not in LAWS:
@@ -333,7 +333,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
     result = calibrate(
         record,
-        laws=laws or tuple(LAWS),
+        laws=laws or DEFAULT_LAWS,
         walkers=args.walkers,
         steps=args.steps,
         burn=args.burn,
@@ -568,7 +568,9 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--plot", help="write the fit figure (PNG)")
     cal.add_argument("--samples", help="write the posterior draws (CSV, one model field per column)")
     cal.add_argument(
-        "--laws", help="bit-rock laws to compare (default all: exponential,gaussian,generalised,exponential-wob)"
+        "--laws",
+        help="bit-rock laws to compare (default exponential,gaussian,generalised,exponential-wob,"
+        "exponential-wob-ageing; also exponential-ageing)",
     )
     cal.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     cal.add_argument(

@@ -119,7 +119,7 @@ def _common_information(fits: dict[str, F.ReplayFit]) -> None:
 def calibrate(
     record: Record,
     *,
-    laws: tuple[str, ...] = tuple(F.LAWS),
+    laws: tuple[str, ...] = F.DEFAULT_LAWS,
     walkers: int = 24,
     steps: int = 300,
     burn: int = 100,

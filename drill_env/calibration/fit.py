@@ -119,34 +119,63 @@ REPLAY_PARAMETERS: tuple[FreeParameter, ...] = (
     FreeParameter("lambda_b", 1e-3, 5.0, "log", "s/rad", "Stribeck decay rate"),
     FreeParameter("stribeck_exponent", 1.0, 4.0, "linear", "-", "Stribeck exponent delta"),
     FreeParameter("wob_exponent", 0.2, 2.0, "linear", "-", "exponent alpha of the WOB in the bit torque"),
+    FreeParameter("contact_ageing", 1e-4, 0.5, "log", "-", "friction gained per e-fold of contact age (memory b)"),
+    FreeParameter("ageing_time", 1e-3, 10.0, "log", "s", "contact age theta_c of the memory term's onset"),
+    FreeParameter("memory_slip", 1e-3, 10.0, "log", "rad", "slip distance D_c that renews the contact"),
 )
-"""Parameters the replay fits (the Stribeck exponent for the generalised law, the WOB's for a WOB law)."""
+"""Parameters the replay fits (the Stribeck exponent for the generalised law, the WOB's for a WOB law,
+the memory's three for a law with memory)."""
+
+MEMORY_PARAMETERS = ("contact_ageing", "ageing_time", "memory_slip")
+"""The fields of friction with memory (:data:`REPLAY_PARAMETERS` that a memoryless law leaves out)."""
 
 LAWS: dict[str, dict[str, Any]] = {
     "exponential": {
         "delta": 1.0,
         "wob": False,
+        "memory": False,
         "doc": "exponential Stribeck law mu_c + (mu_s - mu_c) exp(-lambda w) (the paper's, Liu et al. 2017)",
     },
     "gaussian": {
         "delta": 2.0,
         "wob": False,
+        "memory": False,
         "doc": "Gaussian Stribeck law mu_c + (mu_s - mu_c) exp(-(lambda w)^2) (Armstrong-Helouvry 1991)",
     },
     "generalised": {
         "delta": None,
         "wob": False,
+        "memory": False,
         "doc": "generalised exponent mu_c + (mu_s - mu_c) exp(-(lambda w)^delta), delta fitted (Bo and Pavelescu 1982)",
     },
     "exponential-wob": {
         "delta": 1.0,
         "wob": True,
+        "memory": False,
         "doc": "exponential Stribeck law on the load W_ref (W / W_ref)^alpha, alpha fitted: a torque on bit "
         "not proportional to the WOB",
     },
+    "exponential-ageing": {
+        "delta": 1.0,
+        "wob": False,
+        "memory": True,
+        "doc": "exponential Stribeck law with memory: + b ln(1 + theta / theta_c), the contact age theta growing "
+        "while stuck and renewed over a slip D_c (Dieterich's ageing law)",
+    },
+    "exponential-wob-ageing": {
+        "delta": 1.0,
+        "wob": True,
+        "memory": True,
+        "doc": "the WOB law and friction with memory together",
+    },
 }
-"""The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted and the
-torque on bit proportional to the WOB or a fitted power of it (``W_ref``: the record's median WOB)."""
+"""The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted, the
+torque on bit proportional to the WOB or a fitted power of it (``W_ref``: the record's median WOB), and
+memoryless or with contact ageing (``contact_ageing``, ``ageing_time``, ``memory_slip``)."""
+
+DEFAULT_LAWS = ("exponential", "gaussian", "generalised", "exponential-wob", "exponential-wob-ageing")
+"""The laws ``calibrate`` compares unless asked for others (``--laws``): every memoryless law, and memory on
+top of the WOB law."""
 
 
 def rig_template() -> ModelParams:
@@ -241,6 +270,8 @@ def _free(law: str) -> tuple[FreeParameter, ...]:
         skip.add("stribeck_exponent")
     if not LAWS[law]["wob"]:
         skip.add("wob_exponent")
+    if not LAWS[law]["memory"]:
+        skip.update(MEMORY_PARAMETERS)
     return tuple(p for p in REPLAY_PARAMETERS if p.name not in skip)
 
 
@@ -263,6 +294,8 @@ def apply_values(template: ModelParams, law: str, values: dict[str, float]) -> M
         changes["stribeck_exponent"] = delta
     if not LAWS[law]["wob"]:
         changes["wob_exponent"] = 1.0
+    if not LAWS[law]["memory"]:
+        changes["contact_ageing"] = 0.0
     return template.replace(**changes)
 
 
@@ -419,6 +452,10 @@ def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: M
         out["stribeck_exponent"] = float(popt[4])
     if LAWS[law]["wob"]:
         out["wob_exponent"] = 1.0  # from the proportional law, which it holds at W_ref
+    if LAWS[law]["memory"]:
+        # a weak memory to start from: 1 % per e-fold of age, from a tenth of a second on,
+        # renewed over a tenth of a radian (the fit moves them; the screen tries others)
+        out.update(contact_ageing=0.01, ageing_time=0.1, memory_slip=0.1)
     return out
 
 

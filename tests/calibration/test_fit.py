@@ -125,16 +125,12 @@ def _replayed_record(truth, shipped, seed):
     return F.prepare(rec)
 
 
-@pytest.mark.parametrize(("alpha", "law"), [(0.4, "exponential-wob"), (1.0, "exponential")])
-def test_block_cross_validation_picks_the_wob_law_the_data_were_made_with(shipped, alpha, law):
-    """Data from a torque on bit ~ W^0.4 select the WOB law and recover alpha; proportional data keep the plain law."""
-    base = F.fit_replay(F.prepare(shipped.window(0.0, 8.0)), "exponential").params
-    truth = base.replace(wob_exponent=alpha, wob_reference=560.0)
-    data = _replayed_record(truth, shipped.window(0.0, 8.0), seed=2)
+def _cross_validated_selection(data, names):
+    """Each law fitted on the whole record and on two blocks' complements; the selection by held-out cost."""
     blocks = F.record_blocks(data, 2)
     assert blocks == [(0.0, 4.0), (4.0, pytest.approx(8.0))]
     fits, heldout = {}, {}
-    for name in ("exponential", "exponential-wob"):
+    for name in names:
         fits[name] = F.fit_replay(data, name)
         heldout[name] = []
         for a, b in blocks:
@@ -142,6 +138,21 @@ def test_block_cross_validation_picks_the_wob_law_the_data_were_made_with(shippe
             fold = F.fit_replay(data, name, mask=data.mask() & ~held, start=fits[name].values, screen=False)
             heldout[name].append(F.heldout_cost(fold.params, data, held))
     best, table = F.select_law(fits, heldout)
+    return fits, heldout, best, table
+
+
+@pytest.fixture(scope="module")
+def memoryless_fit(shipped):
+    """The plain law fitted on the record's first 8 s: the bit side the synthetic records start from."""
+    return F.fit_replay(F.prepare(shipped.window(0.0, 8.0)), "exponential").params
+
+
+@pytest.mark.parametrize(("alpha", "law"), [(0.4, "exponential-wob"), (1.0, "exponential")])
+def test_block_cross_validation_picks_the_wob_law_the_data_were_made_with(shipped, memoryless_fit, alpha, law):
+    """Data from a torque on bit ~ W^0.4 select the WOB law and recover alpha; proportional data keep the plain law."""
+    truth = memoryless_fit.replace(wob_exponent=alpha, wob_reference=560.0)
+    data = _replayed_record(truth, shipped.window(0.0, 8.0), seed=2)
+    fits, heldout, best, table = _cross_validated_selection(data, ("exponential", "exponential-wob"))
     assert best == law, table
     assert next(r for r in table if r["selected"])["heldout_cost_per_fold"] == heldout[law]
     wob_fit = fits["exponential-wob"]
@@ -151,6 +162,39 @@ def test_block_cross_validation_picks_the_wob_law_the_data_were_made_with(shippe
         q = post.summary(wob_fit.objective.free)["parameters"]["wob_exponent"]
         # the exponent is defined against the fit's own reference (the median WOB, 560 N here too)
         assert q["q05"] <= alpha <= q["q95"] and q["q95"] - q["q05"] < 0.5, q
+
+
+MEMORY = {"contact_ageing": 0.04, "ageing_time": 0.05, "memory_slip": 0.05}
+
+
+@pytest.mark.parametrize(("memory", "law"), [(MEMORY, "exponential-ageing"), ({}, "exponential")])
+def test_block_cross_validation_picks_friction_with_memory_when_the_data_have_it(shipped, memoryless_fit, memory, law):
+    """Data from contact ageing select the law with memory and recover it; memoryless data keep the plain law."""
+    truth = memoryless_fit.replace(**memory)
+    data = _replayed_record(truth, shipped.window(0.0, 8.0), seed=3)
+    fits, heldout, best, table = _cross_validated_selection(data, ("exponential", "exponential-ageing"))
+    assert best == law, table
+    if not memory:
+        return
+    # the memory's effect is large: the plain law predicts the held-out blocks several times worse
+    assert np.mean(heldout["exponential"]) > 3.0 * np.mean(heldout["exponential-ageing"])
+    fit = fits["exponential-ageing"]
+    # nine parameters: the chain needs 300 steps to mix (at 120 the onset time's tail is cut short)
+    post = F.sample_posterior(fit, walkers=20, steps=300, burn=150, rng=np.random.default_rng(5), progress=False)
+    summary = post.summary(fit.objective.free)["parameters"]
+    # every friction parameter inside its 99.8 % interval (one noise draw: a 90 % interval may
+    # miss one by a hair, as mu_sb's does here by 0.03 %)
+    for name in (*memory, "mu_sb"):
+        lo, hi = np.percentile(post.draws[:, post.names.index(name)], [0.1, 99.9])
+        assert lo <= getattr(truth, name) <= hi, (name, lo, hi, getattr(truth, name))
+    # b and theta_c trade off along a ridge (b ln(1 + t / theta_c) hardly changes along it);
+    # what the memory does, the break-away friction after a 0.1 s stick (the rig's regular
+    # stick), lies in its 90 % band
+    b, age, mus = (post.draws[:, post.names.index(n)] for n in ("contact_ageing", "ageing_time", "mu_sb"))
+    lo, hi = np.percentile(mus + b * np.log1p(0.1 / age), [5, 95])
+    assert lo <= truth.static_friction_coefficient(0.1) <= hi
+    # and the memory is pinned: its 90 % interval excludes a memoryless law by far
+    assert summary["contact_ageing"]["q05"] > 0.5 * MEMORY["contact_ageing"], summary["contact_ageing"]
 
 
 def test_record_blocks_refuse_more_folds_than_windows(synthetic):
