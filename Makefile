@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install --quiet --upgrade pip
 	# torch first, pinned: the CPU build on this disk (a bare `torch` would pull CUDA)
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
-	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev,sbx]'
 	# compile the numba kernels once, into the cache the first runs and the tests read
 	$(BIN)/python -m drill_env compile
 	touch $(STAMP)

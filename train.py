@@ -1,7 +1,8 @@
-"""Train PPO or SAC on a drill_env environment (Stable-Baselines3, rl-zoo-style configs).
+"""Train PPO, recurrent PPO, SAC, TQC or CrossQ on a drill_env environment (rl-zoo-style configs).
 
     python train.py                                   # PPO on DrillString-v0, configs/ppo.yml
     python train.py --algo sac --timesteps 200000 --seed 1 --out runs/sac-1
+    python train.py --algo sac --library sbx --config configs/sac_sbx.yml   # SAC on JAX
     python train.py --resume runs/ppo                 # continue a run where it stopped
 
 The run folder holds, as the rl-zoo's do: ``model.zip`` (latest), ``best_model.zip``
@@ -28,11 +29,11 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
+from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm
 from agents.threads import configure_threads
 from agents.zoo import linear_schedule, load_hyperparams, parse_policy_kwargs
 from drill_env.io import INTERRUPTED, atomic_write_text
 
-ALGOS = ("ppo", "sac", "ppo_lstm")  # rl-zoo names; ppo_lstm is sb3-contrib's RecurrentPPO
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 
 
@@ -40,7 +41,8 @@ MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at
 class TrainArgs:
     """Command-line arguments (also written to ``args.yml``)."""
 
-    algo: str = "ppo"  # ppo or sac
+    algo: str = "ppo"  # ppo, sac, ppo_lstm, tqc or crossq (agents.algorithms)
+    library: str = "sb3"  # sb3 (PyTorch) or sbx (JAX; the sbx extra)
     env: str = "drill_env/DrillString-v0"  # registered environment id
     config: str | None = None  # zoo-style YAML; default configs/<algo>.yml
     timesteps: int | None = None  # total env steps; default the config's n_timesteps
@@ -68,8 +70,6 @@ def _atomic_save(save: Any, path: Path) -> None:
 
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
-    from sb3_contrib import RecurrentPPO
-    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     from drill_env.envs.sb3 import make_sb3_vec_env
@@ -114,18 +114,20 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     if frame_stack > 1:
         # stacked after normalising, as the rl-zoo does: the statistics are per reading
         venv, eval_venv = VecFrameStack(venv, frame_stack), VecFrameStack(eval_venv, frame_stack)
-    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[args.algo]
+    algo = algorithm_class(args.algo, args.library)
+    # sbx's models run on JAX's own device and take no `device`
+    device = {"device": "cpu"} if args.library == "sb3" else {}
     if args.resume:
-        model = algo.load(run / "model.zip", env=venv, device="cpu", tensorboard_log=str(run / "tb"))
+        model = algo.load(run / "model.zip", env=venv, tensorboard_log=str(run / "tb"), **device)
     else:
         model = algo(
             policy,
             venv,
             seed=args.seed,
-            device="cpu",
             tensorboard_log=str(run / "tb"),
             verbose=0,
             policy_kwargs=policy_kwargs,
+            **device,
             **hp,
         )
     return model, venv, eval_venv
@@ -164,8 +166,7 @@ def save_run(model: Any, run: Path) -> None:
 
 def train(args: TrainArgs) -> Path:
     """Train and return the run folder."""
-    if args.algo not in ALGOS:
-        raise ValueError(f"--algo {args.algo!r} is unknown: allowed {', '.join(ALGOS)}")
+    check_algorithm(args.algo, args.library)
     run = Path(args.resume or args.out or f"runs/{args.algo}-{args.seed}")
     if args.resume:
         if not (run / "model.zip").exists():
@@ -231,6 +232,12 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     d = TrainArgs()
     parser.add_argument("--algo", default=d.algo, choices=ALGOS, help=f"algorithm (default {d.algo})")
+    parser.add_argument(
+        "--library",
+        default=d.library,
+        choices=LIBRARIES,
+        help=f"sb3 (PyTorch) or sbx (JAX, pip install 'drill_env[sbx]'; default {d.library})",
+    )
     parser.add_argument("--env", default=d.env, help=f"Gymnasium env id (default {d.env})")
     parser.add_argument("--config", default=d.config, help="zoo-style YAML (default configs/<algo>.yml)")
     parser.add_argument("--timesteps", type=int, default=d.timesteps, help="total env steps (default: the config's)")

@@ -4,7 +4,9 @@
 run: the previous config (16 envs x 256 steps, 512-sample minibatches) against the shipped
 ``configs/ppo.yml`` (64 x 64, 1024), the shipped config under each split of the cores
 between torch (the gradient steps) and numba (the batched env step), and the rigs under
-``configs/ppo_rig.yml`` with the time one training seed takes there.
+``configs/ppo_rig.yml`` with the time one training seed takes there. Then SAC with
+``configs/sac_sbx.yml``'s hyperparameters on both libraries, PyTorch (SB3) and JAX (sbx):
+gradient steps/s and env steps/s side by side, and what one seed of the config costs.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from typing import Any
 import numba
 import torch
 
+from agents.threads import configure_threads
+
 __all__ = ["learn_rate", "run_training_bench"]
 
 ENV_ID = "drill_env/DrillString-v0"
@@ -24,6 +28,7 @@ OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
 SHIPPED = {"n_envs": 64, "n_steps": 64, "batch_size": 1024}
 RIG_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo_rig.yml"
 RIG_IDS = ("drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0")
+SAC_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "sac_sbx.yml"
 
 
 def learn_rate(
@@ -71,6 +76,45 @@ def learn_rate(
     return total / (time.perf_counter() - t0)
 
 
+def sac_rate(library: str, steps: int) -> tuple[float, float]:
+    """(env steps/s, gradient steps/s) of SAC's ``learn(steps)`` with ``configs/sac_sbx.yml``'s settings.
+
+    The same hyperparameters, network and env on either library, one thread each, after a
+    warm-up that fills the buffer past ``learning_starts`` and compiles JAX's update; no
+    periodic evaluation.
+    """
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    import drill_env  # noqa: F401  (registration)
+    from agents.algorithms import algorithm_class
+    from agents.zoo import load_hyperparams, parse_policy_kwargs
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    hp = load_hyperparams(str(SAC_CONFIG), ENV_ID)
+    n_envs, gradient_steps = int(hp["n_envs"]), int(hp["gradient_steps"])
+    venv = VecNormalize(VecMonitor(make_sb3_vec_env(ENV_ID, num_envs=n_envs)), gamma=float(hp["gamma"]))
+    venv.seed(0)
+    keys = ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps")
+    kwargs = {k: hp[k] for k in keys}
+    device = {"device": "cpu"} if library == "sb3" else {}
+    model = algorithm_class("sac", library)(
+        "MlpPolicy",
+        venv,
+        buffer_size=steps + 4096,
+        learning_starts=1024,
+        policy_kwargs=parse_policy_kwargs(hp["policy_kwargs"], str(SAC_CONFIG)),
+        seed=0,
+        **device,
+        **kwargs,
+    )
+    model.learn(2048)  # past learning_starts: the first updates compile (JAX) or warm up (torch)
+    total = max(n_envs, steps // n_envs * n_envs)
+    t0 = time.perf_counter()
+    model.learn(total, reset_num_timesteps=False)
+    rate = total / (time.perf_counter() - t0)
+    return rate, rate * gradient_steps / n_envs
+
+
 def _rig_rate(env_id: str, steps: int) -> tuple[float, int]:
     """Env-steps/s of the shipped rig config on ``env_id`` (one thread each), and its training length."""
     from agents.zoo import load_hyperparams
@@ -92,6 +136,11 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         pairs = [(1, 1)] if quick else [(t, n) for t in sorted({1, cores}) for n in sorted({1, cores})]
         splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t, n in pairs}
         rigs = {env_id: _rig_rate(env_id, steps) for env_id in (RIG_IDS[:1] if quick else RIG_IDS)}
+        torch.set_num_threads(1)
+        numba.set_num_threads(1)
+        configure_threads(1)  # XLA's pool, before sbx imports JAX
+        sac_steps = 4_096 if quick else 32_768
+        sac = {lib: sac_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -115,7 +164,23 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
     for env_id, (rate, total) in rigs.items():
         seconds = total / rate
         print(f"{env_id}: one seed of configs/ppo_rig.yml, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
+    import yaml
+
+    hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
+    budget = float(hp["n_timesteps"])
+    print(
+        f"\nSAC learn() on {ENV_ID}, configs/sac_sbx.yml settings ({hp['n_envs']} envs, {hp['gradient_steps']} "
+        f"gradient steps per vector step, {hp['policy_kwargs']}), {sac_steps:,} env steps per row, one thread"
+    )
+    print("| library | env-steps/s | gradient steps/s | ratio | one seed of the config |")
+    print("|---|---|---|---|---|")
+    for lib, (env_rate, grad_rate) in sac.items():
+        print(
+            f"| {'SB3 (PyTorch)' if lib == 'sb3' else 'sbx (JAX)'} | {env_rate:,.0f} | {grad_rate:,.0f} | "
+            f"{env_rate / sac['sb3'][0]:.2f}x | {budget / env_rate / 60:.1f} min (target 15 min) |"
+        )
     return {
+        "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "rig_steps_per_s": {env_id: rate for env_id, (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},

@@ -86,18 +86,17 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
     return pairs
 
 
-def _load_policy(path: str, algo_name: str | None) -> Any:
-    """The SB3 model at ``path`` and the VecNormalize statistics beside it (or None)."""
-    from sb3_contrib import RecurrentPPO
-    from stable_baselines3 import PPO, SAC
+def _load_policy(path: str, algo_name: str | None, library: str = "sb3") -> Any:
+    """The model at ``path`` and the VecNormalize statistics beside it (or None)."""
+    from agents.algorithms import algorithm_class
 
     p = Path(path)
     if not p.exists():
         raise ValueError(f"--policy {path!r} not found")
     if algo_name is None:  # a model without its run folder: guess from the path
         algo_name = "sac" if "sac" in p.as_posix().lower() else "ppo"
-    algo = {"ppo": PPO, "sac": SAC, "ppo_lstm": RecurrentPPO}[algo_name]
-    model = algo.load(p, device="cpu")
+    algo = algorithm_class(algo_name, library)
+    model = algo.load(p, device="cpu") if library == "sb3" else algo.load(p)
     norm = p.parent / "vecnormalize.pkl"
     stats = None
     if norm.exists():
@@ -121,6 +120,7 @@ class RunRecord:
     frame_stack: int  # 1 = none
     label: str  # "PPO [64, 64] seed 0 (1M steps)"; the folder path without args.yml
     normalized: bool = False  # trained on VecNormalize statistics: vecnormalize.pkl must be beside the model
+    library: str = "sb3"  # sb3 (PyTorch) or sbx (JAX): the library the model was saved by
 
 
 def read_run(folder: str | Path) -> RunRecord:
@@ -153,7 +153,11 @@ def read_run(folder: str | Path) -> RunRecord:
     else:
         label = str(folder)
     normalized = bool(args) and bool(hp.get("normalize", True))  # train.py's default
-    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label, normalized)
+    library = str(args.get("library", "sb3"))
+    if library != "sb3":
+        algo = str(args.get("algo", "?")).upper()
+        label = label.replace(algo, f"{algo} ({library})", 1)
+    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label, normalized, library)
 
 
 class _FrameStack:
@@ -371,7 +375,7 @@ def evaluate(
     venv = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **(env_kwargs or {}))
     norm, frame_stack, policy, controller = None, 1, None, None
     if record is not None:
-        policy, norm = _load_policy(policy_path, record.algo)
+        policy, norm = _load_policy(policy_path, record.algo, record.library)
         if record.normalized and norm is None:
             # a policy fed raw readings instead of the statistics it learned on acts at random
             raise ValueError(f"{policy_path}: the run trained with normalize, but no vecnormalize.pkl is beside it")

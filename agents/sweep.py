@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.algorithms import ALGOS, LIBRARIES
 from drill_env.io import atomic_write_text
 
 __all__ = ["SweepSpec", "load_sweep", "trial_name", "run_sweep", "results_table", "main"]
@@ -59,15 +60,18 @@ class SweepSpec:
 
         allowed = {
             "algo", "env", "config", "timesteps", "seeds", "search", "samples", "space", "evaluation",
-            "cpus_per_trial", "eval_freq", "env_kwargs", "name",
+            "cpus_per_trial", "eval_freq", "env_kwargs", "name", "library",
         }  # fmt: skip
         unknown = set(data) - allowed
         if unknown:
             raise ValueError(f"{path}: unknown field(s) {sorted(unknown)}; allowed: {', '.join(sorted(allowed))}")
         self.name = str(data.get("name") or Path(path).stem)
         self.algo = str(data.get("algo", "ppo"))
-        if self.algo not in ("ppo", "sac", "ppo_lstm"):
-            raise ValueError(f"{path}: algo = {self.algo!r} is unknown: allowed ppo, sac, ppo_lstm")
+        if self.algo not in ALGOS:
+            raise ValueError(f"{path}: algo = {self.algo!r} is unknown: allowed {', '.join(ALGOS)}")
+        self.library = str(data.get("library", "sb3"))
+        if self.library not in LIBRARIES:
+            raise ValueError(f"{path}: library = {self.library!r} is unknown: allowed {', '.join(LIBRARIES)}")
         self.env = str(data.get("env", "drill_env/DrillString-v0"))
         base = Path(data.get("config") or ROOT / "configs" / f"{self.algo}.yml")
         self.config = base if base.is_absolute() else (Path(path).parent / base).resolve()
@@ -158,7 +162,8 @@ def _run_trial(config: dict[str, Any]) -> dict[str, Any]:
     zoo = folder / "hyperparams.yml"
     atomic_write_text(zoo, yaml.safe_dump({spec.env: _hyperparams(spec, hp)}, sort_keys=False))
     command = [
-        sys.executable, str(TRAIN_PY), "--algo", spec.algo, "--env", spec.env, "--config", str(zoo),
+        sys.executable, str(TRAIN_PY), "--algo", spec.algo, "--library", spec.library,
+        "--env", spec.env, "--config", str(zoo),
         "--timesteps", str(spec.timesteps), "--seed", str(seed), "--eval-freq", str(spec.eval_freq),
         "--threads", str(spec.cpus), "--quiet",
     ]  # fmt: skip

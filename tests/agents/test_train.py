@@ -68,6 +68,43 @@ def test_sac_smoke(tmp_path):
     assert (tmp_path / "sac" / "model.zip").exists()
 
 
+def test_sac_on_jax_trains_resumes_and_evaluates_as_the_library_it_was_saved_by(tmp_path, capsys):
+    """`--library sbx`: Stable Baselines Jax's SAC behind the same run folder, resume and evaluation."""
+    out = tmp_path / "sbx"
+    config = tmp_path / "sac_sbx.yml"
+    hp = yaml.safe_load((ROOT / "configs" / "sac_sbx.yml").read_text())["drill_env/DrillString-v0"]
+    config.write_text(yaml.safe_dump({"default": {**hp, "n_envs": 2, "learning_starts": 100, "gradient_steps": 1}}))
+    common = ("--eval-freq", "100000", "--quiet")
+    res = run(
+        "--algo", "sac", "--library", "sbx", "--config", str(config), "--timesteps", "400", "--out", str(out), *common
+    )
+    assert res.returncode == 0, res.stderr
+    assert yaml.safe_load((out / "args.yml").read_text())["library"] == "sbx"
+    res = run("--resume", str(out), "--timesteps", "600", *common)
+    assert res.returncode == 0, res.stderr
+    assert "(600 steps)" in res.stdout
+    from agents.evaluate import read_run
+
+    assert read_run(out).library == "sbx" and read_run(out).label.startswith("SAC (sbx)")
+    code, stdout, stderr = evaluate_run(out / "best_model.zip", capsys)
+    assert code == 0, stderr
+    assert stdout.startswith(str(out / "best_model.zip"))
+
+
+def test_algorithm_and_library_are_checked_by_name():
+    from agents.algorithms import algorithm_class, check_algorithm
+
+    with pytest.raises(ValueError, match="--algo 'a2c' is unknown: allowed ppo, sac, ppo_lstm, tqc, crossq"):
+        check_algorithm("a2c")
+    with pytest.raises(
+        ValueError, match="--algo ppo_lstm is not in --library sbx: allowed there ppo, sac, tqc, crossq"
+    ):
+        check_algorithm("ppo_lstm", "sbx")
+    assert algorithm_class("crossq", "sb3").__name__ == "CrossQ"
+    res = run("--algo", "ppo_lstm", "--library", "sbx", "--out", "/nonexistent/never")
+    assert res.returncode == 2 and "--algo ppo_lstm is not in --library sbx" in res.stderr
+
+
 def test_bad_input_is_named(tmp_path):
     res = run("--resume", str(tmp_path / "nothing"))
     assert res.returncode == 2 and "no model.zip to continue from" in res.stderr
