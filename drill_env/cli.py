@@ -29,7 +29,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--preset",
         default="field",
-        help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-16s (default field)",
+        help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-16s, rig-calibrated-memory "
+        "(default field)",
     )
     parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
     parser.add_argument(
@@ -319,6 +320,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
 
     _check_outputs(args.save_model, args.json, args.plot, args.samples)
+    if not args.name.strip() or any(c in args.name for c in "/\\:\n"):
+        raise ValueError(f"--name {args.name!r}: allowed a non-empty name without '/', '\\', ':' or line breaks")
     if args.steps < 0 or args.walkers < 2 or not 0 <= args.burn < max(args.steps, 1):
         raise ValueError(
             f"--steps {args.steps} must be >= 0, --walkers {args.walkers} >= 2 and --burn {args.burn} in [0, steps)"
@@ -345,6 +348,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         progress=say,
         progress_bars=not args.quiet,
     )
+    if args.name != result.params.name:  # the name the model file (and the envs' model=) carries
+        import dataclasses
+
+        result = dataclasses.replace(result, params=result.params.replace(name=args.name))
     if args.samples:
         write_samples(result, args.samples)
     if args.json:
@@ -358,13 +365,13 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     rep = result.report
     for note in rep["notes"]:
         print(f"note: {note}")
-    print(f"{'law':16s} {'params':>6s} {'cost':>8s} {'BIC':>9s} {'held-out':>9s}  per fold")
+    print(f"{'law':22s} {'params':>6s} {'cost':>8s} {'BIC':>9s} {'held-out':>9s}  per fold")
     for row in rep["laws"]:
         per = row["heldout_cost_per_fold"]
         cells = " / ".join(f"{c:.4f}" for c in per) if per else "-"
         held = f"{row['heldout_cost']:.4f}" if row["heldout_cost"] is not None else "-"
         mark = "  (selected)" if row["selected"] else ""
-        print(f"{row['law']:16s} {row['parameters']:6d} {row['cost']:8.4f} {row['bic']:9.1f} {held:>9s}  {cells}{mark}")
+        print(f"{row['law']:22s} {row['parameters']:6d} {row['cost']:8.4f} {row['bic']:9.1f} {held:>9s}  {cells}{mark}")
     print(rep["law_verdict"])
     post = rep["posterior"]
     if post:
@@ -571,6 +578,9 @@ def make_parser() -> argparse.ArgumentParser:
         "--laws",
         help="bit-rock laws to compare (default exponential,gaussian,generalised,exponential-wob,"
         "exponential-wob-ageing; also exponential-ageing)",
+    )
+    cal.add_argument(
+        "--name", default="rig-calibrated", help="name the calibrated model carries (default rig-calibrated)"
     )
     cal.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     cal.add_argument(

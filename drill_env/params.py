@@ -21,6 +21,10 @@ Presets (:func:`preset`):
 ``rig-calibrated-16s``
     The earlier fit on the record's last 16 s alone (WOB-proportional torque on bit), kept
     for results that depend on it.
+``rig-calibrated-memory``
+    The 36 s record's fit with friction with memory (contact ageing) on top of the WOB
+    law: the law ``calibrate`` now selects by held-out prediction
+    (``drill_env/data/rig-calibrated-memory.yaml``, with its posterior draws).
 """
 
 from __future__ import annotations
@@ -536,11 +540,12 @@ PRESETS: dict[str, Any] = {
     "rig-shaft2": lambda: _rig(2),
     "rig-calibrated": _rig_calibrated,
     "rig-calibrated-16s": lambda: _rig_calibrated("rig-calibrated-16s"),
+    "rig-calibrated-memory": lambda: _rig_calibrated("rig-calibrated-memory"),
 }
 
 
 def preset(name: str) -> ModelParams:
-    """The named preset (``field``, ``rig-shaft1``, ``rig-shaft2``, ``rig-calibrated``, ``rig-calibrated-16s``)."""
+    """The named preset: one of :data:`PRESETS` (``field``, ``rig-shaft1``, ``rig-calibrated``, ...)."""
     try:
         return PRESETS[name]()
     except KeyError:

@@ -63,7 +63,10 @@ CLOSED_LOOP_MEASURES = (
 )
 """Measures of the closed-loop run the report compares with the record."""
 
-SAMPLE_FIELDS = ("k_b", "c_b", "J_b", "mu_sb", "mu_cb", "lambda_b", "stribeck_exponent", "wob_exponent")
+SAMPLE_FIELDS = (
+    "k_b", "c_b", "J_b", "mu_sb", "mu_cb", "lambda_b", "stribeck_exponent", "wob_exponent",
+    "contact_ageing", "ageing_time", "memory_slip",
+)  # fmt: skip
 """Model fields a posterior draw sets (the samples file's columns)."""
 
 

@@ -118,6 +118,31 @@ def test_validate_finds_the_long_stick_of_the_long_record(capsys):
     assert report["whole_record"]["measured"]["longest_stick_s"] == pytest.approx(1.43, abs=0.03)
 
 
+def test_the_fit_with_memory_ships_with_its_posterior_and_runs_in_the_envs():
+    """rig-calibrated-memory: contact ageing on the WOB law; every draw has its own memory; both rig envs run it."""
+    from gymnasium.utils.env_checker import check_env
+
+    q = preset("rig-calibrated-memory")
+    assert q.name == "rig-calibrated-memory" and q.memory and q.wob_exponent < 1.0
+    # a stick ages the contact: after a second stuck, the bit holds markedly more than a fresh contact
+    assert q.static_friction_coefficient(1.0) > 1.2 * q.mu_sb
+    env = gym.make(
+        "drill_env/DrillRigCalibrated-v0",
+        model="rig-calibrated-memory",
+        posterior="rig-calibrated-memory",
+        posterior_split="eval",
+    )
+    check_env(env.unwrapped, skip_render_check=True)
+    ages = set()
+    for seed in range(3):
+        env.reset(seed=seed)
+        ages.add(env.unwrapped.batch.params[0].contact_ageing)
+        for _ in range(8):
+            env.step(env.action_space.sample())
+        assert env.unwrapped.batch.states[0, env.unwrapped.batch.index.contact_age] >= 0.0
+    assert len(ages) == 3  # each episode draws its own memory
+
+
 def test_validate_needs_an_existing_model(excerpt, tmp_path, capsys):
     assert main(["validate", "--model", str(tmp_path / "none.yaml"), "--data", str(excerpt)]) == 2
     assert "no such file" in capsys.readouterr().err
