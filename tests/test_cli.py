@@ -127,6 +127,8 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     assert training["fastest_split"] == {"torch_threads": 1, "numba_threads": 1}
     assert set(training["rig_steps_per_s"]) == {"drill_env/DrillRig-v0"}  # quick: the paper's rig only
     assert "| previous config, 16 envs x 256 steps, minibatch 512 |" in res.stdout
+    # SAC on both libraries, side by side in the same run
+    assert set(training["sac_steps_per_s"]) == {"sb3", "sbx"} and "| sbx (JAX) |" in res.stdout
 
 
 def test_old_flag_names_still_work_for_one_version_with_a_notice(tmp_path, capsys):
