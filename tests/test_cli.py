@@ -254,7 +254,16 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
 
     out = tmp_path / "diagram.json"
     cmd = [sys.executable, "-m", "drill_env", "continuation", "--preset", "field", "--json", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Ctrl-C's default disposition in the child: an ignored SIGINT is inherited across exec,
+    # and a test worker that ran Ray or a process pool before may have left it ignored
+    # (then Python installs no KeyboardInterrupt handler and the command runs to the end)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     first = proc.stdout.readline()  # the first progress line: past the imports, inside the continuation
     assert first.strip(), first
     time.sleep(0.5)
