@@ -330,10 +330,16 @@ class ModelParams:
         s = self.lambda_b * speed
         delta = self.stribeck_exponent
         decay = math.exp(-s) if delta == 1.0 else math.exp(-(abs(s) ** delta))
-        mu = self.mu_cb + (self.mu_sb - self.mu_cb) * decay
-        if self.contact_ageing > 0.0:
-            mu += self.contact_ageing * math.log1p(self.memory_slip / (self.ageing_time * max(abs(speed), 1e-300)))
-        return mu
+        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay + self.steady_memory_coefficient(speed)
+
+    def steady_memory_coefficient(self, speed: float) -> float:
+        """The memory's share of the steady friction coefficient at ``speed``: ``b ln(1 + D_c / (theta_c |w|))``.
+
+        Steady sliding holds the contact age at ``D_c / |w|``; 0 for a memoryless law.
+        """
+        if self.contact_ageing == 0.0:
+            return 0.0
+        return self.contact_ageing * math.log1p(self.memory_slip / (self.ageing_time * max(abs(speed), 1e-300)))
 
     def static_friction_coefficient(self, contact_age: float = 0.0) -> float:
         """Break-away friction coefficient after the bit has been stuck for ``contact_age`` (s).

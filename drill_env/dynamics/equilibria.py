@@ -32,9 +32,7 @@ def friction_coefficient(p: ModelParams, speed: float) -> float:
     the contact age that steady sliding holds (``D_c / w``).
     """
     mu = p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
-    if p.contact_ageing > 0.0:
-        mu += p.contact_ageing * np.log1p(p.memory_slip / (p.ageing_time * max(abs(speed), 1e-300)))
-    return float(mu)
+    return float(mu + p.steady_memory_coefficient(speed))
 
 
 def drive_torque_line(p: ModelParams, command: float | None = None) -> tuple[float, float]:
