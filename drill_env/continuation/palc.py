@@ -34,6 +34,10 @@ Residual = Callable[[np.ndarray], np.ndarray]
 Jacobian = Callable[[np.ndarray], np.ndarray]
 
 
+STALL_POINTS = 50
+"""Default of :attr:`Settings.stall_points` (``bench --suite map`` raises it to time the branches without the rule)."""
+
+
 @dataclass(frozen=True)
 class Settings:
     """Step control of the continuation (lengths in the scaled unknowns)."""
@@ -47,6 +51,22 @@ class Settings:
     easy_iter: int = 3
     grow: float = 1.6
     max_turn: float = 0.35
+    # a branch whose step stays below stall_fraction * ds for stall_points accepted points in
+    # a row has stalled (see STALLED); the default is read when a Settings is made
+    stall_points: int = field(default_factory=lambda: STALL_POINTS)
+    stall_fraction: float = 1e-2
+
+
+STALLED = "stalled: the step stayed under 1 % of its initial size for 50 points (a degenerate end of the branch)"
+"""Stop reason of a branch whose step collapsed (the figures are the :class:`Settings` defaults).
+
+Near a point where the defining system turns singular (condition numbers of 1e7 and more:
+where a branch or curve ends, e.g. a stick-slip cycle about to meet the boundary
+equilibrium, a grazing orbit about to touch zero speed a second time), Newton converges
+only linearly, so every step needs more than ``easy_iter`` iterations, the step is halved
+and never grows back, and the branch creeps on for hundreds of points within a few
+newtons. The points so far are kept; the branch ends there.
+"""
 
 
 @dataclass
@@ -144,6 +164,7 @@ def continue_branch(
     special: list[tuple[int, BranchPoint]] = []
     ds = settings.ds
     reason = f"reached max_points = {settings.max_points}"
+    small = 0  # accepted points in a row with a collapsed step
     while len(points) < settings.max_points:
         prev = points[-1]
         u_pred = prev.u + ds * prev.t
@@ -175,6 +196,10 @@ def continue_branch(
             if why:
                 reason = why
                 break
+        small = small + 1 if ds < settings.stall_fraction * settings.ds else 0
+        if small >= settings.stall_points:
+            reason = STALLED
+            break
         if iters <= settings.easy_iter:
             ds = min(ds * settings.grow, settings.ds_max)
     return Branch(points, special, reason)

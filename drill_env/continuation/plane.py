@@ -24,7 +24,7 @@ Every curve starts on the one-parameter diagram at one value of the second param
 from the point located there, and is continued both ways until it leaves the box or a
 codimension-two point ends it, or it stalls (the reason is kept: near a point where the
 defining system turns singular, Newton converges only linearly and the step collapses,
-see :data:`STALLED`). Curves over stick-slip cycles use a
+see :data:`drill_env.continuation.palc.STALLED`). Curves over stick-slip cycles use a
 fixed number of RK4 steps per segment (the discrete flow maps must stay smooth in the
 unknowns); when the cycle grows beyond what those steps resolve, the curve is re-meshed
 with more steps and continued.
@@ -504,19 +504,16 @@ def continue_curve(
         start = u0c
         direction = _null_direction(prob.jacobian(u0c)) * sense
         reason = ""
-        trail: list[tuple[float, float]] = []  # the half's points in axis units, for the stall test
         for _ in range(6):
             if current.on_accept is not None:
                 current.on_accept(start)
 
-            def stop(u: np.ndarray, cur: _Problem = current, trail: list = trail) -> str | None:
+            def stop(u: np.ndarray, cur: _Problem = current) -> str | None:
                 if cur.on_accept is not None:
                     cur.on_accept(u)
                 a, b = cur.values(u)
                 if not plane.inside(a, b, margin=0.02):
                     return "left the box"
-                if _stalled(trail, plane.to_axis(a, b), plane):
-                    return STALLED
                 why = cur.valid(u) if cur.valid else None
                 if why:
                     return why
@@ -553,33 +550,6 @@ def continue_curve(
             curve.specials.append({"label": prob.test_labels[k], "x": ax, "y": ay, **prob.describe(p.u)})
     curve.seconds = time.perf_counter() - t_start
     return curve
-
-
-STALL_POINTS = 50
-"""Accepted points over which a curve must advance :data:`STALL_FRACTION` of the box's diagonal."""
-
-STALL_FRACTION = 0.005
-
-STALLED = f"stalled: under {STALL_FRACTION:.1%} of the box in {STALL_POINTS} points (a degenerate end of the curve)"
-"""Stop reason of a curve whose step size collapsed.
-
-Near a point where the defining system turns singular (condition numbers of 1e7 and
-more: where a curve ends, e.g. a grazing orbit about to touch zero speed a second time),
-Newton converges only linearly, the step is halved and never grows back, and the curve
-creeps on for hundreds of points within a few newtons. Those points are kept; the curve
-ends there, as at a box edge.
-"""
-
-
-def _stalled(trail: list[tuple[float, float]], xy: tuple[float, float], plane: PlaneSystem) -> bool:
-    """Record ``xy`` (axis units); ``True`` when the last :data:`STALL_POINTS` moved less than the stall distance."""
-    trail.append(xy)
-    if len(trail) <= STALL_POINTS:
-        return False
-    (x0, y0), (x1, y1) = trail[-1 - STALL_POINTS], trail[-1]
-    (xa, xb), (ya, yb) = plane.x_range, plane.y_range
-    moved = math.hypot((x1 - x0) / (xb - xa), (y1 - y0) / (yb - ya))
-    return moved < STALL_FRACTION * math.sqrt(2.0)
 
 
 def _null_direction(jac: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 from drill_env.cli import main
-from drill_env.continuation.plane import STALL_FRACTION, STALL_POINTS, STALLED, PlaneSystem, _stalled
+from drill_env.continuation.palc import STALLED
 from drill_env.dynamics.scipy_reference import slip_field
 from drill_env.params import preset
 
@@ -147,16 +147,3 @@ def test_bad_map_input_gets_one_error_line_and_writes_nothing(tmp_path, capsys, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
     assert not out.exists()
-
-
-def test_a_curve_that_creeps_is_stalled_and_one_that_advances_is_not():
-    """The stall rule in axis units: under STALL_FRACTION of the box's diagonal in STALL_POINTS points."""
-    plane = PlaneSystem(FIELD, "wob", "torque", (10000.0, 40000.0), (2800.0, 3600.0))
-    diagonal = math.sqrt(2.0)
-    creep = 0.9 * STALL_FRACTION * diagonal / STALL_POINTS  # per point, as a fraction of each side
-    advance = 1.1 * STALL_FRACTION * diagonal / STALL_POINTS
-    for step, expected in ((creep, True), (advance, False)):
-        trail: list = []
-        flags = [_stalled(trail, (10000.0 + 30000.0 * step * k, 2800.0), plane) for k in range(STALL_POINTS + 5)]
-        assert not any(flags[:STALL_POINTS])  # never before a full window of points
-        assert all(f == expected for f in flags[STALL_POINTS:])
