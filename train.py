@@ -11,6 +11,11 @@ used), ``args.yml``, ``checkpoints/``, ``evaluations.npz`` and TensorBoard logs 
 ``tb/``. Every file is written atomically; Ctrl-C leaves a loadable ``model.zip``.
 Training steps the native batched environment through the SB3 ``VecEnv`` adapter, and a
 curriculum callback raises the reset level as the training success rate rises.
+
+Besides the rl-zoo's keys, a config may hold ``frame_stack`` (the last N observations,
+stacked after normalising) and ``residual: <controller>`` with ``residual_scale``: the
+policy then learns a correction added to that classical controller's action
+(agents.residual; configs/ppo_rig_residual.yml).
 """
 
 from __future__ import annotations
@@ -68,6 +73,23 @@ def _atomic_save(save: Any, path: Path) -> None:
         Path(tmp).unlink(missing_ok=True)
 
 
+def wrapper_keys(hp: dict[str, Any]) -> tuple[int, str | None, float]:
+    """The zoo keys that wrap the envs, checked: ``frame_stack``, ``residual``, ``residual_scale``.
+
+    ``ValueError`` naming the key and its allowed values; :func:`train` calls it before it
+    writes anything.
+    """
+    frame_stack = int(hp.get("frame_stack", 1) or 1)
+    if not 1 <= frame_stack <= 64:
+        raise ValueError(f"frame_stack = {frame_stack} is out of range: allowed 1..64")
+    residual, scale = hp.get("residual"), hp.get("residual_scale", 0.5)
+    if residual is None:
+        return frame_stack, None, 0.5
+    from agents.residual import check_residual
+
+    return (frame_stack, *check_residual(residual, scale))
+
+
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
@@ -78,9 +100,9 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     n_envs = int(hp.pop("n_envs", 16))
     hp.pop("n_timesteps", None)
     normalize = hp.pop("normalize", True)
-    frame_stack = int(hp.pop("frame_stack", 1) or 1)
-    if not 1 <= frame_stack <= 64:
-        raise ValueError(f"frame_stack = {frame_stack} is out of range: allowed 1..64")
+    frame_stack, residual, residual_scale = wrapper_keys(hp)
+    for key in ("frame_stack", "residual", "residual_scale"):
+        hp.pop(key, None)
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
     for key in ("learning_rate", "clip_range"):
         # the rl-zoo's linear schedules: "lin_3e-4" decays from 3e-4 to 0 over training
@@ -96,12 +118,22 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
         # zoo files write policy_kwargs as a Python expression such as "dict(net_arch=[64, 64])":
         # parsed, never evaluated (an attribute chain escapes an eval with empty builtins)
         policy_kwargs = parse_policy_kwargs(policy_kwargs, f"{args.config or args.algo + '.yml'}: policy_kwargs")
-    venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_envs, **env_kwargs))
+
+    def raw(n: int, **kwargs: Any) -> Any:
+        env = make_sb3_vec_env(args.env, num_envs=n, **kwargs)
+        if residual is None:
+            return env
+        from agents.residual import ResidualVecEnv
+
+        # the controller reads the raw readings, under the normalising and stacking wrappers
+        return ResidualVecEnv(env, residual, residual_scale)
+
+    venv = VecMonitor(raw(n_envs, **env_kwargs))
     venv.seed(args.seed)
     # one env per evaluation episode, stepped together: SB3's evaluate_policy spreads the
     # episodes over the envs, and one batched policy call per step replaces eight
     n_eval_envs = max(1, min(args.eval_episodes, MAX_EVAL_ENVS))
-    eval_venv = VecMonitor(make_sb3_vec_env(args.env, num_envs=n_eval_envs, **{**env_kwargs, "curriculum_level": 3}))
+    eval_venv = VecMonitor(raw(n_eval_envs, **{**env_kwargs, "curriculum_level": 3}))
     eval_venv.seed(10_000 + args.seed)
     norm_path = run / "vecnormalize.pkl"
     if normalize:
@@ -182,6 +214,7 @@ def train(args: TrainArgs) -> Path:
         raise ValueError(f"--eval-freq = {args.eval_freq} must be >= 1 (env steps between evaluations)")
     if args.eval_episodes < 1:
         raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
+    wrapper_keys(hp)  # a bad key is said before the run folder is made
     done = saved_steps(run) if args.resume else None
     if done is not None and done >= total:  # said before torch loads, and nothing is rewritten
         print(

@@ -345,12 +345,10 @@ class _LQRController(Controller):
             self._memory.update(key=key, lin=lin, gain=lqr_gain(lin))
         return self._memory["lin"], self._memory["gain"]
 
-    def _action_for_voltage(self, volts: float, nominal: float) -> tuple[np.ndarray, float]:
-        """Action commanding ``volts`` on a drive whose action 0 is ``nominal`` V, and the voltage applied."""
-        span = self.cfg.drive_span
-        u0 = float(np.clip((volts / nominal - 1.0) / span, -1.0, 1.0))
-        applied = min(max(nominal * (1.0 + span * u0), -self.cfg.model.voltage_max), self.cfg.model.voltage_max)
-        return self.action(u0, 0.0), applied
+    def _action_for_voltage(self, volts: float, nominal: float) -> np.ndarray:
+        """Action commanding ``volts`` on a drive whose action 0 is ``nominal`` V (clipped to the span)."""
+        u0 = float(np.clip((volts / nominal - 1.0) / self.cfg.drive_span, -1.0, 1.0))
+        return self.action(u0, 0.0)
 
 
 class OracleController(_LQRController):
@@ -367,7 +365,7 @@ class OracleController(_LQRController):
         # the plant as simulated, at the WOB the target asks for: the oracle knows both
         lin, gain = self._design(b.params[i], float(b.target_wob[i]), float(b.target_speed[i]))
         volts = lin.voltage - float((gain @ lin.deviation(b.states[i]))[0])
-        return self._action_for_voltage(volts, float(b.nominal[i]))[0]
+        return self._action_for_voltage(volts, float(b.nominal[i]))
 
 
 class LQRObserverController(_LQRController):
@@ -382,6 +380,12 @@ class LQRObserverController(_LQRController):
     name = "lqr-observer"
 
     def act(self, obs: np.ndarray) -> np.ndarray:
+        action = self.decide(obs)
+        self.commit(obs, action)
+        return action
+
+    def decide(self, obs: np.ndarray) -> np.ndarray:
+        """The LQR's action on the estimate (the estimate advances in :meth:`commit`)."""
         m, mem, cfg = self.cfg.model, self._memory, self.cfg
         target = self.value(obs, "wob_target")
         w_ref = self.rotation_speed(target)
@@ -416,10 +420,22 @@ class LQRObserverController(_LQRController):
         volts = lin.voltage - float((gain @ lin.deviation(now[0]))[0])
         if not math.isfinite(volts):
             volts = lin.voltage
-        action, applied = self._action_for_voltage(volts, self.nominal(target))
+        return self._action_for_voltage(volts, self.nominal(target))
+
+    def commit(self, obs: np.ndarray, action: np.ndarray) -> None:
+        """Advance the estimate under ``action``, the action the env was given.
+
+        :meth:`act` commits its own action; a residual policy on top of this controller
+        (agents.residual) commits the sum, so the observer predicts with the voltage the
+        motor really gets.
+        """
+        mem, cfg = self._memory, self.cfg
+        u0 = float(cfg.shape_action(np.clip(np.asarray(action, dtype=np.float64)[:1], -1.0, 1.0))[0])
+        nominal = self.nominal(self.value(obs, "wob_target"))
+        applied = min(max(nominal * (1.0 + cfg.drive_span * u0), -cfg.model.voltage_max), cfg.model.voltage_max)
         mem["controls"].append(np.array([[applied, self.value(obs, "wob_measured")]]))
+        z, mode = mem["z"], mem["mode"]
         self._predict(z, mode, mem["controls"].pop(0) if len(mem["controls"]) > cfg.delay_steps else None)
-        return action
 
     def _predict(self, z: np.ndarray, mode: np.ndarray, ctrl: np.ndarray | None) -> None:
         """Advance the estimate one control period under ``ctrl`` (None: the readings are not yet due)."""

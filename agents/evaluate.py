@@ -121,6 +121,8 @@ class RunRecord:
     label: str  # "PPO [64, 64] seed 0 (1M steps)"; the folder path without args.yml
     normalized: bool = False  # trained on VecNormalize statistics: vecnormalize.pkl must be beside the model
     library: str = "sb3"  # sb3 (PyTorch) or sbx (JAX): the library the model was saved by
+    residual: str | None = None  # a residual policy's controller (agents.residual), or None
+    residual_scale: float = 0.5  # and the scale of the policy's output
 
 
 def read_run(folder: str | Path) -> RunRecord:
@@ -157,7 +159,12 @@ def read_run(folder: str | Path) -> RunRecord:
     if library != "sb3":
         algo = str(args.get("algo", "?")).upper()
         label = label.replace(algo, f"{algo} ({library})", 1)
-    return RunRecord(args.get("algo"), env_kwargs, int(hp.get("frame_stack", 1) or 1), label, normalized, library)
+    residual = hp.get("residual")
+    scale = float(hp.get("residual_scale", 0.5))
+    if residual and args:
+        label += f", residual on {residual} (x{scale:g})"
+    frame_stack = int(hp.get("frame_stack", 1) or 1)
+    return RunRecord(args.get("algo"), env_kwargs, frame_stack, label, normalized, library, residual, scale)
 
 
 class _FrameStack:
@@ -294,12 +301,15 @@ def run_episodes(
     norm: Any = None,
     frame_stack: int = 1,
     controller: str | None = None,
+    residual: tuple[str, float] | None = None,
 ) -> list[dict[str, Any]]:
     """Episode ``k`` of ``options`` in env ``k`` of the native vector env, all stepped together.
 
     Env ``k`` is seeded ``seed + k``, so episode ``k`` is the one :func:`run_episode`
     plays with that seed and options. A trained policy acts on the whole batch in one
     call; a classical ``controller`` gets one instance per env (they keep state).
+    ``residual`` (controller name, scale): the policy's output is a residual on that
+    controller's action (agents.residual), as the run was trained.
     """
     n = venv.num_envs
     if len(options) != n:
@@ -313,6 +323,12 @@ def run_episodes(
             batched[k] = batched[k][0]
     obs, _ = venv.reset(seed=seed, options=batched)
     controllers = [make_controller(controller, venv, k) for k in range(n)] if controller else None
+    base = None
+    if residual is not None:
+        from agents.residual import Residual
+
+        base = Residual(residual[0], venv, residual[1])
+        base.observe(obs)
     stack = _FrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
     b = venv.batch
     rec = {k: np.zeros((venv.max_episode_steps, n)) for k in TRACE_KEYS}
@@ -325,8 +341,12 @@ def run_episodes(
             if stack is not None:
                 o = stack.push(o)
             action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
+            if base is not None:
+                action = base.combine(action)
         start[:] = False
         obs, reward, _, _, info = venv.step(action)
+        if base is not None:
+            base.observe(obs)
         _record_step(rec, t, b, info, action, reward)
     results = []
     for k, o in enumerate(options):
@@ -384,7 +404,8 @@ def evaluate(
         make_controller(policy_name, venv)  # checks the name and the env (d-oskil needs the bit encoder)
         controller = policy_name
     options = tier_options(venv, tier, episode_starts(venv, episodes, seed), seed)
-    results = run_episodes(venv, policy, seed, options, norm, frame_stack, controller)
+    residual = (record.residual, record.residual_scale) if record is not None and record.residual else None
+    results = run_episodes(venv, policy, seed, options, norm, frame_stack, controller, residual)
     keys = [k for k in results[0]["metrics"] if k != "success"]
     aggregate = {k: mean_defined([r["metrics"][k] for r in results]) for k in keys}
     aggregate["success_rate"] = float(np.mean([r["metrics"]["success"] for r in results]))
