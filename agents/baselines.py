@@ -345,10 +345,9 @@ class _LQRController(Controller):
             self._memory.update(key=key, lin=lin, gain=lqr_gain(lin))
         return self._memory["lin"], self._memory["gain"]
 
-    def _action_for_voltage(self, volts: float, nominal: float) -> np.ndarray:
-        """Action commanding ``volts`` on a drive whose action 0 is ``nominal`` V (clipped to the span)."""
-        u0 = float(np.clip((volts / nominal - 1.0) / self.cfg.drive_span, -1.0, 1.0))
-        return self.action(u0, 0.0)
+    def _span_fraction(self, volts: float, nominal: float) -> float:
+        """Drive span fraction commanding ``volts`` on a drive whose action 0 is ``nominal`` V (clipped to the span)."""
+        return float(np.clip((volts / nominal - 1.0) / self.cfg.drive_span, -1.0, 1.0))
 
 
 class OracleController(_LQRController):
@@ -365,7 +364,7 @@ class OracleController(_LQRController):
         # the plant as simulated, at the WOB the target asks for: the oracle knows both
         lin, gain = self._design(b.params[i], float(b.target_wob[i]), float(b.target_speed[i]))
         volts = lin.voltage - float((gain @ lin.deviation(b.states[i]))[0])
-        return self._action_for_voltage(volts, float(b.nominal[i]))
+        return self.action(self._span_fraction(volts, float(b.nominal[i])), 0.0)
 
 
 class LQRObserverController(_LQRController):
@@ -420,7 +419,16 @@ class LQRObserverController(_LQRController):
         volts = lin.voltage - float((gain @ lin.deviation(now[0]))[0])
         if not math.isfinite(volts):
             volts = lin.voltage
-        return self._action_for_voltage(volts, self.nominal(target))
+        nominal = self.nominal(target)
+        u0 = self._span_fraction(volts, nominal)
+        action = self.action(u0, 0.0)
+        mem["decided"] = (action, self._applied(u0, nominal))  # what commit records for this action
+        return action
+
+    def _applied(self, u0: float, nominal: float) -> float:
+        """The voltage the motor gets at span fraction ``u0`` of a drive whose action 0 is ``nominal`` V."""
+        cfg = self.cfg
+        return min(max(nominal * (1.0 + cfg.drive_span * u0), -cfg.model.voltage_max), cfg.model.voltage_max)
 
     def commit(self, obs: np.ndarray, action: np.ndarray) -> None:
         """Advance the estimate under ``action``, the action the env was given.
@@ -430,9 +438,12 @@ class LQRObserverController(_LQRController):
         motor really gets.
         """
         mem, cfg = self._memory, self.cfg
-        u0 = float(cfg.shape_action(np.clip(np.asarray(action, dtype=np.float64)[:1], -1.0, 1.0))[0])
-        nominal = self.nominal(self.value(obs, "wob_target"))
-        applied = min(max(nominal * (1.0 + cfg.drive_span * u0), -cfg.model.voltage_max), cfg.model.voltage_max)
+        target = self.value(obs, "wob_target")
+        decided, applied = mem.pop("decided", (None, 0.0))
+        if decided is None or not np.array_equal(decided, action):
+            # another action than the one decided (a residual on top): the voltage it commands
+            u0 = float(cfg.shape_action(np.clip(np.asarray(action, dtype=np.float64)[:1], -1.0, 1.0))[0])
+            applied = self._applied(u0, self.nominal(target))
         mem["controls"].append(np.array([[applied, self.value(obs, "wob_measured")]]))
         z, mode = mem["z"], mem["mode"]
         self._predict(z, mode, mem["controls"].pop(0) if len(mem["controls"]) > cfg.delay_steps else None)

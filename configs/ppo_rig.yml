@@ -25,11 +25,14 @@ drill_env/DrillRig-v0: &rig
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
 # The calibrated rig at 100 Hz: training on the posterior's train draws, evaluation on the
 # held-out ones (the env's default split). Its encoders read speed in steps of 0.31 rad/s
-# over a 10 ms period, so the last 8 readings are stacked (80 ms), and it trains for 1M
-# steps: without the stack seed 0 reached 11 % at 500 k steps and 44 % at 1M.
+# over a 10 ms period, so the last 8 readings are stacked (80 ms); without the stack seed 0
+# reached 11 % at 500 k steps and 44 % at 1M. It trains for 2M steps with the learning rate
+# decaying linearly to 0 (lin_3e-4): at 1M steps and a constant rate the five seeds' IQM
+# was 78 % (docs/rig.md).
 drill_env/DrillRigCalibrated-v0:
   <<: *rig
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
+  learning_rate: lin_3e-4
   frame_stack: 8
   env_kwargs:
     twist_observation: true

@@ -147,6 +147,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print("\n## stability map\n")
         figures["map"] = run_map_bench(quick=args.quick)
+    if ("map" in chosen or "continuation" in chosen) and not args.quick:
+        from drill_env.continuation.bench import run_rig_map_bench
+
+        figures["rig_map"] = run_rig_map_bench()
     if "rigid-top" in chosen:
         from drill_env.bench import run_rigid_top_bench
 

@@ -22,7 +22,7 @@ from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_
 from drill_env.io import atomic_write_text
 from drill_env.params import preset
 
-__all__ = ["run_continuation_bench", "brute_force_window", "run_map_bench"]
+__all__ = ["run_continuation_bench", "brute_force_window", "run_map_bench", "run_rig_map_bench"]
 
 
 def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_settle: float = 300.0) -> dict[str, Any]:
@@ -133,3 +133,56 @@ def run_map_bench(quick: bool = False) -> dict[str, Any]:
         f"of cells; every disagreement within one cell of a curve: {g['all_disagreements_near_curves']} |"
     )
     return figures
+
+
+RIG_MAP_BOX = ((450.0, 850.0), (3.0, 12.0))
+"""WOB (N) x voltage (V) of the calibrated rig's map in docs/rig.md, which each posterior draw repeats."""
+
+
+def run_rig_map_bench() -> dict[str, Any]:
+    """One map of the calibrated rig (what each posterior draw costs), with and without the stall rule.
+
+    Side by side in one run: the same map with :data:`~drill_env.continuation.palc.STALL_POINTS`
+    at its default and raised out of reach (the branches then creep on to their point caps
+    or a failed corrector, as before the rule). Prints wall times, points per curve, why
+    each branch ended, and whether the regions agree.
+    """
+    from drill_env.continuation import palc
+    from drill_env.continuation.stability_map import compute_stability_map
+
+    rig = preset("rig-calibrated")
+    (x_range, y_range), rows = RIG_MAP_BOX, {}
+    default = palc.STALL_POINTS
+    for name, stall in (("without the stall rule", 10**9), ("stall rule (default)", default)):
+        palc.STALL_POINTS = stall
+        try:
+            t0 = time.perf_counter()
+            smap = compute_stability_map(rig, "wob", x_range, "voltage", y_range)
+            seconds = time.perf_counter() - t0
+        finally:
+            palc.STALL_POINTS = default
+        rows[name] = {
+            "map_s": seconds,
+            "diagram_s": sum(v for k, v in smap.timings_s.items() if k.startswith("diagram")),
+            "curves": {c.label: len(c.points) for c in smap.curves},
+            "curve_s": {c.label: c.seconds for c in smap.curves},
+            "stops": {c.label: c.stop_reasons for c in smap.curves},
+            "regions": {r["attractors"]: r["area_fraction"] for r in smap.to_json()["regions"]},
+        }
+    old, new = rows["without the stall rule"], rows["stall rule (default)"]
+    keys = set(old["regions"]) | set(new["regions"])
+    worst = max(abs(old["regions"].get(k, 0.0) - new["regions"].get(k, 0.0)) for k in keys)
+    print(f"\n### one map of rig-calibrated, WOB {x_range[0]:g}-{x_range[1]:g} N x {y_range[0]:g}-{y_range[1]:g} V\n")
+    print("| branches | map | of which the one-parameter diagram | points per curve (seconds) |")
+    print("|---|---|---|---|")
+    for name, r in rows.items():
+        curves = ", ".join(f"{k} {n} ({r['curve_s'][k]:.1f} s)" for k, n in r["curves"].items())
+        print(f"| {name} | {r['map_s']:.1f} s | {r['diagram_s']:.1f} s | {curves} |")
+    ratio = old["map_s"] / new["map_s"]
+    print(
+        f"\nstall rule: {ratio:.2f}x faster (target: one posterior draw <= 30 s); regions' area fractions "
+        f"agree within {worst:.1e} of the box"
+    )
+    for label, reasons in new["stops"].items():
+        print(f"  {label}: {'; '.join(reasons)}")
+    return {"rows": rows, "speedup": ratio, "region_difference": worst}
