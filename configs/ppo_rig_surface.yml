@@ -7,7 +7,9 @@
 # (33 % on seed 0 without it; docs/rig.md has the ablation).
 drill_env/DrillRig-v0: &rig
   n_envs: 16
-  n_timesteps: !!float 1e6  # 500 k with the observer: 33 % on seed 0, 1M: 67 %
+  # 2M steps, the learning rate decaying linearly to 0: at 1M steps and a constant rate the
+  # five seeds' IQM was 67 % (four failed the third friction level, 922.5 N)
+  n_timesteps: !!float 2e6
   policy: MlpPolicy
   normalize: true
   frame_stack: 8
@@ -22,7 +24,7 @@ drill_env/DrillRig-v0: &rig
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
-  learning_rate: !!float 3e-4
+  learning_rate: lin_3e-4
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-0.5)"
