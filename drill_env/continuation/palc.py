@@ -57,8 +57,8 @@ class Settings:
     stall_fraction: float = 1e-2
 
 
-STALLED = "stalled: the step stayed under 1 % of its initial size for 50 points (a degenerate end of the branch)"
-"""Stop reason of a branch whose step collapsed (the figures are the :class:`Settings` defaults).
+STALLED = "stalled"
+"""How the stop reason of a branch whose step collapsed begins (the rest gives the settings' figures).
 
 Near a point where the defining system turns singular (condition numbers of 1e7 and more:
 where a branch or curve ends, e.g. a stick-slip cycle about to meet the boundary
@@ -198,7 +198,10 @@ def continue_branch(
                 break
         small = small + 1 if ds < settings.stall_fraction * settings.ds else 0
         if small >= settings.stall_points:
-            reason = STALLED
+            reason = (
+                f"{STALLED}: the step stayed under {settings.stall_fraction:.0%} of its initial size "
+                f"for {settings.stall_points} points (a degenerate end of the branch)"
+            )
             break
         if iters <= settings.easy_iter:
             ds = min(ds * settings.grow, settings.ds_max)

@@ -25,7 +25,7 @@ def test_a_branch_whose_newton_converges_linearly_stalls_and_an_exact_one_does_n
     good = continue_branch(circle, exact, start, up, settings)
     assert good.stop_reason == f"reached max_points = {settings.max_points}"
     bad = continue_branch(circle, five_times_too_steep, start, up, settings)
-    assert bad.stop_reason == STALLED
+    assert bad.stop_reason.startswith(STALLED) and f"for {settings.stall_points} points" in bad.stop_reason
     assert len(bad.points) == settings.stall_points + 1  # the step collapsed at once
     # the points found are on the branch all the same
     assert max(abs(circle(p.u)[0]) for p in bad.points) < 1e-8

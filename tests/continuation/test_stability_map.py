@@ -65,7 +65,7 @@ def test_the_map_has_all_five_curves_across_the_box_and_a_json_schema(field_map)
         ys = [p["y"] for p in c["points"]]
         assert min(ys) < 2800 + 40 and max(ys) > 3600 - 40, c["label"]  # spans the box
         assert all("x" in p and "mean_bit_speed" in p for p in c["points"])
-        assert STALLED not in c["stop_reasons"], c["label"]  # the field curves end at the box's edges
+        assert not any(r.startswith(STALLED) for r in c["stop_reasons"]), c["label"]  # they end at the box's edges
     for r in doc["regions"]:
         assert r["polygons"] and all(p["exterior"][0] == p["exterior"][-1] for p in r["polygons"])
     assert abs(sum(r["area_fraction"] for r in doc["regions"]) - 1.0) < 1e-6
