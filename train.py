@@ -84,6 +84,8 @@ def wrapper_keys(hp: dict[str, Any]) -> tuple[int, str | None, float]:
         raise ValueError(f"frame_stack = {frame_stack} is out of range: allowed 1..64")
     residual, scale = hp.get("residual"), hp.get("residual_scale", 0.5)
     if residual is None:
+        if "residual_scale" in hp:
+            raise ValueError("residual_scale is set without residual: name the controller (residual: lqr-observer)")
         return frame_stack, None, 0.5
     from agents.residual import check_residual
 
