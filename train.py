@@ -135,7 +135,11 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     # one env per evaluation episode, stepped together: SB3's evaluate_policy spreads the
     # episodes over the envs, and one batched policy call per step replaces eight
     n_eval_envs = max(1, min(args.eval_episodes, MAX_EVAL_ENVS))
-    eval_venv = VecMonitor(raw(n_eval_envs, **{**env_kwargs, "curriculum_level": 3}))
+    # on the env's own episodes (EPISODE_KEYS shorten training episodes only), every start
+    from agents.evaluate import EPISODE_KEYS
+
+    eval_kwargs = {k: v for k, v in env_kwargs.items() if k not in EPISODE_KEYS}
+    eval_venv = VecMonitor(raw(n_eval_envs, **{**eval_kwargs, "curriculum_level": 3}))
     eval_venv.seed(10_000 + args.seed)
     norm_path = run / "vecnormalize.pkl"
     if normalize:

@@ -406,7 +406,8 @@ class LQRObserverController(_LQRController):
         # controls since then carry it to now
         z, mode, c = mem["z"], mem["mode"], mem["c"]
         y = np.array([self.value(obs, "top_speed"), self.value(obs, "motor_current")])
-        z[0, keep] += mem["kalman"] @ (y - c @ z[0, keep])
+        with np.errstate(invalid="ignore", over="ignore"):  # a diverged estimate restarts just below
+            z[0, keep] += mem["kalman"] @ (y - c @ z[0, keep])
         if mode[0] == K.STICK:
             z[0, idx.bit_speed] = 0.0  # a stuck bit does not turn, whatever the correction says
         if not np.all(np.isfinite(z)) or np.abs(z[0, idx.speeds()]).max() > 10.0 * cfg.speed_bound:

@@ -3,8 +3,9 @@
 ``python -m drill_env bench --suite training`` prints one row per setting, measured in one
 run: the previous config (16 envs x 256 steps, 512-sample minibatches) against the shipped
 ``configs/ppo.yml`` (64 x 64, 1024), the shipped config under each split of the cores
-between torch (the gradient steps) and numba (the batched env step), and the rigs under
-``configs/ppo_rig.yml`` with the time one training seed takes there. Then SAC with
+between torch (the gradient steps) and numba (the batched env step), and every shipped rig
+entry (:data:`RIG_ROWS`: full sensors, surface only, the residual policy) with the time one
+training seed of it takes. Then SAC with
 ``configs/sac_sbx.yml``'s hyperparameters on both libraries, PyTorch (SB3) and JAX (sbx):
 gradient steps/s and env steps/s side by side, and what one seed of the config costs.
 """
@@ -26,8 +27,14 @@ __all__ = ["learn_rate", "run_training_bench"]
 ENV_ID = "drill_env/DrillString-v0"
 OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
 SHIPPED = {"n_envs": 64, "n_steps": 64, "batch_size": 1024}
-RIG_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "ppo_rig.yml"
-RIG_IDS = ("drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0")
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+RIG_ROWS = (
+    ("ppo_rig.yml", "drill_env/DrillRig-v0"),
+    ("ppo_rig.yml", "drill_env/DrillRigCalibrated-v0"),
+    ("ppo_rig_residual.yml", "drill_env/DrillRigCalibrated-v0"),
+    ("ppo_rig_surface.yml", "drill_env/DrillRig-v0"),
+)
+"""(zoo file in configs/, env id) of each rig row; a quick run measures the first only."""
 SAC_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "sac_sbx.yml"
 
 
@@ -39,11 +46,13 @@ def learn_rate(
     env_id: str = ENV_ID,
     env_kwargs: dict[str, Any] | None = None,
     frame_stack: int = 1,
+    residual: tuple[str, float] | None = None,
 ) -> float:
     """Env-steps/s of ``PPO.learn(steps)`` with the default network, after one warm-up rollout.
 
     The run is PPO exactly as ``train.py`` builds it (``VecMonitor``, ``VecNormalize``,
     ten epochs), without the periodic evaluation, so the figure is the training loop's own.
+    ``residual = (controller, scale)`` wraps the env as a residual policy's (agents.residual).
     """
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
@@ -54,7 +63,12 @@ def learn_rate(
     torch.set_num_threads(torch_threads)
     numba.set_num_threads(numba_threads)
     n_envs, n_steps = setting["n_envs"], setting["n_steps"]
-    venv = VecNormalize(VecMonitor(make_sb3_vec_env(env_id, num_envs=n_envs, **(env_kwargs or {}))), gamma=0.99)
+    raw = make_sb3_vec_env(env_id, num_envs=n_envs, **(env_kwargs or {}))
+    if residual is not None:
+        from agents.residual import ResidualVecEnv
+
+        raw = ResidualVecEnv(raw, *residual)
+    venv = VecNormalize(VecMonitor(raw), gamma=0.99)
     if frame_stack > 1:
         venv = VecFrameStack(venv, frame_stack)  # stacked after normalising, as train.py does
     venv.seed(0)
@@ -115,13 +129,15 @@ def sac_rate(library: str, steps: int) -> tuple[float, float]:
     return rate, rate * gradient_steps / n_envs
 
 
-def _rig_rate(env_id: str, steps: int) -> tuple[float, int]:
-    """Env-steps/s of the shipped rig config on ``env_id`` (one thread each), and its training length."""
+def _rig_rate(config: str, env_id: str, steps: int) -> tuple[float, int]:
+    """Env-steps/s of the shipped rig entry ``config`` on ``env_id`` (one thread each), and its training length."""
     from agents.zoo import load_hyperparams
 
-    hp = load_hyperparams(str(RIG_CONFIG), env_id)
+    hp = load_hyperparams(str(CONFIGS / config), env_id)
     setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
-    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"), int(hp.get("frame_stack", 1) or 1))
+    residual = (hp["residual"], float(hp.get("residual_scale", 0.5))) if hp.get("residual") else None
+    stack = int(hp.get("frame_stack", 1) or 1)
+    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"), stack, residual)
     return rate, int(float(hp["n_timesteps"]))
 
 
@@ -135,7 +151,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         # quick (smoke) runs measure the default split only
         pairs = [(1, 1)] if quick else [(t, n) for t in sorted({1, cores}) for n in sorted({1, cores})]
         splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t, n in pairs}
-        rigs = {env_id: _rig_rate(env_id, steps) for env_id in (RIG_IDS[:1] if quick else RIG_IDS)}
+        rigs = {row: _rig_rate(*row, steps) for row in (RIG_ROWS[:1] if quick else RIG_ROWS)}
         torch.set_num_threads(1)
         numba.set_num_threads(1)
         configure_threads(1)  # XLA's pool, before sbx imports JAX
@@ -155,15 +171,12 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
             f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
             f"| {rate / old:.2f}x{mark} |"
         )
-    for env_id, (rate, _) in rigs.items():
-        print(
-            f"| {env_id}, configs/ppo_rig.yml, 16 envs x 256 steps, minibatch 512 | 1 | 1 | {rate:,.0f} "
-            f"| {rate / old:.2f}x |"
-        )
+    for (config, env_id), (rate, _) in rigs.items():
+        print(f"| {env_id}, configs/{config} | 1 | 1 | {rate:,.0f} | {rate / old:.2f}x |")
     print(f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s (target: make train <= 150 s)")
-    for env_id, (rate, total) in rigs.items():
+    for (config, env_id), (rate, total) in rigs.items():
         seconds = total / rate
-        print(f"{env_id}: one seed of configs/ppo_rig.yml, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
+        print(f"{env_id}: one seed of configs/{config}, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
     import yaml
 
     hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
@@ -181,7 +194,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         )
     return {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
-        "rig_steps_per_s": {env_id: rate for env_id, (rate, _) in rigs.items()},
+        "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
         "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},

@@ -43,10 +43,22 @@ def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -
     return {**env_kwargs, "surface_only": True, "overrides": overrides}
 
 
+# episode length and success window of training episodes: a run trained on shorter episodes
+# (more starts from rest per step) is evaluated, and its best model chosen, on the env's own
+EPISODE_KEYS = ("episode_seconds", "success_tail_seconds")
 # env keywords that shape training only; a run's evaluation leaves them out
-TRAINING_ONLY = ("plant_spread", "drift_probability", "curriculum_level", "curriculum_region", "posterior_split")
+TRAINING_ONLY = (
+    "plant_spread",
+    "drift_probability",
+    "curriculum_level",
+    "curriculum_region",
+    "posterior_split",
+    *EPISODE_KEYS,
+)
 
 __all__ = [
+    "EPISODE_KEYS",
+    "TRAINING_ONLY",
     "surface_only_kwargs",
     "RunRecord",
     "evaluate",
@@ -152,6 +164,8 @@ def read_run(folder: str | Path) -> RunRecord:
             label += ", randomised plant"
         if env_kwargs.get("drift_probability"):
             label += " and drift" if env_kwargs.get("plant_spread") else ", trained with drift"
+        if env_kwargs.get("episode_seconds"):
+            label += f", {float(env_kwargs['episode_seconds']):g} s training episodes"
     else:
         label = str(folder)
     normalized = bool(args) and bool(hp.get("normalize", True))  # train.py's default

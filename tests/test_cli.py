@@ -125,7 +125,7 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     training = figures["training"]  # speeds are the benchmark's to report, not a test's to judge
     assert set(training["shipped_config_steps_per_s"]) == {"torch1_numba1"}  # quick: the default split
     assert training["fastest_split"] == {"torch_threads": 1, "numba_threads": 1}
-    assert set(training["rig_steps_per_s"]) == {"drill_env/DrillRig-v0"}  # quick: the paper's rig only
+    assert set(training["rig_steps_per_s"]) == {"drill_env/DrillRig-v0 ppo_rig.yml"}  # quick: the paper's rig only
     assert "| previous config, 16 envs x 256 steps, minibatch 512 |" in res.stdout
     # SAC on both libraries, side by side in the same run
     assert set(training["sac_steps_per_s"]) == {"sb3", "sbx"} and "| sbx (JAX) |" in res.stdout

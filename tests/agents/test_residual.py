@@ -80,8 +80,11 @@ def test_bad_residual_keys_name_the_key_and_the_allowed_values(name, scale, mess
         check_residual(name, scale)
 
 
-def test_a_residual_run_trains_and_evaluates_as_it_was_trained(tmp_path):
-    """train.py with configs/ppo_rig_residual.yml's keys, then agents.evaluate on the run folder."""
+def test_a_residual_run_trains_and_evaluates_as_it_was_trained(tmp_path, monkeypatch):
+    """train.py with configs/ppo_rig_residual.yml's keys, then agents.evaluate on the run folder.
+
+    The run trained on short episodes; its evaluation runs the env's own episodes.
+    """
     import subprocess
     import sys
     from pathlib import Path
@@ -104,9 +107,19 @@ def test_a_residual_run_trains_and_evaluates_as_it_was_trained(tmp_path):
     assert res.returncode == 0, res.stderr
     record = read_run(out)
     assert (record.residual, record.residual_scale) == ("lqr-observer", 0.5)
-    assert record.label.endswith("residual on lqr-observer (x0.5)")
+    assert record.label.endswith("2 s training episodes, residual on lqr-observer (x0.5)")
+    import agents.evaluate as evaluation
+
+    made, original = [], gym.make_vec
+
+    def make_vec(*args, **kwargs):
+        made.append(kwargs)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(evaluation.gym, "make_vec", make_vec)
     result = evaluate(ENV, "", 2, 1000, policy_path=str(out / "model.zip"))
     assert len(result["per_episode"]) == 2
+    assert made and not any(k in made[-1] for k in SHORT)  # the env's 20 s episodes, not the training's 2 s
     bad = tmp_path / "bad.yml"
     bad.write_text(yaml.safe_dump({ENV: {**hp, "residual": "pid"}}))
     bad_cmd = [sys.executable, str(root / "train.py"), "--env", ENV, "--config", str(bad), "--timesteps", "256"]
