@@ -1,5 +1,8 @@
 """Simulator benchmark: our kernel against SciPy at matched accuracy, batched throughput.
 
+The batched rows include the floor: a plain scalar RK4 of the same string
+(:mod:`drill_env.bench_floor`) on one string, at the same step and WOB.
+
 Everything is measured in one run on this machine and printed side by side as ratios;
 ``--json`` writes the same figures. Times are the best of several repeats (the machines
 are shared and noisy), after a warm-up call so JIT compilation is not counted.
@@ -15,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.bench_floor import plain_parameters, plain_rk4
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import controls, initial_state, pack, simulate, simulate_batch
 from drill_env.dynamics.scipy_reference import settled_period, simulate_reference
@@ -87,6 +91,13 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
             lambda plist=plist, z0=z0, steps=steps: simulate_batch(plist, z0, steps * dt, time_step=dt), repeats
         )
         throughput[n_b] = n_b * steps / secs
+        if n_b == 1:
+            # the floor: the plain scalar RK4 on the same string, step and number of substeps
+            floor_p = plain_parameters(field, plist[0].wob)
+            z1 = initial_state(field)[:7].copy()
+            plain_rk4(z1.copy(), floor_p, dt, 10)  # compile first
+            floor_secs = best_time(lambda z1=z1, p1=floor_p, steps=steps: plain_rk4(z1.copy(), p1, dt, steps), repeats)
+            floor_rate = steps / floor_secs
 
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
     p = np.ascontiguousarray(pack(field)[None, :])
@@ -122,6 +133,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         },
         "speedup_vs_scipy": scipy_time / our_time,
         "throughput_substeps_per_s": {str(k): v for k, v in throughput.items()},
+        "plain_rk4_substeps_per_s": floor_rate,
         "call_overhead_us": {"kernel": raw_overhead * 1e6, "simulate_batch": wrapper_overhead * 1e6},
     }
     _print_table(figures)
@@ -182,7 +194,7 @@ def _print_table(f: dict[str, Any]) -> None:
         ),
     ]
     for n_b, v in f["throughput_substeps_per_s"].items():
-        target = " (target >= 20 M/s)" if n_b == "1024" else ""
+        target = {"1": " (target >= 25 M/s)", "1024": " (target >= 60 M/s)"}.get(n_b, "")
         rows.append(
             (
                 f"batched, {n_b} strings",
@@ -191,6 +203,16 @@ def _print_table(f: dict[str, Any]) -> None:
                 f"{v / f['throughput_substeps_per_s']['1']:.1f}x one string{target}",
             )
         )
+    floor = f["plain_rk4_substeps_per_s"]
+    one = f["throughput_substeps_per_s"]["1"]
+    rows.append(
+        (
+            "floor: plain scalar RK4 (bench_floor), 1 string",
+            f"{floor / 1e6:.2f} M substeps/s",
+            f"{1e9 / floor:.0f} ns a substep",
+            f"ours {one / floor:.1f}x it on one string (target >= 6x)",
+        )
+    )
     rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
     jit = f["first_call_s"]
     for prefix, what in (("", "first simulate"), ("env_", "first gym.make(DrillString-v0).step()")):
