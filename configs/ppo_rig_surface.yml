@@ -7,9 +7,14 @@
 # (33 % on seed 0 without it; docs/rig.md has the ablation).
 drill_env/DrillRig-v0: &rig
   n_envs: 16
-  # 2M steps, the learning rate decaying linearly to 0: at 1M steps and a constant rate the
-  # five seeds' IQM was 67 % (four failed the third friction level, 922.5 N)
-  n_timesteps: !!float 2e6
+  # 1.2M steps on 15 s training episodes (the env's are 60 s; evaluation and the choice of
+  # best_model.zip use those), the learning rate decaying linearly to 0. Every episode starts
+  # from rest, and breaking the bit free at the third friction level (922.5 N) is what the
+  # policies learn last: short episodes hold four times as many break-aways per sample. At
+  # 1M steps on 60 s episodes and a constant rate the five seeds' IQM was 67 % (four failed
+  # that level); at 2M steps on 60 s episodes it was 100 %, in 450 s of learn() a seed
+  # against the 300 s target (bench --suite training).
+  n_timesteps: !!float 1.2e6
   policy: MlpPolicy
   normalize: true
   frame_stack: 8
@@ -17,6 +22,8 @@ drill_env/DrillRig-v0: &rig
     surface_only: true
     observer: true
     curriculum_level: 2
+    episode_seconds: 15.0
+    success_tail_seconds: 7.5
     overrides:
       measurement_delay: 0.05
   n_steps: 256
