@@ -92,12 +92,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         )
         throughput[n_b] = n_b * steps / secs
         if n_b == 1:
-            # the floor: the plain scalar RK4 on the same string, step and number of substeps
-            floor_p = plain_parameters(field, plist[0].wob)
-            z1 = initial_state(field)[:7].copy()
-            plain_rk4(z1.copy(), floor_p, dt, 10)  # compile first
-            floor_secs = best_time(lambda z1=z1, p1=floor_p, steps=steps: plain_rk4(z1.copy(), p1, dt, steps), repeats)
-            floor_rate = steps / floor_secs
+            floor_rate = _floor_rate(plist[0], dt, steps, repeats)
 
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
     p = np.ascontiguousarray(pack(field)[None, :])
@@ -140,6 +135,14 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
+
+
+def _floor_rate(params: Any, dt: float, steps: int, repeats: int) -> float:
+    """Substeps/s of the plain scalar RK4 (bench_floor) on the string ``params``, at step ``dt``."""
+    floor_p = plain_parameters(params, params.wob)
+    z0 = initial_state(params)[:7].copy()
+    plain_rk4(z0.copy(), floor_p, dt, 10)  # compile first
+    return steps / best_time(lambda: plain_rk4(z0.copy(), floor_p, dt, steps), repeats)
 
 
 def _first_call_times(cold: bool = True) -> dict[str, float | None]:
