@@ -29,8 +29,8 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--preset",
         default="field",
-        help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-16s, rig-calibrated-memory "
-        "(default field)",
+        help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-0.4, rig-calibrated-16s, "
+        "rig-calibrated-memory (default field)",
     )
     parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
     parser.add_argument(
@@ -347,6 +347,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         cross_validate=not args.no_cv,
         folds=args.folds,
         closed_loop=not args.no_closed_loop,
+        closed_loop_wob=args.closed_loop_wob,
         continuation=args.continuation,
         seed=args.seed,
         progress=say,
@@ -396,9 +397,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     if rep["closed_loop"]:
         c = rep["closed_loop"]
+        swing = f"{c['predicted']['top_speed_swing']:.3f} rad/s against {c['measured']['top_speed_swing']:.3f}"
         print(
-            f"closed loop: top-speed swing {c['predicted']['top_speed_swing']:.3f} rad/s against "
-            f"{c['measured']['top_speed_swing']:.3f} measured ({c['top_speed_swing_error']:.1%})"
+            f"closed loop ({c['wob']} WOB): stick fraction within 0.05 and period within 10 % in "
+            f"{c['windows_ok']} of {len(c['windows'])} windows; top-speed swing {swing} measured "
+            f"({c['top_speed_swing_error']:.1%})"
         )
     if rep["continuation"] and "error" not in rep["continuation"]:
         c = rep["continuation"]
@@ -418,7 +421,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         raise ValueError(f"--model {args.model}: no such file")
     params = load_yaml(args.model)
     record = _read_record(args)
-    report, data, predicted = validate(params, record, mode=args.mode)
+    report, data, predicted = validate(params, record, mode=args.mode, wob=args.wob)
     if args.json:
         atomic_write_text(args.json, dumps(report))
     if args.plot:
@@ -427,11 +430,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
         plot_validation(report, data, predicted, args.plot)
     keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
     sticks = ("n_sticks", "longest_stick_s")
+    closed = report["mode"] == "closed-loop"
     print(
         f"{'window':9s} "
         + " ".join(f"{k:>22s}" for k in keys)
         + f" {'NRMSE':>6s} "
         + " ".join(f"{k:>16s}" for k in sticks)
+        + ("  closed-loop targets" if closed else "")
     )
 
     def row(label: str, w: dict) -> str:
@@ -450,16 +455,24 @@ def cmd_validate(args: argparse.Namespace) -> int:
         ).rstrip()
 
     for w in report["windows"]:
-        print(row(f"{w['t0']:4.0f}-{w['t1']:<4.0f}s", w))
+        verdict = ("  met" if w["closed_loop_ok"] else "  missed") if closed else ""
+        print(row(f"{w['t0']:4.0f}-{w['t1']:<4.0f}s", w) + verdict)
     whole = report["whole_record"]
     print(row("record", whole))
-    print("(measured/predicted; * outside the target)")
+    print(
+        "(measured/predicted; * outside the target"
+        + ("; closed-loop targets: stick fraction within 0.05 and period within 10 %)" if closed else ")")
+    )
     longs = whole["long_sticks"]
     for side in ("measured", "predicted"):
         spans = ", ".join(f"{a:.2f}-{b:.2f} s ({b - a:.2f} s)" for a, b in longs[side]) or "none"
         print(f"sticks of {longs['at_least_s']:g} s or longer, {side}: {spans}")
     if "top_speed_swing_error" in whole:
-        print(f"top-speed swing error {whole['top_speed_swing_error']:.1%}")
+        met = sum(w["closed_loop_ok"] for w in report["windows"])
+        print(
+            f"closed loop ({report['wob']} WOB): stick fraction within 0.05 and period within 10 % in "
+            f"{met} of {len(report['windows'])} windows; top-speed swing error {whole['top_speed_swing_error']:.1%}"
+        )
     return 0
 
 
@@ -602,6 +615,12 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--no-cv", action="store_true", help="skip the cross-validation (then BIC selects the law)")
     cal.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop drive fit")
     cal.add_argument(
+        "--closed-loop-wob",
+        choices=("measured", "median"),
+        default="measured",
+        help="WOB of the closed-loop fit's free runs: the record's sample by sample (default), or each window's median",
+    )
+    cal.add_argument(
         "--continuation", action="store_true", help="also continue the calibrated model in WOB (H, BEB, GR-SL; ~2 min)"
     )
     cal.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -612,6 +631,12 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--columns", help=cols_help)
     val.add_argument("--units", help=units_help)
     val.add_argument("--mode", choices=("replay", "closed-loop"), default="replay", help="how the model is driven")
+    val.add_argument(
+        "--wob",
+        choices=("measured", "median"),
+        default="measured",
+        help="closed loop: feed the record's WOB in sample by sample (default), or hold each window's median",
+    )
     val.add_argument("--json", help="write the validation report (JSON)")
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")

@@ -17,7 +17,11 @@ Presets (:func:`preset`):
     A lab rig identified from a measured stick-slip record (Real et al. 2018) by
     ``python -m drill_env calibrate``: ``drill_env/data/rig-calibrated.yaml``, with its
     posterior draws beside it. Fitted on the 36 s record across its regimes (mean WOB
-    526-598 N per 4 s window), with a torque on bit that grows slower than the WOB.
+    526-598 N per 4 s window), with a torque on bit that grows slower than the WOB, and
+    a drive fitted on free runs of every 4 s window at the record's measured WOB.
+``rig-calibrated-0.4``
+    drill_env 0.4's ``rig-calibrated``: the same bit side (and posterior), with the drive
+    fitted at the record's median WOB held constant; kept for results that depend on it.
 ``rig-calibrated-16s``
     The earlier fit on the record's last 16 s alone (WOB-proportional torque on bit), kept
     for results that depend on it.
@@ -545,6 +549,7 @@ PRESETS: dict[str, Any] = {
     "rig-shaft1": lambda: _rig(1),
     "rig-shaft2": lambda: _rig(2),
     "rig-calibrated": _rig_calibrated,
+    "rig-calibrated-0.4": lambda: _rig_calibrated("rig-calibrated-0.4"),
     "rig-calibrated-16s": lambda: _rig_calibrated("rig-calibrated-16s"),
     "rig-calibrated-memory": lambda: _rig_calibrated("rig-calibrated-memory"),
 }

@@ -129,6 +129,7 @@ def calibrate(
     cross_validate: bool = True,
     folds: int | None = None,
     closed_loop: bool = True,
+    closed_loop_wob: str = "measured",
     continuation: bool = False,
     seed: int = 0,
     progress: Callable[[str], None] | None = None,
@@ -136,6 +137,7 @@ def calibrate(
 ) -> CalibrationResult:
     """Calibrate the rig model on ``record`` (see the module docstring for the steps)."""
     say = progress or (lambda _m: None)
+    F.check_closed_loop_wob(closed_loop_wob)
     rng = np.random.default_rng(seed)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
@@ -221,14 +223,26 @@ def calibrate(
     closed: dict[str, Any] | None = None
     if closed_loop:
         t0 = time.perf_counter()
-        cl = F.fit_closed_loop(params, data, rng=rng, progress=say)
+        cl = F.fit_closed_loop(params, data, wob=closed_loop_wob, rng=rng, progress=say)
         params = cl.params
         swing_err = (
             abs(cl.predicted["top_speed_swing"] - cl.measured["top_speed_swing"]) / cl.measured["top_speed_swing"]
         )
         closed = {
             "values": cl.values,
+            "wob": cl.wob,
             "wob_N": params.wob,
+            "windows": [
+                {
+                    "t0": w["t0"],
+                    "t1": w["t1"],
+                    "measured": {k: w["measured"][k] for k in CLOSED_LOOP_MEASURES},
+                    "predicted": {k: w["predicted"][k] for k in CLOSED_LOOP_MEASURES},
+                    "ok": w["ok"],
+                }
+                for w in cl.windows
+            ],
+            "windows_ok": sum(w["ok"] for w in cl.windows),
             "measured": {k: cl.measured[k] for k in CLOSED_LOOP_MEASURES},
             "predicted": {k: cl.predicted[k] for k in CLOSED_LOOP_MEASURES},
             "top_speed_swing_error": swing_err,
@@ -236,7 +250,10 @@ def calibrate(
             "simulations": cl.simulations,
         }
         timings["closed_loop_s"] = time.perf_counter() - t0
-        say(f"closed loop: top-speed swing error {swing_err:.1%}")
+        say(
+            f"closed loop: stick fraction and period met in {closed['windows_ok']} of {len(cl.windows)} windows "
+            f"({cl.wob} WOB); top-speed swing error {swing_err:.1%}"
+        )
     else:
         top = params.J_t + params.J_p + params.J_r
         params = F.with_top_assembly(params, top).replace(wob=float(np.median(data.record.wob)))
@@ -356,33 +373,34 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
 
 
 def validate(
-    params: ModelParams, record: Record, *, mode: str = "replay", window_s: float = WINDOW_S
+    params: ModelParams, record: Record, *, mode: str = "replay", wob: str = "measured", window_s: float = WINDOW_S
 ) -> tuple[dict[str, Any], F.FitData, dict[str, np.ndarray]]:
     """Run ``params`` against ``record`` and compare per window (see :func:`compare_windows`).
 
     Returns the report (JSON-ready), the cleaned data and the predicted signals.
 
     ``mode="replay"``: the bit side driven by the measured top speed and WOB.
-    ``mode="closed-loop"``: the whole model on its own at its voltage, from the record's
-    first state and settled for :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S`
-    first: each window by a run at that window's median WOB, the whole-record figures by
-    one run at the record's median WOB; its own top speed is compared too (phases drift
-    apart, so only the window measures compare).
+    ``mode="closed-loop"``: the whole model on its own at its voltage (its top speed is
+    its own, and compared too), from the record's first state and settled for
+    :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S` first: each window by a run of
+    its own (:func:`~drill_env.calibration.fit.closed_loop_windows`), the whole-record
+    figures by one run over the record. ``wob="measured"`` feeds the record's WOB in,
+    sample by sample; ``"median"`` holds each window's median (the whole record's, for
+    the whole-record run). Phases drift apart, so only the window measures compare.
     """
     if mode not in ("replay", "closed-loop"):
         raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
+    F.check_closed_loop_wob(wob)
     data = F.prepare(record)
     measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
     if mode == "replay":
         predicted = F.predict_replay(params, data)
     else:
-        start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-        run = F.closed_loop_run([params], len(data.t) * data.dt, float(np.median(data.record.wob)), data.dt, start)
-        predicted = {k: v[0][: len(data.t)] for k, v in run.items()}
+        predicted = F.whole_record_run(params, data, wob)
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
     if mode == "closed-loop":
-        windows = _closed_loop_windows(params, data, windows, window_s)
+        windows = _closed_loop_windows(params, data, windows, window_s, wob)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
@@ -408,6 +426,7 @@ def validate(
         "model": params.name,
         "data": record.source,
         "mode": mode,
+        "wob": wob if mode == "closed-loop" else "measured",
         "window_s": window_s,
         "windows": windows,
         "whole_record": whole,
@@ -417,38 +436,25 @@ def validate(
     return jsonable(report), data, predicted
 
 
-WINDOW_MARGIN_S = 0.5
-"""Seconds simulated on each side of a closed-loop window, so that its filtered signals have no edge."""
-
-
 def _closed_loop_windows(
-    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], window_s: float
+    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], window_s: float, wob: str
 ) -> list[dict[str, Any]]:
-    """Each window predicted by its own closed-loop run at that window's median WOB.
+    """Each window predicted by a free run of its own (see :func:`~drill_env.calibration.fit.closed_loop_windows`).
 
-    The model runs on its own (its voltage, from the record's first state, settled), so
-    only the window measures compare; at one WOB for the whole record its windows could
-    not follow the record's changing WOB. Each run lasts the window plus
-    :data:`WINDOW_MARGIN_S` on either side, filtered whole, and the middle is measured.
-    The measured side is the one ``windows`` already holds.
+    The measured side is the one ``windows`` already holds; ``ok`` says whether the run
+    meets the closed-loop targets there (stick fraction within 0.05, period within 10 %).
     """
-    fs = data.fs
+    spans = [(w["t0"], w["t1"]) for w in windows]
+    runs = F.closed_loop_windows([params], data, spans, wob)[0]
     rel = data.t - data.t[0]
-    masks = [(rel >= w["t0"] - 1e-9) & (rel < w["t1"] - 1e-9) for w in windows]
-    wobs = np.array([float(np.median(data.record.wob[m])) for m in masks])
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    run = F.closed_loop_run([params] * len(windows), window_s + 2.0 * WINDOW_MARGIN_S, wobs, data.dt, start)
-    k0 = int(round(WINDOW_MARGIN_S * fs))
     out = []
-    for i, (w, m) in enumerate(zip(windows, masks)):
-        n = int(m.sum())
-        pred = {
-            k: lowpass(run[k][i], fs, STICK_FILTER_HZ)[k0 : k0 + n] for k in ("bit_speed", "bit_torque", "top_speed")
-        }
-        entry = {"t0": w["t0"], "t1": w["t1"], "wob_N": float(wobs[i])}
+    for w, run in zip(windows, runs):
+        m = (rel >= w["t0"] - 1e-9) & (rel < w["t1"] - 1e-9)
+        entry = {"t0": w["t0"], "t1": w["t1"], "wob_N": float(np.median(data.record.wob[m]))}
         entry["measured"] = w["measured"]
-        entry["predicted"] = window_measures(pred["bit_speed"], pred["bit_torque"], fs, pred["top_speed"])
+        entry["predicted"] = window_measures(run["bit_speed"], run["bit_torque"], data.fs, run["top_speed"])
         entry["errors"] = measure_errors(entry["measured"], entry["predicted"])
+        entry["closed_loop_ok"] = F.closed_loop_window_ok(entry["measured"], entry["predicted"])
         entry["bit_speed_nrmse"] = None  # phases of a free run drift: no sample-by-sample error
         entry["bit_torque_nrmse"] = None
         out.append(entry)

@@ -56,6 +56,9 @@ __all__ = [
     "sample_posterior",
     "fit_closed_loop",
     "closed_loop_run",
+    "closed_loop_windows",
+    "record_windows",
+    "whole_record_run",
     "with_top_assembly",
     "predict_replay",
     "stable_time_step",
@@ -888,9 +891,12 @@ def closed_loop_run(
     sample_period: float,
     start: tuple[float, float, float] | None = None,
 ) -> dict[str, np.ndarray]:
-    """Simulate strings at constant voltage and WOB; samples every ``sample_period``.
+    """Simulate strings at constant voltage; samples every ``sample_period``.
 
-    ``wob``: one WOB (N) for every string, or one per string.
+    ``wob``: one WOB (N) for every string, one per string, or a series per string, shape
+    ``(B, n)`` with ``n = round(duration / sample_period)``: the WOB of each sample, held
+    over its steps (a measured WOB fed into the free run), the settling run at its first
+    value.
 
     Each string starts from rest, or with ``start = (top speed, bit speed, torque on bit)``
     from :func:`closed_loop_initial_state` (a rig already in stick-slip, as a record is),
@@ -913,19 +919,27 @@ def closed_loop_run(
         states = np.stack([closed_loop_initial_state(q, *start) for q in params_list])
     modes = np.full(n_b, -1, dtype=np.int64)
     packed = np.stack([pack(q) for q in params_list])
-    wobs = np.broadcast_to(np.asarray(wob, dtype=float), (n_b,))
+    n = int(round(duration / sample_period))
+    wob = np.asarray(wob, dtype=float)
+    if wob.ndim == 2:
+        if wob.shape != (n_b, n):
+            raise ValueError(f"wob series of shape {wob.shape}: one row of {n} samples per string ({n_b}) needed")
+        series = np.ascontiguousarray(wob)
+        wobs = series[:, 0]
+    else:
+        series = np.empty((n_b, 0))
+        wobs = np.broadcast_to(wob, (n_b,))
     ctrls = np.stack([controls(q, wob=float(w)) for q, w in zip(params_list, wobs)])
     stats = np.zeros((n_b, 3))
     kernel = batch_kernel(n_b, q0.n_disks)
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))
     kernel(states, modes, packed, ctrls, h, settle, stats)
-    n = int(round(duration / sample_period))
     ib = 2 * q0.n_disks - 2
     # table speed, collar speed, shaft twist and bit speed before each sample's steps
     cols = np.array([0, ib - 2, ib - 1, ib], dtype=np.int64)
     samples = np.empty((n_b, n, 4))
     sampled = K.advance_batch_sampled4 if q0.n_disks == 4 else K.advance_batch_sampled
-    sampled(states, modes, packed, ctrls, h, per, stats, cols, samples)
+    sampled(states, modes, packed, ctrls, h, per, stats, cols, samples, series)
     # the shaft's torque on the bit (kernels.reaction_torque), for all strings at once
     k_b = np.array([q.k_b for q in params_list])[:, None]
     c_b = np.array([q.c_b for q in params_list])[:, None]
@@ -934,6 +948,95 @@ def closed_loop_run(
     bit = samples[:, :, 3]
     tq = -k_b * samples[:, :, 2] + c_b * (samples[:, :, 1] - samples[:, :, 3]) - c_rb * samples[:, :, 3]
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
+
+
+CLOSED_LOOP_WOB = ("measured", "median")
+"""What a free run sees as WOB: the record's measured WOB, sample by sample, or a window's median held constant."""
+CLOSED_LOOP_LEAD_S = 2.0
+"""Seconds of the record a window's free run goes through before the window, so that it forgets its start."""
+WINDOW_MARGIN_S = 0.5
+"""Seconds simulated on each side of a closed-loop window, so that its filtered signals have no edge."""
+
+
+def record_windows(data: FitData, window_s: float = WINDOW_S) -> list[tuple[float, float]]:
+    """The validation's windows ``[k w, (k + 1) w)`` (s from the start), as :func:`compare_windows` cuts them."""
+    duration = len(data.t) / data.fs
+    spans = []
+    k = 0
+    while k * window_s < duration - 0.5 * window_s:
+        spans.append((k * window_s, min((k + 1) * window_s, duration)))
+        k += 1
+    return spans
+
+
+def check_closed_loop_wob(wob: str) -> None:
+    """Refuse a WOB mode other than :data:`CLOSED_LOOP_WOB`."""
+    if wob not in CLOSED_LOOP_WOB:
+        raise ValueError(f"wob = {wob!r} is not allowed: 'measured' or 'median'")
+
+
+def closed_loop_windows(
+    params_list: list[ModelParams],
+    data: FitData,
+    spans: list[tuple[float, float]],
+    wob: str = "measured",
+) -> list[list[dict[str, np.ndarray]]]:
+    """Free runs of every parameter set over every window: ``out[i][j]`` for set ``i``, window ``j``.
+
+    Each run is the model on its own at its voltage, from the record's first state settled
+    for :data:`CLOSED_LOOP_SETTLE_S`, through :data:`CLOSED_LOOP_LEAD_S` of the record
+    before the window and :data:`WINDOW_MARGIN_S` on either side. Its WOB is the
+    record's, sample by sample (``wob="measured"``: the rig's WOB is an input the record
+    holds, and it swings by 40-100 N within a window), or the window's median held
+    constant (``"median"``). Before the record's first sample and after its last, the WOB
+    is held at the end value. Returns the 10 Hz low-passed ``bit_speed``, ``bit_torque``
+    and ``top_speed`` of the window itself. All runs go in one batch.
+    """
+    check_closed_loop_wob(wob)
+    fs = data.fs
+    n_rec = len(data.t)
+    pre = int(round((CLOSED_LOOP_LEAD_S + WINDOW_MARGIN_S) * fs))
+    post = int(round(WINDOW_MARGIN_S * fs))
+    cuts = [(int(round(t0 * fs)), int(round(t1 * fs))) for t0, t1 in spans]
+    length = max(i1 - i0 for i0, i1 in cuts) + pre + post
+    rows = []
+    for i0, _ in cuts:
+        idx = np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)
+        rows.append(data.wob[idx])
+    if wob == "median":
+        rows = [np.full(length, float(np.median(data.record.wob[i0:i1]))) for i0, i1 in cuts]
+    series = np.tile(np.stack(rows), (len(params_list), 1))
+    runs = [q for q in params_list for _ in spans]
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    run = closed_loop_run(runs, length * data.dt, series, data.dt, start)
+    lp = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in run.items()}
+    out = []
+    for i in range(len(params_list)):
+        row = []
+        for j, (i0, i1) in enumerate(cuts):
+            b = i * len(spans) + j
+            row.append({k: v[b, pre : pre + i1 - i0] for k, v in lp.items()})
+        out.append(row)
+    return out
+
+
+def measured_windows(data: FitData, spans: list[tuple[float, float]]) -> list[dict[str, Any]]:
+    """The record's measures per window, with its mean top speed (the closed-loop fit's targets)."""
+    fs = data.fs
+    top = lowpass(data.record.top_speed, fs, STICK_FILTER_HZ)
+    out = []
+    for t0, t1 in spans:
+        i0, i1 = int(round(t0 * fs)), int(round(t1 * fs))
+        m = window_measures(data.bit_speed[i0:i1], data.bit_torque[i0:i1], fs, top[i0:i1])
+        m["top_speed_mean"] = float(np.mean(data.record.top_speed[i0:i1]))
+        out.append(m)
+    return out
+
+
+def _window_measures_of(run: dict[str, np.ndarray], fs: float) -> dict[str, Any]:
+    m = window_measures(run["bit_speed"], run["bit_torque"], fs, run["top_speed"])
+    m["top_speed_mean"] = float(np.mean(run["top_speed"]))
+    return m
 
 
 CLOSED_LOOP_PARAMETERS: tuple[FreeParameter, ...] = (
@@ -956,7 +1059,11 @@ stays assumed and the voltage is set here; ``K`` and ``R`` follow.
 
 @dataclass
 class ClosedLoopFit:
-    """Drive parameters fitted in closed loop and the measures they reach."""
+    """Drive parameters fitted in closed loop and the measures they reach.
+
+    ``measured`` and ``predicted``: the whole record's measures (one free run over it);
+    ``windows``: each window's measured and predicted measures and cost.
+    """
 
     params: ModelParams
     values: dict[str, float]
@@ -964,61 +1071,97 @@ class ClosedLoopFit:
     predicted: dict[str, Any]
     cost: float
     simulations: int
+    wob: str = "measured"
+    windows: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _closed_loop_measures(run: dict[str, np.ndarray], fs: float) -> list[dict[str, Any]]:
     out = []
     for b in range(run["top_speed"].shape[0]):
-        top = lowpass(run["top_speed"][b], fs, STICK_FILTER_HZ)
-        bit = lowpass(run["bit_speed"][b], fs, STICK_FILTER_HZ)
-        tq = lowpass(run["bit_torque"][b], fs, STICK_FILTER_HZ)
-        m = window_measures(bit, tq, fs, top)
-        m["top_speed_mean"] = float(np.mean(top))
-        out.append(m)
+        lp = {k: lowpass(run[k][b], fs, STICK_FILTER_HZ) for k in ("top_speed", "bit_speed", "bit_torque")}
+        out.append(_window_measures_of(lp, fs))
     return out
 
 
 def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any]) -> float:
-    if not all(np.isfinite([m["top_speed_p5"], m["top_speed_p95"]])):
+    """Squared misses of the top-speed band and mean, stick fraction and period, each against its tolerance.
+
+    The top speed's band ends count in units of the measured swing, its mean relative to
+    itself, the stick fraction in units of 0.05 and the period in units of 10 % (the
+    closed-loop targets). A run with no period where the record has one counts as ten
+    times the period.
+    """
+    top = np.array([m["top_speed_p5"], m["top_speed_p95"], m["top_speed_mean"]])
+    if not np.all(np.isfinite(top)) or np.max(np.abs(top)) > 1e4:  # a run that blew up
         return 1e6
     cost = ((m["top_speed_p5"] - target["top_speed_p5"]) / target["top_speed_swing"]) ** 2
     cost += ((m["top_speed_p95"] - target["top_speed_p95"]) / target["top_speed_swing"]) ** 2
     cost += ((m["top_speed_mean"] - target["top_speed_mean"]) / target["top_speed_mean"]) ** 2
-    cost += ((m["stick_fraction"] - target["stick_fraction"]) / 0.03) ** 2 * 0.1
+    cost += ((m["stick_fraction"] - target["stick_fraction"]) / CLOSED_LOOP_STICK_TOL) ** 2
     if target["period_s"] is not None:
         per = m["period_s"] if m["period_s"] is not None else 10 * target["period_s"]
-        cost += ((per - target["period_s"]) / target["period_s"]) ** 2
+        cost += ((per - target["period_s"]) / (CLOSED_LOOP_PERIOD_TOL * target["period_s"])) ** 2
     return float(cost)
+
+
+CLOSED_LOOP_STICK_TOL = 0.05
+"""Closed-loop target: stick fraction within this (absolute) per window."""
+CLOSED_LOOP_PERIOD_TOL = 0.10
+"""Closed-loop target: period within this (relative) per window."""
+
+
+def closed_loop_window_ok(measured: dict[str, Any], predicted: dict[str, Any]) -> bool:
+    """Whether a free run meets the closed-loop targets in a window: stick fraction and period."""
+    if abs(predicted["stick_fraction"] - measured["stick_fraction"]) > CLOSED_LOOP_STICK_TOL:
+        return False
+    pm, pp = measured["period_s"], predicted["period_s"]
+    if pm is None or pp is None:
+        return pm is None and pp is None
+    return abs(pp - pm) <= CLOSED_LOOP_PERIOD_TOL * pm
+
+
+def whole_record_run(params: ModelParams, data: FitData, wob: str = "measured") -> dict[str, np.ndarray]:
+    """One free run over the whole record (raw rates, shape ``(n,)``), at its measured WOB or its median."""
+    check_closed_loop_wob(wob)
+    n = len(data.t)
+    w = data.wob[None, :] if wob == "measured" else float(np.median(data.record.wob))
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    run = closed_loop_run([params], n * data.dt, w, data.dt, start)
+    return {k: v[0][:n] for k, v in run.items()}
 
 
 def fit_closed_loop(
     bit_side: ModelParams,
     data: FitData,
     *,
+    wob: str = "measured",
+    parameters: tuple[FreeParameter, ...] = CLOSED_LOOP_PARAMETERS,
     candidates: int = 128,
     refine: int = 3,
-    duration: float = 8.0,
     rng: np.random.Generator | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> ClosedLoopFit:
-    """Fit the table inertia, the drive's softness, shaft damping and bit inertia in closed loop.
+    """Fit the top inertia and the drive's softness so that free runs reproduce every window.
 
-    The WOB is held at the record's median (as an env holds its setpoint). A scrambled
+    Each 4 s window of the record is run on its own (:func:`closed_loop_windows`) at the
+    record's WOB (``wob="measured"``, the default) or the window's median, and the cost is
+    the mean over the windows of ``log(1 + c)``, ``c`` :func:`_closed_loop_cost` against
+    that window's measures: one drive for every regime of the record, not one tuned to its
+    average, and robust to a window that no drive matches. A scrambled
     Latin hypercube of ``candidates`` drives runs in one batch; Nelder-Mead polishes the
     ``refine`` best.
     """
+    check_closed_loop_wob(wob)
     rng = np.random.default_rng(0) if rng is None else rng
     fs = data.fs
-    target = window_measures(data.bit_speed, data.bit_torque, fs, lowpass(data.record.top_speed, fs, STICK_FILTER_HZ))
-    target["top_speed_mean"] = float(np.mean(data.record.top_speed))
-    wob = float(np.median(data.record.wob))
-    free = CLOSED_LOOP_PARAMETERS
+    spans = record_windows(data)
+    targets = measured_windows(data, spans)
+    free = parameters
     lo = np.array([p.u_bounds[0] for p in free])
     hi = np.array([p.u_bounds[1] for p in free])
-
     mean_torque = float(np.mean(data.record.bit_torque))
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    mean_top = target["top_speed_mean"]
+    mean_top = float(np.mean(data.record.top_speed))
+    median_wob = float(np.median(data.record.wob))
 
     def build(u: np.ndarray) -> ModelParams | None:
         v = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
@@ -1026,40 +1169,52 @@ def fit_closed_loop(
         u0 = mean_torque + (cm + bit_side.c_rt) * mean_top
         gear = bit_side.gear_ratio
         k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
+        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping")}
         try:
             q = with_top_assembly(bit_side, v["J_top"]).replace(
                 voltage=CLOSED_LOOP_VOLTAGE,
                 torque_constant=k_motor,
                 emf_constant=k_motor,
                 armature_resistance=(gear * k_motor) ** 2 / cm,
-                wob=wob,
+                wob=median_wob,
+                **others,
             )
+            # the step from the final drive: with_top_assembly saw the template's
+            q = q.replace(time_step=stable_time_step(q))
         except ValueError:
             return None
         return q
+
+    def window_costs(runs: list[dict[str, np.ndarray]]) -> list[tuple[dict[str, Any], float]]:
+        out = []
+        for r, target in zip(runs, targets):
+            m = _window_measures_of(r, fs)
+            out.append((m, _closed_loop_cost(m, target)))
+        return out
 
     def evaluate(U: np.ndarray) -> np.ndarray:
         built = [build(u) for u in U]
         ok = [i for i, q in enumerate(built) if q is not None]
         costs = np.full(len(U), 1e6)
         if ok:
-            run = closed_loop_run([built[i] for i in ok], duration, wob, data.dt, start)
-            for i, m in zip(ok, _closed_loop_measures(run, fs)):
-                costs[i] = _closed_loop_cost(m, target)
+            runs = closed_loop_windows([built[i] for i in ok], data, spans, wob)
+            for i, row in zip(ok, runs):
+                # log1p: a window no drive matches (an intermittent one) must not outweigh the rest
+                costs[i] = float(np.mean([np.log1p(c) for _, c in window_costs(row)]))
         return costs
 
     sampler = qmc.LatinHypercube(d=len(free), seed=rng)
     U = qmc.scale(sampler.random(candidates), lo, hi)
     costs = evaluate(U)
-    sims = len(U)
+    sims = len(U) * len(spans)
     if progress:
-        progress(f"closed loop: {candidates} candidates, best cost {costs.min():.4g}")
+        progress(f"closed loop: {candidates} candidate drives x {len(spans)} windows, best cost {costs.min():.4g}")
 
     def scalar(u: np.ndarray) -> float:
         nonlocal sims
         if np.any(u <= lo) or np.any(u >= hi):
             return 1e6
-        sims += 1
+        sims += len(spans)
         return float(evaluate(u[None, :])[0])
 
     # the cost is rough (runs switch attractor): polish the few best candidates, keep the best
@@ -1068,13 +1223,20 @@ def fit_closed_loop(
         res = minimize(scalar, U[i], method="Nelder-Mead", options={"maxfev": 60, "xatol": 1e-3, "fatol": 1e-4})
         if res.fun < best_cost:
             best_u, best_cost = res.x, float(res.fun)
-    u = best_u
-    q = build(u)
+    q = build(best_u)
     assert q is not None
-    run = closed_loop_run([q], duration, wob, data.dt, start)
-    predicted = _closed_loop_measures(run, fs)[0]
-    values = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
-    return ClosedLoopFit(q, values, target, predicted, best_cost, sims)
+    per_window = []
+    for (t0, t1), target, (m, c) in zip(spans, targets, window_costs(closed_loop_windows([q], data, spans, wob)[0])):
+        per_window.append(
+            {"t0": t0, "t1": t1, "measured": target, "predicted": m, "cost": c, "ok": closed_loop_window_ok(target, m)}
+        )
+    whole = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in whole_record_run(q, data, wob).items()}
+    predicted = _window_measures_of(whole, fs)
+    top = lowpass(data.record.top_speed, fs, STICK_FILTER_HZ)
+    measured = _window_measures_of({"bit_speed": data.bit_speed, "bit_torque": data.bit_torque, "top_speed": top}, fs)
+    measured["top_speed_mean"] = mean_top
+    values = {p.name: p.from_u(float(x)) for p, x in zip(free, best_u)}
+    return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window)
 
 
 def replay_windows(params: ModelParams, data: FitData, held_out: np.ndarray | None = None) -> list[dict[str, Any]]:

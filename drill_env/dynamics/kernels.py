@@ -1021,11 +1021,15 @@ def _sample_string(
     stats: np.ndarray,
     cols: np.ndarray,
     samples: np.ndarray,
+    wob_series: np.ndarray,
     n_disks: int,
 ) -> None:
+    varying = wob_series.shape[1] > 0
     for k in range(samples.shape[1]):
         for j in range(cols.shape[0]):
             samples[b, k, j] = states[b, cols[j]]
+        if varying:  # the WOB of sample k, held over its steps
+            ctrls[b, 1] = wob_series[b, k]
         advance_string(b, states, modes, params, ctrls, h, per, stats, n_disks)
 
 
@@ -1040,17 +1044,21 @@ def advance_batch_sampled(
     stats: np.ndarray,
     cols: np.ndarray,
     samples: np.ndarray,
+    wob_series: np.ndarray,
 ) -> None:
     """``samples.shape[1]`` calls of :func:`advance_batch` of ``per`` steps, in one call.
 
     Before each, the state columns ``cols`` go to ``samples[b, k]`` (shape ``(B, n,
-    len(cols))``). Each string takes exactly the calls a Python loop over
+    len(cols))``). ``wob_series`` of shape ``(B, n)`` sets ``ctrls[b, 1]``, the WOB, to
+    ``wob_series[b, k]`` before call ``k`` (a measured WOB replayed into a free run; the
+    mode is re-checked at each call, so a stuck bit answers a WOB change at once); shape
+    ``(B, 0)`` keeps ``ctrls`` as given. Each string takes exactly the calls a Python loop over
     :func:`advance_batch` would make, so the numbers are the same, without a launch per
     sample (that loop was most of a closed-loop calibration's time).
     """
     n_disks = int(params[0, P_N])
     for b in prange(states.shape[0]):
-        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, n_disks)
+        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, wob_series, n_disks)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
@@ -1064,10 +1072,11 @@ def advance_batch_sampled4(
     stats: np.ndarray,
     cols: np.ndarray,
     samples: np.ndarray,
+    wob_series: np.ndarray,
 ) -> None:
     """:func:`advance_batch_sampled` for four-disk strings (the unrolled loop)."""
     for b in prange(states.shape[0]):
-        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, 4)
+        _sample_string(np.int64(b), states, modes, params, ctrls, h, per, stats, cols, samples, wob_series, 4)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)

@@ -200,12 +200,22 @@ def test_bad_env_model_and_posterior_are_refused():
         gym.make("drill_env/DrillRig-v0", model="rig-calibrated", posterior="rig-calibrated", posterior_split="test")
 
 
-def test_closed_loop_windows_answer_their_own_wob():
-    """Free-running at each window's WOB: more WOB, more sticking (velocity weakening grows with the load)."""
+def test_closed_loop_sticks_on_the_records_wob_swings():
+    """Fed the record's WOB, free runs stick and slip as the rig does; at each window's median WOB they rotate.
+
+    The rig's WOB swings by 40-100 N within a window, and it is highest while the bit is
+    stuck: the calibrated drive reproduces the record on those swings, in three of these
+    four windows (the fourth, 16-20 s, holds the long stick, a motor stall).
+    """
     rec = load_record(shipped_record_path("long"))
-    report, _, _ = validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop")
-    windows = report["windows"]
+    measured, _, _ = validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop")
+    assert measured["wob"] == "measured"
+    windows = measured["windows"]
     assert all(w["bit_speed_nrmse"] is None for w in windows)
-    by_wob = sorted(windows, key=lambda w: w["wob_N"])
-    assert by_wob[-1]["wob_N"] - by_wob[0]["wob_N"] > 50.0  # 536 against 597 N
-    assert by_wob[-1]["predicted"]["stick_fraction"] > by_wob[0]["predicted"]["stick_fraction"] + 0.05
+    assert sum(w["closed_loop_ok"] for w in windows) >= 3
+    assert all(w["predicted"]["stick_fraction"] > 0.05 for w in windows)
+    median, _, _ = validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop", wob="median")
+    assert max(w["wob_N"] for w in median["windows"]) < 610.0
+    assert all(w["predicted"]["stick_fraction"] < 0.02 for w in median["windows"])
+    with pytest.raises(ValueError, match="wob = 'mean' is not allowed"):
+        validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop", wob="mean")

@@ -97,15 +97,18 @@ def test_law_selection_compares_by_information_criteria(shipped_fit):
     assert all(np.isfinite(r["aic"]) and r["parameters"] == 6 for r in table)
 
 
-def test_closed_loop_reproduces_the_top_speed_swing(shipped_fit):
+def test_closed_loop_at_the_measured_wob_sticks_as_the_record(shipped_fit):
+    """The 16 s record's free run at its measured WOB: stick fraction within 0.05, period within 10 %."""
     data, _ = shipped_fit
     truth = preset("rig-calibrated")
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    run = F.closed_loop_run([truth], 8.0, truth.wob, data.dt, start)
-    m = F._closed_loop_measures(run, data.fs)[0]
-    measured = np.subtract(*np.percentile(data.record.top_speed, [95, 5]))
-    assert m["top_speed_swing"] == pytest.approx(measured, rel=0.2)
-    assert 0.05 < m["stick_fraction"] < 0.25
+    run = F.whole_record_run(truth, data)
+    m = F._closed_loop_measures({k: v[None] for k, v in run.items()}, data.fs)[0]
+    target = F.measured_windows(data, [(0.0, 16.0)])[0]
+    assert F.closed_loop_window_ok(target, m), (target, m)
+    assert m["top_speed_mean"] == pytest.approx(target["top_speed_mean"], rel=0.05)
+    # at the median WOB held constant the same drive rotates: the record's WOB swings carry the sticking
+    still = F.whole_record_run(truth, data, wob="median")
+    assert np.mean(still["bit_speed"] < 0.5) < 0.02
 
 
 def _replayed_record(truth, shipped, seed):
@@ -216,3 +219,52 @@ def test_a_constant_wob_leaves_the_wob_law_out_and_fits_the_rest(synthetic):
     assert any("cannot be identified" in n and "exponential-wob" in n for n in result.report["notes"])
     with pytest.raises(ValueError, match="every law asked for is a WOB law"):
         calibrate(data.raw, laws=("exponential-wob",), steps=0, cross_validate=False, closed_loop=False)
+
+
+def test_a_wob_series_is_fed_in_sample_by_sample():
+    """A WOB series in a free run equals advancing sample by sample with the WOB set before each."""
+    from drill_env.dynamics.model import batch_kernel, controls, pack
+
+    truth = preset("rig-calibrated")
+    h = truth.time_step
+    n = 600
+    t = np.arange(n) * 1e-3
+    series = np.stack([560.0 + 80.0 * np.sin(2 * np.pi * 2.7 * t + phase) for phase in (0.0, 2.0)])
+    start = (8.0, 0.0, 2.5)
+    run = F.closed_loop_run([truth] * 2, n * 1e-3, series, 1e-3, start)
+    # the reference: the batch kernel called once per sample, the WOB set by hand
+    states = np.stack([F.closed_loop_initial_state(truth, *start)] * 2)
+    modes = np.full(2, -1, dtype=np.int64)
+    packed = np.stack([pack(truth)] * 2)
+    ctrls = np.stack([controls(truth, wob=float(w)) for w in series[:, 0]])
+    stats = np.zeros((2, 3))
+    kernel = batch_kernel(2, truth.n_disks)
+    kernel(states, modes, packed, ctrls, h, int(round(F.CLOSED_LOOP_SETTLE_S / h)), stats)
+    ib = 2 * truth.n_disks - 2
+    bit = np.empty((2, n))
+    for k in range(n):
+        bit[:, k] = states[:, ib]
+        ctrls[:, 1] = series[:, k]
+        kernel(states, modes, packed, ctrls, h, int(round(1e-3 / h)), stats)
+    np.testing.assert_allclose(run["bit_speed"], bit, rtol=0, atol=1e-9)
+    assert np.ptp(run["bit_speed"][0] - run["bit_speed"][1]) > 1.0  # the two series differ, and so do the runs
+    # a constant series is the constant WOB
+    const = F.closed_loop_run([truth], n * 1e-3, np.full((1, n), 560.0), 1e-3, start)
+    np.testing.assert_array_equal(
+        const["bit_speed"], F.closed_loop_run([truth], n * 1e-3, 560.0, 1e-3, start)["bit_speed"]
+    )
+    with pytest.raises(ValueError, match="one row of 600 samples"):
+        F.closed_loop_run([truth], n * 1e-3, series, 1e-3, start)
+
+
+def test_a_wob_step_in_the_series_reaches_the_bit():
+    """Rotating at a low WOB, the bit sticks once the series steps far up (more WOB, more friction)."""
+    truth = preset("rig-calibrated")
+    n = 3000
+    low = np.full(n, 450.0)
+    step = low.copy()
+    step[1000:] = 1000.0
+    run = F.closed_loop_run([truth] * 2, n * 1e-3, np.stack([low, step]), 1e-3, (8.0, 8.0, 2.0))
+    stuck = run["bit_speed"] < 0.5
+    assert stuck[0].mean() == 0.0  # rotation at 450 N
+    assert stuck[1, :1000].mean() == 0.0 and stuck[1, 1000:].mean() > 0.1

@@ -68,13 +68,13 @@ def posterior_spread(rigid: ModelParams) -> dict[float, float]:
     """Width of the calibration posterior's 90 % band of the closed-loop stick fraction, per WOB."""
     draws = [rigid.replace(**d) for d in posterior_draws("rig-calibrated", "eval")[:24]]
     out = {}
-    for wob in (585.0, 640.0):
+    for wob in (660.0, 720.0):
         sf = [m["stick_fraction"] for m in _closed_loop_measures(closed_loop_run(draws, 12.0, wob, 1e-3), 1000.0)]
         out[wob] = float(np.percentile(sf, 95) - np.percentile(sf, 5))
     return out
 
 
-@pytest.mark.parametrize("wob", [585.0, 640.0])
+@pytest.mark.parametrize("wob", [660.0, 720.0])
 def test_closed_loop_stick_slip_agrees_with_the_stiff_chain(
     rigid: ModelParams, stiff: ModelParams, posterior_spread: dict[float, float], wob: float
 ) -> None:
@@ -90,8 +90,8 @@ def test_closed_loop_stick_slip_agrees_with_the_stiff_chain(
 
 def test_one_millisecond_steps_match_a_tenth_of_them(rigid: ModelParams) -> None:
     fine = rigid.replace(time_step=1e-4)
-    a = simulate(rigid, 3.0, wob=620.0, record_every=10)
-    b = simulate(fine, 3.0, wob=620.0, record_every=100)
+    a = simulate(rigid, 3.0, wob=700.0, record_every=10)
+    b = simulate(fine, 3.0, wob=700.0, record_every=100)
     assert len(a.events_of("stick->slip")) == len(b.events_of("stick->slip")) > 3
     t_a = np.array([e.t for e in a.events_of("stick->slip")])
     t_b = np.array([e.t for e in b.events_of("stick->slip")])
