@@ -1,6 +1,6 @@
 # Residual PPO on the calibrated rig (agents.residual): the policy's output, scaled by 0.5,
 # is added to the action of the LQR with an observer, the best classical controller there
-# (89 %, stick time 0.0028; docs/rig.md). A policy that outputs 0 is that controller, so
+# (56 %, stick time 0.0027; five seeds of this entry: 100 %, 0.0026; docs/rig.md). A policy that outputs 0 is that controller, so
 # training starts from its success and learns what it lacks: the WOB channel (the LQR holds
 # the WOB at its target), the draws its nominal-model observer misreads, and the first
 # break-away, which the observer's model often predicts too early (it lowers the voltage
@@ -8,7 +8,8 @@
 # * Training episodes last 2.5 s instead of 20 s (episode_seconds; evaluation, and the
 #   choice of best_model.zip, use the env's own 20 s episodes): every episode starts from
 #   rest, so each sample holds eight times as many break-aways. On 20 s episodes the policy
-#   stuck longer than the LQR (0.0030 against 0.0028 at 500k steps, 0.0033 at 1M).
+#   stuck longer than the LQR (on 0.4's drive: 0.0030 against 0.0028 at 500k steps, 0.0033
+#   at 1M).
 # * 700k steps: at 500k two seeds of five still ran 5-7 % too fast on some draws (67 % and
 #   56 %); at 700k both hold the speed band.
 # * configs/ppo_rig.yml's calibrated entry otherwise, with a smaller initial exploration

@@ -240,6 +240,11 @@ def _print_table(f: dict[str, Any]) -> None:
 
 CLOSED_LOOP_S = 200.0
 """Simulated seconds of the rigid-top bench's closed-loop run (long enough that the kernel, not the call, is timed)."""
+RIGID_TOP_WOB = 700.0
+"""WOB (N) of the rigid-top bench's closed-loop run: inside the calibrated rig's stick-slip range (F2 621 N).
+
+At the preset's own WOB (the record's median, 585 N) the model rotates at a constant
+WOB, and both chains would agree trivially."""
 
 
 def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
@@ -261,9 +266,9 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
     rows: dict[str, dict[str, Any]] = {}
     for name, q in chains.items():
         row: dict[str, Any] = {"bodies": q.n_disks, "time_step_s": q.time_step}
-        closed_loop_run([q], 0.1, q.wob, 1e-3)  # compile outside the timing
+        closed_loop_run([q], 0.1, RIGID_TOP_WOB, 1e-3)  # compile outside the timing
         t0 = time.perf_counter()
-        run = closed_loop_run([q], CLOSED_LOOP_S, q.wob, 1e-3)
+        run = closed_loop_run([q], CLOSED_LOOP_S, RIGID_TOP_WOB, 1e-3)
         row["closed_loop_s"] = time.perf_counter() - t0
         m = _closed_loop_measures(run, 1000.0)[0]
         row["stick_fraction"], row["period_s"] = m["stick_fraction"], m["period_s"]
@@ -293,7 +298,8 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
     a, b = rows["rigid top (preset)"], rows["stiff springs"]
     print(
         "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) "
-        f"| simulate {CLOSED_LOOP_S:g} s | closed loop {CLOSED_LOOP_S:g} s, sampled at 1 kHz | stick fraction, period "
+        f"| simulate {CLOSED_LOOP_S:g} s | closed loop {CLOSED_LOOP_S:g} s at {RIGID_TOP_WOB:g} N, sampled at 1 kHz "
+        "| stick fraction, period "
         "| DrillRigCalibrated-v0 steps/s |"
     )
     print("|---|---|---|---|---|---|---|---|")

@@ -403,6 +403,30 @@ def _smooth_cycle_stage(
     return grazing
 
 
+SETTLE_SCAN = 9
+"""Values across the range tried for a settled stick-slip start when the model's own value does not stick-slip."""
+
+
+def _settled_stick_slip(system: ContinuationSystem, lo: float, hi: float) -> tuple[np.ndarray, float]:
+    """A settled stick-slip cycle to continue from, and its parameter value.
+
+    At the model's own value first; where the model rotates (or sticks) there, at the
+    nearest of :data:`SETTLE_SCAN` values evenly inside ``[lo, hi]`` that settles into
+    stick-slip from rest.
+    """
+    v0 = float(np.clip(system.value, lo, hi))
+    scan = np.linspace(lo, hi, SETTLE_SCAN + 2)[1:-1]
+    tried = []
+    for v in [v0, *sorted((float(x) for x in scan), key=lambda x: abs(x - v0))]:
+        try:
+            return stick_slip_guess_from_simulation(system, v), v
+        except RuntimeError:
+            tried.append(v)
+    raise RuntimeError(
+        f"no settled stick-slip to start from at {system.parameter} = " + ", ".join(f"{v:.6g}" for v in tried)
+    )
+
+
 def _stick_slip_stage(
     system: ContinuationSystem,
     acc: _Accumulated,
@@ -429,17 +453,31 @@ def _stick_slip_stage(
                 grazing = []
         if not grazing:
             # no grazing orbit to start from: a settled simulation, continued both ways
-            v0 = float(np.clip(system.value, lo, hi))
-            guess = stick_slip_guess_from_simulation(system, v0)
+            guess, v0 = _settled_stick_slip(system, lo, hi)
+            if v0 != float(np.clip(system.value, lo, hi)):
+                warnings.append(
+                    f"stick-slip cycles: the model rotates at {system.parameter} = {system.value:.6g}; "
+                    f"started from a settled simulation at {v0:.6g}"
+                )
             down = stick_slip_cycles(system, guess, v0, -1.0, (lo, hi))
             ss = stick_slip_cycles(system, guess, v0, +1.0, (lo, hi))
-            ss.branch.points = down.branch.points[::-1] + ss.branch.points[1:]
+            up = ss.branch.points
+            # both legs start at the settled cycle: keep it once, from whichever leg has it
+            ss.branch.points = down.branch.points[::-1] + (up[1:] if down.branch.points else up)
             ss.branch.special = down.branch.special + ss.branch.special
             ss.branch.stop_reason = f"{down.branch.stop_reason} / {ss.branch.stop_reason}"
+            if not ss.branch.points:
+                raise RuntimeError(
+                    f"no stick-slip cycle converged from the settled simulation at {system.parameter} = {v0:.6g}"
+                )
     except RuntimeError as exc:
         warnings.append(f"stick-slip cycles: {exc}")
+    pts = _stick_slip_points(ss) if ss is not None else []
+    if ss is not None and not pts:
+        # no point converged, or every one overshot past grazing-sliding or the boundary equilibrium
+        warnings.append(f"stick-slip cycles: no stick-slip cycle on the branch ({ss.branch.stop_reason})")
+        ss = None
     if ss is not None:
-        pts = _stick_slip_points(ss)
         branches.append(DiagramBranch("periodic-stick-slip", pts, ss.branch.stop_reason))
         first = ss.branch.points[0]
         if grazing:

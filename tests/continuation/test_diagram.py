@@ -224,3 +224,23 @@ def test_continuation_bench_sweep_finds_the_diagrams_window(field_diagram, monke
     assert cont["brute_force"]["window"][0] == pytest.approx(cont["window"][0], abs=spacing)
     assert cont["brute_force"]["window"][1] == pytest.approx(cont["window"][1], abs=spacing)
     assert "| brute-force sweep," in capsys.readouterr().out
+
+
+def test_stick_slip_cycles_start_where_the_model_settles_into_them():
+    """The calibrated rig rotates at its own WOB (585 N): the cycles start from a settled run elsewhere.
+
+    Its stick-slip cycles fold at F2 below the Hopf point (a subcritical Hopf, as on the
+    field string), and the cycle continued there is the one a simulation settles into.
+    """
+    from drill_env.continuation import compute_diagram
+
+    rig = preset("rig-calibrated")
+    diagram = compute_diagram(rig, "wob", 0.0, 1000.0)
+    assert any("started from a settled simulation" in w for w in diagram.warnings)
+    (f2,) = diagram.special("F2")
+    (hopf,) = diagram.special("H")
+    assert rig.wob < f2.value < hopf.value
+    (branch,) = diagram.branch("periodic-stick-slip")
+    p = min((p for p in branch.points if p["stable"]), key=lambda p: abs(p["value"] - 700.0))
+    traj = simulate(rig.replace(wob=p["value"]), 60.0)
+    assert summarize(traj, 30.0)["period_s"] == pytest.approx(p["period_s"], rel=1e-3)
