@@ -20,8 +20,9 @@ Presets (:func:`preset`):
     526-598 N per 4 s window), with a torque on bit that grows slower than the WOB, and
     a drive fitted on free runs of every 4 s window at the record's measured WOB.
 ``rig-calibrated-0.4``
-    drill_env 0.4's ``rig-calibrated``: the same bit side (and posterior), with the drive
-    fitted at the record's median WOB held constant; kept for results that depend on it.
+    drill_env 0.4's ``rig-calibrated``: the same bit side, with the drive fitted at the
+    record's median WOB held constant, and its posterior draws as 0.4 shipped them; kept
+    for results that depend on it.
 ``rig-calibrated-16s``
     The earlier fit on the record's last 16 s alone (WOB-proportional torque on bit), kept
     for results that depend on it.

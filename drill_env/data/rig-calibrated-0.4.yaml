@@ -7,7 +7,8 @@
 # Posterior draws: calibrate --samples.
 # drill_env 0.4's rig-calibrated, kept by name: its drive (J_top, motor damping) was fitted in closed
 # loop at the record's median WOB held constant; 0.5 fits it on free runs of every 4 s window at the
-# record's measured WOB. The bit side (and so the posterior, `posterior: rig-calibrated`) is the same.
+# record's measured WOB. The bit side is the same; its posterior draws as 0.4 shipped them are
+# `posterior: rig-calibrated-0.4` (rig-calibrated's differ from them in the ninth digit).
 name: rig-calibrated-0.4
 n_pipe: 1
 J_t: 0.002147912784748266

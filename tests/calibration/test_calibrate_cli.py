@@ -193,6 +193,18 @@ def test_the_16_s_fit_stays_loadable_by_name():
     assert q.wob_exponent == 1.0 and q.k_b != preset("rig-calibrated").k_b
 
 
+def test_the_0_4_drive_stays_loadable_by_name():
+    """0.4's rig-calibrated: the same bit side, the drive fitted at the median WOB held constant."""
+    old, new = preset("rig-calibrated-0.4"), preset("rig-calibrated")
+    assert old.name == "rig-calibrated-0.4"
+    assert old.k_b == pytest.approx(new.k_b, rel=1e-6) and old.wob_exponent == pytest.approx(new.wob_exponent, rel=1e-6)
+    assert old.J_t + old.J_p + old.J_r != pytest.approx(new.J_t + new.J_p + new.J_r, rel=0.01)
+    env = gym.make("drill_env/DrillRigCalibrated-v0", model="rig-calibrated-0.4", posterior="rig-calibrated-0.4")
+    env.reset(seed=0)
+    q = env.unwrapped.batch.params[0]
+    assert q.torque_constant == old.torque_constant and q.k_b != old.k_b  # the drive of 0.4, a posterior draw
+
+
 def test_bad_env_model_and_posterior_are_refused():
     with pytest.raises(ValueError, match="neither a preset"):
         gym.make("drill_env/DrillRig-v0", model="no-such-model")
