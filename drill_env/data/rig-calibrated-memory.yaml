@@ -4,17 +4,16 @@
 # (simulate, continuation, envs). The top assembly (table, pipe disk, collar) is one rigid body
 # (rigid_joint_ratio), so the simulator steps at the shaft's time scale; rigid_joint_ratio: 0 restores
 # the stiff springs of the fit (same results within the posterior spread).
-# Friction with memory (contact ageing) on the WOB law, the law calibrate selects by held-out prediction.
-# Posterior draws: calibrate --samples (rig-calibrated-memory-samples.csv).
+# Posterior draws: calibrate --samples.
 name: rig-calibrated-memory
 n_pipe: 1
-J_t: 0.0013815791607261596
-J_p: 0.0006907895803630798
-J_r: 0.0006907895803630798
+J_t: 0.0012353549688061576
+J_p: 0.0006176774844030788
+J_r: 0.0006176774844030788
 J_b: 7.05799079643111e-05
 c_rt: 0.0001
-c_p: 1.1281080585711691
-c_r: 1.1281080585711691
+c_p: 1.066740288687811
+c_r: 1.066740288687811
 c_b: 0.102321822412792
 c_rb: 0.0001
 k_p: 1842.2799474542128
@@ -38,13 +37,13 @@ drive: dc_motor
 torque: 0.0
 voltage: 6.0
 voltage_max: 12.0
-armature_resistance: 0.4613767997244114
+armature_resistance: 0.48303695386231127
 armature_inductance: 0.001
-torque_constant: 0.009268123907694168
-emf_constant: 0.009268123907694168
+torque_constant: 0.01087187515503709
+emf_constant: 0.01087187515503709
 gear_ratio: 30.0
 encoder_cpr: 2048
 sample_period: 0.001
 current_noise_std: 0.02
 measurement_delay: 0.0
-time_step: 0.0005
+time_step: 0.001
