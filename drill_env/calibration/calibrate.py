@@ -400,7 +400,7 @@ def validate(
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
     if mode == "closed-loop":
-        windows = _closed_loop_windows(params, data, windows, window_s, wob)
+        windows = _closed_loop_windows(params, data, windows, wob)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
@@ -437,12 +437,13 @@ def validate(
 
 
 def _closed_loop_windows(
-    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], window_s: float, wob: str
+    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], wob: str
 ) -> list[dict[str, Any]]:
     """Each window predicted by a free run of its own (see :func:`~drill_env.calibration.fit.closed_loop_windows`).
 
-    The measured side is the one ``windows`` already holds; ``ok`` says whether the run
-    meets the closed-loop targets there (stick fraction within 0.05, period within 10 %).
+    The measured side is the one ``windows`` already holds; ``closed_loop_ok`` says whether
+    the run meets the closed-loop targets there (stick fraction within 0.05, period within
+    10 %).
     """
     spans = [(w["t0"], w["t1"]) for w in windows]
     runs = F.closed_loop_windows([params], data, spans, wob)[0]

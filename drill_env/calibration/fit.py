@@ -999,11 +999,9 @@ def closed_loop_windows(
     post = int(round(WINDOW_MARGIN_S * fs))
     cuts = [(int(round(t0 * fs)), int(round(t1 * fs))) for t0, t1 in spans]
     length = max(i1 - i0 for i0, i1 in cuts) + pre + post
-    rows = []
-    for i0, _ in cuts:
-        idx = np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)
-        rows.append(data.wob[idx])
-    if wob == "median":
+    if wob == "measured":
+        rows = [data.wob[np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)] for i0, _ in cuts]
+    else:
         rows = [np.full(length, float(np.median(data.record.wob[i0:i1]))) for i0, i1 in cuts]
     series = np.tile(np.stack(rows), (len(params_list), 1))
     runs = [q for q in params_list for _ in spans]
@@ -1149,7 +1147,8 @@ def fit_closed_loop(
     that window's measures: one drive for every regime of the record, not one tuned to its
     average, and robust to a window that no drive matches. A scrambled
     Latin hypercube of ``candidates`` drives runs in one batch; Nelder-Mead polishes the
-    ``refine`` best.
+    ``refine`` best. ``parameters`` are the fitted fields: :data:`CLOSED_LOOP_PARAMETERS`,
+    to which any other model field may be added (its value replaces the bit side's).
     """
     check_closed_loop_wob(wob)
     rng = np.random.default_rng(0) if rng is None else rng
