@@ -927,8 +927,8 @@ def closed_loop_run(
         series = np.ascontiguousarray(wob)
         wobs = series[:, 0]
     else:
-        series = np.empty((n_b, 0))
         wobs = np.broadcast_to(wob, (n_b,))
+        series = np.repeat(wobs[:, None], n, axis=1)  # a constant row per string
     ctrls = np.stack([controls(q, wob=float(w)) for q, w in zip(params_list, wobs)])
     stats = np.zeros((n_b, 3))
     kernel = batch_kernel(n_b, q0.n_disks)

@@ -1024,12 +1024,11 @@ def _sample_string(
     wob_series: np.ndarray,
     n_disks: int,
 ) -> None:
-    varying = wob_series.shape[1] > 0
     for k in range(samples.shape[1]):
         for j in range(cols.shape[0]):
             samples[b, k, j] = states[b, cols[j]]
-        if varying:  # the WOB of sample k, held over its steps
-            ctrls[b, 1] = wob_series[b, k]
+        # the WOB of sample k, held over its steps (no branch: see the note on reference counts)
+        ctrls[b, 1] = wob_series[b, k]
         advance_string(b, states, modes, params, ctrls, h, per, stats, n_disks)
 
 
@@ -1051,8 +1050,8 @@ def advance_batch_sampled(
     Before each, the state columns ``cols`` go to ``samples[b, k]`` (shape ``(B, n,
     len(cols))``). ``wob_series`` of shape ``(B, n)`` sets ``ctrls[b, 1]``, the WOB, to
     ``wob_series[b, k]`` before call ``k`` (a measured WOB replayed into a free run; the
-    mode is re-checked at each call, so a stuck bit answers a WOB change at once); shape
-    ``(B, 0)`` keeps ``ctrls`` as given. Each string takes exactly the calls a Python loop over
+    mode is re-checked at each call, so a stuck bit answers a WOB change at once); a
+    constant WOB is a constant row. Each string takes exactly the calls a Python loop over
     :func:`advance_batch` would make, so the numbers are the same, without a launch per
     sample (that loop was most of a closed-loop calibration's time).
     """
