@@ -114,12 +114,14 @@ def _envs() -> None:
 def _calibration() -> None:
     from drill_env import preset
     from drill_env.calibration.fit import closed_loop_run
+    from drill_env.calibration.record import lowpass
     from drill_env.calibration.replay import replay, replay_batch
 
     rig = preset("rig-shaft1")
     top, wob = np.full(40, 4.0), np.full(40, rig.wob)
     replay(rig, top, wob, 0.01, (4.0, 0.0))
     replay_batch([rig, rig], top, wob, 0.01, (4.0, 0.0))
+    lowpass(np.ones((2, 40)), 1000.0, 10.0)
     closed_loop_run([rig], 0.01, rig.wob, 1e-3)
     calibrated = preset("rig-calibrated")  # two bodies: the general chain's kernels
     closed_loop_run([calibrated], 0.01, calibrated.wob, 1e-3)

@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
+
+from drill_env.calibration.filtering import sosfiltfilt_rows
 
 __all__ = [
     "CHANNELS",
@@ -305,8 +306,8 @@ def lowpass(x: np.ndarray, fs: float, cutoff: float, order: int = 4) -> np.ndarr
     """Zero-phase Butterworth low-pass of ``x`` sampled at ``fs`` Hz (``cutoff`` in Hz)."""
     if not 0 < cutoff < 0.5 * fs:
         raise ValueError(f"cutoff = {cutoff} Hz must be in (0, {0.5 * fs:g}) Hz (below Nyquist)")
-    sos = butter(order, cutoff, fs=fs, output="sos")
-    return sosfiltfilt(sos, np.asarray(x, dtype=float))
+    # SciPy's sosfiltfilt, bit for bit, with the rows of a batch in parallel
+    return sosfiltfilt_rows(np.asarray(x, dtype=float), order, cutoff, fs)
 
 
 def stuck_mask(bit_speed: np.ndarray, fs: float) -> np.ndarray:

@@ -40,65 +40,90 @@ __all__ = [
 ]
 
 
+# The replay's hot path follows the simulator's rules (see the notes above
+# ``drill_env.dynamics.kernels._Consts``): the friction law's load (a power of the WOB) is
+# evaluated once per WOB value in :class:`~drill_env.dynamics.kernels._Consts`, not once per
+# stage and guard; the chain length is the literal 2, so offsets fold and loops unroll; and
+# the inlined helpers touch arrays outside branches only, which keeps the reference counts
+# out of the loop (they also made the threads of a batch fight over one cache line). The
+# arithmetic is the same expressions in the same order as the plain field, compiled without
+# fast-math, so a replay is bit for bit what it was (``tests/calibration/test_replay.py``
+# checks against the plain vector field).
+
+_N = 2  # the bit side is a two-disk chain: collar (driven) and bit
+_IB = 2 * _N - 2  # index of the bit speed
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _stage(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
-    K.vector_field(z, mode, p, ctrl, dz)
-    dz[0] = 0.0  # the table speed is prescribed
+def _consts_at(p: np.ndarray, ctrl: np.ndarray, wob: float) -> K._Consts:
+    """The field's constants at WOB ``wob`` (the load's power evaluated here, once)."""
+    ctrl[1] = wob
+    return K._consts_n(p, ctrl, _N)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _rk4_driven(
     z: np.ndarray,
     mode: int,
     h: float,
-    y0a: float,
-    y0b: float,
-    wa: float,
-    wb: float,
+    ya: float,
+    yb: float,
+    ca: K._Consts,
+    cm: K._Consts,
+    cb: K._Consts,
     p: np.ndarray,
-    ctrl: np.ndarray,
     out: np.ndarray,
-    k1: np.ndarray,
-    k2: np.ndarray,
-    k3: np.ndarray,
-    k4: np.ndarray,
+    ks: np.ndarray,
     tmp: np.ndarray,
 ) -> None:
-    """RK4 step of size ``h`` with table speed and WOB going linearly from (y0a, wa) to (y0b, wb)."""
-    d = z.shape[0]
-    ym = 0.5 * (y0a + y0b)
-    wm = 0.5 * (wa + wb)
+    """RK4 step of size ``h``, the collar's speed going linearly from ``ya`` to ``yb``.
+
+    ``ca``, ``cm`` and ``cb`` are the field's constants at the WOB of the step's start,
+    midpoint and end.
+    """
+    d = 2 * _N + 2
+    ym = 0.5 * (ya + yb)
     for i in range(d):
         tmp[i] = z[i]
-    tmp[0] = y0a
-    ctrl[1] = wa
-    _stage(tmp, mode, p, ctrl, k1)
-    for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k1[i]
-    tmp[0] = ym
-    ctrl[1] = wm
-    _stage(tmp, mode, p, ctrl, k2)
-    for i in range(d):
-        tmp[i] = z[i] + 0.5 * h * k2[i]
-    tmp[0] = ym
-    _stage(tmp, mode, p, ctrl, k3)
-    for i in range(d):
-        tmp[i] = z[i] + h * k3[i]
-    tmp[0] = y0b
-    ctrl[1] = wb
-    _stage(tmp, mode, p, ctrl, k4)
+    for s in range(4):
+        if s == 0:
+            c, y = ca, ya
+        elif s < 3:
+            c, y = cm, ym
+        else:
+            c, y = cb, yb
+        tmp[0] = y
+        K._field(tmp, mode, p, c, ks, s)
+        ks[s, 0] = 0.0  # the collar's speed is prescribed
+        a = 0.5 * h if s < 2 else h
+        for i in range(d):
+            tmp[i] = z[i] + a * ks[s, i]
     h6 = h / 6.0
     for i in range(d):
-        out[i] = z[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
-    out[0] = y0b
+        out[i] = z[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
+    out[0] = yb
 
 
-@njit(cache=True, error_model="numpy")
-def _guard(z: np.ndarray, mode: int, p: np.ndarray, wob: float, ib: int) -> float:
-    """Positive inside the mode: bit speed while slipping, break-away margin while stuck."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _margin(yr: float, x: float, yb: float, theta: float, c: K._Consts, mu_s: float, ageing: float) -> float:
+    """Break-away margin ``static_torque - reaction_torque`` (the kernels' expressions, on scalars)."""
+    tau_s = c.rbw * mu_s + c.rbw * ageing * K.ageing_factor(theta, c.age_rate)
+    return tau_s - (-c.kb * x + c.cb * (yr - yb) - c.crb * yb)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _guard(z: np.ndarray, mode: int, c: K._Consts, mu_s: float, ageing: float) -> float:
+    """Positive inside the mode: bit speed while slipping, break-away margin while stuck.
+
+    The state is read up front so that the branch works on scalars only.
+    """
+    yr = z[0]
+    x = z[_IB - 1]
+    yb = z[_IB]
+    theta = z[2 * _N + 1]
     if mode == K.STICK:
-        return K.static_torque(z, p, wob) - K.reaction_torque(z, p)
-    return z[ib]
+        return _margin(yr, x, yb, theta, c, mu_s, ageing)
+    return yb
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,61 +141,76 @@ def replay_string(
 ) -> int:
     """Replay one parameter set over the record; writes bit speed, bit torque and mode per sample.
 
-    Returns the number of located switches.
+    ``p`` is a two-disk chain (:func:`pack_bit_side`). Returns the number of located switches.
     """
-    n = int(p[K.P_N])
-    ib = 2 * n - 2
-    d = z0.shape[0]
+    d = 2 * _N + 2
     z = z0.copy()
     z[0] = top_speed[0]
     out = np.empty(d)
     ze = np.empty(d)
-    k1 = np.empty(d)
-    k2 = np.empty(d)
-    k3 = np.empty(d)
-    k4 = np.empty(d)
+    ks = np.empty((4, d))
     tmp = np.empty(d)
     ctrl = np.zeros(2)
+    mu_s = p[K.P_MUS]
+    ageing = p[K.P_AGEING]
     mode = mode0
     h = dt / substeps
     n_events = 0
     n_samples = top_speed.shape[0]
+    c0 = _consts_at(p, ctrl, wob[0])
+    c_last = c0
+    w_last = wob[0]
     for k in range(n_samples):
-        # record sample k
-        bit_speed_out[k] = z[ib]
+        # record sample k; the torque on bit as a rig's sensor reads it: what the string
+        # applies to the bit (the friction torque while stuck; friction plus the bit's
+        # inertia while slipping)
+        yb_k = z[_IB]
+        bit_speed_out[k] = yb_k
         mode_out[k] = mode
-        # torque on bit as a rig's sensor reads it: what the string applies to the bit
-        # (the friction torque while stuck; friction plus the bit's inertia while slipping)
-        torque_out[k] = K.reaction_torque(z, p)
+        torque_out[k] = -c0.kb * z[_IB - 1] + c0.cb * (z[_IB - 2] - yb_k) - c0.crb * yb_k
         if k == n_samples - 1:
             break
+        y_k = top_speed[k]
+        dy = top_speed[k + 1] - y_k
+        w_k = wob[k]
+        dw = wob[k + 1] - w_k
         for s in range(substeps):
             fa = s / substeps
             fb = (s + 1) / substeps
-            ya = top_speed[k] + fa * (top_speed[k + 1] - top_speed[k])
-            yb = top_speed[k] + fb * (top_speed[k + 1] - top_speed[k])
-            wa = wob[k] + fa * (wob[k + 1] - wob[k])
-            wb = wob[k] + fb * (wob[k + 1] - wob[k])
-            _rk4_driven(z, mode, h, ya, yb, wa, wb, p, ctrl, out, k1, k2, k3, k4, tmp)
-            g0 = _guard(z, mode, p, wa, ib)
-            g1 = _guard(out, mode, p, wb, ib)
+            ya = y_k + fa * dy
+            yb = y_k + fb * dy
+            wa = w_k + fa * dw
+            wb = w_k + fb * dw
+            # the end of the last step is the start of this one: its constants are reused
+            # when the WOB is bit for bit the same (always inside a sample)
+            ca = c_last if wa == w_last else _consts_at(p, ctrl, wa)
+            cm = _consts_at(p, ctrl, 0.5 * (wa + wb))
+            cb = _consts_at(p, ctrl, wb)
+            c_last = cb
+            w_last = wb
+            _rk4_driven(z, mode, h, ya, yb, ca, cm, cb, p, out, ks, tmp)
+            g0 = _guard(z, mode, ca, mu_s, ageing)
+            g1 = _guard(out, mode, cb, mu_s, ageing)
             if g1 < 0.0 and g0 > 0.0:
                 theta = g0 / (g0 - g1)
                 ym = ya + theta * (yb - ya)
                 wm = wa + theta * (wb - wa)
-                _rk4_driven(z, mode, theta * h, ya, ym, wa, wm, p, ctrl, ze, k1, k2, k3, k4, tmp)
+                c_e = _consts_at(p, ctrl, wm)
+                c_1 = _consts_at(p, ctrl, 0.5 * (wa + wm))
+                _rk4_driven(z, mode, theta * h, ya, ym, ca, c_1, c_e, p, ze, ks, tmp)
                 n_events += 1
                 if mode == K.STICK:
                     mode = K.SLIP
                 else:
-                    ze[ib] = 0.0
-                    if K.reaction_torque(ze, p) < K.static_torque(ze, p, wm):
+                    ze[_IB] = 0.0
+                    if _margin(ze[0], ze[_IB - 1], 0.0, ze[2 * _N + 1], c_e, mu_s, ageing) > 0.0:
                         mode = K.STICK
-                _rk4_driven(ze, mode, (1.0 - theta) * h, ym, yb, wm, wb, p, ctrl, out, k1, k2, k3, k4, tmp)
-                if mode == K.SLIP and out[ib] < 0.0:
-                    out[ib] = 0.0
+                c_2 = _consts_at(p, ctrl, 0.5 * (wm + wb))
+                _rk4_driven(ze, mode, (1.0 - theta) * h, ym, yb, c_e, c_2, cb, p, out, ks, tmp)
+                if mode == K.SLIP and out[_IB] < 0.0:
+                    out[_IB] = 0.0
             elif mode == K.SLIP and g1 < 0.0:
-                out[ib] = 0.0
+                out[_IB] = 0.0
             for i in range(d):
                 z[i] = out[i]
     return n_events

@@ -5,8 +5,12 @@ phi_bit`` of the shaft and bit speed ``w`` under a prescribed top speed ``w_top(
 (linear between samples) and WOB ``W(t)``::
 
     x' = w_top - w
-    J_b w' = k_b x + c_b (w_top - w) - c_rb w - R_b W mu_b(w)      while slipping
-    w = 0,   slip again when  k_b x + c_b w_top >= mu_sb R_b W      while stuck
+    J_b w' = k_b x + c_b (w_top - w) - c_rb w - R_b W (mu_b(w) + m(a))      while slipping
+    w = 0,   slip again when  k_b x + c_b w_top >= R_b W (mu_sb + m(a))     while stuck
+
+With friction with memory the contact age ``a`` is a third state, ``a' = 1 - a |w| / D_c``
+(Dieterich's ageing law: 1 s per s while stuck), and ``m(a) = b ln(1 + a / theta_c)``;
+without memory ``m = 0``.
 """
 
 from __future__ import annotations
@@ -40,28 +44,37 @@ def scipy_replay(
         # the normal load the law sees at the WOB of that instant (the WOB itself when proportional)
         return q.bit_load(float(np.interp(s, t, wob)))
 
-    def law(w: float, s: float) -> float:
+    def memory(age: float) -> float:
+        return q.contact_ageing * math.log1p(max(age, 0.0) / q.ageing_time) if q.memory else 0.0
+
+    def law(w: float, s: float, age: float) -> float:
         decay = math.exp(-(abs(q.lambda_b * w) ** q.stribeck_exponent))
-        return q.R_b * weight(s) * (q.mu_cb + (q.mu_sb - q.mu_cb) * decay)
+        return q.R_b * weight(s) * (q.mu_cb + (q.mu_sb - q.mu_cb) * decay + memory(age))
+
+    def static(s: float, age: float) -> float:
+        return q.R_b * weight(s) * (q.mu_sb + memory(age))
 
     def slip(s: float, y: np.ndarray) -> list[float]:
-        x, w = y
-        return [top(s) - w, (k * x + c * (top(s) - w) - crb * w - law(w, s)) / j]
+        x, w, age = y
+        age_rate = 1.0 - age * abs(w) / q.memory_slip if q.memory else 0.0
+        return [top(s) - w, (k * x + c * (top(s) - w) - crb * w - law(w, s, age)) / j, age_rate]
 
     def stick(s: float, y: np.ndarray) -> list[float]:
-        return [top(s), 0.0]
+        return [top(s), 0.0, 1.0 if q.memory else 0.0]
 
     def stops(s: float, y: np.ndarray) -> float:
         return y[1]
 
     def breaks(s: float, y: np.ndarray) -> float:
-        return k * y[0] + c * top(s) - q.mu_sb * q.R_b * weight(s)
+        return k * y[0] + c * top(s) - static(s, y[2])
 
     stops.terminal, stops.direction = True, -1  # type: ignore[attr-defined]
     breaks.terminal, breaks.direction = True, 1  # type: ignore[attr-defined]
     w0, tq0 = start
     w0 = w0 if w0 > 0.05 else 0.0
-    y = [(tq0 - c * (top_speed[0] - w0) + crb * w0) / k, w0]
+    # a sliding contact starts at the age steady sliding holds (as the kernels' replay does)
+    age0 = q.memory_slip / w0 if (q.memory and w0 > 0) else 0.0
+    y = [(tq0 - c * (top_speed[0] - w0) + crb * w0) / k, w0, age0]
     mode = "slip" if w0 > 0 else "stick"
     out = np.zeros(len(t))
     t0, t_end = float(t[0]), float(t[-1])
@@ -76,7 +89,7 @@ def scipy_replay(
         t0, y = float(sol.t_events[0][0]), list(sol.y_events[0][0])
         if mode == "slip":
             y[1] = 0.0
-            mode = "stick" if k * y[0] + c * top(t0) < q.mu_sb * q.R_b * weight(t0) else "slip"
+            mode = "stick" if k * y[0] + c * top(t0) < static(t0, y[2]) else "slip"
         else:
             mode = "slip"
     return out

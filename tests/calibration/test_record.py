@@ -139,3 +139,24 @@ def test_bad_column_and_unit_maps(shipped, tmp_path):
         load_record(shipped_record_path(), units={"wob": "lbf"})
     with pytest.raises(RecordError, match="no such file"):
         load_record(tmp_path / "missing.csv")
+
+
+@pytest.mark.parametrize(("order", "cutoff"), [(4, 10.0), (4, 40.0), (3, 7.0)])
+def test_lowpass_is_scipys_sosfiltfilt_bit_for_bit(shipped, order, cutoff):
+    """The parallel zero-phase filter is SciPy's, on the record's rows and on noise (order 3: a first-order section)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    from drill_env.calibration.record import lowpass
+
+    noise = np.random.default_rng(0).standard_normal((3, 5000))
+    rows = np.stack([shipped.bit_speed, shipped.bit_torque, shipped.wob])
+    for x in (noise, rows, rows[0, :200]):
+        assert np.array_equal(
+            lowpass(x, 1000.0, cutoff, order), sosfiltfilt(butter(order, cutoff, fs=1000.0, output="sos"), x)
+        )
+    nan_row = noise.copy()
+    nan_row[1, 100] = np.nan  # a NaN spreads through its row as in SciPy, and no further
+    out = lowpass(nan_row, 1000.0, cutoff, order)
+    assert np.isnan(out[1]).all() and np.isfinite(out[[0, 2]]).all()
+    with pytest.raises(ValueError, match="too short to low-pass"):
+        lowpass(noise[0, :10], 1000.0, cutoff, order)

@@ -10,9 +10,12 @@ from drill_env.params import preset
 DT = 1e-3
 
 
-@pytest.mark.parametrize("wob", [560.0, 700.0])
-def test_replay_matches_solve_ivp_with_events(wob):
-    q = preset("rig-calibrated")
+@pytest.mark.parametrize(
+    ("model", "wob"), [("rig-calibrated", 560.0), ("rig-calibrated", 700.0), ("rig-calibrated-memory", 620.0)]
+)
+def test_replay_matches_solve_ivp_with_events(model, wob):
+    """The kernel's replay (a WOB law, and friction with memory) against SciPy with events."""
+    q = preset(model)
     t = np.arange(0.0, 3.0, DT)
     top = 8.0 + 5.0 * np.sin(2 * np.pi * 2.6 * t)
     wobs = wob * (1.0 + 0.05 * np.sin(2 * np.pi * 2.6 * t + 1.0))  # the WOB swings with the cycle too
