@@ -93,6 +93,8 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         throughput[n_b] = n_b * steps / secs
         if n_b == 1:
             floor_rate = _floor_rate(plist[0], dt, steps, repeats)
+        if n_b == 1024:  # the same batch on the scalar batch kernel: one string at a time per thread
+            scalar_rate = n_b * steps / _scalar_batch_time(plist, z0, dt, steps, repeats)
 
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
     p = np.ascontiguousarray(pack(field)[None, :])
@@ -129,12 +131,23 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         "speedup_vs_scipy": scipy_time / our_time,
         "throughput_substeps_per_s": {str(k): v for k, v in throughput.items()},
         "plain_rk4_substeps_per_s": floor_rate,
+        "scalar_batch_1024_substeps_per_s": scalar_rate,
         "call_overhead_us": {"kernel": raw_overhead * 1e6, "simulate_batch": wrapper_overhead * 1e6},
     }
     _print_table(figures)
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
+
+
+def _scalar_batch_time(plist: list[Any], z0: np.ndarray, dt: float, steps: int, repeats: int) -> float:
+    """Seconds of ``steps`` steps of the batch on :func:`~drill_env.dynamics.kernels.advance_batch4` (no lanes)."""
+    p = np.ascontiguousarray(np.stack([pack(q) for q in plist]))
+    ctrl = np.ascontiguousarray(np.stack([controls(q) for q in plist]))
+    modes = np.full(len(plist), -1, dtype=np.int64)
+    stats = np.zeros((len(plist), 3))
+    K.advance_batch4(z0.copy(), modes.copy(), p, ctrl, dt, 2, stats)
+    return best_time(lambda: K.advance_batch4(z0.copy(), modes.copy(), p, ctrl, dt, steps, stats), repeats)
 
 
 def _floor_rate(params: Any, dt: float, steps: int, repeats: int) -> float:
@@ -204,6 +217,17 @@ def _print_table(f: dict[str, Any]) -> None:
                 f"{v / 1e6:.2f} M substeps/s",
                 "",
                 f"{v / f['throughput_substeps_per_s']['1']:.1f}x one string{target}",
+            )
+        )
+    scalar = f.get("scalar_batch_1024_substeps_per_s")
+    if scalar:
+        lanes = f["throughput_substeps_per_s"]["1024"]
+        rows.append(
+            (
+                "batched, 1024 strings, scalar kernel (no SIMD lanes)",
+                f"{scalar / 1e6:.2f} M substeps/s",
+                "",
+                f"lanes {lanes / scalar:.2f}x it",
             )
         )
     floor = f["plain_rk4_substeps_per_s"]

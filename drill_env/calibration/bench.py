@@ -22,6 +22,9 @@ __all__ = ["run_calibration_bench"]
 CALIBRATION_TARGET_S = 120.0
 """A whole calibration with its posterior, on the 2 cores."""
 
+PRESET_LAWS = tuple(law for law in F.DEFAULT_LAWS if not F.LAWS[law]["memory"])
+"""The laws the shipped ``rig-calibrated`` is calibrated with (the defaults less the law with memory)."""
+
 
 def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     """Measure and print the calibration table; ``quick`` skips the whole calibration."""
@@ -59,17 +62,19 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     ]
     figures: dict[str, Any] = {"replay_ms": ours * 1e3, "scipy_replay_ms": scipy_s * 1e3, "batch24_ms": batched * 1e3}
     if not quick:
-        # both shipped records in one run: the 16 s one, and the 36 s one it is cut from
+        # both shipped records in one run: the 16 s one, and the 36 s one it is cut from, with
+        # the default laws; then the 36 s record with the laws the shipped preset is made with
         totals = {}
-        for which in ("short", "long"):
-            record = load_record(shipped_record_path(which))
+        runs = (("short", F.DEFAULT_LAWS, ""), ("long", F.DEFAULT_LAWS, ""), ("preset", PRESET_LAWS, ", preset's laws"))
+        for which, laws, what in runs:
+            record = load_record(shipped_record_path("short" if which == "short" else "long"))
             t0 = time.perf_counter()
-            result = calibrate(record, continuation=False, progress_bars=False)
+            result = calibrate(record, laws=laws, continuation=False, progress_bars=False)
             total = time.perf_counter() - t0
             totals[which] = total
             tim = result.report["timings_s"]
             n_laws, n_folds = len(result.fits), len(result.report["cross_validation_blocks_s"])
-            label = f"{record.duration:.0f} s record"
+            label = f"{record.duration:.0f} s record{what}"
             rows += [
                 (f"calibrate, {label}: replay fits of {n_laws} laws", f"{tim['replay_fits_s']:.1f} s", ""),
                 (
@@ -83,7 +88,7 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
                     f"whole calibration with posterior, {label}",
                     f"{total:.1f} s",
                     f"{total / CALIBRATION_TARGET_S:.2f}x the {CALIBRATION_TARGET_S:.0f} s target"
-                    + (f"; {total / totals['short']:.2f}x the 16 s record" if which == "long" else ""),
+                    + (f"; {total / totals['short']:.2f}x the 16 s record" if which != "short" else ""),
                 ),
             ]
             figures[f"calibration_{which}_s"] = total

@@ -13,6 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from drill_env.dynamics import kernels as K
+from drill_env.dynamics.lanes import advance_batch4_lanes
 from drill_env.params import ModelParams
 
 __all__ = [
@@ -325,10 +326,12 @@ def batch_kernel(n_strings: int, n_disks: int = 4):  # noqa: ANN201 - a numba di
     """The batch kernel for ``n_strings`` strings of ``n_disks`` disks.
 
     A parallel launch waits on the thread pool, which costs more than the work for a
-    handful of strings (a single env). Four-disk strings get the unrolled step loop.
+    handful of strings (a single env). Four-disk strings get the unrolled step loop, and
+    in a parallel batch the SIMD lanes (:mod:`drill_env.dynamics.lanes`: groups of eight
+    strings per instruction stream, the same results within rounding).
     """
     if n_strings >= PARALLEL_FROM:
-        return K.advance_batch4 if n_disks == 4 else K.advance_batch
+        return advance_batch4_lanes if n_disks == 4 else K.advance_batch
     return K.advance_batch_serial4 if n_disks == 4 else K.advance_batch_serial
 
 
