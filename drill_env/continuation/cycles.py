@@ -306,17 +306,20 @@ def stick_slip_equations(
     if not with_jac:
         return r, None
     jac = np.zeros((m + 2, m + 2))
-    d_xs = phi2 @ proj @ phi1
-    f1 = system.f(x1, value, K.SLIP)
-    f2 = system.f(x2, value, K.STICK)
-    jac[:m, :m] = d_xs[np.ix_(free, free)] - np.eye(m)
-    jac[:m, m] = (phi2 @ proj @ f1)[free]
-    jac[:m, m + 1] = f2[free]
-    jac[m, :m] = phi1[bit, free]
-    jac[m, m] = f1[bit]
-    jac[m + 1, :m] = (grad @ d_xs)[free]
-    jac[m + 1, m] = grad @ (phi2 @ proj @ f1)
-    jac[m + 1, m + 1] = grad @ f2
+    # a trial point far off the branch can make a flow overflow: the Jacobian then holds
+    # inf/NaN, which the corrector rejects like the residual's; NumPy need not warn about it
+    with np.errstate(invalid="ignore", over="ignore"):
+        d_xs = phi2 @ proj @ phi1
+        f1 = system.f(x1, value, K.SLIP)
+        f2 = system.f(x2, value, K.STICK)
+        jac[:m, :m] = d_xs[np.ix_(free, free)] - np.eye(m)
+        jac[:m, m] = (phi2 @ proj @ f1)[free]
+        jac[:m, m + 1] = f2[free]
+        jac[m, :m] = phi1[bit, free]
+        jac[m, m] = f1[bit]
+        jac[m + 1, :m] = (grad @ d_xs)[free]
+        jac[m + 1, m] = grad @ (phi2 @ proj @ f1)
+        jac[m + 1, m + 1] = grad @ f2
     return r, jac
 
 

@@ -2,6 +2,7 @@
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -235,7 +236,10 @@ def test_stick_slip_cycles_start_where_the_model_settles_into_them():
     from drill_env.continuation import compute_diagram
 
     rig = preset("rig-calibrated")
-    diagram = compute_diagram(rig, "wob", 0.0, 1000.0)
+    with warnings.catch_warnings():
+        # trial points whose flows overflow are rejected quietly (NumPy's warnings were noise)
+        warnings.simplefilter("error", RuntimeWarning)
+        diagram = compute_diagram(rig, "wob", 0.0, 1000.0)
     assert any("started from a settled simulation" in w for w in diagram.warnings)
     (f2,) = diagram.special("F2")
     (hopf,) = diagram.special("H")
