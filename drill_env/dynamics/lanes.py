@@ -3,8 +3,9 @@
 :func:`drill_env.dynamics.kernels.advance_batch4` steps each string on its own: one
 string's RK4 is a chain of dependent operations, so a core waits on latencies and its
 vector units stay idle. Here the strings go in groups of :data:`LANES`, their states side
-by side (structure of arrays, ``Z[i, lane]``), and every RK4 stage is one loop over the
-lanes that LLVM compiles to AVX2 instructions, four strings per instruction.
+by side (structure of arrays: state ``i`` of every lane in one row), and every RK4 stage
+is one loop over the lanes that LLVM compiles to AVX2 instructions, four strings per
+instruction.
 
 What stays exactly the scalar kernels':
 
@@ -12,17 +13,19 @@ What stays exactly the scalar kernels':
   scalar kernel's own test: a guard that was ``>= 0`` at the start and is ``< 0`` at the
   end). A lane whose guard crossed is put back to the step's start and takes that step
   with the scalar :func:`~drill_env.dynamics.kernels.advance`, which locates the switch
-  on its RK4 solution and finishes the step in the new mode. Stick-slip has a few
-  switches per second and a step is 10 ms or less, so that is a small share of steps.
+  on its RK4 solution and finishes the step in the new mode. A stick-slip cycle has two
+  switches and hundreds of steps, so that is a small share of steps (0.06 % of the
+  string-steps in the bench's batch).
 * **The model.** Groups the lanes cannot take (a Karnopp law, friction with memory, a
   Stribeck exponent other than 1, or a short last group) run the scalar kernel string by
   string.
 
 What differs, within rounding: the Stribeck factor ``exp(-lambda w)`` is
 :func:`exp_lanes` (a Cody–Waite reduction and a degree-13 polynomial, within 2 ulp of
-libm over the range used), since a libm call would stop the loop from vectorising; and
-LLVM may fuse multiply-adds differently. A string's trajectory therefore agrees with the
-scalar kernel's to rounding per step (``tests/test_lanes.py``), as the scalar kernels
+libm over the range used), since a libm call would stop the loop from vectorising; the
+RK4 sum is accumulated stage by stage, ``((k1 + 2 k2) + 2 k3) + k4``; and LLVM may fuse
+multiply-adds differently. A string's trajectory therefore agrees with the scalar
+kernel's to rounding per step (``tests/dynamics/test_lanes.py``), as the scalar kernels
 agree with themselves across builds (see the note above
 :class:`~drill_env.dynamics.kernels._Consts`).
 """
@@ -168,8 +171,8 @@ _N_CONST = 23
 _RZ = 0  # a state: the step's start on even steps, its end on odd ones
 _RO = _RZ + _D  # the other state (two blocks: a step never copies its result back)
 _RT = _RO + _D  # a stage's argument
-_RK = _RT + _D  # the four stages' derivatives, _D rows each
-_RC = _RK + 4 * _D  # the constants, rows _JT ..
+_RK = _RT + _D  # the stages' weighted sum k1 + 2 k2 + 2 k3 + k4
+_RC = _RK + _D  # the constants, rows _JT ..
 _RS = _RC + _N_CONST  # 1 while sliding, 0 while stuck
 _RGZ = _RS + 1  # guard at the state in block _RZ
 _RGO = _RGZ + 1  # guard at the state in block _RO
@@ -178,11 +181,15 @@ _ROWS = _RSTUCK + 1
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FLAGS, inline="always")
-def _stage(W: np.ndarray, src: int, dst: int, z: int, a: float, trial: bool) -> None:
-    """Field of every lane at the states in rows ``src ..`` into rows ``dst ..`` (branch-free).
+def _stage(W: np.ndarray, src: int, dst: int, z: int, a: float, kind: int) -> None:
+    """One RK4 stage of every lane at the states in rows ``src ..`` (branch-free in the lanes).
 
-    With ``trial`` (a constant where it is inlined) also the next stage's argument
-    ``T = Z + a f`` from the state in rows ``z ..``, in the same pass.
+    ``kind`` (a constant where it is inlined) says what the stage's derivative ``f`` feeds,
+    in the same pass: 0 and 1 (first; second or third stage) add ``f`` (weights 1; 2) to
+    the sum ``k1 + 2 k2 + 2 k3 + k4`` in rows ``_RK ..`` and write the next stage's argument
+    ``Z + a f`` from the state in rows ``z ..``; 3 (the last stage) writes the step's result
+    ``Z + a (sum + f)`` into rows ``dst ..``. The sum is taken left to right, so it rounds
+    differently from the scalar kernel's ``k1 + 2 (k2 + k3) + k4``.
     """
     for lane in range(LANES):
         y0 = W[(src + 0) * LANES + lane]
@@ -217,11 +224,18 @@ def _stage(W: np.ndarray, src: int, dst: int, z: int, a: float, trial: bool) -> 
             y0,
             0.0,
         )
-        for i in range(_D):
-            W[(dst + i) * LANES + lane] = d[i]
-        if trial:
+        if kind == 0:  # the first stage starts the weighted sum k1 + 2 k2 + 2 k3 + k4
+            for i in range(_D):
+                W[(_RK + i) * LANES + lane] = d[i]
+        elif kind == 1:
+            for i in range(_D):
+                W[(_RK + i) * LANES + lane] += 2.0 * d[i]
+        if kind < 3:  # the next stage's argument
             for i in range(_D):
                 W[(_RT + i) * LANES + lane] = W[(z + i) * LANES + lane] + a * d[i]
+        else:  # the step's result, a = h / 6
+            for i in range(_D):
+                W[(dst + i) * LANES + lane] = W[(z + i) * LANES + lane] + a * (W[(_RK + i) * LANES + lane] + d[i])
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FLAGS, inline="always")
@@ -229,17 +243,10 @@ def _rk4(W: np.ndarray, z: int, out: int, h: float) -> None:
     """One RK4 step of every lane from the state in rows ``z ..`` to rows ``out ..`` (the stages written out)."""
     h2 = 0.5 * h
     h6 = h / 6.0
-    _stage(W, z, _RK, z, h2, True)
-    _stage(W, _RT, _RK + _D, z, h2, True)
-    _stage(W, _RT, _RK + 2 * _D, z, h, True)
-    _stage(W, _RT, _RK + 3 * _D, z, h, False)
-    for i in range(_D):
-        for lane in range(LANES):
-            W[(out + i) * LANES + lane] = W[(z + i) * LANES + lane] + h6 * (
-                W[(_RK + i) * LANES + lane]
-                + 2.0 * (W[(_RK + _D + i) * LANES + lane] + W[(_RK + 2 * _D + i) * LANES + lane])
-                + W[(_RK + 3 * _D + i) * LANES + lane]
-            )
+    _stage(W, z, out, z, h2, 0)
+    _stage(W, _RT, out, z, h2, 1)
+    _stage(W, _RT, out, z, h, 1)
+    _stage(W, _RT, out, z, h6, 3)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FLAGS, inline="always")
