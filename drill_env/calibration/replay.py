@@ -47,8 +47,9 @@ __all__ = [
 # the inlined helpers touch arrays outside branches only, which keeps the reference counts
 # out of the loop (they also made the threads of a batch fight over one cache line). The
 # arithmetic is the same expressions in the same order as the plain field, compiled without
-# fast-math, so a replay is bit for bit what it was (``tests/calibration/test_replay.py``
-# checks against the plain vector field).
+# fast-math, so a replay is bit for bit what it was: ``calibrate`` writes the shipped
+# presets and samples files byte for byte, as it did before this kernel
+# (``tests/calibration/test_replay.py`` checks the replay against SciPy).
 
 _N = 2  # the bit side is a two-disk chain: collar (driven) and bit
 _IB = 2 * _N - 2  # index of the bit speed
