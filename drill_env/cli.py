@@ -326,10 +326,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     _check_outputs(args.save_model, args.json, args.plot, args.samples)
     if not args.name.strip() or any(c in args.name for c in "/\\:\n"):
         raise ValueError(f"--name {args.name!r}: allowed a non-empty name without '/', '\\', ':' or line breaks")
-    if args.steps < 0 or args.walkers < 2 or not 0 <= args.burn < max(args.steps, 1):
-        raise ValueError(
-            f"--steps {args.steps} must be >= 0, --walkers {args.walkers} >= 2 and --burn {args.burn} in [0, steps)"
-        )
+    if args.steps < 0:
+        raise ValueError(f"--steps {args.steps}: allowed 0 (no posterior) or more")
+    if args.walkers < 2:
+        raise ValueError(f"--walkers {args.walkers}: allowed 2 or more")
+    if args.steps > 0 and not 0 <= args.burn < args.steps:
+        raise ValueError(f"--burn {args.burn}: allowed 0 to {args.steps - 1} (fewer than --steps {args.steps})")
+    if args.steps == 0:
+        args.burn = 0  # no posterior, so no burn-in: the default --burn need not be lowered by hand
     record = _read_record(args)
     laws = tuple(x.strip() for x in args.laws.split(",")) if args.laws else None
     from drill_env.calibration.fit import DEFAULT_LAWS, LAWS

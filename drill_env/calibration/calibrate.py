@@ -14,6 +14,7 @@ import io
 import json
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -72,6 +73,9 @@ SAMPLE_FIELDS = (
 
 FOLD_NFEV = 30
 """Least-squares evaluations of a cross-validation fold, warm-started from the whole record's optimum."""
+
+FIT_THREADS = 2
+"""Replay fits (and cross-validation folds) run side by side: one per core."""
 
 
 def _summarise_windows(windows: list[dict[str, Any]], held_out_only: bool = False) -> dict[str, Any]:
@@ -163,34 +167,48 @@ def calibrate(
             raise ValueError("--laws: every law asked for is a WOB law, and this record's WOB is constant")
 
     t0 = time.perf_counter()
-    fits = {}
-    for law in laws:
-        fits[law] = F.fit_replay(data, law)
-        say(f"replay fit, {law} law: cost {fits[law].cost:.4f} ({fits[law].evaluations} replays)")
-    _common_information(fits)
-    timings["replay_fits_s"] = time.perf_counter() - t0
-
-    # cross-validation by contiguous blocks: each law fitted on the rest, scored on the block
+    # the fits are independent: two at a time, on two threads (the replay kernels release
+    # the GIL, and each fit's numbers are its own, whatever runs beside it)
     cv: list[dict[str, Any]] = []
     heldout: dict[str, list[float]] = {}
     fold_fits: dict[str, list[F.ReplayFit]] = {}
-    if cross_validate:
-        t0 = time.perf_counter()
-        for law in laws:
-            heldout[law], fold_fits[law] = [], []
-            for t_a, t_b in blocks:
+    pool = ThreadPoolExecutor(max_workers=FIT_THREADS)
+    try:
+        fits = {}
+        for law, fit in zip(laws, pool.map(lambda law: F.fit_replay(data, law), laws)):
+            fits[law] = fit
+            say(f"replay fit, {law} law: cost {fit.cost:.4f} ({fit.evaluations} replays)")
+        _common_information(fits)
+        timings["replay_fits_s"] = time.perf_counter() - t0
+
+        # cross-validation by contiguous blocks: each law fitted on the rest, scored on the block
+        if cross_validate:
+            t0 = time.perf_counter()
+
+            def fold_fit(job: tuple[str, float, float]) -> tuple[F.ReplayFit, float]:
+                law, t_a, t_b = job
                 held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
                 fold = F.fit_replay(
                     data, law, mask=data.mask() & ~held, start=fits[law].values, screen=False, max_nfev=FOLD_NFEV
                 )
-                fold_fits[law].append(fold)
-                heldout[law].append(F.heldout_cost(fold.params, data, held))
-            say(
-                f"cross-validation, {law} law: held-out cost "
-                + " / ".join(f"{c:.4f}" for c in heldout[law])
-                + f" on blocks {', '.join(f'{a:g}-{b:g} s' for a, b in blocks)}"
-            )
-        timings["cross_validation_s"] = time.perf_counter() - t0
+                return fold, F.heldout_cost(fold.params, data, held)
+
+            jobs = [(law, t_a, t_b) for law in laws for t_a, t_b in blocks]
+            results = iter(pool.map(fold_fit, jobs))
+            for law in laws:
+                heldout[law], fold_fits[law] = [], []
+                for _ in blocks:
+                    fold, cost = next(results)
+                    fold_fits[law].append(fold)
+                    heldout[law].append(cost)
+                say(
+                    f"cross-validation, {law} law: held-out cost "
+                    + " / ".join(f"{c:.4f}" for c in heldout[law])
+                    + f" on blocks {', '.join(f'{a:g}-{b:g} s' for a, b in blocks)}"
+                )
+            timings["cross_validation_s"] = time.perf_counter() - t0
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)  # an interrupt need not wait for the fits
     best, law_table = F.select_law(fits, heldout or None)
     say(f"selected law: {best} ({'lowest held-out cost' if heldout else 'lowest BIC'})")
 

@@ -48,7 +48,7 @@ def _sections(sos: np.ndarray, x: np.ndarray, zi: np.ndarray) -> None:
         x[n] = x_cur
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", nogil=True)
 def _filtfilt_kernel(sos: np.ndarray, zi0: np.ndarray, edge: int, x: np.ndarray, out: np.ndarray) -> None:
     n_rows, n = x.shape
     n_sections = sos.shape[0]

@@ -127,7 +127,7 @@ def _guard(z: np.ndarray, mode: int, c: K._Consts, mu_s: float, ageing: float) -
     return yb
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def replay_string(
     p: np.ndarray,
     top_speed: np.ndarray,
@@ -217,7 +217,7 @@ def replay_string(
     return n_events
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, error_model="numpy", nogil=True)
 def replay_batch_kernel(
     params: np.ndarray,
     top_speed: np.ndarray,

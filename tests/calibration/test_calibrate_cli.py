@@ -231,3 +231,18 @@ def test_closed_loop_sticks_on_the_records_wob_swings():
     assert all(w["predicted"]["stick_fraction"] < 0.02 for w in median["windows"])
     with pytest.raises(ValueError, match="wob = 'mean' is not allowed"):
         validate(preset("rig-calibrated"), rec.window(12.0, 28.0), mode="closed-loop", wob="mean")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--steps", "-1"], "--steps -1: allowed 0 (no posterior) or more"),
+        (["--walkers", "1"], "--walkers 1: allowed 2 or more"),
+        (["--steps", "50", "--burn", "50"], "--burn 50: allowed 0 to 49"),
+    ],
+)
+def test_bad_posterior_sizes_name_the_flag_and_its_range(excerpt, tmp_path, capsys, args, message):
+    out = tmp_path / "model.yaml"
+    assert main(["calibrate", "--data", str(excerpt), "--save-model", str(out), *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
