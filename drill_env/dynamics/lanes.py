@@ -161,10 +161,10 @@ def lanes_eligible(params: np.ndarray, b0: int) -> bool:
     return ok
 
 
-# One scratch array ``W`` (row ``r``, lane ``l`` at ``r * LANES + l``) holds everything a group steps with, at constant
-# row offsets. LLVM can then see that a loop over the lanes never stores where it loads
-# (the rows are LANES apart, from one base); with separate arrays it could not rule out
-# aliasing, and left the loops scalar.
+# One scratch array ``W`` (row ``r``, lane ``l`` at ``r * LANES + l``) holds everything a
+# group steps with, at constant row offsets. LLVM can then see that a loop over the lanes
+# never stores where it loads (the rows are LANES apart, from one base); with separate
+# arrays it could not rule out aliasing, and left the loops scalar.
 _JT, _J1, _J2, _JB, _K1, _K2, _K3, _C1, _C2, _C3, _CRT, _CRB = range(12)
 _GKT, _U0, _VSAT, _RA, _KEG, _LA, _RBW, _MUC, _DMU, _LAM, _TAUS = range(12, 23)
 _N_CONST = 23
