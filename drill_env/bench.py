@@ -94,7 +94,14 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         if n_b == 1:
             floor_rate = _floor_rate(plist[0], dt, steps, repeats)
         if n_b == 1024:  # the same batch on the scalar batch kernel: one string at a time per thread
-            scalar_rate = n_b * steps / _scalar_batch_time(plist, z0, dt, steps, repeats)
+            simulate_batch(plist, z0, dt * 2, time_step=dt, lanes=False)
+            scalar_secs = best_time(
+                lambda plist=plist, z0=z0, steps=steps: simulate_batch(
+                    plist, z0, steps * dt, time_step=dt, lanes=False
+                ),
+                repeats,
+            )
+            scalar_rate = n_b * steps / scalar_secs
 
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
     p = np.ascontiguousarray(pack(field)[None, :])
@@ -138,16 +145,6 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
-
-
-def _scalar_batch_time(plist: list[Any], z0: np.ndarray, dt: float, steps: int, repeats: int) -> float:
-    """Seconds of ``steps`` steps of the batch on :func:`~drill_env.dynamics.kernels.advance_batch4` (no lanes)."""
-    p = np.ascontiguousarray(np.stack([pack(q) for q in plist]))
-    ctrl = np.ascontiguousarray(np.stack([controls(q) for q in plist]))
-    modes = np.full(len(plist), -1, dtype=np.int64)
-    stats = np.zeros((len(plist), 3))
-    K.advance_batch4(z0.copy(), modes.copy(), p, ctrl, dt, 2, stats)
-    return best_time(lambda: K.advance_batch4(z0.copy(), modes.copy(), p, ctrl, dt, steps, stats), repeats)
 
 
 def _floor_rate(params: Any, dt: float, steps: int, repeats: int) -> float:

@@ -322,16 +322,19 @@ PARALLEL_FROM = 16
 """Batches at least this large use the parallel kernel; smaller ones run on one thread."""
 
 
-def batch_kernel(n_strings: int, n_disks: int = 4):  # noqa: ANN201 - a numba dispatcher
+def batch_kernel(n_strings: int, n_disks: int = 4, lanes: bool = True):  # noqa: ANN201 - a numba dispatcher
     """The batch kernel for ``n_strings`` strings of ``n_disks`` disks.
 
     A parallel launch waits on the thread pool, which costs more than the work for a
     handful of strings (a single env). Four-disk strings get the unrolled step loop, and
     in a parallel batch the SIMD lanes (:mod:`drill_env.dynamics.lanes`: groups of eight
-    strings per instruction stream, the same results within rounding).
+    strings per instruction stream, the same results within rounding); ``lanes=False``
+    keeps the scalar kernel, one string at a time per thread.
     """
     if n_strings >= PARALLEL_FROM:
-        return advance_batch4_lanes if n_disks == 4 else K.advance_batch
+        if n_disks != 4:
+            return K.advance_batch
+        return advance_batch4_lanes if lanes else K.advance_batch4
     return K.advance_batch_serial4 if n_disks == 4 else K.advance_batch_serial
 
 
@@ -343,6 +346,7 @@ def simulate_batch(
     modes: np.ndarray | None = None,
     ctrls: np.ndarray | None = None,
     time_step: float | None = None,
+    lanes: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Advance a batch of strings by ``t_span`` seconds in one parallel compiled call.
 
@@ -350,6 +354,8 @@ def simulate_batch(
     ``n_pipe``); ``states (B, dim)``; ``ctrls (B, 2)`` defaults to each string's nominal
     ``[command, wob]``. Returns new ``(states, modes, stats)`` where ``stats[:, 0]`` is
     the time stuck (s), ``stats[:, 1]`` the stick entries and ``stats[:, 2]`` the switches.
+    ``lanes=False`` runs a parallel batch on the scalar kernel instead of the SIMD lanes
+    (see :func:`batch_kernel`): the single runs' numbers bit for bit, about a fifth as fast.
     """
     states = np.array(states, dtype=np.float64, copy=True)
     n_b = states.shape[0]
@@ -368,5 +374,5 @@ def simulate_batch(
     ctrls = np.ascontiguousarray(ctrls, dtype=np.float64)
     modes = np.full(n_b, -1, dtype=np.int64) if modes is None else np.array(modes, dtype=np.int64, copy=True)
     stats = np.zeros((n_b, 3))
-    batch_kernel(n_b, plist[0].n_disks)(states, modes, packed, ctrls, h, n_steps, stats)
+    batch_kernel(n_b, plist[0].n_disks, lanes)(states, modes, packed, ctrls, h, n_steps, stats)
     return states, modes, stats

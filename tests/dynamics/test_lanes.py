@@ -70,6 +70,7 @@ def test_parallel_batches_of_four_disk_strings_use_the_lanes():
     assert batch_kernel(64, 4) is advance_batch4_lanes
     assert batch_kernel(1, 4) is K.advance_batch_serial4
     assert batch_kernel(64, 2) is K.advance_batch
+    assert batch_kernel(64, 4, lanes=False) is K.advance_batch4
     # simulate_batch through the lanes agrees with the scalar kernel's stuck time
     plist = [field.replace(wob=float(w)) for w in np.linspace(1.5e4, 4.5e4, 2 * LANES)]
     z0 = np.tile(initial_state(field), (len(plist), 1))
@@ -77,3 +78,8 @@ def test_parallel_batches_of_four_disk_strings_use_the_lanes():
     p, ctrl, _ = _batch(plist)
     ref = _run(K.advance_batch4, p, ctrl, z0, 2000)
     np.testing.assert_allclose(stats[:, 0], ref[2][:, 0], atol=1e-9)
+    # lanes=False: the scalar kernel, each string bit for bit its own single run
+    scalar, _, _ = simulate_batch(plist, z0, 20.0, time_step=0.01, lanes=False)
+    for i in (0, len(plist) - 1):
+        single, _, _ = simulate_batch(plist[i], z0[i : i + 1], 20.0, time_step=0.01)
+        np.testing.assert_array_equal(scalar[i], single[0])
