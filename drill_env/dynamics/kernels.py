@@ -612,62 +612,6 @@ def consistent_mode(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray) -
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
-def _locate(
-    z: np.ndarray,
-    mode: int,
-    h: float,
-    which: int,
-    g_lo: float,
-    g_hi: float,
-    p: np.ndarray,
-    c: _Consts,
-    out: np.ndarray,
-    ks: np.ndarray,
-    tmp: np.ndarray,
-) -> float:
-    """Step fraction in ``(0, h]`` where guard ``which`` crosses zero (Illinois method).
-
-    ``g_lo >= 0`` at 0 and ``g_hi < 0`` at ``h``; the guard is evaluated on the RK4 step
-    itself, so the switch lies on the numerical solution and restarting from it keeps
-    the method's order. Leaves the last trial step in ``out``. Runs only at switches, so
-    it stays a real (non-inlined) call.
-    """
-    a = 0.0
-    b = h
-    ga = g_lo
-    gb = g_hi
-    side = 0
-    theta = h
-    for _ in range(100):
-        previous = theta
-        theta = (a * gb - b * ga) / (gb - ga)
-        if not (a < theta < b):
-            theta = 0.5 * (a + b)
-        _rk4(z, mode, theta, p, c, out, ks, tmp)
-        _, g0, g1 = _guard_values(out, mode, c)
-        gt = g0 if which == 0 else g1
-        if gt == 0.0 or abs(theta - previous) <= 1e-13 * h:
-            break
-        if gt > 0.0:
-            a = theta
-            ga = gt
-            if side == 1:
-                gb *= 0.5
-            side = 1
-        else:
-            b = theta
-            gb = gt
-            if side == -1:
-                ga *= 0.5
-            side = -1
-        if b - a <= 1e-14 * h:
-            break
-    # converged to within 1e-13 of the step: the caller projects the state onto the
-    # switching surface, so which side of the root it lands on does not matter
-    return theta
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def advance(
     z: np.ndarray,
     mode: int,
@@ -738,33 +682,78 @@ def advance(
             if fresh:
                 n_g, g0_old, g1_old = _guard_values(z, mode, c)
                 fresh = False
-            # the whole remaining step; when a guard crosses, again to the switch, or
-            # (chattering cut-off) again the whole step in the current mode
+            # One RK4 call site serves the whole step (each inlined copy of the field is
+            # compiled code a first call pays for): the whole remaining step first; when a
+            # guard crosses, the trial steps of the Illinois method that locate the switch
+            # on the RK4 solution (phase 1, once per crossing guard); then the step to the
+            # earliest switch, or (chattering cut-off) the whole step in the current mode
+            # (phase 2). The guard is evaluated on the RK4 step itself, so the switch lies
+            # on the numerical solution and restarting from it keeps the method's order.
             theta_try = remaining
-            located = False
-            best = -1
+            phase = 0
+            best = np.int64(-1)  # not a literal: ``transition`` is compiled for int64 once
             best_theta = remaining
             chatter = False
             g0_new, g1_new = 0.0, 0.0
+            # the Illinois bracket [a, b] of the guard ``which``, its values ga >= 0 > gb
+            which, both, g1_lo, g1_hi = 0, False, 0.0, 0.0
+            a, b, ga, gb, side, theta, previous, tries = 0.0, remaining, 0.0, 0.0, 0, remaining, 0.0, 0
             while True:
                 _rk4(z, mode, theta_try, p, c, out, ks, tmp)
-                if located:
+                if phase == 2:
                     break
                 _, g0_new, g1_new = _guard_values(out, mode, c)
-                if g0_old >= 0.0 and g0_new < 0.0:
-                    best_theta = _locate(z, mode, remaining, np.int64(0), g0_old, g0_new, p, c, out, ks, tmp)
-                    best = 0
-                if n_g == 2 and g1_old >= 0.0 and g1_new < 0.0:
-                    theta = _locate(z, mode, remaining, np.int64(1), g1_old, g1_new, p, c, out, ks, tmp)
-                    if best < 0 or theta < best_theta:
-                        best = 1
-                        best_theta = theta
-                if best < 0:
-                    break
-                # _locate left a trial state in out: the step is taken again
-                chatter = n_switch >= MAX_EVENTS_PER_STEP
-                theta_try = remaining if chatter else best_theta
-                located = True
+                if phase == 0:
+                    cross0 = g0_old >= 0.0 and g0_new < 0.0
+                    cross1 = n_g == 2 and g1_old >= 0.0 and g1_new < 0.0
+                    if not (cross0 or cross1):
+                        break
+                    # guard 0 first; guard 1 (if it crosses too) from its own bracket after
+                    both = cross0 and cross1
+                    which = 0 if cross0 else 1
+                    ga = g0_old if cross0 else g1_old
+                    gb = g0_new if cross0 else g1_new
+                    g1_lo, g1_hi = g1_old, g1_new
+                    phase = 1
+                else:
+                    gt = g0_new if which == 0 else g1_new
+                    tries += 1
+                    done = gt == 0.0 or abs(theta - previous) <= 1e-13 * remaining
+                    if not done:
+                        if gt > 0.0:
+                            a = theta
+                            ga = gt
+                            if side == 1:
+                                gb *= 0.5
+                            side = 1
+                        else:
+                            b = theta
+                            gb = gt
+                            if side == -1:
+                                ga *= 0.5
+                            side = -1
+                        done = b - a <= 1e-14 * remaining
+                    # converged to within 1e-13 of the step (or 100 tries): the state is
+                    # projected onto the switching surface below, so which side of the
+                    # root the trial lands on does not matter
+                    if done or tries == 100:
+                        if best < 0 or theta < best_theta:
+                            best = which
+                            best_theta = theta
+                        if which == 0 and both:
+                            which, ga, gb = 1, g1_lo, g1_hi
+                        else:
+                            chatter = n_switch >= MAX_EVENTS_PER_STEP
+                            theta_try = remaining if chatter else best_theta
+                            phase = 2
+                            continue
+                        a, b, side, theta, tries = 0.0, remaining, 0, remaining, 0
+                # the next trial: the secant through the bracket, or its midpoint
+                previous = theta
+                theta = (a * gb - b * ga) / (gb - ga)
+                if not (a < theta < b):
+                    theta = 0.5 * (a + b)
+                theta_try = theta
             if best < 0 or chatter:
                 for i in range(d):
                     z[i] = out[i]
