@@ -47,6 +47,11 @@ __all__ = [
 ]
 
 N_STEPS = 500
+# a stick-slip branch with memory ends where the break-away turns tangential: the
+# margin's slope at break-away (over a period, in units of the torque held) goes to 0
+# there, and the corrector stalls just before it (the slope falls below 1 % of its value
+# at a typical cycle, ~0.3-0.4, within 0.01 % of the WOB where it vanishes)
+BREAKAWAY_SLOPE_END = 0.005
 
 
 def min_bit_speed(samples: np.ndarray, bit: int) -> float:
@@ -240,6 +245,22 @@ class StickSlipBranch:
         k = max(2, n // 50)
         return float(y[k:-k].min())
 
+    def breakaway_slope(self, point: BranchPoint) -> float:
+        """How steeply the stick ends: ``d/dt (tau_r - tau_s)`` at break-away, times the period, over ``tau_s``.
+
+        Positive on an admissible cycle. With friction with memory the torque a stuck bit
+        holds grows with the contact's age, so along a branch the reaction torque can come
+        to reach it only tangentially (the slope goes to 0); past that the stick never ends.
+        """
+        v = self.value(point)
+        t_sl, t_st = self.durations(point)
+        x1 = self.system.flow_end(self.start_state(point.u), v, t_sl, K.SLIP, self.steps)
+        x1[self.system.bit_speed] = 0.0
+        x2 = self.system.flow_end(x1, v, t_st, K.STICK, self.steps)
+        grad = self.system.reaction_torque_gradient(v) / self.system.breakaway_torque(v)
+        ratio, d_ratio = self.system.breakaway_ratio(x2, v)
+        return float((grad - d_ratio) @ self.system.f(x2, v, K.STICK) * (t_sl + t_st) / ratio)
+
     def orbit(self, point: BranchPoint, n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Times and reduced states along one cycle (slip segment then stick segment)."""
         n = self.steps if n is None else n
@@ -277,8 +298,9 @@ def stick_slip_equations(
 
     ``w = (start state without the bit speed, T_slip, T_stick)``; ``steps`` RK4 steps
     per segment. The rows: the closing condition on the free coordinates, the bit speed
-    at the end of slip, and the reaction torque at the end of stick over the break-away
-    torque minus one (every row O(1)). The Jacobian is exact for the discrete flows
+    at the end of slip, and the reaction torque at the end of stick minus the break-away
+    torque there, over a fresh contact's break-away torque (every row O(1); with memory
+    the torque at break-away grows with the contact's age). The Jacobian is exact for the discrete flows
     (their sensitivities and the saltation projection).
     """
     n = system.dim
@@ -302,7 +324,15 @@ def stick_slip_equations(
         x2 = system.flow_end(x1p, value, t_st, K.STICK, steps)
     t0 = system.breakaway_torque(value)
     grad = system.reaction_torque_gradient(value) / t0
-    r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - 1.0]])
+    if system.contact_age is None:
+        r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - 1.0]])
+    else:
+        # with memory the stick ends where the reaction torque reaches what the aged
+        # contact holds, not a fresh contact's torque: the age at the end of the stick
+        # enters the break-away row (and its gradient the row's Jacobian)
+        ratio, d_ratio = system.breakaway_ratio(x2, value)
+        r = np.concatenate([(x2 - xs)[free], [x1[bit], grad @ x2 - ratio]])
+        grad = grad - d_ratio
     if not with_jac:
         return r, None
     jac = np.zeros((m + 2, m + 2))
@@ -415,6 +445,11 @@ def stick_slip_cycles(
             return "cycle shrank onto the resting string: boundary equilibrium (BEB)"
         if out.slip_margin(point) < 0:
             return "slip segment reaches bit speed 0 before its end (cycle no longer admissible)"
+        if system.contact_age is not None and out.breakaway_slope(point) < BREAKAWAY_SLOPE_END:
+            return (
+                "the break-away turned tangential: the reaction torque only just reaches what the aged "
+                "contact holds (past it the stick never ends: the bit stalls)"
+            )
         if not bounds[0] <= v <= bounds[1]:
             return f"{system.parameter} left [{bounds[0]:g}, {bounds[1]:g}]"
         return None

@@ -194,6 +194,23 @@ class ContinuationSystem:
         q = self.at(value)
         return q.mu_sb * q.R_b * q.bit_load(q.wob)
 
+    def breakaway_ratio(self, x: np.ndarray, value: float) -> tuple[float, np.ndarray]:
+        """Break-away torque at reduced state ``x`` over a fresh contact's, and its gradient in ``x``.
+
+        ``(mu_sb + b ln(1 + theta / theta_c)) / mu_sb``: the contact age ``theta`` of a
+        law with memory raises the torque a stuck bit holds; 1 (gradient 0) without memory.
+        """
+        g = np.zeros(self.dim)
+        ia = self.contact_age
+        if ia is None:
+            return 1.0, g
+        q = self.at(value)
+        theta = float(x[ia])
+        ratio = q.static_friction_coefficient(theta) / q.mu_sb
+        if theta > 0.0:  # a negative age counts as 0 (as in the kernels)
+            g[ia] = q.contact_ageing / (q.mu_sb * (q.ageing_time + theta))
+        return ratio, g
+
 
 @lru_cache(maxsize=4096)
 def _with_value(params: ModelParams, name: str, value: float) -> ModelParams:

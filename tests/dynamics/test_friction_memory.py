@@ -98,7 +98,13 @@ def test_continuation_with_memory_finds_the_fold_and_the_hopf_of_the_hand_derive
     from drill_env.continuation import ContinuationSystem
 
     labels = [s.label for s in diagram.special_points]
-    assert labels[:4] == ["BEB", "GR-SL", "H", "F1"]
+    # F2: the stick-slip cycles, breaking away at the aged contact's torque, fold just
+    # below F1 (their stable side is the simulated cycle: see the rig's test below)
+    assert labels[:5] == ["BEB", "GR-SL", "H", "F2", "F1"]
+    # GR-SL, where the stick-slip cycles begin, is where the cycles without sticking graze
+    (gr,) = diagram.special("GR-SL")
+    smooth = next(b for b in diagram.branches if b.kind == "periodic-smooth")
+    assert gr.value == pytest.approx(smooth.values().min(), rel=1e-6)
     (f1,) = diagram.special("F1")
     res = minimize_scalar(lambda w: -wob_on_branch(w), bounds=(0.1, 3.0), method="bounded", options={"xatol": 1e-10})
     assert f1.value == pytest.approx(-res.fun, rel=1e-9)
@@ -118,6 +124,32 @@ def test_continuation_with_memory_finds_the_fold_and_the_hopf_of_the_hand_derive
     assert h.value == pytest.approx(brentq(growth, 25000.0, f1.value - 1.0, xtol=1e-6), rel=1e-6)
     # the memory moves the Hopf point: a memoryless string's is at another WOB
     assert abs(h.value - 29931.3) > 100.0
+
+
+def test_stick_slip_cycles_with_memory_are_the_simulated_ones_and_end_where_the_stick_never_ends():
+    """The cycles break away at the aged contact's torque; past the branch's end the bit stalls."""
+    from drill_env.continuation import ContinuationSystem
+    from drill_env.continuation.cycles import stick_slip_cycles, stick_slip_guess_from_simulation
+
+    q = preset("rig-calibrated-memory")
+    system = ContinuationSystem(q, "wob")
+    guess = stick_slip_guess_from_simulation(system, 700.0, t_end=20.0)
+    ss = stick_slip_cycles(system, guess, 700.0, +1.0, (0.0, 1000.0))
+    values = np.array([ss.value(pt) for pt in ss.branch.points])
+    for target in (700.0, 760.0, 820.0):
+        pt = ss.branch.points[int(np.argmin(np.abs(values - target)))]
+        t_sl, t_st = ss.durations(pt)
+        traj = simulate(q, 30.0, wob=ss.value(pt))
+        entries = [e.t for e in traj.events if e.kind == "slip->stick" and e.t > 15.0]
+        assert np.diff(entries)[-5:] == pytest.approx(t_sl + t_st, rel=1e-5)
+    assert "break-away turned tangential" in ss.branch.stop_reason
+    end = ss.branch.points[-1]
+    x0 = system.full(ss.start_state(end.u))  # the last cycle's break-away state
+    # just below the end the string goes on stick-slipping; just above it the bit stays stuck
+    below = simulate(q, 10.0, wob=ss.value(end) - 2.0, initial=x0)
+    above = simulate(q, 10.0, wob=ss.value(end) + 2.0, initial=x0)
+    assert sum(e.kind == "slip->stick" for e in below.events) > 10
+    assert not above.events and above.bit_speed.max() == 0.0
 
 
 def test_both_rig_envs_run_friction_with_memory():
