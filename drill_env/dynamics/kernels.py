@@ -34,7 +34,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import overload
 
 # packed-parameter offsets (kept in this file: numba freezes globals at compile time and
 # keys its cache on this file only)
@@ -408,6 +409,215 @@ def _rk4(
         out[i] = z[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
 
 
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _field_chain4(
+    t0: float, t1: float, t2: float, t3: float, t4: float, t5: float, t6: float, t7: float, t8: float, t9: float,
+    mode: int, c: _Consts,
+    k1: float, k2: float, k3: float, c1: float, c2: float, c3: float, jp: float, jr: float,
+) -> tuple[float, float, float, float, float, float, float, float, float, float]:  # fmt: skip
+    """:func:`_field` of the four-disk chain on scalars, for the paper's law without memory.
+
+    State ``(y_t, x_p, y_p, x_r, y_r, x_b, y_b, i, angle, contact age)``; ``mode`` is
+    STICK or SLIP. The same expressions as :func:`_field` for that case; the Karnopp law,
+    other Stribeck exponents and memory take the general field (each branch here is
+    compiled into every RK4 stage). A real call with scalars only (no reference counts):
+    LLVM inlines it into each stage, and numba types it once.
+    """
+    e = np.exp(-(c.lam * t6)) if mode == SLIP else 0.0
+    f1 = k1 * t1 + c1 * (t2 - t0)
+    f2 = k2 * t3 + c2 * (t4 - t2)
+    f3 = k3 * t5 + c3 * (t6 - t4)
+    if c.dc:
+        u = c.gkt * t7
+        di = (c.vsat - c.ra * t7 - c.keg * t0) * c.la
+    else:
+        u = c.u0
+        di = 0.0
+    ab = 0.0 if mode == STICK else (-f3 - c.crb * t6 - c.rbw * (c.muc + c.dmu * e)) * c.jb
+    return (
+        (u - c.crt * t0 + f1) * c.jt,
+        t2 - t0,
+        (f2 - f1) * jp,
+        t4 - t2,
+        (f3 - f2) * jr,
+        t6 - t4,
+        ab,
+        di,
+        t0,
+        0.0,
+    )
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _rk4_chain4_at(
+    z0: float, z1: float, z2: float, z3: float, z4: float, z5: float, z6: float, z7: float, z8: float, z9: float,
+    mode: int, h: float, c: _Consts,
+    k1: float, k2: float, k3: float, c1: float, c2: float, c3: float, jp: float, jr: float,
+) -> tuple[float, float, float, float, float, float, float, float, float, float]:  # fmt: skip
+    """:func:`_rk4` for the four-disk chain with the state in registers.
+
+    The same field and the same sums as :func:`_field` and :func:`_rk4` (``k1 + 2 (k2 +
+    k3) + k4``), as straight-line code on scalars: a stage's argument and its rates never
+    go through memory. Through arrays LLVM cannot tell that ``z``, ``out`` and the stage
+    rows do not overlap, so every stage stored its values and loaded them back, on the
+    critical path of four dependent stages. The chain's parameters come in as scalars
+    (:func:`_chain4`).
+    """
+    r = 0.5 * h
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9 = _field_chain4(
+        z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, mode, c, k1, k2, k3, c1, c2, c3, jp, jr
+    )
+    b0, b1, b2, b3, b4, b5, b6, b7, b8, b9 = _field_chain4(
+        z0 + r * a0, z1 + r * a1, z2 + r * a2, z3 + r * a3, z4 + r * a4,
+        z5 + r * a5, z6 + r * a6, z7 + r * a7, z8 + r * a8, z9 + r * a9,
+        mode, c, k1, k2, k3, c1, c2, c3, jp, jr,
+    )  # fmt: skip
+    d0, d1, d2, d3, d4, d5, d6, d7, d8, d9 = _field_chain4(
+        z0 + r * b0, z1 + r * b1, z2 + r * b2, z3 + r * b3, z4 + r * b4,
+        z5 + r * b5, z6 + r * b6, z7 + r * b7, z8 + r * b8, z9 + r * b9,
+        mode, c, k1, k2, k3, c1, c2, c3, jp, jr,
+    )  # fmt: skip
+    e0, e1, e2, e3, e4, e5, e6, e7, e8, e9 = _field_chain4(
+        z0 + h * d0, z1 + h * d1, z2 + h * d2, z3 + h * d3, z4 + h * d4,
+        z5 + h * d5, z6 + h * d6, z7 + h * d7, z8 + h * d8, z9 + h * d9,
+        mode, c, k1, k2, k3, c1, c2, c3, jp, jr,
+    )  # fmt: skip
+    h6 = h / 6.0
+    return (
+        z0 + h6 * (a0 + 2.0 * (b0 + d0) + e0),
+        z1 + h6 * (a1 + 2.0 * (b1 + d1) + e1),
+        z2 + h6 * (a2 + 2.0 * (b2 + d2) + e2),
+        z3 + h6 * (a3 + 2.0 * (b3 + d3) + e3),
+        z4 + h6 * (a4 + 2.0 * (b4 + d4) + e4),
+        z5 + h6 * (a5 + 2.0 * (b5 + d5) + e5),
+        z6 + h6 * (a6 + 2.0 * (b6 + d6) + e6),
+        z7 + h6 * (a7 + 2.0 * (b7 + d7) + e7),
+        z8 + h6 * (a8 + 2.0 * (b8 + d8) + e8),
+        z9 + h6 * (a9 + 2.0 * (b9 + d9) + e9),
+    )
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def _chain4(p: np.ndarray, c: _Consts) -> tuple[float, float, float, float, float, float, float, float]:
+    """``(k_1, k_2, k_3, c_1, c_2, c_3, 1/J_p, 1/J_r)`` of a four-disk chain."""
+    return p[c.k0], p[c.k0 + 1], p[c.k0 + 2], p[c.c0], p[c.c0 + 1], p[c.c0 + 2], p[c.j0 + 1], p[c.j0 + 2]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
+def _free_steps_chain4(
+    z: np.ndarray,
+    mode: int,
+    t: float,
+    h: float,
+    step0: int,
+    max_steps: int,
+    p: np.ndarray,
+    c: _Consts,
+    g0_old: float,
+    stuck_time: float,
+    stuck_since_record: float,
+    record_every: int,
+    until_record: int,
+    n_rec: int,
+    rec_t: np.ndarray,
+    rec_state: np.ndarray,
+    rec_mode: np.ndarray,
+    rec_stuck: np.ndarray,
+) -> tuple[int, float, float, float, int, int]:
+    """Whole steps of a four-disk chain while no guard crosses, the state in registers throughout.
+
+    Takes steps ``step0, step0 + 1, ...`` (at most ``max_steps``) exactly as :func:`advance`
+    takes a step without a switch: the same RK4, the same guard test, the same sums of the
+    stuck time, the same records. Stops before the first step in which the guard crosses,
+    ``z`` left at that step's start for :func:`advance` to locate the switch. Returns
+    ``(steps taken, stuck_time, stuck_since_record, g0, until_record, n_rec)``. Between
+    steps the state never goes through memory (1.3-2.7x one string's speed). The paper's law
+    without memory only (the lanes' case, and the bench's); other laws return at once and
+    take the general steps.
+    """
+    if not c.paper or c.mem or c.delta != 1.0:
+        return 0, stuck_time, stuck_since_record, g0_old, until_record, n_rec
+    k1, k2, k3, c1, c2, c3, jp, jr = _chain4(p, c)
+    z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7], z[8], z[9]
+    stuck = mode == STICK
+    done = 0
+    while done < max_steps:
+        o0, o1, o2, o3, o4, o5, o6, o7, o8, o9 = _rk4_chain4_at(
+            z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, mode, h, c, k1, k2, k3, c1, c2, c3, jp, jr
+        )
+        # :func:`_guard_values` for the paper's law without memory: one guard
+        g0_new = c.tau_s - (-c.kb * o5 + c.cb * (o4 - o6) - c.crb * o6) if stuck else o6
+        if g0_old >= 0.0 and g0_new < 0.0:
+            break
+        z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = o0, o1, o2, o3, o4, o5, o6, o7, o8, o9
+        g0_old = g0_new
+        if stuck:
+            stuck_time += h
+            stuck_since_record += h
+        done += 1
+        if record_every > 0:
+            until_record -= 1
+            if until_record == 0:
+                until_record = record_every
+                n_rec += 1
+                rec_t[n_rec] = t + (step0 + done) * h
+                rec_state[n_rec, 0], rec_state[n_rec, 1], rec_state[n_rec, 2] = z0, z1, z2
+                rec_state[n_rec, 3], rec_state[n_rec, 4], rec_state[n_rec, 5] = z3, z4, z5
+                rec_state[n_rec, 6], rec_state[n_rec, 7], rec_state[n_rec, 8] = z6, z7, z8
+                rec_state[n_rec, 9] = z9
+                rec_mode[n_rec] = mode
+                rec_stuck[n_rec] = stuck_since_record
+                stuck_since_record = 0.0
+    z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7], z[8], z[9] = z0, z1, z2, z3, z4, z5, z6, z7, z8, z9
+    return done, stuck_time, stuck_since_record, g0_old, until_record, n_rec
+
+
+def _free_steps_n(  # noqa: ANN201
+    z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,  # noqa: ANN001
+    record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck, n, free,  # noqa: ANN001
+):  # fmt: skip
+    """:func:`_free_steps_chain4` (same arguments) for literal ``n = 4`` and ``free = 1``; no steps otherwise.
+
+    With no steps taken, the caller takes them the general way.
+
+    Chosen while compiling (the overload below); this Python body runs under ``NUMBA_DISABLE_JIT=1``.
+    """
+    if n == 4 and free == 1:
+        return _free_steps_chain4(
+            z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,
+            record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck,
+        )  # fmt: skip
+    return 0, stuck_time, stuck_since_record, g0_old, until_record, n_rec
+
+
+@overload(_free_steps_n, inline="always", prefer_literal=True)
+def _free_steps_n_compiled(  # noqa: ANN202
+    z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,  # noqa: ANN001
+    record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck, n, free,  # noqa: ANN001
+):  # fmt: skip
+    four = isinstance(n, types.IntegerLiteral) and n.literal_value == 4
+    if four and isinstance(free, types.IntegerLiteral) and free.literal_value == 1:
+
+        def run(  # noqa: ANN202
+            z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,  # noqa: ANN001
+            record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck, n, free,  # noqa: ANN001
+        ):  # fmt: skip
+            return _free_steps_chain4(
+                z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,
+                record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck,
+            )  # fmt: skip
+
+        return run
+
+    def none(  # noqa: ANN202
+        z, mode, t, h, step0, max_steps, p, c, g0_old, stuck_time, stuck_since_record,  # noqa: ANN001
+        record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck, n, free,  # noqa: ANN001
+    ):  # fmt: skip
+        return 0, stuck_time, stuck_since_record, g0_old, until_record, n_rec
+
+    return none
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, float]:
     """:func:`guards` as scalars: ``(count, g0, g1)`` (``g1`` is 0 when unused).
@@ -633,6 +843,7 @@ def advance(
     rec_state: np.ndarray,
     rec_mode: np.ndarray,
     rec_stuck: np.ndarray,
+    free_steps: int,
 ) -> tuple[int, int]:
     """Advance ``z`` (in place) by ``n_steps`` steps of ``h`` from time ``t``, locating switches.
 
@@ -654,6 +865,11 @@ def advance(
     compiles the general loop. Python picks the kernel, so only the variant in use is
     ever compiled (both in one kernel made a first run compile for most of a minute).
 
+    ``free_steps``, a literal 1 with the literal ``n = 4``, compiles in
+    :func:`_free_steps_chain4`: runs of steps without a switch with the state in
+    registers (1.3-1.7x one string's speed, for about a second more of compiling). The
+    envs pass 0: a single env's step is a few microseconds of a ~100 us Python step.
+
     Returns ``(mode, n_ev)``. A real (not inlined) call: its array arguments are bound
     once per call, so the loop does no reference counting; the small kernels it uses are
     inlined into it and written so that none is left (see the note above
@@ -674,133 +890,149 @@ def advance(
     # for RK4 below (each inlined copy is compiled code to pay for at the first call)
     fresh = True
     n_g, g0_old, g1_old = 0, 0.0, 0.0
-    for step in range(n_steps):
-        remaining = h
-        n_switch = 0
-        t_step = t + step * h
-        while True:
-            if fresh:
-                n_g, g0_old, g1_old = _guard_values(z, mode, c)
-                fresh = False
-            # One RK4 call site serves the whole step (each inlined copy of the field is
-            # compiled code a first call pays for): the whole remaining step first; when a
-            # guard crosses, the trial steps of the Illinois method that locate the switch
-            # on the RK4 solution (phase 1, once per crossing guard); then the step to the
-            # earliest switch, or (chattering cut-off) the whole step in the current mode
-            # (phase 2). The guard is evaluated on the RK4 step itself, so the switch lies
-            # on the numerical solution and restarting from it keeps the method's order.
-            theta_try = remaining
-            phase = 0
-            best = np.int64(-1)  # not a literal: ``transition`` is compiled for int64 once
-            best_theta = remaining
-            chatter = False
-            g0_new, g1_new = 0.0, 0.0
-            # the Illinois bracket [a, b] of the guard ``which``, its values ga >= 0 > gb
-            which, both, g1_lo, g1_hi = 0, False, 0.0, 0.0
-            a, b, ga, gb, side, theta, previous, tries = 0.0, remaining, 0.0, 0.0, 0, remaining, 0.0, 0
+    free_law = c.paper and not c.mem and c.delta == 1.0  # the laws _free_steps_chain4 takes
+    step = 0
+    while step < n_steps:
+        # the four-disk chain takes the steps without a switch in registers (with their
+        # records); the step in which a guard crosses is taken the general way below. So is
+        # the step after a switch (``fresh``), which evaluates the guards anew (the paper's
+        # law has one: g1 stays 0)
+        k = n_steps - step
+        done = 0
+        if not fresh and free_law:
+            done, stuck_time, stuck_since_record, g0_old, until_record, n_rec = _free_steps_n(
+                z, mode, t, h, step, k, p, c, g0_old, stuck_time, stuck_since_record,
+                record_every, until_record, n_rec, rec_t, rec_state, rec_mode, rec_stuck, n, free_steps,
+            )  # fmt: skip
+        step += done
+        if done < k:  # one step the general way: it has a switch, or follows one
+            remaining = h
+            n_switch = 0
+            t_step = t + step * h
             while True:
-                _rk4(z, mode, theta_try, p, c, out, ks, tmp)
-                if phase == 2:
-                    break
-                _, g0_new, g1_new = _guard_values(out, mode, c)
-                if phase == 0:
-                    cross0 = g0_old >= 0.0 and g0_new < 0.0
-                    cross1 = n_g == 2 and g1_old >= 0.0 and g1_new < 0.0
-                    if not (cross0 or cross1):
+                if fresh:
+                    n_g, g0_old, g1_old = _guard_values(z, mode, c)
+                    fresh = False
+                # One RK4 call site serves the whole step (each inlined copy of the field is
+                # compiled code a first call pays for): the whole remaining step first; when a
+                # guard crosses, the trial steps of the Illinois method that locate the switch
+                # on the RK4 solution (phase 1, once per crossing guard); then the step to the
+                # earliest switch, or (chattering cut-off) the whole step in the current mode
+                # (phase 2). The guard is evaluated on the RK4 step itself, so the switch lies
+                # on the numerical solution and restarting from it keeps the method's order.
+                theta_try = remaining
+                phase = 0
+                best = np.int64(-1)  # not a literal: ``transition`` is compiled for int64 once
+                best_theta = remaining
+                chatter = False
+                g0_new, g1_new = 0.0, 0.0
+                # the Illinois bracket [a, b] of the guard ``which``, its values ga >= 0 > gb
+                which, both, g1_lo, g1_hi = 0, False, 0.0, 0.0
+                a, b, ga, gb, side, theta, previous, tries = 0.0, remaining, 0.0, 0.0, 0, remaining, 0.0, 0
+                while True:
+                    _rk4(z, mode, theta_try, p, c, out, ks, tmp)
+                    if phase == 2:
                         break
-                    # guard 0 first; guard 1 (if it crosses too) from its own bracket after
-                    both = cross0 and cross1
-                    which = 0 if cross0 else 1
-                    ga = g0_old if cross0 else g1_old
-                    gb = g0_new if cross0 else g1_new
-                    g1_lo, g1_hi = g1_old, g1_new
-                    phase = 1
-                else:
-                    gt = g0_new if which == 0 else g1_new
-                    tries += 1
-                    done = gt == 0.0 or abs(theta - previous) <= 1e-13 * remaining
-                    if not done:
-                        if gt > 0.0:
-                            a = theta
-                            ga = gt
-                            if side == 1:
-                                gb *= 0.5
-                            side = 1
-                        else:
-                            b = theta
-                            gb = gt
-                            if side == -1:
-                                ga *= 0.5
-                            side = -1
-                        done = b - a <= 1e-14 * remaining
-                    # converged to within 1e-13 of the step (or 100 tries): the state is
-                    # projected onto the switching surface below, so which side of the
-                    # root the trial lands on does not matter
-                    if done or tries == 100:
-                        if best < 0 or theta < best_theta:
-                            best = which
-                            best_theta = theta
-                        if which == 0 and both:
-                            which, ga, gb = 1, g1_lo, g1_hi
-                        else:
-                            chatter = n_switch >= MAX_EVENTS_PER_STEP
-                            theta_try = remaining if chatter else best_theta
-                            phase = 2
-                            continue
-                        a, b, side, theta, tries = 0.0, remaining, 0, remaining, 0
-                # the next trial: the secant through the bracket, or its midpoint
-                previous = theta
-                theta = (a * gb - b * ga) / (gb - ga)
-                if not (a < theta < b):
-                    theta = 0.5 * (a + b)
-                theta_try = theta
-            if best < 0 or chatter:
+                    _, g0_new, g1_new = _guard_values(out, mode, c)
+                    if phase == 0:
+                        cross0 = g0_old >= 0.0 and g0_new < 0.0
+                        cross1 = n_g == 2 and g1_old >= 0.0 and g1_new < 0.0
+                        if not (cross0 or cross1):
+                            break
+                        # guard 0 first; guard 1 (if it crosses too) from its own bracket after
+                        both = cross0 and cross1
+                        which = 0 if cross0 else 1
+                        ga = g0_old if cross0 else g1_old
+                        gb = g0_new if cross0 else g1_new
+                        g1_lo, g1_hi = g1_old, g1_new
+                        phase = 1
+                    else:
+                        gt = g0_new if which == 0 else g1_new
+                        tries += 1
+                        done = gt == 0.0 or abs(theta - previous) <= 1e-13 * remaining
+                        if not done:
+                            if gt > 0.0:
+                                a = theta
+                                ga = gt
+                                if side == 1:
+                                    gb *= 0.5
+                                side = 1
+                            else:
+                                b = theta
+                                gb = gt
+                                if side == -1:
+                                    ga *= 0.5
+                                side = -1
+                            done = b - a <= 1e-14 * remaining
+                        # converged to within 1e-13 of the step (or 100 tries): the state is
+                        # projected onto the switching surface below, so which side of the
+                        # root the trial lands on does not matter
+                        if done or tries == 100:
+                            if best < 0 or theta < best_theta:
+                                best = which
+                                best_theta = theta
+                            if which == 0 and both:
+                                which, ga, gb = 1, g1_lo, g1_hi
+                            else:
+                                chatter = n_switch >= MAX_EVENTS_PER_STEP
+                                theta_try = remaining if chatter else best_theta
+                                phase = 2
+                                continue
+                            a, b, side, theta, tries = 0.0, remaining, 0, remaining, 0
+                    # the next trial: the secant through the bracket, or its midpoint
+                    previous = theta
+                    theta = (a * gb - b * ga) / (gb - ga)
+                    if not (a < theta < b):
+                        theta = 0.5 * (a + b)
+                    theta_try = theta
+                if best < 0 or chatter:
+                    for i in range(d):
+                        z[i] = out[i]
+                    if best < 0:
+                        g0_old = g0_new
+                        g1_old = g1_new
+                    else:
+                        fresh = True
+                    if mode == STICK:
+                        stuck_time += remaining
+                        stuck_since_record += remaining
+                    break
                 for i in range(d):
                     z[i] = out[i]
-                if best < 0:
-                    g0_old = g0_new
-                    g1_old = g1_new
-                else:
-                    fresh = True
                 if mode == STICK:
-                    stuck_time += remaining
-                    stuck_since_record += remaining
-                break
-            for i in range(d):
-                z[i] = out[i]
-            if mode == STICK:
-                stuck_time += best_theta
-                stuck_since_record += best_theta
-            new_mode = transition(z, mode, best, p, ctrl)
-            t_step += best_theta
-            remaining -= best_theta
-            if new_mode != mode:
-                if new_mode == STICK:
-                    acc[1] += 1.0
-                acc[2] += 1.0
-                if n_ev < ev_t.shape[0]:
-                    ev_t[n_ev] = t_step
-                    ev_from[n_ev] = mode
-                    ev_to[n_ev] = new_mode
+                    stuck_time += best_theta
+                    stuck_since_record += best_theta
+                new_mode = transition(z, mode, best, p, ctrl)
+                t_step += best_theta
+                remaining -= best_theta
+                if new_mode != mode:
+                    if new_mode == STICK:
+                        acc[1] += 1.0
+                    acc[2] += 1.0
+                    if n_ev < ev_t.shape[0]:
+                        ev_t[n_ev] = t_step
+                        ev_from[n_ev] = mode
+                        ev_to[n_ev] = new_mode
+                        for i in range(d):
+                            ev_state[n_ev, i] = z[i]
+                    n_ev += 1
+                mode = new_mode
+                n_switch += 1
+                fresh = True  # the state was projected and the mode changed
+                if remaining <= 1e-15 * h:
+                    break
+            if record_every > 0:
+                until_record -= 1
+                if until_record == 0:
+                    until_record = record_every
+                    n_rec += 1
+                    rec_t[n_rec] = t + (step + 1) * h
                     for i in range(d):
-                        ev_state[n_ev, i] = z[i]
-                n_ev += 1
-            mode = new_mode
-            n_switch += 1
-            fresh = True  # the state was projected and the mode changed
-            if remaining <= 1e-15 * h:
-                break
-        if record_every > 0:
-            until_record -= 1
-            if until_record == 0:
-                until_record = record_every
-                n_rec += 1
-                rec_t[n_rec] = t + (step + 1) * h
-                for i in range(d):
-                    rec_state[n_rec, i] = z[i]
-                rec_mode[n_rec] = mode
-                rec_stuck[n_rec] = stuck_since_record
-                stuck_since_record = 0.0
+                        rec_state[n_rec, i] = z[i]
+                    rec_mode[n_rec] = mode
+                    rec_stuck[n_rec] = stuck_since_record
+                    stuck_since_record = 0.0
+            step += 1
     acc[0] = stuck_time
     return mode, n_ev
 
@@ -864,6 +1096,7 @@ def _simulate_recorded(
         states,
         modes,
         stuck,
+        1,
     )
     return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
 
@@ -917,8 +1150,12 @@ def advance_string(
     n_steps: int,
     stats: np.ndarray,
     n_disks: int,
+    free_steps: int,
 ) -> None:
-    """Advance string ``b`` of a batch (the body shared by the batch kernels)."""
+    """Advance string ``b`` of a batch (the body shared by the batch kernels and the envs).
+
+    ``free_steps`` as in :func:`advance` (the envs pass 0).
+    """
     d = states.shape[1]
     z = states[b]
     p = params[b]
@@ -952,6 +1189,7 @@ def advance_string(
         no_s,
         no_i,
         no_t,
+        free_steps,
     )
     modes[b] = mode
     stats[b, 0] = acc[0]
@@ -980,7 +1218,7 @@ def advance_batch(
     n_disks = int(params[0, P_N])
     for b in prange(states.shape[0]):
         # prange indices are unsigned: cast, so every batch kernel shares advance_string
-        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, n_disks)
+        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, n_disks, 1)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
@@ -995,7 +1233,7 @@ def advance_batch4(
 ) -> None:
     """:func:`advance_batch` for four-disk strings (the unrolled loop, see :func:`simulate_recorded4`)."""
     for b in prange(states.shape[0]):
-        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, 4)
+        advance_string(np.int64(b), states, modes, params, ctrls, h, n_steps, stats, 4, 1)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -1018,7 +1256,7 @@ def _sample_string(
             samples[b, k, j] = states[b, cols[j]]
         # the WOB of sample k, held over its steps (no branch: see the note on reference counts)
         ctrls[b, 1] = wob_series[b, k]
-        advance_string(b, states, modes, params, ctrls, h, per, stats, n_disks)
+        advance_string(b, states, modes, params, ctrls, h, per, stats, n_disks, 1)
 
 
 @njit(cache=True, parallel=True, error_model="numpy", fastmath=_FAST)
@@ -1084,7 +1322,7 @@ def advance_batch_serial(
     """
     n_disks = int(params[0, P_N])
     for b in range(states.shape[0]):
-        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, n_disks)
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, n_disks, 1)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -1099,7 +1337,7 @@ def advance_batch_serial4(
 ) -> None:
     """:func:`advance_batch_serial` for four-disk strings (the unrolled loop)."""
     for b in range(states.shape[0]):
-        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, 4)
+        advance_string(b, states, modes, params, ctrls, h, n_steps, stats, 4, 1)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)

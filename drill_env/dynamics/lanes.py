@@ -357,7 +357,7 @@ def _switches(
             acc[2] = 0.0
             mode, _ = K.advance(
                 zl, M[lane], 0.0, h, one, params[b], ctrls[b], 4, work, acc,
-                no_t, no_i, no_i, no_s, zero, zero, no_t, no_s, no_i, no_t,
+                no_t, no_i, no_i, no_s, zero, zero, no_t, no_s, no_i, no_t, 1,
             )  # fmt: skip
             # _step charged h if the lane started stuck: the scalar kernel's own figure instead
             W[_RSTUCK * LANES + lane] += acc[0] - h * (1.0 - W[_RS * LANES + lane])
@@ -441,7 +441,7 @@ def advance_batch4_lanes(
                 _advance_group(b0, states, modes, params, ctrls, h, n_steps, stats)
             else:
                 for lane in range(LANES):
-                    K.advance_string(b0 + lane, states, modes, params, ctrls, h, n_steps, stats, 4)
+                    K.advance_string(b0 + lane, states, modes, params, ctrls, h, n_steps, stats, 4, 1)
         else:
             b = n_groups * LANES + (np.int64(g) - n_groups)
-            K.advance_string(b, states, modes, params, ctrls, h, n_steps, stats, 4)
+            K.advance_string(b, states, modes, params, ctrls, h, n_steps, stats, 4, 1)

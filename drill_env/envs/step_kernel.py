@@ -221,7 +221,8 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     ctrls[i, 1] = w_now
     # the integrator's substeps (four-disk strings: the unrolled loop)
     before = bit_angle(states[i], ta, n_disks)
-    K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks)
+    # 0: no register runs of steps (see kernels.advance): a first env step compiles less
+    K.advance_string(i, states, modes, packed, ctrls, h, n_sub, stats, n_disks, 0)
     after = bit_angle(states[i], ta, n_disks)
     # reward terms
     mean_bit_speed = (after - before) / dt
