@@ -30,6 +30,7 @@ __all__ = ["run_simulator_bench", "run_rigid_top_bench"]
 
 PERIOD_RTOL = 1e-4
 WOB = 3.0e4
+STICK_SLIP_WOB = 2.88e4  # the field string in stick-slip (the README's S2 start)
 
 
 def _our_period(t_end: float, h: float) -> float:
@@ -103,6 +104,17 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
             )
             scalar_rate = n_b * steps / scalar_secs
 
+    # the one string above is a draw of the WOB that sticks for good (as most strings of
+    # the spread do); one in stick-slip spends its steps sliding, where the friction law's
+    # exp is on the critical path: measured too, beside the floor on the same string
+    slipping = field.replace(wob=STICK_SLIP_WOB)
+    z1 = initial_state(field)[None, :].copy()
+    steps = int(2e5 if quick else 2e7)
+    simulate_batch([slipping], z1, dt * 2, time_step=dt)
+    secs = best_time(lambda: simulate_batch([slipping], z1, steps * dt, time_step=dt), repeats)
+    stick_slip_rate = steps / secs
+    stick_slip_floor = _floor_rate(slipping, dt, steps, repeats)
+
     # overhead of one compiled call (no work): raw kernel and the Python wrapper
     p = np.ascontiguousarray(pack(field)[None, :])
     ctrl = np.ascontiguousarray(controls(field)[None, :])
@@ -139,6 +151,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         "throughput_substeps_per_s": {str(k): v for k, v in throughput.items()},
         "plain_rk4_substeps_per_s": floor_rate,
         "scalar_batch_1024_substeps_per_s": scalar_rate,
+        "one_string_stick_slip": {"wob_N": STICK_SLIP_WOB, "ours": stick_slip_rate, "floor": stick_slip_floor},
         "call_overhead_us": {"kernel": raw_overhead * 1e6, "simulate_batch": wrapper_overhead * 1e6},
     }
     _print_table(figures)
@@ -237,6 +250,16 @@ def _print_table(f: dict[str, Any]) -> None:
             f"ours {one / floor:.1f}x it on one string (target >= 6x)",
         )
     )
+    sl = f.get("one_string_stick_slip")
+    if sl:
+        rows.append(
+            (
+                f"1 string in stick-slip ({sl['wob_N'] / 1e3:g} kN)",
+                f"{sl['ours'] / 1e6:.2f} M substeps/s",
+                f"floor {sl['floor'] / 1e6:.2f} M",
+                f"ours {sl['ours'] / sl['floor']:.1f}x the floor",
+            )
+        )
     rows.append(("one compiled call, no work", f"{f['call_overhead_us']['kernel']:.1f} us", "", ""))
     jit = f["first_call_s"]
     for prefix, what in (("", "first simulate"), ("env_", "first gym.make(DrillString-v0).step()")):
