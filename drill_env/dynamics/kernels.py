@@ -526,12 +526,13 @@ def _free_steps_chain4(
 ) -> tuple[int, float, float, float, int, int]:
     """Whole steps of a four-disk chain while no guard crosses, the state in registers throughout.
 
-    Takes steps ``step0, step0 + 1, ...`` (at most ``max_steps``) exactly as :func:`advance`
-    takes a step without a switch: the same RK4, the same guard test, the same sums of the
-    stuck time, the same records. Stops before the first step in which the guard crosses,
+    Takes steps ``step0, step0 + 1, ...`` (at most ``max_steps``) as :func:`advance` takes a
+    step without a switch: RK4 with the same sums (on scalars, so its last bits may differ),
+    the same guard test, the same sums of the stuck time, the same records. Stops before the
+    first step in which the guard crosses,
     ``z`` left at that step's start for :func:`advance` to locate the switch. Returns
     ``(steps taken, stuck_time, stuck_since_record, g0, until_record, n_rec)``. Between
-    steps the state never goes through memory (1.3-2.7x one string's speed). The paper's law
+    steps the state never goes through memory (1.3-2x one string's speed). The paper's law
     without memory only (the lanes' case, and the bench's); other laws return at once and
     take the general steps.
     """
@@ -867,7 +868,7 @@ def advance(
 
     ``free_steps``, a literal 1 with the literal ``n = 4``, compiles in
     :func:`_free_steps_chain4`: runs of steps without a switch with the state in
-    registers (1.3-1.7x one string's speed, for about a second more of compiling). The
+    registers (1.3-2x one string's speed, for about a second more of compiling). The
     envs pass 0: a single env's step is a few microseconds of a ~100 us Python step.
 
     Returns ``(mode, n_ev)``. A real (not inlined) call: its array arguments are bound
