@@ -49,8 +49,8 @@ __all__ = [
 N_STEPS = 500
 # a stick-slip branch with memory ends where the break-away turns tangential: the
 # margin's slope at break-away (over a period, in units of the torque held) goes to 0
-# there, and the corrector stalls just before it (the slope falls below 1 % of its value
-# at a typical cycle, ~0.3-0.4, within 0.01 % of the WOB where it vanishes)
+# there, and the corrector stalls just before it. On the calibrated rig with memory the
+# slope is 0.12 at 700 N and falls below this 4 % of it within 0.01 % of the end's WOB
 BREAKAWAY_SLOPE_END = 0.005
 
 
