@@ -467,10 +467,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
         "(measured/predicted; * outside the target"
         + ("; closed-loop targets: stick fraction within 0.05 and period within 10 %)" if closed else ")")
     )
-    longs = whole["long_sticks"]
+    longs, loads = whole["long_sticks"], whole["long_stick_loads"]
     for side in ("measured", "predicted"):
-        spans = ", ".join(f"{a:.2f}-{b:.2f} s ({b - a:.2f} s)" for a, b in longs[side]) or "none"
+        spans = (
+            ", ".join(
+                f"{a:.2f}-{b:.2f} s ({b - a:.2f} s; torque {ld['torque_Nm']:.2f} N m at a WOB of {ld['wob_N']:.0f} N)"
+                for (a, b), ld in zip(longs[side], loads[side])
+            )
+            or "none"
+        )
         print(f"sticks of {longs['at_least_s']:g} s or longer, {side}: {spans}")
+    _print_wob_answer(report["wob_answer"])
     if "top_speed_swing_error" in whole:
         met = sum(w["closed_loop_ok"] for w in report["windows"])
         print(
@@ -478,6 +485,26 @@ def cmd_validate(args: argparse.Namespace) -> int:
             f"{met} of {len(report['windows'])} windows; top-speed swing error {whole['top_speed_swing_error']:.1%}"
         )
     return 0
+
+
+def _print_wob_answer(wob: dict) -> None:
+    """The record's WOB against its bit speed and torque, per window and whole (``validate``'s last table)."""
+
+    def r(v: float | None) -> str:
+        return "-" if v is None else f"{v:+.2f}"
+
+    print("the record's WOB (10 Hz low-passed): median, spread, correlation with the bit speed and with the torque")
+    print(f"{'window':9s} {'median N':>9s} {'sd N':>6s} {'r(bit speed)':>13s} {'r(torque)':>10s}")
+    rows = [(f"{w['t0']:4.0f}-{w['t1']:<4.0f}s", w) for w in wob["windows"]] + [("record", wob["record"])]
+    for label, w in rows:
+        cells = f"{w['wob_median_N']:9.1f} {w['wob_sd_N']:6.1f} {r(w['r_bit_speed']):>13s} {r(w['r_torque']):>10s}"
+        print(f"{label:9s} {cells}")
+    line = wob["record"]["on_torque"]
+    if line:
+        print(
+            f"WOB on torque: W = {line['intercept_N']:.1f} N + {line['slope_N_per_Nm']:.1f} N/(N m) x torque "
+            f"(r^2 {line['r2']:.2f})"
+        )
 
 
 def _fmt(v: float | None) -> str:

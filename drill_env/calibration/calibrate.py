@@ -33,6 +33,7 @@ from drill_env.calibration.metrics import (
     measure_errors,
     nrmse,
     window_measures,
+    wob_answer,
 )
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
 from drill_env.io import atomic_write_text, jsonable
@@ -420,6 +421,8 @@ def validate(
     if mode == "closed-loop":
         windows = _closed_loop_windows(params, data, windows, wob)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
+    rec = data.record
+    lp_wob = lowpass(rec.wob, data.fs, STICK_FILTER_HZ)
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
@@ -431,6 +434,10 @@ def validate(
             "measured": long_sticks(lp["bit_speed"], data.fs),
             "predicted": long_sticks(lpp["bit_speed"], data.fs),
             "at_least_s": LONG_STICK_S,
+        },
+        "long_stick_loads": {
+            side: [_held_load(sig["bit_torque"], lp_wob, data.fs, sp) for sp in long_sticks(sig["bit_speed"], data.fs)]
+            for side, sig in (("measured", lp), ("predicted", lpp))
         },
     }
     if mode == "replay":
@@ -450,8 +457,16 @@ def validate(
         "whole_record": whole,
         "summary": _summarise_windows(windows),
         "replaced_samples": data.cleaning,
+        # the record's WOB against its own bit: whether it is an input or answers the bit
+        "wob_answer": wob_answer(data.t, rec.wob, rec.bit_speed, rec.bit_torque, data.fs, window_s),
     }
     return jsonable(report), data, predicted
+
+
+def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[float]) -> dict[str, float]:
+    """Mean torque on bit and WOB (10 Hz low-passed) over a stick phase ``[start, end]`` (s from the start)."""
+    i0, i1 = int(round(span[0] * fs)), max(int(round(span[1] * fs)), int(round(span[0] * fs)) + 1)
+    return {"torque_Nm": float(np.mean(torque_lp[i0:i1])), "wob_N": float(np.mean(wob_lp[i0:i1]))}
 
 
 def _closed_loop_windows(

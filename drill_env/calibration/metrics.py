@@ -23,6 +23,8 @@ __all__ = [
     "measure_errors",
     "nrmse",
     "window_measures",
+    "window_spans",
+    "wob_answer",
 ]
 
 WINDOW_S = 4.0
@@ -100,6 +102,22 @@ def measure_errors(measured: dict[str, Any], predicted: dict[str, Any]) -> dict[
     return out
 
 
+def window_spans(t: np.ndarray, fs: float, window_s: float = WINDOW_S) -> list[tuple[float, float, np.ndarray]]:
+    """The windows ``[k w, (k + 1) w)`` (s from the record's start) as ``(t0, t1, mask)``.
+
+    A last partial window shorter than half a window is dropped.
+    """
+    rel = t - t[0]
+    duration = rel[-1] + 1.0 / fs
+    spans = []
+    k = 0
+    while k * window_s < duration - 0.5 * window_s:
+        t0, t1 = k * window_s, min((k + 1) * window_s, duration)
+        spans.append((float(t0), float(t1), (rel >= t0 - 1e-9) & (rel < t1 - 1e-9)))
+        k += 1
+    return spans
+
+
 def compare_windows(
     t: np.ndarray,
     measured: dict[str, np.ndarray],
@@ -119,14 +137,9 @@ def compare_windows(
         side: {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in sig.items()}
         for side, sig in (("measured", measured), ("predicted", predicted))
     }
-    rel = t - t[0]
-    duration = rel[-1] + 1.0 / fs
     windows = []
-    k = 0
-    while k * window_s < duration - 0.5 * window_s:
-        t0, t1 = k * window_s, min((k + 1) * window_s, duration)
-        m = (rel >= t0 - 1e-9) & (rel < t1 - 1e-9)
-        entry: dict[str, Any] = {"t0": float(t0), "t1": float(t1)}
+    for t0, t1, m in window_spans(t, fs, window_s):
+        entry: dict[str, Any] = {"t0": t0, "t1": t1}
         for side in ("measured", "predicted"):
             s = lp[side]
             entry[side] = window_measures(
@@ -138,5 +151,45 @@ def compare_windows(
         if held_out is not None:
             entry["held_out"] = bool(held_out[m].all())
         windows.append(entry)
-        k += 1
     return windows
+
+
+def _correlation(a: np.ndarray, b: np.ndarray) -> float | None:
+    """Pearson's r, ``None`` where either signal is constant (no correlation to speak of)."""
+    # constant within rounding: a filtered constant carries ulp-sized wiggles of its own
+    if len(a) < 3 or any(np.std(x) <= 1e-9 * (1.0 + abs(float(np.mean(x)))) for x in (a, b)):
+        return None
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def wob_answer(
+    t: np.ndarray, wob: np.ndarray, bit_speed: np.ndarray, torque: np.ndarray, fs: float, window_s: float = WINDOW_S
+) -> dict[str, Any]:
+    """How a record's WOB moves with its bit: per window and over the whole record (raw rates; filtered here).
+
+    Per window (cut as :func:`compare_windows` cuts them): the WOB's median and standard
+    deviation (N) and its correlation with the bit speed and with the torque on bit. Over
+    the record, the same and the least-squares line ``W = a + b T`` of the WOB on the torque
+    (SciPy's ``linregress``), with its ``r^2``: a WOB that is an input the rig holds is
+    uncorrelated with the bit's motion; one that rises with the torque answers it, and a
+    free run fed the measured WOB then sees its swings out of phase with its own sticks.
+    """
+    from scipy.stats import linregress
+
+    w, b, q = (lowpass(x, fs, STICK_FILTER_HZ) for x in (wob, bit_speed, torque))
+
+    def measures(m: np.ndarray | slice) -> dict[str, Any]:
+        return {
+            "wob_median_N": float(np.median(w[m])),
+            "wob_sd_N": float(np.std(w[m])),
+            "r_bit_speed": _correlation(w[m], b[m]),
+            "r_torque": _correlation(w[m], q[m]),
+        }
+
+    windows = [{"t0": t0, "t1": t1, **measures(m)} for t0, t1, m in window_spans(t, fs, window_s)]
+    whole = measures(slice(None))
+    line = None
+    if whole["r_torque"] is not None:
+        fit = linregress(q, w)
+        line = {"intercept_N": float(fit.intercept), "slope_N_per_Nm": float(fit.slope), "r2": float(fit.rvalue**2)}
+    return {"windows": windows, "record": {**whole, "on_torque": line}}

@@ -116,6 +116,10 @@ def test_validate_finds_the_long_stick_of_the_long_record(capsys):
     # a regular stick lasts a few hundredths of a second, a few per cycle of ~0.37 s
     assert by_window[0.0]["longest_stick_s"] < 0.1 and 8 <= by_window[0.0]["n_sticks"] <= 12
     assert report["whole_record"]["measured"]["longest_stick_s"] == pytest.approx(1.43, abs=0.03)
+    # through it the shaft holds 3.7 N m, the motor's stall torque, at the record's highest WOB
+    held = report["whole_record"]["long_stick_loads"]["measured"][0]
+    assert held["torque_Nm"] == pytest.approx(3.74, abs=0.05) and held["wob_N"] == pytest.approx(647, abs=5)
+    assert held["torque_Nm"] > by_window[0.0]["tob_p95"] + 0.3  # far above the regular break-aways
 
 
 def test_the_fit_with_memory_ships_with_its_posterior_and_runs_in_the_envs():
@@ -246,3 +250,26 @@ def test_bad_posterior_sizes_name_the_flag_and_its_range(excerpt, tmp_path, caps
     assert main(["calibrate", "--data", str(excerpt), "--save-model", str(out), *args]) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_validate_says_whether_the_wob_answers_the_torque():
+    """A WOB made from the torque is found on its line; one that is an input is uncorrelated; the rig's answers."""
+    from drill_env.calibration.metrics import wob_answer
+
+    rng = np.random.default_rng(7)
+    fs, n = 1000.0, 8000
+    t = np.arange(n) / fs
+    bit = np.clip(8.0 + 9.0 * np.sin(2 * np.pi * t / 0.37), 0.0, None)  # sticks every 0.37 s
+    torque = 2.2 - 0.08 * (bit - 8.0) + rng.normal(0, 0.02, n)
+    coupled = wob_answer(t, 400.0 + 77.0 * torque + rng.normal(0, 2.0, n), bit, torque, fs)
+    line = coupled["record"]["on_torque"]
+    assert line["slope_N_per_Nm"] == pytest.approx(77.0, rel=0.03)
+    assert line["intercept_N"] == pytest.approx(400, rel=0.02)
+    assert line["r2"] > 0.95 and all(w["r_bit_speed"] < -0.9 for w in coupled["windows"])
+    held = wob_answer(t, 560.0 + rng.normal(0, 20.0, n), bit, torque, fs)
+    assert abs(held["record"]["r_torque"]) < 0.1 and held["record"]["on_torque"]["r2"] < 0.01
+    constant = wob_answer(t, np.full(n, 560.0), bit, torque, fs)
+    assert constant["record"]["r_torque"] is None and constant["record"]["on_torque"] is None
+    # the rig's WOB rises with its torque and is highest while the bit is stuck (Real et al. 2018)
+    report, _, _ = validate(preset("rig-calibrated"), load_record(shipped_record_path("long")).window(12.0, 24.0))
+    assert all(w["r_torque"] > 0.7 and w["r_bit_speed"] < -0.4 for w in report["wob_answer"]["windows"])
