@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -31,6 +32,7 @@ from drill_env.params import ModelParams
 
 __all__ = [
     "ReplayResult",
+    "balanced_order",
     "bit_side_rate",
     "pack_bit_side",
     "replay",
@@ -325,9 +327,34 @@ def replay_batch(
     mode = np.empty((n_b, n), dtype=np.int64)
     if n_b == 1:
         replay_string(packed[0], top_speed, wob, dt, int(substeps[0]), z0[0], int(mode0[0]), bit[0], torque[0], mode[0])
-    else:
-        replay_batch_kernel(packed, top_speed, wob, dt, substeps, z0, mode0, bit, torque, mode)
-    return ReplayResult(bit, torque, mode)
+        return ReplayResult(bit, torque, mode)
+    # each thread takes a contiguous share of the rows: order them so that the shares
+    # cost alike (a posterior's walkers need 2 to 20 substeps a sample); every row is its
+    # own replay, so the numbers do not depend on the order
+    order = balanced_order(substeps, numba.get_num_threads())
+    replay_batch_kernel(packed[order], top_speed, wob, dt, substeps[order], z0[order], mode0[order], bit, torque, mode)
+    back = np.empty_like(order)
+    back[order] = np.arange(n_b)
+    return ReplayResult(bit[back], torque[back], mode[back])
+
+
+def balanced_order(cost: np.ndarray, shares: int) -> np.ndarray:
+    """An order of the rows whose ``shares`` contiguous parts (sizes as equal as can be) cost alike.
+
+    Greedy: the dearest row first, each to the cheapest part that has room. Returns the
+    row indices, part after part.
+    """
+    cost = np.asarray(cost, dtype=float)
+    n = len(cost)
+    shares = max(1, min(int(shares), n))
+    sizes = [n // shares + (1 if j < n % shares else 0) for j in range(shares)]
+    parts: list[list[int]] = [[] for _ in range(shares)]
+    totals = [0.0] * shares
+    for i in np.argsort(-cost, kind="stable"):
+        j = min((j for j in range(shares) if len(parts[j]) < sizes[j]), key=lambda j: totals[j])
+        parts[j].append(int(i))
+        totals[j] += float(cost[i])
+    return np.array([i for part in parts for i in part], dtype=np.int64)
 
 
 def replay(

@@ -26,3 +26,25 @@ def test_replay_matches_solve_ivp_with_events(model, wob):
     assert 0.02 < stuck.mean() < 0.6  # the driven bit sticks and slips
     assert np.max(np.abs(res.bit_speed - ref)) < 0.02 * np.max(ref)
     assert np.mean(res.mode == 0) == pytest.approx(stuck.mean(), abs=0.005)
+
+
+def test_a_batch_of_unlike_sets_is_their_single_replays_bit_for_bit(shipped):
+    """Rows reordered so the threads' shares cost alike still give each set its own replay, in its place."""
+    from drill_env.calibration.replay import balanced_order, replay, replay_batch, replay_substeps
+
+    rec = shipped.window(0.0, 2.0)
+    base = preset("rig-calibrated-memory")
+    # inertias a factor 10 apart: 2 to 20 substeps a sample, the spread of a posterior's walkers
+    sets = [base.replace(J_b=base.J_b * f) for f in (0.25, 1.0, 3.0, 0.5, 0.3, 2.0, 1.5)]
+    cost = np.array([replay_substeps(q, rec.dt) for q in sets])
+    assert cost.max() >= 3 * cost.min()
+    start = (float(rec.bit_speed[0]), float(rec.bit_torque[0]))
+    batch = replay_batch(sets, rec.top_speed, rec.wob, rec.dt, start)
+    for i, q in enumerate(sets):
+        one = replay(q, rec.top_speed, rec.wob, rec.dt, start)
+        assert np.array_equal(batch.bit_speed[i], one.bit_speed) and np.array_equal(batch.mode[i], one.mode)
+        assert np.array_equal(batch.bit_torque[i], one.bit_torque)
+    order = balanced_order(cost, 2)
+    assert sorted(order) == list(range(len(sets)))
+    first, second = cost[order[:4]].sum(), cost[order[4:]].sum()  # numba's shares: 4 rows, then 3
+    assert abs(first - second) <= cost.max()
