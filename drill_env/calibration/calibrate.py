@@ -423,6 +423,8 @@ def validate(
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     rec = data.record
     lp_wob = lowpass(rec.wob, data.fs, STICK_FILTER_HZ)
+    # the WOB the model saw: the record's, or (a free run at --wob median) the record's median
+    wob_seen = np.full_like(lp_wob, np.median(rec.wob)) if mode == "closed-loop" and wob == "median" else lp_wob
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
@@ -436,8 +438,8 @@ def validate(
             "at_least_s": LONG_STICK_S,
         },
         "long_stick_loads": {
-            side: [_held_load(sig["bit_torque"], lp_wob, data.fs, sp) for sp in long_sticks(sig["bit_speed"], data.fs)]
-            for side, sig in (("measured", lp), ("predicted", lpp))
+            side: [_held_load(sig["bit_torque"], load, data.fs, sp) for sp in long_sticks(sig["bit_speed"], data.fs)]
+            for side, sig, load in (("measured", lp, lp_wob), ("predicted", lpp, wob_seen))
         },
     }
     if mode == "replay":
