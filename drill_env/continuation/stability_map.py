@@ -430,6 +430,11 @@ def _regions(plane: PlaneSystem, curves: list[Curve], face_settle_s: float | Non
         s = {k for k in ("S1", "S3") if eq[k] is not None}
         if r[0] == "S2":
             s.add("S2")
+        elif r[0] == "S3" and q0.memory:
+            # a stall: with memory a stuck bit is no equilibrium (its contact keeps ageing,
+            # so the test above, at a fresh contact, cannot see it), but the stick-slip start
+            # that stays stuck through the window has found permanent sticking all the same
+            s.add("S3")
         keyed.setdefault(region_key(s), []).append(f)
     regions = []
     for key, fs in sorted(keyed.items()):

@@ -169,3 +169,30 @@ def test_both_rig_envs_run_friction_with_memory():
                 break
         age = env.unwrapped.batch.states[0, env.unwrapped.batch.index.contact_age]
         assert np.isfinite(age) and age >= 0.0
+
+
+def test_the_stability_map_of_the_memory_rig_knows_its_stall_as_permanent_sticking(tmp_path):
+    """Past F1 at low voltage the memory rig stalls: the map calls it permanent sticking, as the grid does.
+
+    A fresh contact there breaks away below the motor's stall torque, so the resting
+    string is no sticking equilibrium; the contact that keeps ageing holds it all the same.
+    """
+    import json
+
+    from drill_env.cli import main
+
+    q = preset("rig-calibrated-memory")
+    wob, volts = 900.0, 5.25
+    stall = q.gear_ratio * q.torque_constant * volts / q.armature_resistance
+    assert q.R_b * q.bit_load(wob) * q.mu_sb < stall  # a fresh contact cannot hold it
+    out = tmp_path / "map.json"
+    box = ["--x", "wob", "--from", "800", "--to", "1000", "--y", "voltage", "--from2", "5.0", "--to2", "5.5"]
+    assert (
+        main(
+            ["stability-map", "--preset", "rig-calibrated-memory", *box, "--check", "4", "--json", str(out), "--quiet"]
+        )
+        == 0
+    )
+    doc = json.loads(out.read_text())
+    assert [(r["attractors"], round(r["area_fraction"], 6)) for r in doc["regions"]] == [("S3", 1.0)]
+    assert doc["grid_check"]["agreement"] == 1.0  # every start ends stuck, the rest start included
