@@ -339,7 +339,16 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
     # the memory: its torque and the contact age's rate (scalars; zero without memory)
     if c.mem:
         t_mem = c.rbwa * ageing_factor(theta, c.age_rate)
-        age_dot = 1.0 - theta * abs(yb) * c.slip_rate
+        # the slip speed |w| with the mode's sign: in forward (backward) slip the speed's
+        # own (negated) value, so the field stays smooth through w = 0 where a step's
+        # stages or a grazing orbit's Newton iterate cross it before the switch
+        if mode == SLIP_POS:
+            slip = yb
+        elif mode == SLIP_NEG:
+            slip = -yb
+        else:
+            slip = abs(yb)
+        age_dot = 1.0 - theta * slip * c.slip_rate
     else:
         t_mem = 0.0
         age_dot = 0.0
@@ -697,9 +706,15 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
     if ageing > 0.0:
         theta = z[ia]
         yb = z[ib]
-        # theta' = 1 - theta |w| / D_c
-        jac[ia, ia] = -abs(yb) * p[P_SLIP_RATE]
-        jac[ia, ib] = -theta * p[P_SLIP_RATE] * (1.0 if yb > 0.0 else (-1.0 if yb < 0.0 else 0.0))
+        # theta' = 1 - theta |w| / D_c, |w| with the mode's sign in slip (see _field)
+        if mode == SLIP_POS:
+            sign = 1.0
+        elif mode == SLIP_NEG:
+            sign = -1.0
+        else:
+            sign = 1.0 if yb > 0.0 else (-1.0 if yb < 0.0 else 0.0)
+        jac[ia, ia] = -sign * yb * p[P_SLIP_RATE]
+        jac[ia, ib] = -theta * p[P_SLIP_RATE] * sign
         if mode == SLIP_POS or mode == SLIP_NEG or mode == BAND_FWD or mode == BAND_BWD:
             # the bit torque's memory term +-R_b W b ln(1 + theta / theta_c)
             rate = p[P_AGE_RATE]

@@ -152,6 +152,25 @@ def test_stick_slip_cycles_with_memory_are_the_simulated_ones_and_end_where_the_
     assert not above.events and above.bit_speed.max() == 0.0
 
 
+def test_the_memory_rigs_stick_slip_cycles_begin_where_its_smooth_cycles_graze():
+    """GR-SL of the rig with memory: where the cycles without sticking touch bit speed 0, just above F2.
+
+    The contact age's rate holds ``|w|``; in slip it is taken with the mode's sign, so the
+    flow stays smooth through ``w = 0`` and Newton converges on the grazing orbit (with the
+    kink it oscillated about 639.830 N and never converged).
+    """
+    from drill_env.continuation import compute_diagram
+
+    d = compute_diagram(preset("rig-calibrated-memory"), "wob", 0.0, 1000.0)
+    (gr,) = d.special("GR-SL")
+    (f2,) = d.special("F2")
+    smooth = next(b for b in d.branches if b.kind == "periodic-smooth")
+    assert gr.value == pytest.approx(smooth.values().min(), rel=1e-6)
+    assert 0.0 < gr.value - f2.value < 1.0  # the fold of the stick-slip cycles lies just below
+    ss = next(b for b in d.branches if b.kind == "periodic-stick-slip")
+    assert "grazing-sliding" in ss.stop_reason and "break-away turned tangential" in ss.stop_reason
+
+
 def test_both_rig_envs_run_friction_with_memory():
     import gymnasium as gym
     from gymnasium.utils.env_checker import check_env
