@@ -231,9 +231,11 @@ def replay_batch_kernel(
     bit_speed_out: np.ndarray,
     torque_out: np.ndarray,
     mode_out: np.ndarray,
+    order: np.ndarray,
 ) -> None:
-    """:func:`replay_string` for every row of ``params`` (one thread per parameter set)."""
-    for b in prange(params.shape[0]):
+    """:func:`replay_string` for every row of ``params``, taken in ``order`` (each thread a contiguous share of it)."""
+    for k in prange(params.shape[0]):
+        b = order[k]
         replay_string(
             params[b], top_speed, wob, dt, substeps[b], z0[b], mode0[b], bit_speed_out[b], torque_out[b], mode_out[b]
         )
@@ -332,10 +334,8 @@ def replay_batch(
     # cost alike (a posterior's walkers need 2 to 20 substeps a sample); every row is its
     # own replay, so the numbers do not depend on the order
     order = balanced_order(substeps, numba.get_num_threads())
-    replay_batch_kernel(packed[order], top_speed, wob, dt, substeps[order], z0[order], mode0[order], bit, torque, mode)
-    back = np.empty_like(order)
-    back[order] = np.arange(n_b)
-    return ReplayResult(bit[back], torque[back], mode[back])
+    replay_batch_kernel(packed, top_speed, wob, dt, substeps, z0, mode0, bit, torque, mode, order)
+    return ReplayResult(bit, torque, mode)
 
 
 def balanced_order(cost: np.ndarray, shares: int) -> np.ndarray:
