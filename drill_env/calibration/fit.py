@@ -36,7 +36,7 @@ from scipy.optimize import curve_fit, least_squares, minimize
 from scipy.stats import qmc
 
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass, onset_times
-from drill_env.calibration.metrics import WINDOW_S, compare_windows, window_measures
+from drill_env.calibration.metrics import WINDOW_S, compare_windows, window_measures, window_spans
 from drill_env.calibration.record import STUCK_SPEED, Record
 from drill_env.calibration.replay import bit_side_rate, replay_batch
 from drill_env.params import ModelParams, preset
@@ -960,13 +960,7 @@ WINDOW_MARGIN_S = 0.5
 
 def record_windows(data: FitData, window_s: float = WINDOW_S) -> list[tuple[float, float]]:
     """The validation's windows ``[k w, (k + 1) w)`` (s from the start), as :func:`compare_windows` cuts them."""
-    duration = len(data.t) / data.fs
-    spans = []
-    k = 0
-    while k * window_s < duration - 0.5 * window_s:
-        spans.append((k * window_s, min((k + 1) * window_s, duration)))
-        k += 1
-    return spans
+    return [(t0, t1) for t0, t1, _ in window_spans(data.t, data.fs, window_s)]
 
 
 def check_closed_loop_wob(wob: str) -> None:
