@@ -419,6 +419,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     """Run a model config against a record and compare per window."""
     from drill_env.calibration.calibrate import dumps, validate
+    from drill_env.calibration.metrics import SWING_TARGET
 
     _check_outputs(args.json, args.plot)
     if not Path(args.model).exists():
@@ -432,12 +433,15 @@ def cmd_validate(args: argparse.Namespace) -> int:
         from drill_env.calibration.plotting import plot_validation
 
         plot_validation(report, data, predicted, args.plot)
-    keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
-    sticks = ("n_sticks", "longest_stick_s")
     closed = report["mode"] == "closed-loop"
+    keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
+    # a free run's top speed is its own: its swing is compared too (a replay's is the record's)
+    keys += ("top_speed_swing",) if closed else ()
+    heads = {"top_speed_swing": "top swing"}
+    sticks = ("n_sticks", "longest_stick_s")
     print(
         f"{'window':9s} "
-        + " ".join(f"{k:>22s}" for k in keys)
+        + " ".join(f"{heads.get(k, k):>22s}" for k in keys)
         + f" {'NRMSE':>6s} "
         + " ".join(f"{k:>16s}" for k in sticks)
         + ("  closed-loop targets" if closed else "")
@@ -465,18 +469,24 @@ def cmd_validate(args: argparse.Namespace) -> int:
     print(row("record", whole))
     print(
         "(measured/predicted; * outside the target"
-        + ("; closed-loop targets: stick fraction within 0.05 and period within 10 %)" if closed else ")")
+        + (
+            f"; top swing within {SWING_TARGET * 100:g} %; closed-loop targets: stick fraction within 0.05 and period "
+            "within 10 %)"
+            if closed
+            else ")"
+        )
     )
     longs, loads = whole["long_sticks"], whole["long_stick_loads"]
     for side in ("measured", "predicted"):
-        spans = (
-            ", ".join(
-                f"{a:.2f}-{b:.2f} s ({b - a:.2f} s; torque {ld['torque_Nm']:.2f} N m at a WOB of {ld['wob_N']:.0f} N)"
-                for (a, b), ld in zip(longs[side], loads[side])
-            )
-            or "none"
-        )
-        print(f"sticks of {longs['at_least_s']:g} s or longer, {side}: {spans}")
+        print(f"sticks of {longs['at_least_s']:g} s or longer, {side}: {_held_spans(longs[side], loads[side])}")
+    # a replay's top speed is the record's, so it has no stalls of its own to report (None)
+    stalls, stall_loads = whole["stalls"], whole["stall_loads"]
+    for side in ("measured", "predicted"):
+        if stalls[side] is None:
+            text = "cannot tell (replay imposes the record's top speed; --mode closed-loop runs the model's own)"
+        else:
+            text = _held_spans(stalls[side], stall_loads[side])
+        print(f"stalls of {stalls['at_least_s']:g} s or longer, {side}: {text}")
     _print_wob_answer(report["wob_answer"])
     if "top_speed_swing_error" in whole:
         met = sum(w["closed_loop_ok"] for w in report["windows"])
@@ -485,6 +495,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
             f"{met} of {len(report['windows'])} windows; top-speed swing error {whole['top_speed_swing_error']:.1%}"
         )
     return 0
+
+
+def _held_spans(spans: list[list[float]], loads: list[dict]) -> str:
+    """Stick or stall phases with the torque and WOB held through each, for ``validate``'s text report."""
+    return (
+        ", ".join(
+            f"{a:.2f}-{b:.2f} s ({b - a:.2f} s; torque {ld['torque_Nm']:.2f} N m at a WOB of {ld['wob_N']:.0f} N)"
+            for (a, b), ld in zip(spans, loads)
+        )
+        or "none"
+    )
 
 
 def _print_wob_answer(wob: dict) -> None:

@@ -24,14 +24,17 @@ import numpy as np
 from drill_env.calibration import fit as F
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.metrics import (
+    CLOSED_LOOP_TARGETS,
     LONG_STICK_S,
     NRMSE_TARGET,
+    STALL_MIN_S,
     SWING_TARGET,
     WINDOW_S,
     compare_windows,
     long_sticks,
     measure_errors,
     nrmse,
+    stall_phases,
     window_measures,
     wob_answer,
 )
@@ -77,6 +80,12 @@ FOLD_NFEV = 30
 
 FIT_THREADS = 2
 """Replay fits (and cross-validation folds) run side by side: one per core."""
+
+REPLAY_STALL_REASON = (
+    "replay imposes the record's top speed: the model's top cannot stop or turn on its own, so only a "
+    "closed-loop run (--mode closed-loop) can tell whether the model stalls"
+)
+"""Why a replay's report has no predicted stalls."""
 
 
 def _summarise_windows(windows: list[dict[str, Any]], held_out_only: bool = False) -> dict[str, Any]:
@@ -406,6 +415,14 @@ def validate(
     figures by one run over the record. ``wob="measured"`` feeds the record's WOB in,
     sample by sample; ``"median"`` holds each window's median (the whole record's, for
     the whole-record run). Phases drift apart, so only the window measures compare.
+
+    Beside the stick phases of :data:`~drill_env.calibration.metrics.LONG_STICK_S` or
+    more, the whole record's stalls (:func:`~drill_env.calibration.metrics.stall_phases`:
+    top and bit stopped together) with the torque and WOB held through each. A replay
+    imposes the record's top speed, so its predicted stalls are ``None`` and
+    ``stalls["reason"]`` says why; a closed-loop run reports its own, and its windows and
+    record line carry the top-speed swing's error against
+    :data:`~drill_env.calibration.metrics.SWING_TARGET`.
     """
     if mode not in ("replay", "closed-loop"):
         raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
@@ -428,10 +445,14 @@ def validate(
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
+    # the measured top speed tells a stall in either mode; a replay's own top speed is the record's
+    top_m = lp["top_speed"] if "top_speed" in lp else lowpass(rec.top_speed, data.fs, STICK_FILTER_HZ)
+    stalls_m = stall_phases(top_m, lp["bit_speed"], data.fs)
+    stalls_p = stall_phases(lpp["top_speed"], lpp["bit_speed"], data.fs) if mode == "closed-loop" else None
     whole: dict[str, Any] = {
         "measured": whole_m,
         "predicted": whole_p,
-        "errors": measure_errors(whole_m, whole_p),
+        "errors": measure_errors(whole_m, whole_p, CLOSED_LOOP_TARGETS if mode == "closed-loop" else None),
         "long_sticks": {
             "measured": long_sticks(lp["bit_speed"], data.fs),
             "predicted": long_sticks(lpp["bit_speed"], data.fs),
@@ -440,6 +461,18 @@ def validate(
         "long_stick_loads": {
             side: [_held_load(sig["bit_torque"], load, data.fs, sp) for sp in long_sticks(sig["bit_speed"], data.fs)]
             for side, sig, load in (("measured", lp, lp_wob), ("predicted", lpp, wob_seen))
+        },
+        "stalls": {
+            "measured": stalls_m,
+            "predicted": stalls_p,
+            "at_least_s": STALL_MIN_S,
+            "reason": REPLAY_STALL_REASON if stalls_p is None else None,
+        },
+        "stall_loads": {
+            "measured": [_held_load(lp["bit_torque"], lp_wob, data.fs, sp) for sp in stalls_m],
+            "predicted": None
+            if stalls_p is None
+            else [_held_load(lpp["bit_torque"], wob_seen, data.fs, sp) for sp in stalls_p],
         },
     }
     if mode == "replay":
@@ -466,7 +499,7 @@ def validate(
 
 
 def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[float]) -> dict[str, float]:
-    """Mean torque on bit and WOB (10 Hz low-passed) over a stick phase ``[start, end]`` (s from the start)."""
+    """Mean torque on bit and WOB (10 Hz low-passed) over a stick or stall ``[start, end]`` (s from the start)."""
     i0, i1 = int(round(span[0] * fs)), max(int(round(span[1] * fs)), int(round(span[0] * fs)) + 1)
     return {"torque_Nm": float(np.mean(torque_lp[i0:i1])), "wob_N": float(np.mean(wob_lp[i0:i1]))}
 
@@ -476,9 +509,10 @@ def _closed_loop_windows(
 ) -> list[dict[str, Any]]:
     """Each window predicted by a free run of its own (see :func:`~drill_env.calibration.fit.closed_loop_windows`).
 
-    The measured side is the one ``windows`` already holds; ``closed_loop_ok`` says whether
-    the run meets the closed-loop targets there (stick fraction within 0.05, period within
-    10 %).
+    The measured side is the one ``windows`` already holds; ``errors`` add the top-speed
+    swing (:data:`~drill_env.calibration.metrics.CLOSED_LOOP_TARGETS`); ``closed_loop_ok``
+    says whether the run meets the closed-loop targets there (stick fraction within 0.05,
+    period within 10 %).
     """
     spans = [(w["t0"], w["t1"]) for w in windows]
     runs = F.closed_loop_windows([params], data, spans, wob)[0]
@@ -489,7 +523,7 @@ def _closed_loop_windows(
         entry = {"t0": w["t0"], "t1": w["t1"], "wob_N": float(np.median(data.record.wob[m]))}
         entry["measured"] = w["measured"]
         entry["predicted"] = window_measures(run["bit_speed"], run["bit_torque"], data.fs, run["top_speed"])
-        entry["errors"] = measure_errors(entry["measured"], entry["predicted"])
+        entry["errors"] = measure_errors(entry["measured"], entry["predicted"], CLOSED_LOOP_TARGETS)
         entry["closed_loop_ok"] = F.closed_loop_window_ok(entry["measured"], entry["predicted"])
         entry["bit_speed_nrmse"] = None  # phases of a free run drift: no sample-by-sample error
         entry["bit_torque_nrmse"] = None

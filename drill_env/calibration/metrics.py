@@ -2,7 +2,9 @@
 
 Every measure is taken on 10 Hz low-passed signals, the measured and the predicted alike,
 so that sensor noise does not count as a model error. Stuck: the 10 Hz low-passed bit
-speed below 0.5 rad/s.
+speed below 0.5 rad/s. A stick is the bit alone stuck; a stall is the whole string
+stopped, the top speed below the same threshold too, for :data:`STALL_MIN_S` or more (the
+motor held at its torque ceiling).
 """
 
 from __future__ import annotations
@@ -15,13 +17,17 @@ from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times
 from drill_env.calibration.record import STUCK_SPEED
 
 __all__ = [
+    "CLOSED_LOOP_TARGETS",
     "LONG_STICK_S",
+    "STALL_MIN_S",
+    "SWING_TARGET",
     "TARGETS",
     "WINDOW_S",
     "compare_windows",
     "long_sticks",
     "measure_errors",
     "nrmse",
+    "stall_phases",
     "window_measures",
     "window_spans",
     "wob_answer",
@@ -44,6 +50,10 @@ NRMSE_TARGET = 0.2
 """Largest 10 Hz low-passed bit-speed NRMSE on a held-out window."""
 SWING_TARGET = 0.2
 """Largest relative error of the closed-loop top-speed swing (5-95 % band)."""
+CLOSED_LOOP_TARGETS: dict[str, tuple[str, float]] = {**TARGETS, "top_speed_swing": ("relative", SWING_TARGET)}
+""":data:`TARGETS` and the top-speed swing: a free run's top speed is its own, so it is compared too."""
+STALL_MIN_S = 0.5
+"""A joint stop of top and bit at least this long (s) is a stall: the motor, not only the bit, stands still."""
 
 
 def window_measures(
@@ -55,7 +65,10 @@ def window_measures(
     ``None`` with fewer than two), ``bit_speed_p99`` (rad/s), ``tob_p5`` and ``tob_p95``
     (torque-on-bit band ends, N m), ``n_sticks`` and ``longest_stick_s`` (stick phases
     seen in the window, one cut by its edge included, as long as the window sees it),
-    and with ``top_speed_lp`` the top speed's 5-95 % band.
+    and with ``top_speed_lp`` the top speed's 5-95 % band and the window's stalls (see
+    :func:`stall_phases`): ``n_stalls``, ``longest_stall_s`` and ``stall_fraction`` (the
+    share of the window's samples inside a stall). A stall cut by the window's edge counts
+    only if the part the window sees lasts :data:`STALL_MIN_S` or more.
     """
     stuck = bit_speed_lp < STUCK_SPEED
     onsets = onset_times(stuck, fs)
@@ -74,6 +87,15 @@ def window_measures(
     if top_speed_lp is not None:
         lo, hi = np.percentile(top_speed_lp, [5, 95])
         out.update(top_speed_p5=float(lo), top_speed_p95=float(hi), top_speed_swing=float(hi - lo))
+        stalls = stall_phases(top_speed_lp, bit_speed_lp, fs)
+        lengths = [b - a for a, b in stalls]
+        # counted in samples (the phases' ends are sample indices over fs): no float drift in the share
+        inside = sum(int(round(b * fs)) - int(round(a * fs)) for a, b in stalls)
+        out.update(
+            n_stalls=len(stalls),
+            longest_stall_s=float(max(lengths, default=0.0)),
+            stall_fraction=float(inside / len(bit_speed_lp)) if len(bit_speed_lp) else 0.0,
+        )
     return out
 
 
@@ -83,16 +105,40 @@ def long_sticks(bit_speed_lp: np.ndarray, fs: float, t0: float = 0.0) -> list[li
     return [[t0 + float(a), t0 + float(b)] for a, b in phases if b - a >= LONG_STICK_S]
 
 
+def stall_phases(
+    top_speed_lp: np.ndarray, bit_speed_lp: np.ndarray, fs: float, t0: float = 0.0, min_s: float = STALL_MIN_S
+) -> list[list[float]]:
+    """Stalls: top and bit (10 Hz low-passed) both below the stuck speed for ``min_s`` or more, as ``[start, end]``.
+
+    Times in s from ``t0``. The joint stop is cut into phases as sticks are
+    (:func:`~drill_env.calibration.record.stick_phases`: a release shorter than
+    ``MIN_SLIP_S`` does not end one). A stall lies inside a stick: the part of it during
+    which the top stood still too. One running at either end of the signal ends there.
+    """
+    top, bit = np.asarray(top_speed_lp), np.asarray(bit_speed_lp)
+    if top.shape != bit.shape:
+        raise ValueError(f"top speed ({top.shape}) and bit speed ({bit.shape}) must be sampled alike")
+    phases = stick_phases((top < STUCK_SPEED) & (bit < STUCK_SPEED), fs)
+    # the lengths in samples: seconds of float rounding must not drop a stall of exactly min_s
+    keep = np.rint((phases[:, 1] - phases[:, 0]) * fs) >= np.rint(min_s * fs)
+    return [[t0 + float(a), t0 + float(b)] for a, b in phases[keep]]
+
+
 def nrmse(predicted: np.ndarray, measured: np.ndarray) -> float:
     """RMS error over the measured signal's standard deviation (0: perfect, 1: no better than its mean)."""
     sd = float(np.std(measured))
     return float(np.sqrt(np.mean((predicted - measured) ** 2)) / sd) if sd > 0 else float("inf")
 
 
-def measure_errors(measured: dict[str, Any], predicted: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """Error of each target measure and whether it is inside :data:`TARGETS`."""
+def measure_errors(
+    measured: dict[str, Any], predicted: dict[str, Any], targets: dict[str, tuple[str, float]] | None = None
+) -> dict[str, dict[str, Any]]:
+    """Error of each target measure and whether it is inside ``targets`` (default :data:`TARGETS`).
+
+    A closed-loop run passes :data:`CLOSED_LOOP_TARGETS`, which add the top-speed swing.
+    """
     out: dict[str, dict[str, Any]] = {}
-    for key, (kind, limit) in TARGETS.items():
+    for key, (kind, limit) in (TARGETS if targets is None else targets).items():
         m, p = measured.get(key), predicted.get(key)
         if m is None or p is None:
             out[key] = {"error": None, "kind": kind, "limit": limit, "ok": m is None and p is None}

@@ -119,26 +119,49 @@ def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
 def plot_validation(
     report: dict[str, Any], data: FitData, predicted: dict[str, np.ndarray], path: str | os.PathLike[str]
 ) -> None:
-    """Validation figure: measured and predicted series, and hysteresis loops side by side."""
+    """Validation figure: measured and predicted series, and hysteresis loops side by side.
+
+    The whole-record panel shades long sticks and hatches stalls (top and bit stopped),
+    the measured in its upper half and the predicted in its lower; a replay has no
+    predicted stalls (its top speed is the record's) and says so.
+    """
     fs = data.fs
     pb = lowpass(predicted["bit_speed"], fs, STICK_FILTER_HZ)
     pt = lowpass(predicted["bit_torque"], fs, STICK_FILTER_HZ)
     closed = report["mode"] == "closed-loop"
-    fig = plt.figure(figsize=(14, 11.5))
+    fig = plt.figure(figsize=(14, 12))
     gs = fig.add_gridspec(4, 3, height_ratios=(0.8, 1.0, 1.0, 1.0))
     # the whole record first, long sticks shaded: they are what a 2 s excerpt would hide
     ax_all = fig.add_subplot(gs[0, :])
     ax_all.plot(data.t, data.bit_speed, color="k", lw=0.6, label="bit, measured")
     ax_all.plot(data.t, pb, color="C3", lw=0.6, alpha=0.8, label="bit, predicted")
     longs = report["whole_record"]["long_sticks"]
+    stalls = report["whole_record"]["stalls"]
     for side, color, y in (("measured", "0.3", (0.5, 1.0)), ("predicted", "C3", (0.0, 0.5))):
         for i, (a, b) in enumerate(longs[side]):
             label = f"stick >= {longs['at_least_s']:g} s, {side}" if i == 0 else None
             ax_all.axvspan(a, b, ymin=y[0], ymax=y[1], color=color, alpha=0.25, label=label)
+        # a stall (top stopped too) hatched over its stick's shading: a stall is always inside a stick
+        for i, (a, b) in enumerate(stalls[side] or []):
+            label = f"stall >= {stalls['at_least_s']:g} s (top stopped too), {side}" if i == 0 else None
+            ax_all.axvspan(
+                a, b, ymin=y[0], ymax=y[1], facecolor="none", edgecolor=color, hatch="///", lw=0.8, label=label
+            )
+    if stalls["predicted"] is None:
+        ax_all.text(
+            0.005,
+            0.04,
+            "replay imposes the record's top speed: no predicted stalls",
+            transform=ax_all.transAxes,
+            fontsize=7,
+            color="C3",
+            bbox={"facecolor": "white", "alpha": 0.8, "lw": 0},
+        )
     ax_all.set_xlim(float(data.t[0]), float(data.t[-1]))
     ax_all.set_ylabel("bit speed (rad/s)")
     ax_all.set_xlabel("t (s)")
-    ax_all.legend(fontsize=8, ncol=4, loc="upper right")
+    # below the panel: over it, the legend would hide the long stick it explains
+    ax_all.legend(fontsize=8, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.22), frameon=False)
     ax_all.set_title(
         f"{report['mode']}: {report['model']} on {report['data']}, the whole record (10 Hz low-passed)"
         + (" (closed loop runs on its own: phases drift)" if closed else "")
