@@ -19,7 +19,7 @@ import numpy as np
 
 from drill_env.cli_support import DeprecatedFlag
 from drill_env.io import atomic_write_text, interruptible
-from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset
+from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset, save_yaml
 
 __all__ = ["main", "build_params", "add_model_arguments"]
 
@@ -416,6 +416,41 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_free_run(args: argparse.Namespace) -> int:
+    """Closed-loop block cross-validation of the free-running rig's candidate structures."""
+    from drill_env.calibration.calibrate import dumps
+    from drill_env.calibration.fit import prepare
+    from drill_env.calibration.free_run import STRUCTURES, closed_loop_cv, report_lines
+
+    _check_outputs(args.json, args.save_model)
+    if not Path(args.model).exists():
+        raise ValueError(f"--model {args.model}: no such file")
+    names = tuple(x.strip() for x in args.structures.split(","))
+    for name in names:
+        if name not in STRUCTURES:
+            raise ValueError(f"--structures: {name!r} is not a known structure; one of {', '.join(STRUCTURES)}")
+    if args.generations < 0:
+        raise ValueError(f"--generations {args.generations}: allowed 0 or more")
+    data = prepare(_read_record(args))
+    say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
+    out = closed_loop_cv(
+        load_yaml(args.model), data, names, folds=args.folds, generations=args.generations, seed=args.seed, progress=say
+    )
+    chosen = out["structures"][out["selected"]]["params"]
+    for entry in out["structures"].values():
+        entry.pop("params")
+    if args.json:
+        atomic_write_text(args.json, dumps(out))
+    if args.save_model:
+        save_yaml(
+            chosen.replace(name=args.name),
+            args.save_model,
+            header=f"Rig model fitted free-running by `drill_env free-run` ({out['selected']})\non {args.data}.",
+        )
+    print("\n".join(report_lines(out)))
+    return 0
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     """Run a model config against a record and compare per window."""
     from drill_env.calibration.calibrate import dumps, validate
@@ -488,6 +523,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             text = _held_spans(stalls[side], stall_loads[side])
         print(f"stalls of {stalls['at_least_s']:g} s or longer, {side}: {text}")
     _print_wob_answer(report["wob_answer"])
+    _print_drive_line(report["drive_line"])
     if "top_speed_swing_error" in whole:
         met = sum(w["closed_loop_ok"] for w in report["windows"])
         print(
@@ -526,6 +562,26 @@ def _print_wob_answer(wob: dict) -> None:
             f"WOB on torque: W = {line['intercept_N']:.1f} N + {line['slope_N_per_Nm']:.1f} N/(N m) x torque "
             f"(r^2 {line['r2']:.2f})"
         )
+
+
+def _print_drive_line(line: dict | None) -> None:
+    """The record's drive line by equation error, and each stall's held torque against it."""
+    if line is None:
+        print("the record's drive line: the top never turns, so the drive cannot be identified")
+        return
+    print(
+        f"the record's drive line (top turning): T = {line['stall_torque_Nm']:.3f} N m - "
+        f"{line['damping_Nms_per_rad']:.4f} N m s/rad x w_top - {line['top_inertia_kgm2']:.3g} kg m^2 x dw_top/dt "
+        f"(r^2 {line['r2']:.2f})"
+    )
+    for st in line["stalls"]:
+        side = "above" if st["over_line"] > 0 else "below"
+        print(
+            f"  stall {st['start_s']:.2f}-{st['end_s']:.2f} s holds {st['torque_Nm']:.3f} N m, "
+            f"{abs(st['over_line']):.3f} N m {side} the line's stall torque"
+        )
+    if not line["stalls"]:
+        print("  no stall in the record: a limit of the drive's torque cannot be identified from it")
 
 
 def _fmt(v: float | None) -> str:
@@ -693,6 +749,24 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")
     val.set_defaults(func=cmd_validate)
+    fr = sub.add_parser(
+        "free-run", help="cross-validate the free-running rig's structures: fit on all blocks but one, predict it"
+    )
+    fr.add_argument("--model", required=True, help="the replay fit's model (YAML, from calibrate): the bit side")
+    fr.add_argument("--data", required=True, help=data_help)
+    fr.add_argument("--columns", help=cols_help)
+    fr.add_argument("--units", help=units_help)
+    fr.add_argument("--structures", default="drive,drive+bit", help="structures to compare (default drive,drive+bit)")
+    fr.add_argument("--folds", type=int, default=3, help="contiguous blocks of whole 4 s windows (default 3)")
+    fr.add_argument(
+        "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"
+    )
+    fr.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    fr.add_argument("--json", help="write the cross-validation report (JSON)")
+    fr.add_argument("--save-model", help="write the selected structure's whole-record fit (YAML)")
+    fr.add_argument("--name", default="rig-calibrated", help="name the saved model carries")
+    fr.add_argument("--quiet", action="store_true", help="no progress lines")
+    fr.set_defaults(func=cmd_free_run)
     comp = sub.add_parser("compile", help="compile and cache the numba kernels ahead of use (make setup runs it)")
     comp.add_argument("--jobs", type=int, default=2, help="worker processes, at most 2 (default 2)")
     comp.add_argument("--quiet", action="store_true", help="print nothing")

@@ -31,6 +31,7 @@ from drill_env.calibration.metrics import (
     SWING_TARGET,
     WINDOW_S,
     compare_windows,
+    drive_line,
     long_sticks,
     measure_errors,
     nrmse,
@@ -494,6 +495,8 @@ def validate(
         "replaced_samples": data.cleaning,
         # the record's WOB against its own bit: whether it is an input or answers the bit
         "wob_answer": wob_answer(data.t, rec.wob, rec.bit_speed, rec.bit_torque, data.fs, window_s),
+        # the record's drive: its torque-speed line and what its stalls hold against it
+        "drive_line": drive_line(data.t, rec.top_speed, rec.bit_torque, data.fs, rec.bit_speed),
     }
     return jsonable(report), data, predicted
 

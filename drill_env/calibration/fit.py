@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-from scipy.optimize import curve_fit, least_squares, minimize
+from scipy.optimize import curve_fit, differential_evolution, least_squares, minimize
 from scipy.stats import qmc
 
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass, onset_times
@@ -158,6 +158,14 @@ LAWS: dict[str, dict[str, Any]] = {
         "doc": "exponential Stribeck law on the load W_ref (W / W_ref)^alpha, alpha fitted: a torque on bit "
         "not proportional to the WOB",
     },
+    "generalised-wob": {
+        "delta": None,
+        "wob": True,
+        "memory": False,
+        "doc": "generalised exponent and the WOB law together: mu_c + (mu_s - mu_c) exp(-(lambda w)^delta) on "
+        "the load W_ref (W / W_ref)^alpha, delta and alpha fitted (a flat-topped Stribeck curve, as the rig's "
+        "friction over the WOB reads at 0-6 rad/s)",
+    },
     "exponential-ageing": {
         "delta": 1.0,
         "wob": False,
@@ -170,6 +178,12 @@ LAWS: dict[str, dict[str, Any]] = {
         "wob": True,
         "memory": True,
         "doc": "the WOB law and friction with memory together",
+    },
+    "generalised-wob-ageing": {
+        "delta": None,
+        "wob": True,
+        "memory": True,
+        "doc": "the generalised exponent, the WOB law and friction with memory together",
     },
 }
 """The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted, the
@@ -1075,13 +1089,30 @@ def _closed_loop_measures(run: dict[str, np.ndarray], fs: float) -> list[dict[st
     return out
 
 
-def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any]) -> float:
-    """Squared misses of the top-speed band and mean, stick fraction and period, each against its tolerance.
+CLOSED_LOOP_STATISTICS = ("drive", "window")
+"""What a closed-loop fit's cost compares per window: ``"drive"``, the top-speed band and mean,
+stick fraction and period (the drive's fit on a fixed bit side); ``"window"``, those and the
+torque-on-bit band ends, the bit speed's 99th percentile and the longest stick (the free
+run's window statistics, for a fit of the bit side and the drive together)."""
 
-    The top speed's band ends count in units of the measured swing, its mean relative to
-    itself, the stick fraction in units of 0.05 and the period in units of 10 % (the
+WINDOW_TOLERANCES = {"tob_p5": 0.15, "tob_p95": 0.15, "bit_speed_p99": 0.10}
+"""Relative tolerance of each extra window statistic in the ``"window"`` cost (the issue's targets)."""
+
+LONGEST_STICK_FLOOR_S = 0.02
+"""Added to both longest sticks before their log ratio: a regular stick (0.03-0.06 s) and no stick
+differ by about one unit, a 1.4 s stall and a regular stick by about five."""
+
+
+def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any], statistics: str = "drive") -> float:
+    """Squared misses of the window's measures, each against its tolerance.
+
+    ``"drive"``: the top speed's band ends in units of the measured swing, its mean relative
+    to itself, the stick fraction in units of 0.05 and the period in units of 10 % (the
     closed-loop targets). A run with no period where the record has one counts as ten
-    times the period.
+    times the period. ``"window"`` adds the torque-on-bit band ends and the bit speed's
+    99th percentile relative to :data:`WINDOW_TOLERANCES`, and the longest stick as the
+    base-2 logarithm of its ratio (so that a stall predicted as a regular stick costs as
+    much as a period 50 % off).
     """
     top = np.array([m["top_speed_p5"], m["top_speed_p95"], m["top_speed_mean"]])
     if not np.all(np.isfinite(top)) or np.max(np.abs(top)) > 1e4:  # a run that blew up
@@ -1093,8 +1124,16 @@ def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any]) -> float:
     if target["period_s"] is not None:
         per = m["period_s"] if m["period_s"] is not None else 10 * target["period_s"]
         cost += ((per - target["period_s"]) / (CLOSED_LOOP_PERIOD_TOL * target["period_s"])) ** 2
+    if statistics == "window":
+        for key, tol in WINDOW_TOLERANCES.items():
+            cost += ((m[key] - target[key]) / (tol * abs(target[key]))) ** 2
+        floor = LONGEST_STICK_FLOOR_S
+        cost += math.log2((m["longest_stick_s"] + floor) / (target["longest_stick_s"] + floor)) ** 2
     return float(cost)
 
+
+PRIOR_EFOLD = math.log(2.0)
+"""Scale of the closed-loop fit's prior about its start: a factor of two counts one unit."""
 
 CLOSED_LOOP_STICK_TOL = 0.05
 """Closed-loop target: stick fraction within this (absolute) per window."""
@@ -1130,6 +1169,11 @@ def fit_closed_loop(
     parameters: tuple[FreeParameter, ...] = CLOSED_LOOP_PARAMETERS,
     candidates: int = 128,
     refine: int = 3,
+    fit_windows: list[int] | None = None,
+    statistics: str = "drive",
+    start: dict[str, float] | None = None,
+    generations: int = 0,
+    prior_weight: float = 0.0,
     rng: np.random.Generator | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> ClosedLoopFit:
@@ -1143,18 +1187,44 @@ def fit_closed_loop(
     Latin hypercube of ``candidates`` drives runs in one batch; Nelder-Mead polishes the
     ``refine`` best. ``parameters`` are the fitted fields: :data:`CLOSED_LOOP_PARAMETERS`,
     to which any other model field may be added (its value replaces the bit side's).
+
+    ``fit_windows``: indices of the windows the cost sees (default all), so that a block of
+    the record can be held out; every window is still predicted and reported.
+    ``statistics``: what the cost compares (:data:`CLOSED_LOOP_STATISTICS`). ``start``:
+    values (model units) that join the Latin hypercube as its first candidate, for
+    example the replay fit's bit side, so that the search is never worse than it.
+    ``generations``: with more than 0, SciPy's differential evolution searches on from the
+    hypercube (as its initial population, every generation one batched simulation) for
+    that many generations before the polish: the search for a fit of many fields, where
+    a hypercube of a hundred points is sparse. ``prior_weight``: adds that much per
+    squared e-fold (:data:`PRIOR_EFOLD`) of each started field's distance from its start,
+    a weak Gaussian prior about the start: where the window statistics leave a direction
+    flat (the top inertia, whose effect on the windows another parameter can take over),
+    the fit stays at the start's value instead of wandering along the valley.
     """
     check_closed_loop_wob(wob)
+    if statistics not in CLOSED_LOOP_STATISTICS:
+        raise ValueError(f"statistics = {statistics!r} is not allowed: one of {', '.join(CLOSED_LOOP_STATISTICS)}")
     rng = np.random.default_rng(0) if rng is None else rng
     fs = data.fs
-    spans = record_windows(data)
-    targets = measured_windows(data, spans)
+    all_spans = record_windows(data)
+    chosen = list(range(len(all_spans))) if fit_windows is None else sorted(set(fit_windows))
+    if not chosen or chosen[0] < 0 or chosen[-1] >= len(all_spans):
+        raise ValueError(f"fit_windows = {fit_windows}: indices in 0..{len(all_spans) - 1}, at least one")
+    all_targets = measured_windows(data, all_spans)
+    spans = [all_spans[j] for j in chosen]
+    targets = [all_targets[j] for j in chosen]
     free = parameters
     lo = np.array([p.u_bounds[0] for p in free])
     hi = np.array([p.u_bounds[1] for p in free])
-    mean_torque = float(np.mean(data.record.bit_torque))
-    mean_top = float(np.mean(data.record.top_speed))
-    median_wob = float(np.median(data.record.wob))
+    # the drive line passes through the fitted windows' mean torque and top speed (a held-out
+    # block's own means would leak into its prediction)
+    seen = np.zeros(len(data.t), dtype=bool)
+    for t0, t1 in spans:
+        seen |= (data.t >= t0 - 1e-9) & (data.t < t1 - 1e-9)
+    mean_torque = float(np.mean(data.record.bit_torque[seen]))
+    mean_top = float(np.mean(data.record.top_speed[seen]))
+    median_wob = float(np.median(data.record.wob[seen]))
 
     def build(u: np.ndarray) -> ModelParams | None:
         v = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
@@ -1182,7 +1252,7 @@ def fit_closed_loop(
         out = []
         for r, target in zip(runs, targets):
             m = _window_measures_of(r, fs)
-            out.append((m, _closed_loop_cost(m, target)))
+            out.append((m, _closed_loop_cost(m, target, statistics)))
         return out
 
     def evaluate(U: np.ndarray) -> np.ndarray:
@@ -1194,10 +1264,19 @@ def fit_closed_loop(
             for i, row in zip(ok, runs):
                 # log1p: a window no drive matches (an intermittent one) must not outweigh the rest
                 costs[i] = float(np.mean([np.log1p(c) for _, c in window_costs(row)]))
+        if prior_weight > 0 and anchored.any():
+            costs = costs + prior_weight * np.sum(((U - u_start) / PRIOR_EFOLD)[:, anchored] ** 2, axis=1)
         return costs
+
+    anchored = np.array([bool(start) and p.name in start for p in free])
+    u_start = np.array([p.to_u(start[p.name]) if start and p.name in start else 0.0 for p in free])
 
     sampler = qmc.LatinHypercube(d=len(free), seed=rng)
     U = qmc.scale(sampler.random(candidates), lo, hi)
+    if start:
+        # the start joins as the first candidate: every field not in it at the box's centre
+        u0 = np.array([p.to_u(start[p.name]) if p.name in start else 0.5 * (a + b) for p, a, b in zip(free, lo, hi)])
+        U[0] = np.clip(u0, lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
     costs = evaluate(U)
     sims = len(U) * len(spans)
     if progress:
@@ -1210,6 +1289,28 @@ def fit_closed_loop(
         sims += len(spans)
         return float(evaluate(u[None, :])[0])
 
+    if generations > 0:
+        # differential evolution from the hypercube; each generation is one batch of runs
+        def batch(X: np.ndarray) -> np.ndarray:
+            nonlocal sims
+            sims += X.shape[1] * len(spans)
+            return evaluate(np.atleast_2d(X.T))
+
+        de = differential_evolution(
+            batch,
+            list(zip(lo, hi)),
+            init=U,
+            maxiter=generations,
+            vectorized=True,
+            updating="deferred",
+            polish=False,
+            seed=rng,
+            tol=0.0,
+        )
+        U = np.vstack([U, de.x[None, :]])
+        costs = np.append(costs, de.fun)
+        if progress:
+            progress(f"closed loop: differential evolution, {generations} generations, best cost {de.fun:.4g}")
     # the cost is rough (runs switch attractor): polish the few best candidates, keep the best
     best_u, best_cost = U[int(np.argmin(costs))], float(costs.min())
     for i in np.argsort(costs)[:refine]:
@@ -1219,15 +1320,19 @@ def fit_closed_loop(
     q = build(best_u)
     assert q is not None
     per_window = []
-    for (t0, t1), target, (m, c) in zip(spans, targets, window_costs(closed_loop_windows([q], data, spans, wob)[0])):
+    runs = closed_loop_windows([q], data, all_spans, wob)[0]
+    for j, ((t0, t1), target, r) in enumerate(zip(all_spans, all_targets, runs)):
+        m = _window_measures_of(r, fs)
+        c = _closed_loop_cost(m, target, statistics)
+        ok = closed_loop_window_ok(target, m)
         per_window.append(
-            {"t0": t0, "t1": t1, "measured": target, "predicted": m, "cost": c, "ok": closed_loop_window_ok(target, m)}
+            {"t0": t0, "t1": t1, "measured": target, "predicted": m, "cost": c, "ok": ok, "fitted": j in chosen}
         )
     whole = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in whole_record_run(q, data, wob).items()}
     predicted = _window_measures_of(whole, fs)
     top = lowpass(data.record.top_speed, fs, STICK_FILTER_HZ)
     measured = _window_measures_of({"bit_speed": data.bit_speed, "bit_torque": data.bit_torque, "top_speed": top}, fs)
-    measured["top_speed_mean"] = mean_top
+    measured["top_speed_mean"] = float(np.mean(data.record.top_speed))
     values = {p.name: p.from_u(float(x)) for p, x in zip(free, best_u)}
     return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window)
 

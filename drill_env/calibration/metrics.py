@@ -24,6 +24,7 @@ __all__ = [
     "TARGETS",
     "WINDOW_S",
     "compare_windows",
+    "drive_line",
     "long_sticks",
     "measure_errors",
     "nrmse",
@@ -239,3 +240,54 @@ def wob_answer(
         fit = linregress(q, w)
         line = {"intercept_N": float(fit.intercept), "slope_N_per_Nm": float(fit.slope), "r2": float(fit.rvalue**2)}
     return {"windows": windows, "record": {**whole, "on_torque": line}}
+
+
+def drive_line(
+    t: np.ndarray,
+    top_speed: np.ndarray,
+    torque: np.ndarray,
+    fs: float,
+    bit_speed: np.ndarray | None = None,
+    mask: np.ndarray | None = None,
+) -> dict[str, Any] | None:
+    """The drive's torque-speed line read off a record by equation error (raw rates; filtered here).
+
+    While the top turns (10 Hz low-passed top speed at or above the stuck speed), the
+    shaft's torque on the bit is, to its small inertia and damping, the torque the top
+    assembly passes on, so a DC drive at constant voltage obeys
+    ``T = u0 - c_m w - J_top dw/dt``: least squares give the stall torque ``u0`` (N m), the
+    back-EMF damping ``c_m`` (N m s/rad) and the top inertia ``J_top`` (kg m^2), with the
+    fit's ``r^2``. With ``bit_speed``, the record's stalls (:func:`stall_phases`) add the
+    torque each holds: a drive whose torque is limited below its line cannot hold more
+    than ``u0`` at a standstill, so a stall that holds more says the line itself, not a
+    limit under it, sets the ceiling. ``mask``: the samples the line may use (a fit's
+    blocks; the signals are filtered whole). ``None`` when the top never turns.
+    """
+    w = lowpass(top_speed, fs, STICK_FILTER_HZ)
+    q = lowpass(torque, fs, STICK_FILTER_HZ)
+    dw = np.gradient(w, 1.0 / fs)
+    edge = int(round(0.5 * fs))  # the filters' edges
+    turning = w >= STUCK_SPEED
+    turning[:edge] = False
+    turning[len(w) - edge :] = False
+    if mask is not None:
+        turning &= mask
+    if turning.sum() < 10:
+        return None
+    a = np.column_stack([np.ones(int(turning.sum())), -w[turning], -dw[turning]])
+    coef, *_ = np.linalg.lstsq(a, q[turning], rcond=None)
+    resid = q[turning] - a @ coef
+    out: dict[str, Any] = {
+        "stall_torque_Nm": float(coef[0]),
+        "damping_Nms_per_rad": float(coef[1]),
+        "top_inertia_kgm2": float(coef[2]),
+        "r2": float(1.0 - np.var(resid) / np.var(q[turning])),
+        "stalls": [],
+    }
+    if bit_speed is not None:
+        b = lowpass(bit_speed, fs, STICK_FILTER_HZ)
+        for a0, a1 in stall_phases(w, b, fs):
+            i0, i1 = int(round(a0 * fs)), int(round(a1 * fs))
+            held = float(np.mean(q[i0:i1]))
+            out["stalls"].append({"start_s": a0, "end_s": a1, "torque_Nm": held, "over_line": held - float(coef[0])})
+    return out

@@ -22,3 +22,11 @@ def write_csv(path, columns: dict[str, np.ndarray]) -> None:
     names = list(columns)
     rows = np.column_stack([columns[n] for n in names])
     np.savetxt(path, rows, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+
+
+@pytest.fixture(scope="session")
+def shipped_long():
+    """The shipped 36 s record (Real et al. 2018), cleaned as calibrate and validate clean it."""
+    from drill_env.calibration.fit import prepare
+
+    return prepare(load_record(shipped_record_path("long"))).record

@@ -1,0 +1,281 @@
+"""The rig run free, as the environments run it: candidate structures, their fit and closed-loop cross-validation.
+
+Replay imposes the record's top speed, so it cannot show whether a model stalls, nor whether
+its own drive gives the record's period and top-speed swing. Here each candidate structure
+is fitted **free-running** (the model's own motor and chain, fed only the WOB) on the
+windows' statistics (:func:`~drill_env.calibration.fit.fit_closed_loop` with
+``statistics="window"``: stick fraction, period, top-speed band and mean, torque-on-bit
+band ends, bit-speed p99 and the longest stick) and judged by **closed-loop block
+cross-validation**: fitted on all blocks but one, it predicts the one it never saw. On the
+shipped 36 s record the one stall lies in the 12-24 s block, so the fold that predicts it
+is fitted on stall-free seconds: a structure whose stall follows from what it identifies
+in regular stick-slip predicts it; one that stalls only once it has seen a stall does not.
+
+A structure is the set of model fields the free-running fit moves (the rest stay at the
+replay fit's values). AIC and BIC stand beside the cross-validation, from the fit's
+window cost read as a Gaussian synthetic likelihood of the window statistics (each
+squared miss in units of its tolerance), with one observation per statistic and window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from drill_env.calibration import fit as F
+from drill_env.calibration.metrics import drive_line
+from drill_env.params import ModelParams
+
+__all__ = ["STRUCTURES", "Structure", "structure_parameters", "closed_loop_cv", "STATISTICS_PER_WINDOW"]
+
+STATISTICS_PER_WINDOW = 9
+"""Statistics the ``"window"`` cost compares per window (top band ends and mean, stick fraction,
+period, torque band ends, bit-speed p99, longest stick): the sample size of AIC and BIC."""
+
+PRIOR_WEIGHT = 0.01
+"""Weight of the prior about the start (see :func:`~drill_env.calibration.fit.fit_closed_loop`): a tie-breaker in
+directions the window statistics leave flat, small beside a window's cost (about 1 where it is missed)."""
+
+BIT_SIDE_SPREAD = 2.5
+"""A free-running fit moves each bit-side field within this factor of its replay value (the
+replay identifies them well; the free run corrects them, it does not search the prior)."""
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A candidate structure of the free-running rig: the fields its fit moves, and what it means."""
+
+    name: str
+    fields: tuple[str, ...]
+    doc: str
+
+
+STRUCTURES: dict[str, Structure] = {
+    s.name: s
+    for s in (
+        Structure(
+            "drive",
+            (),
+            "the replay fit's bit side as it is; the DC drive (top inertia, back-EMF damping) fitted free-running",
+        ),
+        Structure(
+            "drive+bit",
+            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b"),
+            "the drive and the bit side (shaft, friction law) fitted together, free-running",
+        ),
+    )
+}
+"""The candidate structures ``calibrate --free-run-cv`` compares (memory and WOB-law fields join
+``drive+bit`` when the replay's selected law has them)."""
+
+
+def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F.FreeParameter, ...]:
+    """The free parameters of ``structure`` on ``bit_side``: the drive's and the moved bit-side fields.
+
+    Each bit-side field's bounds are :data:`BIT_SIDE_SPREAD` about its replay value (within
+    its prior). A law with memory adds its three fields, a WOB law its exponent.
+    """
+    fields = list(structure.fields)
+    if fields:
+        if bit_side.contact_ageing > 0:
+            fields += list(F.MEMORY_PARAMETERS)
+        if bit_side.wob_exponent != 1.0:
+            fields.append("wob_exponent")
+    prior = {p.name: p for p in F.REPLAY_PARAMETERS}
+    out = list(F.CLOSED_LOOP_PARAMETERS)
+    for name in fields:
+        value = float(getattr(bit_side, name))
+        base = prior.get(name)
+        lo_p, hi_p = (base.lo, base.hi) if base is not None else (0.0, math.inf)
+        if name == "mu_cb":  # not a replay coordinate (that is mu_ratio): bounded by mu_sb's range
+            lo_p, hi_p = 1e-5, 2.0
+        lo, hi = max(value / BIT_SIDE_SPREAD, lo_p), min(value * BIT_SIDE_SPREAD, hi_p)
+        if name == "wob_exponent":
+            lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
+            out.append(F.FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
+            continue
+        doc = base.doc if base is not None else "Coulomb friction coefficient of the bit"
+        unit = base.unit if base is not None else "-"
+        out.append(F.FreeParameter(name, lo, hi, "log", unit, doc))
+    return tuple(out)
+
+
+def _fold_windows(data: F.FitData, blocks: list[tuple[float, float]]) -> list[list[int]]:
+    spans = F.record_windows(data)
+    return [[j for j, (t0, _) in enumerate(spans) if a - 1e-9 <= t0 < b - 1e-9] for a, b in blocks]
+
+
+def _information(fit: F.ClosedLoopFit, k: int) -> dict[str, float]:
+    seen = [w for w in fit.windows if w["fitted"]]
+    n = STATISTICS_PER_WINDOW * len(seen)
+    chi2 = float(sum(min(w["cost"], 1e6) for w in seen))
+    return {"chi2": chi2, "k": k, "n": n, "aic": chi2 + 2 * k, "bic": chi2 + k * math.log(n)}
+
+
+def _window_entry(w: dict[str, Any]) -> dict[str, Any]:
+    keys = (
+        "stick_fraction",
+        "period_s",
+        "top_speed_swing",
+        "top_speed_mean",
+        "tob_p5",
+        "tob_p95",
+        "bit_speed_p99",
+        "longest_stick_s",
+    )
+    return {
+        "t0": w["t0"],
+        "t1": w["t1"],
+        "measured": {k: w["measured"][k] for k in keys},
+        "predicted": {k: w["predicted"][k] for k in keys},
+        "ok": w["ok"],
+        "cost": w["cost"],
+    }
+
+
+def closed_loop_cv(
+    bit_side: ModelParams,
+    data: F.FitData,
+    structures: tuple[str, ...] = tuple(STRUCTURES),
+    *,
+    folds: int = 3,
+    wob: str = "measured",
+    candidates: int = 128,
+    refine: int = 3,
+    generations: int = 30,
+    seed: int = 0,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Fit each structure free-running on all blocks but one and predict that one, for every block.
+
+    Each fit starts from the replay fit's bit side and the drive line the record gives by
+    equation error (:func:`~drill_env.calibration.metrics.drive_line`).
+
+    Returns, per structure: per fold the held-out block, the fitted values and each held-out
+    window's measured and predicted statistics (with whether the closed-loop targets hold);
+    the whole-record fit's AIC and BIC; the held-out windows met in all; and the structure
+    that meets the most held-out windows (ties: the lower mean held-out cost, then fewer
+    parameters).
+    """
+    unknown = [s for s in structures if s not in STRUCTURES]
+    if unknown:
+        raise ValueError(f"structures {unknown} are not known: choose from {', '.join(STRUCTURES)}")
+    blocks = F.record_blocks(data, folds)
+    spans = F.record_windows(data)
+
+    def drive_start(windows: list[int]) -> dict[str, float]:
+        # the drive's line read off the fitted windows by equation error: the window
+        # statistics hardly see the top inertia, the line's inertia term does
+        seen = np.zeros(len(data.t), dtype=bool)
+        for j in windows:
+            seen |= (data.t >= spans[j][0] - 1e-9) & (data.t < spans[j][1] - 1e-9)
+        line = drive_line(data.t, data.record.top_speed, data.record.bit_torque, data.fs, mask=seen)
+        if line is None or line["damping_Nms_per_rad"] <= 0 or line["top_inertia_kgm2"] <= 0:
+            return {}
+        return {"J_top": line["top_inertia_kgm2"], "motor_damping": line["damping_Nms_per_rad"]}
+
+    held = _fold_windows(data, blocks)
+    all_windows = list(range(len(spans)))
+    out: dict[str, Any] = {"blocks_s": [list(b) for b in blocks], "wob": wob, "structures": {}}
+    for name in structures:
+        params = structure_parameters(STRUCTURES[name], bit_side)
+        start = {p.name: float(getattr(bit_side, p.name)) for p in params if hasattr(bit_side, p.name)}
+        entry: dict[str, Any] = {"doc": STRUCTURES[name].doc, "parameters": [p.name for p in params], "folds": []}
+        for fold, block_windows in enumerate(held):
+            fit_on = [j for j in all_windows if j not in block_windows]
+            cl = F.fit_closed_loop(
+                bit_side,
+                data,
+                wob=wob,
+                parameters=params,
+                candidates=candidates,
+                refine=refine,
+                fit_windows=fit_on,
+                statistics="window",
+                start={**start, **drive_start(fit_on)},
+                generations=generations if len(params) > 2 else 0,
+                prior_weight=PRIOR_WEIGHT,
+                rng=np.random.default_rng(seed + fold),
+            )
+            windows = [_window_entry(cl.windows[j]) for j in block_windows]
+            entry["folds"].append(
+                {
+                    "predict_s": list(blocks[fold]),
+                    "values": cl.values,
+                    "windows": windows,
+                    "met": sum(w["ok"] for w in windows),
+                }
+            )
+            if progress:
+                progress(
+                    f"free run, {name}: fold {fold + 1}/{len(blocks)} "
+                    f"(predicts {blocks[fold][0]:g}-{blocks[fold][1]:g} s): "
+                    f"{entry['folds'][-1]['met']} of {len(windows)} held-out windows met"
+                )
+        whole = F.fit_closed_loop(
+            bit_side,
+            data,
+            wob=wob,
+            parameters=params,
+            candidates=candidates,
+            refine=refine,
+            statistics="window",
+            start={**start, **drive_start(all_windows)},
+            generations=generations if len(params) > 2 else 0,
+            prior_weight=PRIOR_WEIGHT,
+            rng=np.random.default_rng(seed),
+        )
+        entry["in_sample"] = {
+            "values": whole.values,
+            "met": sum(w["ok"] for w in whole.windows),
+            "windows": [_window_entry(w) for w in whole.windows],
+            **_information(whole, len(params)),
+        }
+        entry["heldout_met"] = sum(f["met"] for f in entry["folds"])
+        entry["heldout_windows"] = sum(len(f["windows"]) for f in entry["folds"])
+        costs = [w["cost"] for f in entry["folds"] for w in f["windows"]]
+        entry["heldout_cost"] = float(np.mean([math.log1p(min(c, 1e6)) for c in costs]))
+        entry["params"] = whole.params
+        out["structures"][name] = entry
+    ranked = sorted(
+        out["structures"].items(),
+        key=lambda kv: (-kv[1]["heldout_met"], kv[1]["heldout_cost"], len(kv[1]["parameters"])),
+    )
+    out["selected"] = ranked[0][0]
+    return out
+
+
+def report_lines(report: dict[str, Any]) -> list[str]:
+    """The cross-validation as text: per structure, every fold's held-out windows, then the in-sample fit."""
+
+    def f(v: float | None, fmt: str = ".3g") -> str:
+        return "-" if v is None else format(v, fmt)
+
+    lines = [
+        f"closed-loop block cross-validation ({report['wob']} WOB): fit free-running on all blocks but one, "
+        "predict that one",
+        f"{'structure':12s} {'window':9s} {'stick fraction':>16s} {'period s':>14s} {'top swing':>13s} "
+        f"{'torque p5':>12s} {'torque p95':>12s} {'bit p99':>12s} {'longest stick':>14s}  targets",
+    ]
+    keys = ("stick_fraction", "period_s", "top_speed_swing", "tob_p5", "tob_p95", "bit_speed_p99", "longest_stick_s")
+    widths = (16, 14, 13, 12, 12, 12, 14)
+    for name, entry in report["structures"].items():
+        for fold in entry["folds"]:
+            for w in fold["windows"]:
+                cells = " ".join(
+                    f"{f(w['measured'][k]) + '/' + f(w['predicted'][k]):>{width}s}" for k, width in zip(keys, widths)
+                )
+                verdict = "met" if w["ok"] else "missed"
+                lines.append(f"{name:12s} {w['t0']:4.0f}-{w['t1']:<4.0f} {cells}  {verdict}")
+        ins = entry["in_sample"]
+        lines.append(
+            f"{name:12s} held-out windows met {entry['heldout_met']} of {entry['heldout_windows']} "
+            f"(mean log(1 + cost) {entry['heldout_cost']:.3f}); in sample {ins['met']} of {len(ins['windows'])}; "
+            f"k {ins['k']}, AIC {ins['aic']:.1f}, BIC {ins['bic']:.1f}"
+        )
+    lines.append(f"selected by held-out windows met: {report['selected']}")
+    lines.append("(measured/predicted; targets: stick fraction within 0.05 and period within 10 %)")
+    return lines
