@@ -183,6 +183,15 @@ class ModelParams:
     memory_slip: float = _num(
         0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3
     )
+    wob_torque_gain: float = _num(
+        0.0,
+        "N/(N m)",
+        "a WOB that answers the bit: the bit bears W = max(W_set + gain x torque on bit, 0), where W_set is "
+        "the WOB command (the operator's setpoint, the env's action) and the torque is the shaft's on the bit; "
+        "0 is a WOB the drive holds as commanded",
+        hi=1.0e4,
+        lo_open=False,
+    )
     mu_cb: float = _num(0.45, "-", "Coulomb (kinetic) friction coefficient of the bit", lo_open=False)
     mu_sb: float = _num(0.8, "-", "static friction coefficient of the bit", lo_open=False)
     bit_law: str = _choice(
@@ -305,6 +314,16 @@ class ModelParams:
         g = x**alpha if x >= knee else knee ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / knee)
         return math.copysign(ref * g, wob)
 
+    def responding_wob(self, wob: float, torque: float) -> float:
+        """The WOB the bit bears at setpoint ``wob`` with torque on bit ``torque``: ``max(W_set + gain T, 0)`` (N).
+
+        The kernels' own rule (:func:`drill_env.dynamics.kernels.responding_wob`); the
+        setpoint itself with ``wob_torque_gain = 0``.
+        """
+        if self.wob_torque_gain == 0.0:
+            return wob
+        return max(wob + self.wob_torque_gain * torque, 0.0)
+
     def wob_for_load(self, load: float) -> float:
         """The WOB (N) at which the friction sees the normal load ``load``: the inverse of :meth:`bit_load`."""
         if self.wob_exponent == 1.0:
@@ -320,8 +339,12 @@ class ModelParams:
 
     @property
     def breakaway_torque(self) -> float:
-        """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m)."""
-        return self.mu_sb * self.R_b * self.bit_load(self.wob)
+        """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m).
+
+        With a WOB that answers the bit, the torque at which a fresh contact breaks away:
+        the one that bears the WOB it raises (:meth:`bit_torque_at`).
+        """
+        return self.bit_torque_at(self.mu_sb, self.wob)
 
     def friction_coefficient(self, speed: float) -> float:
         """Friction coefficient of the bit in steady sliding at forward speed ``w`` (rad/s).
@@ -336,6 +359,43 @@ class ModelParams:
         delta = self.stribeck_exponent
         decay = math.exp(-s) if delta == 1.0 else math.exp(-(abs(s) ** delta))
         return self.mu_cb + (self.mu_sb - self.mu_cb) * decay + self.steady_memory_coefficient(speed)
+
+    def bit_torque_at(self, mu: float, wob: float) -> float:
+        """The bit's torque ``T = R_b mu load(W)`` at friction coefficient ``mu`` and WOB setpoint ``wob`` (N m).
+
+        With a WOB that answers the bit (``wob_torque_gain``) the load depends on the torque
+        itself, ``W = max(W_set + gain T, 0)``: Newton's method on ``T - R_b mu load(W(T))``
+        from the setpoint's torque. Raises ``ValueError`` where no torque balances (the
+        load grows faster than the torque: ``R_b mu gain load' >= 1``, the bit locks).
+        """
+        torque = self.R_b * mu * self.bit_load(wob)
+        gain = self.wob_torque_gain
+        if gain == 0.0 or mu == 0.0:
+            return torque
+        for _ in range(100):
+            w = self.responding_wob(wob, torque)
+            slope = 0.0 if w <= 0.0 else self.R_b * mu * gain * self._load_slope(w)
+            g = torque - self.R_b * mu * self.bit_load(w)
+            if slope >= 1.0:
+                raise ValueError(
+                    f"wob_torque_gain = {gain:g} N/(N m): at WOB {w:.4g} N the load answers the torque faster "
+                    f"than the torque grows (R_b mu gain dload/dW = {slope:.3g} >= 1); no torque balances"
+                )
+            step = g / (1.0 - slope)
+            torque -= step
+            if abs(step) <= 1e-13 * max(1.0, abs(torque)):
+                return torque
+        raise ValueError(f"bit torque at mu = {mu:g}, wob = {wob:g} N: Newton's method did not converge")
+
+    def _load_slope(self, wob: float) -> float:
+        """``d bit_load / d W`` at ``wob``."""
+        if self.wob_exponent == 1.0:
+            return 1.0
+        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
+        x = abs(wob) / ref
+        if x >= knee:
+            return alpha * x ** (alpha - 1.0)
+        return knee ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / knee)
 
     def steady_memory_coefficient(self, speed: float) -> float:
         """The memory's share of the steady friction coefficient at ``speed``: ``b ln(1 + D_c / (theta_c |w|))``.

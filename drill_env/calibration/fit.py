@@ -39,6 +39,7 @@ from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpas
 from drill_env.calibration.metrics import WINDOW_S, compare_windows, window_measures, window_spans
 from drill_env.calibration.record import STUCK_SPEED, Record
 from drill_env.calibration.replay import bit_side_rate, replay_batch
+from drill_env.calibration.wob import wob_setpoint
 from drill_env.params import ModelParams, preset
 
 __all__ = [
@@ -964,8 +965,10 @@ def closed_loop_run(
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
 
 
-CLOSED_LOOP_WOB = ("measured", "median")
-"""What a free run sees as WOB: the record's measured WOB, sample by sample, or a window's median held constant."""
+CLOSED_LOOP_WOB = ("measured", "median", "setpoint")
+"""What a free run sees as WOB: the record's measured WOB, sample by sample; a window's median held constant;
+or the setpoint the record implies, its slow part (:func:`~drill_env.calibration.wob.wob_setpoint`), as an env
+commands it. A model whose WOB answers the bit is fed the setpoint in every mode but the median's."""
 CLOSED_LOOP_LEAD_S = 2.0
 """Seconds of the record a window's free run goes through before the window, so that it forgets its start."""
 WINDOW_MARGIN_S = 0.5
@@ -980,7 +983,7 @@ def record_windows(data: FitData, window_s: float = WINDOW_S) -> list[tuple[floa
 def check_closed_loop_wob(wob: str) -> None:
     """Refuse a WOB mode other than :data:`CLOSED_LOOP_WOB`."""
     if wob not in CLOSED_LOOP_WOB:
-        raise ValueError(f"wob = {wob!r} is not allowed: 'measured' or 'median'")
+        raise ValueError(f"wob = {wob!r} is not allowed: one of {', '.join(map(repr, CLOSED_LOOP_WOB))}")
 
 
 def closed_loop_windows(
@@ -997,8 +1000,10 @@ def closed_loop_windows(
     record's, sample by sample (``wob="measured"``: the rig's WOB is an input the record
     holds, and it swings by 40-100 N within a window), or the window's median held
     constant (``"median"``). Before the record's first sample and after its last, the WOB
-    is held at the end value. Returns the 10 Hz low-passed ``bit_speed``, ``bit_torque``
-    and ``top_speed`` of the window itself. All runs go in one batch.
+    is held at the end value. A model whose WOB answers the bit (``wob_torque_gain``) is
+    fed the setpoint the record implies instead (:func:`~drill_env.calibration.wob.wob_setpoint`),
+    and its own WOB answers its own torque. Returns the 10 Hz low-passed ``bit_speed``,
+    ``bit_torque`` and ``top_speed`` of the window itself. All runs go in one batch.
     """
     check_closed_loop_wob(wob)
     fs = data.fs
@@ -1007,11 +1012,22 @@ def closed_loop_windows(
     post = int(round(WINDOW_MARGIN_S * fs))
     cuts = [(int(round(t0 * fs)), int(round(t1 * fs))) for t0, t1 in spans]
     length = max(i1 - i0 for i0, i1 in cuts) + pre + post
-    if wob == "measured":
-        rows = [data.wob[np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)] for i0, _ in cuts]
-    else:
-        rows = [np.full(length, float(np.median(data.record.wob[i0:i1]))) for i0, i1 in cuts]
-    series = np.tile(np.stack(rows), (len(params_list), 1))
+    blocks: dict[float, np.ndarray] = {}
+
+    def wob_rows(gain: float) -> np.ndarray:
+        # the WOB command of each window's run: the record's, or for a model whose WOB
+        # answers the bit the setpoint the record implies (one rule: calibration.wob)
+        if gain not in blocks:
+            w = wob_setpoint(data.wob, data.bit_torque, gain, fs, slow_input=wob == "setpoint")
+            if wob in ("measured", "setpoint"):
+                rows = [w[np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)] for i0, _ in cuts]
+            else:
+                raw = wob_setpoint(data.record.wob, data.bit_torque, gain, fs)
+                rows = [np.full(length, float(np.median(raw[i0:i1]))) for i0, i1 in cuts]
+            blocks[gain] = np.stack(rows)
+        return blocks[gain]
+
+    series = np.vstack([wob_rows(q.wob_torque_gain) for q in params_list])
     runs = [q for q in params_list for _ in spans]
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
     run = closed_loop_run(runs, length * data.dt, series, data.dt, start)
@@ -1155,7 +1171,11 @@ def whole_record_run(params: ModelParams, data: FitData, wob: str = "measured") 
     """One free run over the whole record (raw rates, shape ``(n,)``), at its measured WOB or its median."""
     check_closed_loop_wob(wob)
     n = len(data.t)
-    w = data.wob[None, :] if wob == "measured" else float(np.median(data.record.wob))
+    gain = params.wob_torque_gain
+    if wob in ("measured", "setpoint"):
+        w = wob_setpoint(data.wob, data.bit_torque, gain, data.fs, slow_input=wob == "setpoint")[None, :]
+    else:
+        w = float(np.median(wob_setpoint(data.record.wob, data.bit_torque, gain, data.fs)))
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
     run = closed_loop_run([params], n * data.dt, w, data.dt, start)
     return {k: v[0][:n] for k, v in run.items()}
@@ -1225,6 +1245,7 @@ def fit_closed_loop(
     mean_torque = float(np.mean(data.record.bit_torque[seen]))
     mean_top = float(np.mean(data.record.top_speed[seen]))
     median_wob = float(np.median(data.record.wob[seen]))
+    wob_seen, torque_seen = data.record.wob[seen], data.bit_torque[seen]
 
     def build(u: np.ndarray) -> ModelParams | None:
         v = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
@@ -1233,13 +1254,16 @@ def fit_closed_loop(
         gear = bit_side.gear_ratio
         k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
         others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping")}
+        gain = others.get("wob_torque_gain", bit_side.wob_torque_gain)
+        # the nominal WOB: the record's, or the setpoint it implies for a WOB that answers the bit
+        nominal = median_wob if gain == 0.0 else float(np.median(wob_seen - gain * torque_seen))
         try:
             q = with_top_assembly(bit_side, v["J_top"]).replace(
                 voltage=CLOSED_LOOP_VOLTAGE,
                 torque_constant=k_motor,
                 emf_constant=k_motor,
                 armature_resistance=(gear * k_motor) ** 2 / cm,
-                wob=median_wob,
+                wob=max(nominal, 0.0),
                 **others,
             )
             # the step from the final drive: with_top_assembly saw the template's

@@ -27,6 +27,7 @@ import numpy as np
 
 from drill_env.calibration import fit as F
 from drill_env.calibration.metrics import drive_line
+from drill_env.calibration.wob import wob_torque_gain
 from drill_env.params import ModelParams
 
 __all__ = ["STRUCTURES", "Structure", "structure_parameters", "closed_loop_cv", "STATISTICS_PER_WINDOW"]
@@ -66,6 +67,17 @@ STRUCTURES: dict[str, Structure] = {
             ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b"),
             "the drive and the bit side (shaft, friction law) fitted together, free-running",
         ),
+        Structure(
+            "drive+wob",
+            ("wob_torque_gain",),
+            "the replay fit's bit side, the drive, and a WOB that answers the torque on bit (W = W_set + gain T)",
+        ),
+        Structure(
+            "drive+bit+wob",
+            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", "wob_torque_gain"),
+            "as drive+bit, and a WOB that answers the torque on bit (W = W_set + gain T, the setpoint from the "
+            "record by calibration.wob's rule)",
+        ),
     )
 }
 """The candidate structures ``calibrate --free-run-cv`` compares (memory and WOB-law fields join
@@ -79,11 +91,13 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
     its prior). A law with memory adds its three fields, a WOB law its exponent.
     """
     fields = list(structure.fields)
-    if fields:
+    if set(fields) - {"wob_torque_gain"}:  # a structure that moves the bit side moves all of its law
         if bit_side.contact_ageing > 0:
             fields += list(F.MEMORY_PARAMETERS)
         if bit_side.wob_exponent != 1.0:
             fields.append("wob_exponent")
+        if bit_side.stribeck_exponent != 1.0:
+            fields.append("stribeck_exponent")
     prior = {p.name: p for p in F.REPLAY_PARAMETERS}
     out = list(F.CLOSED_LOOP_PARAMETERS)
     for name in fields:
@@ -96,6 +110,13 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
         if name == "wob_exponent":
             lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
             out.append(F.FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
+            continue
+        if name == "stribeck_exponent":
+            lo, hi = max(value - 1.0, 1.0), min(value + 1.0, 4.0)
+            out.append(F.FreeParameter(name, lo, hi, "linear", "-", "Stribeck exponent delta"))
+            continue
+        if name == "wob_torque_gain":
+            out.append(F.FreeParameter(name, 5.0, 300.0, "log", "N/(N m)", "the WOB's response to the torque on bit"))
             continue
         doc = base.doc if base is not None else "Coulomb friction coefficient of the bit"
         unit = base.unit if base is not None else "-"
@@ -142,7 +163,7 @@ def closed_loop_cv(
     structures: tuple[str, ...] = tuple(STRUCTURES),
     *,
     folds: int = 3,
-    wob: str = "measured",
+    wob: str = "setpoint",
     candidates: int = 128,
     refine: int = 3,
     generations: int = 30,
@@ -152,7 +173,11 @@ def closed_loop_cv(
     """Fit each structure free-running on all blocks but one and predict that one, for every block.
 
     Each fit starts from the replay fit's bit side and the drive line the record gives by
-    equation error (:func:`~drill_env.calibration.metrics.drive_line`).
+    equation error (:func:`~drill_env.calibration.metrics.drive_line`). Every structure is
+    fed the WOB setpoint the record implies (``wob="setpoint"``, the default): its slow
+    part, as an env commands it, for a structure whose WOB is an input; the record's WOB
+    less the response for one whose WOB answers the bit. The record's own WOB swings at
+    the cycle's pace would otherwise entrain any model to the record's phase.
 
     Returns, per structure: per fold the held-out block, the fitted values and each held-out
     window's measured and predicted statistics (with whether the closed-loop targets hold);
@@ -178,28 +203,43 @@ def closed_loop_cv(
         return {"J_top": line["top_inertia_kgm2"], "motor_damping": line["damping_Nms_per_rad"]}
 
     held = _fold_windows(data, blocks)
+    response = wob_torque_gain(data.record.wob, data.record.bit_torque, data.fs)
     all_windows = list(range(len(spans)))
     out: dict[str, Any] = {"blocks_s": [list(b) for b in blocks], "wob": wob, "structures": {}}
     for name in structures:
         params = structure_parameters(STRUCTURES[name], bit_side)
-        start = {p.name: float(getattr(bit_side, p.name)) for p in params if hasattr(bit_side, p.name)}
+        start = {
+            p.name: float(getattr(bit_side, p.name))
+            for p in params
+            if hasattr(bit_side, p.name) and (p.transform != "log" or getattr(bit_side, p.name) > 0)
+        }
+        if "wob_torque_gain" in start and response is not None and response["gain_N_per_Nm"] > 0:
+            start["wob_torque_gain"] = response["gain_N_per_Nm"]  # the record's own, by regression
         entry: dict[str, Any] = {"doc": STRUCTURES[name].doc, "parameters": [p.name for p in params], "folds": []}
-        for fold, block_windows in enumerate(held):
-            fit_on = [j for j in all_windows if j not in block_windows]
-            cl = F.fit_closed_loop(
+
+        def fit_on(
+            windows: list[int],
+            rng_seed: int,
+            params: tuple[F.FreeParameter, ...] = params,
+            start: dict[str, float] = start,
+        ) -> F.ClosedLoopFit:
+            return F.fit_closed_loop(
                 bit_side,
                 data,
                 wob=wob,
                 parameters=params,
                 candidates=candidates,
                 refine=refine,
-                fit_windows=fit_on,
+                fit_windows=windows,
                 statistics="window",
-                start={**start, **drive_start(fit_on)},
+                start={**start, **drive_start(windows)},
                 generations=generations if len(params) > 2 else 0,
                 prior_weight=PRIOR_WEIGHT,
-                rng=np.random.default_rng(seed + fold),
+                rng=np.random.default_rng(rng_seed),
             )
+
+        for fold, block_windows in enumerate(held):
+            cl = fit_on([j for j in all_windows if j not in block_windows], seed + fold)
             windows = [_window_entry(cl.windows[j]) for j in block_windows]
             entry["folds"].append(
                 {
@@ -215,19 +255,7 @@ def closed_loop_cv(
                     f"(predicts {blocks[fold][0]:g}-{blocks[fold][1]:g} s): "
                     f"{entry['folds'][-1]['met']} of {len(windows)} held-out windows met"
                 )
-        whole = F.fit_closed_loop(
-            bit_side,
-            data,
-            wob=wob,
-            parameters=params,
-            candidates=candidates,
-            refine=refine,
-            statistics="window",
-            start={**start, **drive_start(all_windows)},
-            generations=generations if len(params) > 2 else 0,
-            prior_weight=PRIOR_WEIGHT,
-            rng=np.random.default_rng(seed),
-        )
+        whole = fit_on(all_windows, seed)
         entry["in_sample"] = {
             "values": whole.values,
             "met": sum(w["ok"] for w in whole.windows),

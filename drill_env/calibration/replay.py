@@ -245,12 +245,16 @@ def pack_bit_side(params: ModelParams) -> np.ndarray:
     """Packed parameters of the two-disk chain collar -> bit (the collar's speed is the input).
 
     Same layout as :func:`drill_env.dynamics.model.pack`, torque drive (unused), so the
-    simulator's kernels evaluate it unchanged.
+    simulator's kernels evaluate it unchanged. A WOB that answers the bit
+    (``wob_torque_gain``) is off: a replay feeds the law the measured WOB, which is the
+    response already.
     """
     full = pack(params.replace(drive="torque", torque=0.0))
     head = full[: K.P_CHAIN].copy()
     head[K.P_N] = 2
     head[K.P_CRT] = 0.0
+    # the record's WOB is the load cell's, the WOB as it already answers the bit: the law takes it as it is
+    head[K.P_WGAIN] = 0.0
     return np.concatenate([head, [1.0 / params.J_r, 1.0 / params.J_b, params.k_b, params.c_b]])
 
 

@@ -192,13 +192,15 @@ class ContinuationSystem:
         the boundaries the continuation draws are a fresh contact's.
         """
         q = self.at(value)
-        return q.mu_sb * q.R_b * q.bit_load(q.wob)
+        return q.breakaway_torque
 
     def breakaway_ratio(self, x: np.ndarray, value: float) -> tuple[float, np.ndarray]:
         """Break-away torque at reduced state ``x`` over a fresh contact's, and its gradient in ``x``.
 
         ``(mu_sb + b ln(1 + theta / theta_c)) / mu_sb``: the contact age ``theta`` of a
         law with memory raises the torque a stuck bit holds; 1 (gradient 0) without memory.
+        With a WOB that answers the torque each threshold bears the WOB it raises
+        (:meth:`ModelParams.bit_torque_at`), and the ratio is theirs.
         """
         g = np.zeros(self.dim)
         ia = self.contact_age
@@ -206,10 +208,20 @@ class ContinuationSystem:
             return 1.0, g
         q = self.at(value)
         theta = float(x[ia])
-        ratio = q.static_friction_coefficient(theta) / q.mu_sb
-        if theta > 0.0:  # a negative age counts as 0 (as in the kernels)
-            g[ia] = q.contact_ageing / (q.mu_sb * (q.ageing_time + theta))
-        return ratio, g
+        mu = q.static_friction_coefficient(theta)
+        dmu = q.contact_ageing / (q.ageing_time + theta) if theta > 0.0 else 0.0  # a negative age counts as 0
+        if q.wob_torque_gain == 0.0:
+            ratio = mu / q.mu_sb
+            g[ia] = dmu / q.mu_sb
+            return ratio, g
+        # a WOB that answers the torque: the aged threshold bears the WOB it raises itself,
+        # T = R_b mu load(W_set + gain T), so dT/dmu = R_b load / (1 - R_b mu gain load')
+        fresh = q.breakaway_torque
+        aged = q.bit_torque_at(mu, q.wob)
+        w = q.responding_wob(q.wob, aged)
+        slope = q.R_b * mu * q.wob_torque_gain * q._load_slope(w) if w > 0.0 else 0.0
+        g[ia] = q.R_b * q.bit_load(w) * dmu / (1.0 - slope) / fresh
+        return aged / fresh, g
 
 
 @lru_cache(maxsize=4096)

@@ -2,7 +2,8 @@
 
 At constant rotation every disk turns at the same speed ``w`` and the table torque
 balances the viscous losses and the bit's sliding torque:
-``u(w) = (c_rt + c_rb) w + R_b W mu_b(w)``. The solvers here find ``w`` for a drive
+``u(w) = (c_rt + c_rb) w + R_b W mu_b(w)``, where a WOB that answers the bit bears
+``W = W_set + gain T`` (:meth:`~drill_env.params.ModelParams.bit_torque_at`). The solvers here find ``w`` for a drive
 command, the command for a speed, and the field preset's DC-drive voltage.
 """
 
@@ -62,7 +63,7 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        return u0 - c_total * w - p.R_b * p.bit_load(p.wob) * friction_coefficient(p, w)
+        return u0 - c_total * w - p.bit_torque_at(friction_coefficient(p, w), p.wob)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -89,7 +90,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        return u0 - c_total * w - p.R_b * p.bit_load(wob) * friction_coefficient(p, w)
+        return u0 - c_total * w - p.bit_torque_at(friction_coefficient(p, w), wob)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -115,7 +116,7 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     The inverse of :func:`constant_rotation_speed`: at constant rotation the table
     delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
     """
-    torque = (p.c_rt + p.c_rb) * speed + p.R_b * p.bit_load(wob) * friction_coefficient(p, speed)
+    torque = (p.c_rt + p.c_rb) * speed + p.bit_torque_at(friction_coefficient(p, speed), wob)
     if p.drive == "torque":
         return torque
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed

@@ -61,7 +61,8 @@ P_WREF = 18  # reference WOB of that law (N)
 P_AGEING = 19  # contact ageing b: friction coefficient gained per e-fold of contact age (0: no memory)
 P_AGE_RATE = 20  # 1 / theta_c (1/s)
 P_SLIP_RATE = 21  # 1 / D_c (1/rad)
-P_CHAIN = 22  # 1/J of each disk, then stiffnesses, then dampings
+P_WGAIN = 22  # WOB's response to the torque on bit beta (N per N m; 0: the WOB is the command's)
+P_CHAIN = 23  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
@@ -113,8 +114,12 @@ def bit_load(p: np.ndarray, wob: float) -> float:
     ``alpha < 1``, which a continuation from zero WOB cannot step through. Odd in ``W``,
     so a step to a WOB just below 0 stays defined.
     """
-    alpha = p[P_WEXP]
-    ref = p[P_WREF]  # read before the branch (see the note on reference counts below)
+    return load_of(wob, p[P_WEXP], p[P_WREF])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def load_of(wob: float, alpha: float, ref: float) -> float:
+    """:func:`bit_load` on scalars: the WOB law's exponent ``alpha`` and reference ``ref`` given."""
     if alpha == 1.0:
         return wob
     x = abs(wob) / ref
@@ -124,6 +129,40 @@ def bit_load(p: np.ndarray, wob: float) -> float:
         k = WOB_LAW_KNEE
         g = k ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / k)
     return ref * g if wob >= 0.0 else -(ref * g)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def load_slope(wob: float, alpha: float, ref: float) -> float:
+    """``d load_of / d wob``: the WOB law's slope at ``wob`` (1 for the proportional law)."""
+    if alpha == 1.0:
+        return 1.0
+    x = abs(wob) / ref
+    k = WOB_LAW_KNEE
+    if x >= k:
+        return alpha * x ** (alpha - 1.0)
+    return k ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / k)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def responding_wob(wob: float, gain: float, torque: float) -> float:
+    """The WOB the bit bears when it answers the torque on bit: ``max(W_set + beta tau_r, 0)`` (N).
+
+    ``wob`` is the setpoint (the operator's, the env's action), ``gain`` the response
+    ``beta`` (N per N m) and ``torque`` the shaft's torque on the bit. ``beta = 0`` returns
+    the setpoint: the WOB is an input. The bit cannot pull, so the load stops at 0.
+    """
+    if gain == 0.0:
+        return wob
+    return max(wob + gain * torque, 0.0)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def bit_wob(z: np.ndarray, p: np.ndarray, wob: float) -> float:
+    """The WOB on the bit at state ``z`` for the setpoint ``wob`` (see :func:`responding_wob`)."""
+    gain = p[P_WGAIN]
+    if gain == 0.0:
+        return wob
+    return responding_wob(wob, gain, reaction_torque(z, p))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -180,7 +219,7 @@ def static_torque(z: np.ndarray, p: np.ndarray, wob: float) -> float:
     """Break-away torque of the bit at state ``z``: ``R_b W_b (mu_sb + b ln(1 + theta / theta_c))`` (N m)."""
     n = int(p[P_N])
     theta = z[2 * n + 1]
-    load = p[P_RB] * bit_load(p, wob)
+    load = p[P_RB] * bit_load(p, bit_wob(z, p, wob))
     return load * p[P_MUS] + load * p[P_AGEING] * ageing_factor(theta, p[P_AGE_RATE])
 
 
@@ -263,6 +302,14 @@ _Consts = namedtuple(
         "rbwa",  # R_b * W_b * b: torque per unit of the ageing factor
         "age_rate",  # 1 / theta_c
         "slip_rate",  # 1 / D_c
+        "wresp",  # True when the WOB answers the torque on bit (wob_torque_gain != 0)
+        "wset",  # WOB setpoint (N), ctrl[1]
+        "wgain",  # beta: N of WOB per N m of torque on bit
+        "walpha",  # exponent of the WOB law
+        "wref",  # reference WOB of the WOB law
+        "rb",  # R_b
+        "mus",  # mu_s
+        "ageing",  # b
     ],
 )
 
@@ -276,7 +323,7 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
     """
     gear = p[P_GEAR]
     vmax = p[P_VMAX]
-    wob = bit_load(p, ctrl[1])
+    wob = bit_load(p, ctrl[1])  # the setpoint's load: the bit's own with no response
     return _Consts(
         n,
         2 * n - 2,
@@ -308,6 +355,14 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
         p[P_RB] * wob * p[P_AGEING],
         p[P_AGE_RATE],
         p[P_SLIP_RATE],
+        p[P_WGAIN] != 0.0,
+        ctrl[1],
+        p[P_WGAIN],
+        p[P_WEXP],
+        p[P_WREF],
+        p[P_RB],
+        p[P_MUS],
+        p[P_AGEING],
     )
 
 
@@ -338,7 +393,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
         e = 0.0
     # the memory: its torque and the contact age's rate (scalars; zero without memory)
     if c.mem:
-        t_mem = c.rbwa * ageing_factor(theta, c.age_rate)
+        age_f = ageing_factor(theta, c.age_rate)
         # the slip speed |w| with the mode's sign: in forward (backward) slip the speed's
         # own (negated) value, so the field stays smooth through w = 0 where a step's
         # stages or a grazing orbit's Newton iterate cross it before the switch
@@ -350,7 +405,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
             slip = abs(yb)
         age_dot = 1.0 - theta * slip * c.slip_rate
     else:
-        t_mem = 0.0
+        age_f = 0.0
         age_dot = 0.0
     # torque transmitted by each connection: acts + on disk i-1, - on disk i
     # (first pass stores it in dz's twist slots, which are overwritten below)
@@ -377,14 +432,23 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
         ab = 0.0
     else:
         tau_r = -fb - c.crb * yb
-        if mode == SLIP_POS:
-            tb = c.rbw * (c.muc + c.dmu * e) + t_mem
-        elif mode == SLIP_NEG:
-            tb = -(c.rbw * (c.muc + c.dmu * e) + t_mem)
-        elif mode == BAND_FWD:
-            tb = c.tau_s + t_mem
+        # the friction's normal load: the setpoint's, or the WOB as it answers the torque
+        if c.wresp:
+            rbw = c.rb * load_of(responding_wob(c.wset, c.wgain, tau_r), c.walpha, c.wref)
+            tau_s = rbw * c.mus
+            t_mem = rbw * c.ageing * age_f
         else:
-            tb = -(c.tau_s + t_mem)
+            rbw = c.rbw
+            tau_s = c.tau_s
+            t_mem = c.rbwa * age_f
+        if mode == SLIP_POS:
+            tb = rbw * (c.muc + c.dmu * e) + t_mem
+        elif mode == SLIP_NEG:
+            tb = -(rbw * (c.muc + c.dmu * e) + t_mem)
+        elif mode == BAND_FWD:
+            tb = tau_s + t_mem
+        else:
+            tb = -(tau_s + t_mem)
         ab = (tau_r - tb) * c.jb
     dz[row, ib] = ab
     # twist rates last (they overwrite the connection torques)
@@ -542,10 +606,10 @@ def _free_steps_chain4(
     ``z`` left at that step's start for :func:`advance` to locate the switch. Returns
     ``(steps taken, stuck_time, stuck_since_record, g0, until_record, n_rec)``. Between
     steps the state never goes through memory (1.3-2x one string's speed). The paper's law
-    without memory only (the lanes' case, and the bench's); other laws return at once and
-    take the general steps.
+    without memory and with the WOB an input only (the lanes' case, and the bench's); other
+    laws return at once and take the general steps.
     """
-    if not c.paper or c.mem or c.delta != 1.0:
+    if not c.paper or c.mem or c.delta != 1.0 or c.wresp:
         return 0, stuck_time, stuck_since_record, g0_old, until_record, n_rec
     k1, k2, k3, c1, c2, c3, jp, jr = _chain4(p, c)
     z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7], z[8], z[9]
@@ -639,9 +703,15 @@ def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, flo
     theta = z[ib + 3]
     # reaction_torque: -k_b x_b + c_b (y_r - y_b) - c_rb y_b
     tau_r = -c.kb * z[ib - 1] + c.cb * (z[ib - 2] - yb) - c.crb * yb
-    tau_s = c.tau_s
+    if c.wresp:  # the break-away's load is the WOB as it answers the torque
+        rbw = c.rb * load_of(responding_wob(c.wset, c.wgain, tau_r), c.walpha, c.wref)
+        tau_s = rbw * c.mus
+        rbwa = rbw * c.ageing
+    else:
+        tau_s = c.tau_s
+        rbwa = c.rbwa
     if c.mem:  # the static torque grows with the contact's age
-        tau_s += c.rbwa * ageing_factor(theta, c.age_rate)
+        tau_s += rbwa * ageing_factor(theta, c.age_rate)
     dv = c.dv
     n_g = 1
     g1 = 0.0
@@ -718,7 +788,7 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         if mode == SLIP_POS or mode == SLIP_NEG or mode == BAND_FWD or mode == BAND_BWD:
             # the bit torque's memory term +-R_b W b ln(1 + theta / theta_c)
             rate = p[P_AGE_RATE]
-            dt_dtheta = p[P_RB] * bit_load(p, ctrl[1]) * ageing * rate / (1.0 + max(theta, 0.0) * rate)
+            dt_dtheta = p[P_RB] * bit_load(p, bit_wob(z, p, ctrl[1])) * ageing * rate / (1.0 + max(theta, 0.0) * rate)
             sign = 1.0 if mode == SLIP_POS or mode == BAND_FWD else -1.0
             jac[ib, ia] = -sign * dt_dtheta * p[j0 + n - 1]
     if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
@@ -736,9 +806,27 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
             s_w = p[P_LAMBDA] * w
             delta = p[P_DELTA]
             slope = 1.0 if delta == 1.0 else delta * abs(s_w) ** (delta - 1.0) * (1.0 if s_w >= 0 else -1.0)
-            load = bit_load(p, ctrl[1])
+            load = bit_load(p, bit_wob(z, p, ctrl[1]))
             dmu = -p[P_RB] * load * (p[P_MUS] - p[P_MUC]) * p[P_LAMBDA] * slope * stribeck_decay(s_w, delta)
             jac[2 * n - 2, 2 * n - 2] -= dmu * jb_inv
+        gain = p[P_WGAIN]
+        wob = bit_wob(z, p, ctrl[1])
+        if gain != 0.0 and wob > 0.0:
+            # the WOB answers the torque on bit: T_b's load moves with tau_r = -k_b x_b + c_b (y_r - y_b) - c_rb y_b
+            ib = 2 * n - 2
+            age = ageing_factor(z[2 * n + 1], p[P_AGE_RATE]) * p[P_AGEING]
+            if mode == SLIP_POS or mode == SLIP_NEG:
+                w = z[ib] if mode == SLIP_POS else -z[ib]
+                mu = p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * w, p[P_DELTA]) + age
+            else:
+                mu = p[P_MUS] + age
+            sign = 1.0 if mode == SLIP_POS or mode == BAND_FWD else -1.0
+            d_tb = sign * p[P_RB] * load_slope(wob, p[P_WEXP], p[P_WREF]) * mu * gain  # dT_b / dtau_r
+            kb = p[k0 + n - 2]
+            cb = p[c0 + n - 2]
+            jac[ib, ib - 1] -= d_tb * -kb * jb_inv
+            jac[ib, ib - 2] -= d_tb * cb * jb_inv
+            jac[ib, ib] -= d_tb * -(cb + p[P_CRB]) * jb_inv
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -906,7 +994,8 @@ def advance(
     # for RK4 below (each inlined copy is compiled code to pay for at the first call)
     fresh = True
     n_g, g0_old, g1_old = 0, 0.0, 0.0
-    free_law = c.paper and not c.mem and c.delta == 1.0  # the laws _free_steps_chain4 takes
+    # the laws _free_steps_chain4 takes: the paper's, memoryless, the WOB an input
+    free_law = c.paper and not c.mem and c.delta == 1.0 and not c.wresp
     step = 0
     while step < n_steps:
         # the four-disk chain takes the steps without a switch in registers (with their

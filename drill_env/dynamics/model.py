@@ -59,6 +59,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_AGEING] = params.contact_ageing
     head[K.P_AGE_RATE] = 1.0 / params.ageing_time
     head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
+    head[K.P_WGAIN] = params.wob_torque_gain
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
@@ -162,11 +163,15 @@ def equilibrium_state(params: ModelParams, speed: float, wob: float | None = Non
     z = np.zeros(idx.dim)
     p = pack(params)
     n = params.n_disks
-    t_sl = K.slip_friction(speed, p, wob) if speed >= 0 else -K.slip_friction(-speed, p, wob)
+    if params.wob_torque_gain == 0.0:
+        t_sl = K.slip_friction(speed, p, wob) if speed >= 0 else -K.slip_friction(-speed, p, wob)
+        if params.contact_ageing > 0.0 and speed != 0.0:
+            t_sl += np.copysign(K.steady_memory_torque(speed, p, wob), speed)
+    else:  # the WOB answers the torque: the torque that bears its own WOB
+        t_sl = float(np.copysign(params.bit_torque_at(params.friction_coefficient(abs(speed)), wob), speed))
     if params.contact_ageing > 0.0 and speed != 0.0:
         # steady sliding holds the contact age at D_c / |w|, and the friction with it
         z[idx.contact_age] = params.memory_slip / abs(speed)
-        t_sl += np.copysign(K.steady_memory_torque(speed, p, wob), speed)
     z[idx.speeds()] = speed
     torque_below = params.c_rb * speed + t_sl
     stiff = p[K.P_CHAIN + n : K.P_CHAIN + 2 * n - 1]
@@ -245,9 +250,9 @@ class Trajectory:
     def bit_torque(self) -> np.ndarray:
         """Bit-rock torque T_b (N m): reaction torque while stuck, sliding friction otherwise."""
         p = pack(self.params)
-        wob = self.ctrl[1]
+        wob = self.wob
         # the memory's share of the torque at each sample's contact age (0 without memory)
-        load = self.params.R_b * self.params.bit_load(wob)
+        load = self.params.R_b * np.array([self.params.bit_load(float(w)) for w in wob])
         age = np.maximum(self.states[:, self.index.contact_age], 0.0)
         memory = load * p[K.P_AGEING] * np.log1p(age * p[K.P_AGE_RATE])
         static = self.params.mu_sb * load + memory
@@ -257,12 +262,18 @@ class Trajectory:
             if mode == K.STICK:
                 out[k] = K.reaction_torque(z, p)
             elif mode == K.SLIP_POS:
-                out[k] = K.slip_friction(w, p, wob) + memory[k]
+                out[k] = K.slip_friction(w, p, wob[k]) + memory[k]
             elif mode == K.SLIP_NEG:
-                out[k] = -(K.slip_friction(-w, p, wob) + memory[k])
+                out[k] = -(K.slip_friction(-w, p, wob[k]) + memory[k])
             else:
                 out[k] = static[k] if mode == K.BAND_FWD else -static[k]
         return out
+
+    @property
+    def wob(self) -> np.ndarray:
+        """The WOB the bit bears (N), as a load cell reads it: the command, or as it answers the torque on bit."""
+        p = pack(self.params)
+        return np.array([K.bit_wob(z, p, float(self.ctrl[1])) for z in self.states])
 
     def events_of(self, kind: str) -> list[SwitchEvent]:
         """Events of one kind, e.g. ``"slip->stick"``."""

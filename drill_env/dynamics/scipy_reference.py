@@ -29,8 +29,10 @@ def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closur
 
     def f(_t: float, z: np.ndarray) -> list[float]:
         y_t, x_p, y_p, x_r, y_r, x_b, y_b = z[:7]
-        # the law written out here (not the kernel's), so the reference stays independent
-        load = wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent
+        # the law written out here (not the kernel's), so the reference stays independent;
+        # a WOB that answers the bit bears the setpoint plus gain x the shaft's torque on it
+        w = max(wob + q.wob_torque_gain * (q.c_b * (y_r - y_b) - q.c_rb * y_b - q.k_b * x_b), 0.0)
+        load = w if q.wob_exponent == 1.0 else q.wob_reference * (w / q.wob_reference) ** q.wob_exponent
         decay = math.exp(-(abs(q.lambda_b * y_b) ** q.stribeck_exponent))
         t_sl = q.R_b * load * (q.mu_cb + (q.mu_sb - q.mu_cb) * decay)
         memory = []
@@ -92,16 +94,20 @@ def simulate_reference(
     """Integrate the four-disk torque-driven model from rest for ``t_end`` seconds.
 
     With memory the state carries the contact age (8 entries) and the bit breaks away when
-    the reaction torque reaches ``R_b W (mu_sb + b ln(1 + theta / theta_c))``.
+    the reaction torque reaches ``R_b W (mu_sb + b ln(1 + theta / theta_c))``. With
+    ``wob_torque_gain`` the bit bears ``W = max(W_set + gain tau_r, 0)``, ``tau_r`` the
+    shaft's torque on it.
     """
     if q.n_pipe != 1 or q.drive != "torque" or q.bit_law != "paper":
         raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, drive='torque', bit_law='paper'")
     wob = q.wob if wob is None else wob
     u = q.torque
-    load = q.R_b * (wob if q.wob_exponent == 1.0 else q.wob_reference * (wob / q.wob_reference) ** q.wob_exponent)
     memory = q.contact_ageing > 0.0
 
     def break_torque(z: np.ndarray) -> float:
+        # the stuck bit's WOB: the setpoint plus gain x the torque the shaft holds it with
+        w = max(wob + q.wob_torque_gain * (q.c_b * z[4] - q.k_b * z[5]), 0.0)
+        load = q.R_b * (w if q.wob_exponent == 1.0 else q.wob_reference * (w / q.wob_reference) ** q.wob_exponent)
         aged = q.contact_ageing * math.log(1.0 + max(z[7], 0.0) / q.ageing_time) if memory else 0.0
         return load * (q.mu_sb + aged)
 

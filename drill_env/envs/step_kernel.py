@@ -257,7 +257,8 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     k_noise = noise_next[i]
     noise_next[i] = k_noise + 1
     r_cur = z[ic] + cfg[C_CURRENT_NOISE] * noise_draws[i, k_noise, 0]
-    r_wob_m = w_now + cfg[C_WOB_NOISE] * noise_draws[i, k_noise, 1]
+    # the load cell reads the WOB the bit bears: the setpoint, or as it answers the torque on bit
+    r_wob_m = K.bit_wob(z, packed[i], w_now) + cfg[C_WOB_NOISE] * noise_draws[i, k_noise, 1]
     for j in range(depth - 1):
         for q in range(5):
             history[i, j, q] = history[i, j + 1, q]

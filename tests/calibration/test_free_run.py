@@ -57,3 +57,48 @@ def test_the_bit_side_moves_within_its_spread_of_the_replay_values():
     k = params["k_b"]
     assert k.lo == pytest.approx(q.k_b / FR.BIT_SIDE_SPREAD) and k.hi == pytest.approx(q.k_b * FR.BIT_SIDE_SPREAD)
     assert set(p.name for p in FR.structure_parameters(FR.STRUCTURES["drive"], q)) == {"J_top", "motor_damping"}
+
+
+def _answering_record(gain: float, seconds: float = 12.0):
+    """A free run of the shipped rig whose WOB answers its torque, recorded as its load cell reads it."""
+    q = preset("rig-calibrated").replace(wob_torque_gain=gain, wob=585.0 - gain * 2.2)
+    n = int(seconds * 1000)
+    t = np.arange(n) * 1e-3
+    setpoint = q.wob + 20.0 * np.sin(2 * np.pi * t / seconds)
+    run = F.closed_loop_run([q], n * 1e-3, setpoint[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    torque = run["bit_torque"][0]
+    wob = np.maximum(setpoint + gain * torque, 0.0)
+    rec = Record(t, run["top_speed"][0], run["bit_speed"][0], torque, wob, source="free run")
+    return q, setpoint, F.prepare(rec)
+
+
+def test_the_setpoint_and_gain_of_an_answering_wob_are_read_back():
+    from drill_env.calibration.wob import wob_setpoint, wob_torque_gain
+
+    q, setpoint, data = _answering_record(60.0)
+    fit = wob_torque_gain(data.record.wob, data.record.bit_torque, data.fs)
+    assert abs(fit["gain_N_per_Nm"] - 60.0) / 60.0 < 0.05 and fit["r2"] > 0.95
+    est = wob_setpoint(data.record.wob, data.bit_torque, 60.0, data.fs)
+    inner = slice(2000, len(est) - 2000)  # the slow filter's edges
+    assert np.max(np.abs(est[inner] - setpoint[inner])) < 10.0  # N, against a 20 N swing
+    # a WOB that does not answer gives no gain
+    _, _, still = _answering_record(0.0)
+    fit0 = wob_torque_gain(
+        still.record.wob, still.record.bit_torque, still.data.fs if hasattr(still, "data") else still.fs
+    )
+    assert fit0 is None or abs(fit0["gain_N_per_Nm"]) < 1.0
+
+
+def test_an_answering_wob_is_selected_and_its_gain_recovered():
+    q, _, data = _answering_record(60.0)
+    out = FR.closed_loop_cv(
+        q.replace(wob_torque_gain=0.0), data, ("drive", "drive+wob"), candidates=16, refine=1, generations=4
+    )
+    assert out["selected"] == "drive+wob"
+    ans, still = out["structures"]["drive+wob"], out["structures"]["drive"]
+    assert ans["heldout_met"] == 3
+    # fed the slow setpoint, a WOB held as commanded cannot make the record's cycle as well
+    assert np.expm1(ans["heldout_cost"]) < np.expm1(still["heldout_cost"]) / 3
+    # the window statistics trade the gain against the drive's damping: the gain within a factor
+    # 1.5 (the regression on the record's fast parts, tested above, reads it to 5 %)
+    assert 40.0 < ans["in_sample"]["values"]["wob_torque_gain"] < 90.0
