@@ -1111,7 +1111,7 @@ stick fraction and period (the drive's fit on a fixed bit side); ``"window"``, t
 torque-on-bit band ends, the bit speed's 99th percentile and the longest stick (the free
 run's window statistics, for a fit of the bit side and the drive together)."""
 
-WINDOW_TOLERANCES = {"tob_p5": 0.15, "tob_p95": 0.15, "bit_speed_p99": 0.10}
+WINDOW_TOLERANCES = {"tob_p5": 0.15, "tob_p95": 0.15, "bit_speed_p99": 0.10, "top_speed_swing": 0.20}
 """Relative tolerance of each extra window statistic in the ``"window"`` cost (the issue's targets)."""
 
 LONGEST_STICK_FLOOR_S = 0.02
@@ -1125,8 +1125,8 @@ def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any], statistics: str
     ``"drive"``: the top speed's band ends in units of the measured swing, its mean relative
     to itself, the stick fraction in units of 0.05 and the period in units of 10 % (the
     closed-loop targets). A run with no period where the record has one counts as ten
-    times the period. ``"window"`` adds the torque-on-bit band ends and the bit speed's
-    99th percentile relative to :data:`WINDOW_TOLERANCES`, and the longest stick as the
+    times the period. ``"window"`` adds the torque-on-bit band ends, the bit speed's 99th
+    percentile and the top-speed swing relative to :data:`WINDOW_TOLERANCES`, and the longest stick as the
     base-2 logarithm of its ratio (so that a stall predicted as a regular stick costs as
     much as a period 50 % off).
     """
@@ -1147,9 +1147,6 @@ def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any], statistics: str
         cost += math.log2((m["longest_stick_s"] + floor) / (target["longest_stick_s"] + floor)) ** 2
     return float(cost)
 
-
-PRIOR_EFOLD = math.log(2.0)
-"""Scale of the closed-loop fit's prior about its start: a factor of two counts one unit."""
 
 CLOSED_LOOP_STICK_TOL = 0.05
 """Closed-loop target: stick fraction within this (absolute) per window."""
@@ -1194,6 +1191,7 @@ def fit_closed_loop(
     start: dict[str, float] | None = None,
     generations: int = 0,
     prior_weight: float = 0.0,
+    prior_scale: dict[str, float] | None = None,
     rng: np.random.Generator | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> ClosedLoopFit:
@@ -1217,10 +1215,12 @@ def fit_closed_loop(
     hypercube (as its initial population, every generation one batched simulation) for
     that many generations before the polish: the search for a fit of many fields, where
     a hypercube of a hundred points is sparse. ``prior_weight``: adds that much per
-    squared e-fold (:data:`PRIOR_EFOLD`) of each started field's distance from its start,
+    squared factor of two of each started field's distance from its start,
     a weak Gaussian prior about the start: where the window statistics leave a direction
     flat (the top inertia, whose effect on the windows another parameter can take over),
     the fit stays at the start's value instead of wandering along the valley.
+    ``prior_scale``: a field's own scale instead (a relative spread: 0.1 for a value
+    identified to 10 %, such as the drive line's).
     """
     check_closed_loop_wob(wob)
     if statistics not in CLOSED_LOOP_STATISTICS:
@@ -1289,11 +1289,12 @@ def fit_closed_loop(
                 # log1p: a window no drive matches (an intermittent one) must not outweigh the rest
                 costs[i] = float(np.mean([np.log1p(c) for _, c in window_costs(row)]))
         if prior_weight > 0 and anchored.any():
-            costs = costs + prior_weight * np.sum(((U - u_start) / PRIOR_EFOLD)[:, anchored] ** 2, axis=1)
+            costs = costs + prior_weight * np.sum(((U - u_start) / scales)[:, anchored] ** 2, axis=1)
         return costs
 
     anchored = np.array([bool(start) and p.name in start for p in free])
     u_start = np.array([p.to_u(start[p.name]) if start and p.name in start else 0.0 for p in free])
+    scales = np.array([math.log1p((prior_scale or {}).get(p.name, 1.0)) for p in free])  # log(2) by default
 
     sampler = qmc.LatinHypercube(d=len(free), seed=rng)
     U = qmc.scale(sampler.random(candidates), lo, hi)

@@ -40,6 +40,11 @@ PRIOR_WEIGHT = 0.01
 """Weight of the prior about the start (see :func:`~drill_env.calibration.fit.fit_closed_loop`): a tie-breaker in
 directions the window statistics leave flat, small beside a window's cost (about 1 where it is missed)."""
 
+DRIVE_LINE_SPREAD = {"J_top": 0.1, "motor_damping": 0.1}
+"""The prior's relative spread of the drive's fields about the record's drive line: the line
+identifies them (``r^2`` 0.86 on the shipped record), and a free run's statistics alone
+would trade the drive's damping for the stick fraction (a stiff drive, the top's swing lost)."""
+
 BIT_SIDE_SPREAD = 2.5
 """A free-running fit moves each bit-side field within this factor of its replay value (the
 replay identifies them well; the free run corrects them, it does not search the prior)."""
@@ -235,6 +240,7 @@ def closed_loop_cv(
                 start={**start, **drive_start(windows)},
                 generations=generations if len(params) > 2 else 0,
                 prior_weight=PRIOR_WEIGHT,
+                prior_scale=DRIVE_LINE_SPREAD,
                 rng=np.random.default_rng(rng_seed),
             )
 
