@@ -191,8 +191,15 @@ def replay_string(
             cb = _consts_at(p, ctrl, wb)
             c_last = cb
             w_last = wb
-            _rk4_driven(z, mode, h, ya, yb, ca, cm, cb, p, out, ks, tmp)
             g0 = _guard(z, mode, ca, mu_s, ageing)
+            if mode == K.STICK and g0 <= 0.0:
+                # stuck past the break-away threshold: the margin ran out in the part of a
+                # step after a switch, or with the WOB between samples. The bit breaks away
+                # here; a bit that stayed stuck would wind the shaft up without end
+                mode = K.SLIP
+                n_events += 1
+                g0 = z[_IB]
+            _rk4_driven(z, mode, h, ya, yb, ca, cm, cb, p, out, ks, tmp)
             g1 = _guard(out, mode, cb, mu_s, ageing)
             if g1 < 0.0 and g0 > 0.0:
                 theta = g0 / (g0 - g1)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drill_env.calibration.record import load_record
 from drill_env.calibration.replay import replay
 from drill_env.calibration.scipy_replay import scipy_replay
 from drill_env.params import preset
@@ -48,3 +49,33 @@ def test_a_batch_of_unlike_sets_is_their_single_replays_bit_for_bit(shipped):
     assert sorted(order) == list(range(len(sets)))
     first, second = cost[order[:4]].sum(), cost[order[4:]].sum()  # numba's shares: 4 rows, then 3
     assert abs(first - second) <= cost.max()
+
+
+def test_a_stuck_bit_never_holds_more_than_its_break_away_torque():
+    """A fold's fit that once re-stuck on the threshold and then wound the shaft up to 145 N m.
+
+    The bit re-sticks within a substep; if the torque passes the break-away threshold in that
+    step's remainder, the bit must break away at the next one. The bound is the largest
+    threshold the record allows: its highest WOB and a contact as old as the record.
+    """
+    from drill_env.calibration import fit as F
+    from drill_env.calibration.record import shipped_record_path
+
+    data = F.prepare(load_record(shipped_record_path("long")))
+    law = "generalised-wob-ageing"
+    values = {  # the 24-36 s fold's fit of this law (fitted on 0-24 s)
+        "k_b": 2.0654631155350938, "c_b": 0.10298133834098072, "J_b": 0.00028986090927196726,
+        "mu_sb": 0.25183573870708365, "mu_ratio": 0.0013925349323333151, "lambda_b": 0.05651349814861573,
+        "stribeck_exponent": 1.2604083545977571, "wob_exponent": 0.45881803373003593,
+        "contact_ageing": 0.04440054811920177, "ageing_time": 0.0034179520373596958,
+        "memory_slip": 0.4872458661630694,
+    }  # fmt: skip
+    q = F.apply_values(F.law_template(F.rig_template(), law, data.wob), law, values)
+    pred = F.predict_replay(q, data)
+    age = len(data.t) * data.dt
+    bound = q.R_b * q.bit_load(float(np.max(data.wob))) * (q.mu_sb + q.contact_ageing * np.log1p(age / q.ageing_time))
+    assert bound < 6.0
+    assert np.max(np.abs(pred["bit_torque"])) <= bound
+    stuck = pred["bit_speed"] == 0.0
+    assert 0.05 < stuck.mean() < 0.5  # it sticks and slips to the record's end
+    assert not stuck[-2000:].all()
