@@ -418,7 +418,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 def cmd_free_run(args: argparse.Namespace) -> int:
     """Closed-loop block cross-validation of the free-running rig's candidate structures."""
-    from drill_env.calibration.calibrate import dumps
+    from drill_env.calibration.calibrate import dumps, record_citation
     from drill_env.calibration.fit import prepare
     from drill_env.calibration.free_run import STRUCTURES, closed_loop_cv, report_lines
 
@@ -431,7 +431,8 @@ def cmd_free_run(args: argparse.Namespace) -> int:
             raise ValueError(f"--structures: {name!r} is not a known structure; one of {', '.join(STRUCTURES)}")
     if args.generations < 0:
         raise ValueError(f"--generations {args.generations}: allowed 0 or more")
-    data = prepare(_read_record(args))
+    record = _read_record(args)
+    data = prepare(record)
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
     out = closed_loop_cv(
         load_yaml(args.model), data, names, folds=args.folds, generations=args.generations, seed=args.seed, progress=say
@@ -445,7 +446,12 @@ def cmd_free_run(args: argparse.Namespace) -> int:
         save_yaml(
             chosen.replace(name=args.name),
             args.save_model,
-            header=f"Rig model fitted free-running by `drill_env free-run` ({out['selected']})\non {args.data}.",
+            header=(
+                f"Rig model fitted free-running by `python -m drill_env free-run` (structure {out['selected']},\n"
+                f"selected by closed-loop block cross-validation) on {Path(record.source).name}.\n"
+                + (f"Data: {citation}.\n" if (citation := record_citation(record)) else "")
+                + f"The bit side's start: the replay fit {Path(args.model).name}. No posterior draws."
+            ),
         )
     print("\n".join(report_lines(out)))
     return 0

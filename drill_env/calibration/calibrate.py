@@ -50,6 +50,7 @@ __all__ = [
     "validate",
     "write_samples",
     "read_samples",
+    "record_citation",
     "save_model",
 ]
 
@@ -132,6 +133,11 @@ def _common_information(fits: dict[str, F.ReplayFit]) -> None:
     tau = max(float(np.max(f.tau)) for f in fits.values())
     for f in fits.values():
         f.n_eff = f.n / tau
+
+
+def record_citation(record: Record) -> str | None:
+    """The publication a shipped record must be cited with; ``None`` for any other record."""
+    return CITATION if Path(record.source).name in SHIPPED_RECORDS.values() else None
 
 
 def calibrate(
@@ -298,7 +304,7 @@ def calibrate(
     report: dict[str, Any] = {
         "data": {
             "source": record.source,
-            "citation": CITATION if Path(record.source).name in SHIPPED_RECORDS.values() else None,
+            "citation": record_citation(record),
             "duration_s": record.duration,
             "sample_rate_hz": 1.0 / record.dt,
             "replaced_samples": data.cleaning,

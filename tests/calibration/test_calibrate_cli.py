@@ -273,3 +273,40 @@ def test_validate_says_whether_the_wob_answers_the_torque():
     # the rig's WOB rises with its torque and is highest while the bit is stuck (Real et al. 2018)
     report, _, _ = validate(preset("rig-calibrated"), load_record(shipped_record_path("long")).window(12.0, 24.0))
     assert all(w["r_torque"] > 0.7 and w["r_bit_speed"] < -0.4 for w in report["wob_answer"]["windows"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--structures", "drive,drive+motor"], "--structures: 'drive+motor' is not a known structure"),
+        (["--generations", "-1"], "--generations -1: allowed 0 or more"),
+        (["--folds", "9"], "folds = 9: a 8 s record holds 2 window(s) of 4 s; allowed range 2 <= folds <= 2"),
+    ],
+)
+def test_free_run_refuses_bad_input_and_writes_nothing(calibrated, excerpt, tmp_path, capsys, args, message):
+    out, report = tmp_path / "free.yaml", tmp_path / "cv.json"
+    argv = ["free-run", "--model", str(calibrated["out"]), "--data", str(excerpt), "--quiet"]
+    assert main([*argv, "--save-model", str(out), "--json", str(report), *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists() and not report.exists()
+
+
+def test_free_run_end_to_end_writes_a_model_with_its_provenance(calibrated, excerpt, tmp_path, capsys):
+    """Two folds of one window each: the drive fitted free-running, reported per fold, saved with its source."""
+    from drill_env.calibration.calibrate import CITATION, record_citation
+
+    out, report = tmp_path / "free.yaml", tmp_path / "cv.json"
+    argv = ["free-run", "--model", str(calibrated["out"]), "--data", str(excerpt), "--structures", "drive"]
+    assert (
+        main([*argv, "--folds", "2", "--generations", "0", "--quiet", "--save-model", str(out), "--json", str(report)])
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "drive" in text and "selected" in text
+    rep = json.loads(report.read_text())
+    assert rep["selected"] == "drive" and len(rep["structures"]["drive"]["folds"]) == 2
+    q = load_yaml(out)
+    assert q.J_t > 0 and q.wob_torque_gain == 0.0
+    header = out.read_text().splitlines()[:3]
+    assert "free-run" in header[0] and "excerpt.csv" in header[1] and "Data:" not in "".join(header)
+    assert record_citation(load_record(shipped_record_path("long"))) == CITATION
