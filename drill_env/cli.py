@@ -528,6 +528,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
         else:
             text = _held_spans(stalls[side], stall_loads[side])
         print(f"stalls of {stalls['at_least_s']:g} s or longer, {side}: {text}")
+    for side in ("measured", "predicted"):
+        _print_breakaway(side, whole["breakaway"][side])
     _print_wob_answer(report["wob_answer"])
     _print_drive_line(report["drive_line"])
     if "top_speed_swing_error" in whole:
@@ -548,6 +550,35 @@ def _held_spans(spans: list[list[float]], loads: list[dict]) -> str:
         )
         or "none"
     )
+
+
+def _print_breakaway(side: str, ba: dict | None) -> None:
+    """The torques the sticks broke away at, regular against long (``validate``'s text report)."""
+    if ba is None:
+        print(f"break-away, {side}: no stick")
+        return
+    reg = ba["regular"]
+    if reg is None:
+        print(f"break-away, {side}: too few regular sticks for a line")
+    else:
+        print(
+            f"break-away, {side}: {reg['count']} regular sticks (median {reg['duration_median_s']:.3f} s) at "
+            f"{reg['torque_p5_Nm']:.2f}-{reg['torque_p95_Nm']:.2f} N m and "
+            f"{reg['wob_p5_N']:.0f}-{reg['wob_p95_N']:.0f} N (p5-p95); T_b ~ W^{reg['wob_exponent']:.2f}"
+            + ("" if reg["r"] is None else f" (r {reg['r']:.2f})")
+        )
+    for st in ba["long"]:
+        line = "" if st["line_torque_Nm"] is None else f", {st['torque_Nm'] / st['line_torque_Nm']:.2f} x the line's"
+        most = (
+            f"; {st['regular_at_wob']} regular sticks at that WOB or more broke away at "
+            f"{st['regular_at_wob_max_Nm']:.2f} N m at most"
+            if st["regular_at_wob"]
+            else ""
+        )
+        print(
+            f"  long stick {st['start_s']:.2f} s ({st['duration_s']:.2f} s) held {st['torque_Nm']:.2f} N m at "
+            f"{st['wob_N']:.0f} N{line}{most}"
+        )
 
 
 def _print_wob_answer(wob: dict) -> None:

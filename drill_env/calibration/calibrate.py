@@ -30,6 +30,7 @@ from drill_env.calibration.metrics import (
     STALL_MIN_S,
     SWING_TARGET,
     WINDOW_S,
+    breakaway,
     compare_windows,
     drive_line,
     long_sticks,
@@ -447,9 +448,14 @@ def validate(
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     rec = data.record
     lp_wob = lowpass(rec.wob, data.fs, STICK_FILTER_HZ)
-    # the WOB the model saw: the record's, or (a free run at --wob median) the record's median
-    wob_seen = np.full_like(lp_wob, np.median(rec.wob)) if mode == "closed-loop" and wob == "median" else lp_wob
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
+    # the WOB the model's bit bore: the record's in a replay; in closed loop the command it
+    # was fed (the record's, its slow part or its median) plus the model's own response
+    if mode == "closed-loop":
+        fed = lowpass(F.whole_record_wob(params, data, wob), data.fs, STICK_FILTER_HZ)
+        wob_seen = np.maximum(fed + params.wob_torque_gain * lpp["bit_torque"], 0.0)
+    else:
+        wob_seen = lp_wob
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
     # the measured top speed tells a stall in either mode; a replay's own top speed is the record's
@@ -474,6 +480,11 @@ def validate(
             "predicted": stalls_p,
             "at_least_s": STALL_MIN_S,
             "reason": REPLAY_STALL_REASON if stalls_p is None else None,
+        },
+        # the torque each stick broke away at against its WOB: regular sticks and long ones
+        "breakaway": {
+            "measured": breakaway(lp["bit_speed"], lp["bit_torque"], lp_wob, data.fs),
+            "predicted": breakaway(lpp["bit_speed"], lpp["bit_torque"], wob_seen, data.fs),
         },
         "stall_loads": {
             "measured": [_held_load(lp["bit_torque"], lp_wob, data.fs, sp) for sp in stalls_m],

@@ -1166,16 +1166,26 @@ def closed_loop_window_ok(measured: dict[str, Any], predicted: dict[str, Any]) -
 
 def whole_record_run(params: ModelParams, data: FitData, wob: str = "measured") -> dict[str, np.ndarray]:
     """One free run over the whole record (raw rates, shape ``(n,)``), at its measured WOB or its median."""
-    check_closed_loop_wob(wob)
     n = len(data.t)
-    gain = params.wob_torque_gain
-    if wob in ("measured", "setpoint"):
-        w = wob_setpoint(data.wob, data.bit_torque, gain, data.fs, slow_input=wob == "setpoint")[None, :]
-    else:
-        w = float(np.median(wob_setpoint(data.record.wob, data.bit_torque, gain, data.fs)))
+    fed = whole_record_wob(params, data, wob)
+    w = fed[None, :] if wob in ("measured", "setpoint") else float(fed[0])
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
     run = closed_loop_run([params], n * data.dt, w, data.dt, start)
     return {k: v[0][:n] for k, v in run.items()}
+
+
+def whole_record_wob(params: ModelParams, data: FitData, wob: str = "measured") -> np.ndarray:
+    """The WOB command :func:`whole_record_run` feeds the model, per sample (N).
+
+    The record's WOB (less the response to its torque when the model's WOB answers the
+    bit), its slow part (``"setpoint"``), or its median held (``"median"``). The WOB the
+    model's bit bears is this plus its own response, ``max(W + gain T, 0)``.
+    """
+    check_closed_loop_wob(wob)
+    gain = params.wob_torque_gain
+    if wob in ("measured", "setpoint"):
+        return wob_setpoint(data.wob, data.bit_torque, gain, data.fs, slow_input=wob == "setpoint")
+    return np.full(len(data.t), float(np.median(wob_setpoint(data.record.wob, data.bit_torque, gain, data.fs))))
 
 
 def fit_closed_loop(

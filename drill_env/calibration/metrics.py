@@ -23,6 +23,7 @@ __all__ = [
     "SWING_TARGET",
     "TARGETS",
     "WINDOW_S",
+    "breakaway",
     "compare_windows",
     "drive_line",
     "long_sticks",
@@ -290,4 +291,58 @@ def drive_line(
             i0, i1 = int(round(a0 * fs)), int(round(a1 * fs))
             held = float(np.mean(q[i0:i1]))
             out["stalls"].append({"start_s": a0, "end_s": a1, "torque_Nm": held, "over_line": held - float(coef[0])})
+    return out
+
+
+def breakaway(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float) -> dict[str, Any] | None:
+    """What the bit holds before it breaks away: regular sticks against the long ones (10 Hz low-passed signals).
+
+    Each stick phase's highest torque on bit is the torque it broke away at (or, for a stick
+    still held at the signal's end, the most it held), with the WOB at that instant. The
+    regular sticks (shorter than :data:`LONG_STICK_S`) give a break-away line
+    ``T_b = a W^e`` by least squares on logarithms, with its correlation; each long stick is
+    set against it: the torque it held over the one the line gives at its WOB, and the most
+    any regular stick at that WOB or more held. A long stick that holds far more than
+    regular sticks at the same WOB broke away at was held by something the WOB does not
+    explain: the contact's age, or a drive that stopped pushing. ``None`` without sticks.
+    """
+    phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
+    rows = []
+    for a, b in phases:
+        i0, i1 = int(round(a * fs)), max(int(round(b * fs)), int(round(a * fs)) + 1)
+        j = i0 + int(np.argmax(torque_lp[i0:i1]))
+        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j])))
+    if not rows:
+        return None
+    arr = np.array(rows)
+    regular = arr[arr[:, 1] < LONG_STICK_S]
+    out: dict[str, Any] = {"regular": None, "long": []}
+    line = None
+    if len(regular) >= 3 and np.all(regular[:, 2:] > 0.0):
+        lw, lt = np.log(regular[:, 3]), np.log(regular[:, 2])
+        e, c = np.polyfit(lw, lt, 1)
+        line = (float(np.exp(c)), float(e))
+        out["regular"] = {
+            "count": len(regular),
+            "torque_p5_Nm": float(np.percentile(regular[:, 2], 5)),
+            "torque_p95_Nm": float(np.percentile(regular[:, 2], 95)),
+            "wob_p5_N": float(np.percentile(regular[:, 3], 5)),
+            "wob_p95_N": float(np.percentile(regular[:, 3], 95)),
+            "duration_median_s": float(np.median(regular[:, 1])),
+            "wob_exponent": line[1],
+            "r": _correlation(lw, lt),
+        }
+    for a, dur, torque, wob in arr[arr[:, 1] >= LONG_STICK_S]:
+        at_wob = regular[regular[:, 3] >= wob] if len(regular) else regular
+        out["long"].append(
+            {
+                "start_s": a,
+                "duration_s": dur,
+                "torque_Nm": torque,
+                "wob_N": wob,
+                "line_torque_Nm": None if line is None else line[0] * wob ** line[1],
+                "regular_at_wob": len(at_wob),
+                "regular_at_wob_max_Nm": float(np.max(at_wob[:, 2])) if len(at_wob) else None,
+            }
+        )
     return out

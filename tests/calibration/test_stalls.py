@@ -9,6 +9,7 @@ from drill_env.calibration.calibrate import validate
 from drill_env.calibration.metrics import (
     STALL_MIN_S,
     SWING_TARGET,
+    breakaway,
     long_sticks,
     stall_phases,
     window_measures,
@@ -80,6 +81,36 @@ def test_window_measures_without_the_top_speed_have_no_stall_measures():
         stall_phases(top[:-1], bit, FS)
 
 
+def test_break_away_reads_the_regular_sticks_line_and_sets_a_long_stick_against_it():
+    """Sticks that break away on T_b = 0.02 W^0.8, and one long stick that holds 1.5 times its line."""
+    rng = np.random.default_rng(3)
+    t = np.arange(20000) / FS
+    bit = np.full_like(t, 12.0)
+    torque = np.full_like(t, 1.5)
+    wob = np.full_like(t, 550.0)
+    onsets = np.arange(0.2, 15.0, 0.4)
+    for a in onsets:  # 0.05 s sticks, the torque rising to the break-away at the stick's end
+        i0, i1 = int(a * FS), int((a + 0.05) * FS)
+        w = 450.0 + 250.0 * rng.random()
+        bit[i0:i1] = 0.1
+        wob[i0:i1] = w
+        torque[i0:i1] = np.linspace(2.0, 0.02 * w**0.8, i1 - i0)
+    i0, i1 = int(16.0 * FS), int(17.2 * FS)  # the long stick: 1.2 s at 600 N, holding 1.5 x the line
+    bit[i0:i1], wob[i0:i1], torque[i0:i1] = 0.05, 600.0, 1.5 * 0.02 * 600.0**0.8
+    ba = breakaway(bit, torque, wob, FS)
+    reg = ba["regular"]
+    assert reg["count"] == len(onsets)
+    assert reg["wob_exponent"] == pytest.approx(0.8, abs=0.01) and reg["r"] > 0.99
+    assert reg["duration_median_s"] == pytest.approx(0.05, abs=2 / FS)
+    (long,) = ba["long"]
+    assert long["start_s"] == pytest.approx(16.0, abs=1 / FS) and long["duration_s"] == pytest.approx(1.2, abs=1 / FS)
+    assert long["torque_Nm"] / long["line_torque_Nm"] == pytest.approx(1.5, rel=0.01)
+    at_wob = [w for a in onsets for w in [wob[int(a * FS)]] if w >= 600.0]
+    assert long["regular_at_wob"] == len(at_wob) > 0
+    assert long["regular_at_wob_max_Nm"] <= 0.02 * 700.0**0.8 + 1e-9
+    assert breakaway(np.full_like(t, 5.0), torque, wob, FS) is None  # never stuck
+
+
 def test_the_long_records_long_stick_is_a_measured_stall_and_replay_cannot_tell_one():
     """Through the 36 s record's long stick the motor stood still too: the cleaned top speed averages near 0."""
     report, _, _ = validate(preset("rig-calibrated"), load_record(shipped_record_path("long")))
@@ -95,6 +126,9 @@ def test_the_long_records_long_stick_is_a_measured_stall_and_replay_cannot_tell_
     # replay drives the bit with the record's top speed: no predicted stall to report, and why
     assert stalls["predicted"] is None and whole["stall_loads"]["predicted"] is None
     assert "top speed" in stalls["reason"] and "closed-loop" in stalls["reason"]
+    # the stall held a third more than regular sticks at its WOB or above broke away at
+    (long,) = whole["breakaway"]["measured"]["long"]
+    assert long["torque_Nm"] > 1.2 * long["regular_at_wob_max_Nm"] and long["regular_at_wob"] >= 5
 
 
 def test_closed_loop_validate_reports_the_top_swing_and_stalls_per_window(tmp_path, capsys):
@@ -129,6 +163,7 @@ def test_closed_loop_validate_reports_the_top_swing_and_stalls_per_window(tmp_pa
         assert cell.rstrip().endswith("*") is (not w["errors"]["top_speed_swing"]["ok"])
     assert "stalls of 0.5 s or longer, measured: 16.2" in out
     assert "stalls of 0.5 s or longer, predicted: " in out
+    assert "break-away, measured: " in out and "  long stick 16.0" in out
     # replay says it cannot tell a stall
     assert main([*args, "--mode", "replay"]) == 0
     assert "stalls of 0.5 s or longer, predicted: cannot tell (replay imposes" in capsys.readouterr().out
