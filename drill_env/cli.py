@@ -528,6 +528,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
         else:
             text = _held_spans(stalls[side], stall_loads[side])
         print(f"stalls of {stalls['at_least_s']:g} s or longer, {side}: {text}")
+    if report["stall_margin"] is not None:
+        _print_stall_margin(report["stall_margin"])
     for side in ("measured", "predicted"):
         _print_breakaway(side, whole["breakaway"][side])
     _print_wob_answer(report["wob_answer"])
@@ -550,6 +552,22 @@ def _held_spans(spans: list[list[float]], loads: list[dict]) -> str:
         )
         or "none"
     )
+
+
+def _print_stall_margin(margin: dict) -> None:
+    """The smallest factor on the bit's friction at which the free run stalls, and its stalls."""
+    runs = margin["runs"]
+    lo, hi = runs[0]["scale"], runs[-1]["scale"]
+    first = margin["first"]
+    head = f"stall margin ({margin['wob']} WOB; the bit's friction x{lo:g} to x{hi:g})"
+    if first is None:
+        print(f"{head}: no stall of {margin['at_least_s']:g} s or more at any factor")
+        return
+    spans = ", ".join(
+        f"{a:.2f} s for {b - a:.2f} s" + ("" if released else ", to the record's end")
+        for (a, b), released in zip(first["stalls"], first["released"])
+    )
+    print(f"{head}: stalls from x{first['scale']:g} on: {spans}")
 
 
 def _print_breakaway(side: str, ba: dict | None) -> None:

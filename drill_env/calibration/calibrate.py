@@ -23,6 +23,7 @@ import numpy as np
 
 from drill_env.calibration import fit as F
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.free_run import stall_margin
 from drill_env.calibration.metrics import (
     CLOSED_LOOP_TARGETS,
     LONG_STICK_S,
@@ -514,6 +515,8 @@ def validate(
         "wob_answer": wob_answer(data.t, rec.wob, rec.bit_speed, rec.bit_torque, data.fs, window_s),
         # the record's drive: its torque-speed line and what its stalls hold against it
         "drive_line": drive_line(data.t, rec.top_speed, rec.bit_torque, data.fs, rec.bit_speed),
+        # how far the free-running model is from a stall: the bit's friction it takes
+        "stall_margin": stall_margin(params, data, wob) if mode == "closed-loop" else None,
     }
     return jsonable(report), data, predicted
 

@@ -26,11 +26,20 @@ from typing import Any, Callable
 import numpy as np
 
 from drill_env.calibration import fit as F
-from drill_env.calibration.metrics import drive_line
+from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.metrics import STALL_MIN_S, drive_line, stall_phases
 from drill_env.calibration.wob import wob_torque_gain
 from drill_env.params import ModelParams
 
-__all__ = ["STRUCTURES", "Structure", "structure_parameters", "closed_loop_cv", "STATISTICS_PER_WINDOW"]
+__all__ = [
+    "STALL_SCALES",
+    "STATISTICS_PER_WINDOW",
+    "STRUCTURES",
+    "Structure",
+    "closed_loop_cv",
+    "stall_margin",
+    "structure_parameters",
+]
 
 STATISTICS_PER_WINDOW = 9
 """Statistics the ``"window"`` cost compares per window (top band ends and mean, stick fraction,
@@ -280,6 +289,55 @@ def closed_loop_cv(
     )
     out["selected"] = ranked[0][0]
     return out
+
+
+STALL_SCALES = tuple(float(x) for x in np.round(np.geomspace(0.8, 1.25, 41), 4))
+"""Factors on the bit's friction (its static and Coulomb coefficients and its memory) that
+:func:`stall_margin` runs: 0.8 to 1.25 in steps of 1.1 %."""
+
+
+def stall_margin(
+    params: ModelParams,
+    data: F.FitData,
+    wob: str = "setpoint",
+    scales: tuple[float, ...] = STALL_SCALES,
+    min_s: float = STALL_MIN_S,
+) -> dict[str, Any]:
+    """How far the free-running model is from a stall: its bit's friction scaled until it stalls.
+
+    One batch of whole-record free runs (:func:`~drill_env.calibration.fit.whole_record_run`'s
+    start and WOB ``wob``), each with the bit's static and Coulomb friction coefficients and
+    its memory multiplied by one of ``scales``; a stall is the top and bit stopped together
+    for ``min_s`` or more (:func:`~drill_env.calibration.metrics.stall_phases`). Returns every
+    scale's stalls, the smallest scale that stalls (``None`` if none does) with its stalls,
+    and whether each of its stalls ends before the record does (the rig let go again). A
+    model that meets a record's regular stick-slip and stalls a few per cent of friction
+    away sits, as a rig that stalls now and then does, at the edge of the stall's basin.
+    """
+    n = len(data.t)
+    fed = F.whole_record_wob(params, data, wob)
+    qs = [
+        params.replace(mu_sb=params.mu_sb * k, mu_cb=params.mu_cb * k, contact_ageing=params.contact_ageing * k)
+        for k in scales
+    ]
+    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    series = np.repeat(fed[None, :], len(qs), axis=0) if wob != "median" else float(fed[0])
+    run = F.closed_loop_run(qs, n * data.dt, series, data.dt, start)
+    duration = n * data.dt
+    rows = []
+    for i, k in enumerate(scales):
+        top = lowpass(run["top_speed"][i][:n], data.fs, STICK_FILTER_HZ)
+        bit = lowpass(run["bit_speed"][i][:n], data.fs, STICK_FILTER_HZ)
+        stalls = stall_phases(top, bit, data.fs, min_s=min_s)
+        rows.append(
+            {
+                "scale": k,
+                "stalls": stalls,
+                "released": [b < duration - 1.0 / data.fs for _, b in stalls],
+            }
+        )
+    first = next((r for r in rows if r["stalls"]), None)
+    return {"wob": wob, "at_least_s": min_s, "runs": rows, "first": first}
 
 
 def report_lines(report: dict[str, Any]) -> list[str]:

@@ -102,3 +102,31 @@ def test_an_answering_wob_is_selected_and_its_gain_recovered():
     # the window statistics trade the gain against the drive's damping: the gain within a factor
     # 1.5 (the regression on the record's fast parts, tested above, reads it to 5 %)
     assert 40.0 < ans["in_sample"]["values"]["wob_torque_gain"] < 90.0
+
+
+def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shipped_long):
+    """Scaled friction: no stall at the fit's own; a bit that out-holds the motor's stall torque stays stalled.
+
+    Hand-derived bound: once the fresh contact's break-away torque at the record's lowest
+    WOB exceeds the drive's stall torque ``N K V / R``, a stuck bit can never break free,
+    so the first stall lasts to the record's end. On the shipped record, fed its WOB, the
+    memoryless rig stalls near the rig's own stall (16.2 s) a fifth of friction up, and
+    lets go again as the rig did when the WOB fell.
+    """
+    data = F.prepare(shipped_long)
+    q = preset("rig-calibrated")
+    scales = (*FR.STALL_SCALES, 1.4, 1.6, 1.8, 2.0)  # and up to a bit that out-holds the motor
+    margin = FR.stall_margin(q, data, "measured", scales=scales)
+    runs = {r["scale"]: r for r in margin["runs"]}
+    assert runs[1.0]["stalls"] == []
+    first = margin["first"]
+    assert 1.05 < first["scale"] <= 1.25
+    assert all(r["stalls"] == [] for r in margin["runs"] if r["scale"] < first["scale"])
+    a, b = first["stalls"][0]
+    assert 15.9 <= a <= 16.7 and b - a >= 0.5 and first["released"][0]
+    u0 = q.gear_ratio * q.torque_constant * q.voltage / q.armature_resistance
+    w_min = float(np.min(F.whole_record_wob(q, data, "measured")))
+    locked = [r for r in margin["runs"] if q.R_b * q.bit_load(w_min) * q.mu_sb * r["scale"] > u0]
+    assert locked, "the scales reach a friction that out-holds the motor"
+    for r in locked:
+        assert r["stalls"] and not r["released"][0]
