@@ -796,9 +796,10 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--mode", choices=("replay", "closed-loop"), default="replay", help="how the model is driven")
     val.add_argument(
         "--wob",
-        choices=("measured", "median"),
+        choices=("measured", "median", "setpoint"),
         default="measured",
-        help="closed loop: feed the record's WOB in sample by sample (default), or hold each window's median",
+        help="closed loop: feed the record's WOB in sample by sample (default), hold each window's median, or "
+        "feed the setpoint it implies (its slow part, as an env commands it; the rule free-run fits with)",
     )
     val.add_argument("--json", help="write the validation report (JSON)")
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")

@@ -164,6 +164,10 @@ def test_closed_loop_validate_reports_the_top_swing_and_stalls_per_window(tmp_pa
     assert "stalls of 0.5 s or longer, measured: 16.2" in out
     assert "stalls of 0.5 s or longer, predicted: " in out
     assert "break-away, measured: " in out and "  long stick 16.0" in out
+    assert "stall margin (measured WOB; the bit's friction x0.8 to x1.25): stalls from x1.2" in out
+    # the setpoint the free-run fit feeds, as validate's WOB too
+    assert main([*args, "--mode", "closed-loop", "--wob", "setpoint"]) == 0
+    assert "closed loop (setpoint WOB)" in capsys.readouterr().out
     # replay says it cannot tell a stall
     assert main([*args, "--mode", "replay"]) == 0
     assert "stalls of 0.5 s or longer, predicted: cannot tell (replay imposes" in capsys.readouterr().out
