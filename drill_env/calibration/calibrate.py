@@ -453,10 +453,12 @@ def validate(
     # the WOB the model's bit bore: the record's in a replay; in closed loop the command it
     # was fed (the record's, its slow part or its median) plus the model's own response
     if mode == "closed-loop":
-        fed = lowpass(F.whole_record_wob(params, data, wob), data.fs, STICK_FILTER_HZ)
-        wob_seen = np.maximum(fed + params.wob_torque_gain * lpp["bit_torque"], 0.0)
+        wob_model = np.maximum(
+            F.whole_record_wob(params, data, wob) + params.wob_torque_gain * predicted["bit_torque"], 0
+        )
     else:
-        wob_seen = lp_wob
+        wob_model = rec.wob
+    wob_seen = lowpass(wob_model, data.fs, STICK_FILTER_HZ)
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
     # the measured top speed tells a stall in either mode; a replay's own top speed is the record's
@@ -484,8 +486,8 @@ def validate(
         },
         # the torque each stick broke away at against its WOB: regular sticks and long ones
         "breakaway": {
-            "measured": breakaway(lp["bit_speed"], lp["bit_torque"], lp_wob, data.fs),
-            "predicted": breakaway(lpp["bit_speed"], lpp["bit_torque"], wob_seen, data.fs),
+            "measured": breakaway(lp["bit_speed"], rec.bit_torque, rec.wob, data.fs),
+            "predicted": breakaway(lpp["bit_speed"], predicted["bit_torque"], wob_model, data.fs),
         },
         "stall_loads": {
             "measured": [_held_load(lp["bit_torque"], lp_wob, data.fs, sp) for sp in stalls_m],

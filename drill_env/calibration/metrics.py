@@ -17,6 +17,7 @@ from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times
 from drill_env.calibration.record import STUCK_SPEED
 
 __all__ = [
+    "BREAKAWAY_FILTER_HZ",
     "CLOSED_LOOP_TARGETS",
     "LONG_STICK_S",
     "STALL_MIN_S",
@@ -294,11 +295,18 @@ def drive_line(
     return out
 
 
-def breakaway(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float) -> dict[str, Any] | None:
-    """What the bit holds before it breaks away: regular sticks against the long ones (10 Hz low-passed signals).
+BREAKAWAY_FILTER_HZ = 50.0
+"""Low-pass (Hz) of the torque and WOB that :func:`breakaway` reads: a regular stick lasts about
+40 ms, and the validation's 10 Hz filter would take 0.1-0.3 N m off its peak (a held stall keeps its level)."""
 
-    Each stick phase's highest torque on bit is the torque it broke away at (or, for a stick
-    still held at the signal's end, the most it held), with the WOB at that instant. The
+
+def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs: float) -> dict[str, Any] | None:
+    """What the bit holds before it breaks away: regular sticks against the long ones.
+
+    The sticks are the 10 Hz low-passed bit speed's; the torque on bit and the WOB (raw
+    rates) are read at :data:`BREAKAWAY_FILTER_HZ`. Each stick phase's highest torque on
+    bit is the torque it broke away at (or, for a stick still held at the signal's end, the
+    most it held), with the WOB at that instant. The
     regular sticks (shorter than :data:`LONG_STICK_S`) give a break-away line
     ``T_b = a W^e`` by least squares on logarithms, with its correlation; each long stick is
     set against it: the torque it held over the one the line gives at its WOB, and the most
@@ -307,6 +315,8 @@ def breakaway(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarra
     explain: the contact's age, or a drive that stopped pushing. ``None`` without sticks.
     """
     phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
+    torque_lp = lowpass(np.asarray(torque, dtype=float), fs, BREAKAWAY_FILTER_HZ)
+    wob_lp = lowpass(np.asarray(wob, dtype=float), fs, BREAKAWAY_FILTER_HZ)
     rows = []
     for a, b in phases:
         i0, i1 = int(round(a * fs)), max(int(round(b * fs)), int(round(a * fs)) + 1)

@@ -89,14 +89,20 @@ def test_break_away_reads_the_regular_sticks_line_and_sets_a_long_stick_against_
     torque = np.full_like(t, 1.5)
     wob = np.full_like(t, 550.0)
     onsets = np.arange(0.2, 15.0, 0.4)
-    for a in onsets:  # 0.05 s sticks, the torque rising to the break-away at the stick's end
+    for a in onsets:  # 0.05 s sticks, the torque rising to the break-away 20 ms before the stick ends
         i0, i1 = int(a * FS), int((a + 0.05) * FS)
         w = 450.0 + 250.0 * rng.random()
         bit[i0:i1] = 0.1
-        wob[i0:i1] = w
-        torque[i0:i1] = np.linspace(2.0, 0.02 * w**0.8, i1 - i0)
+        # the load's level held 40 ms on either side: what breakaway's filter reads is the level
+        wob[i0 - 40 : i1 + 40] = w
+        torque[i0 : i1 - 20] = np.linspace(2.0, 0.02 * w**0.8, i1 - 20 - i0)
+        torque[i1 - 20 : i1 + 20] = 0.02 * w**0.8
     i0, i1 = int(16.0 * FS), int(17.2 * FS)  # the long stick: 1.2 s at 600 N, holding 1.5 x the line
-    bit[i0:i1], wob[i0:i1], torque[i0:i1] = 0.05, 600.0, 1.5 * 0.02 * 600.0**0.8
+    level = 1.5 * 0.02 * 600.0**0.8
+    bit[i0:i1], wob[i0 - 100 : i1 + 100] = 0.05, 600.0
+    torque[i0:i1] = level
+    torque[i0 - 100 : i0] = np.linspace(1.5, level, 100)  # ramps: a step would ring in the filter
+    torque[i1 : i1 + 100] = np.linspace(level, 1.5, 100)
     ba = breakaway(bit, torque, wob, FS)
     reg = ba["regular"]
     assert reg["count"] == len(onsets)
@@ -107,7 +113,7 @@ def test_break_away_reads_the_regular_sticks_line_and_sets_a_long_stick_against_
     assert long["torque_Nm"] / long["line_torque_Nm"] == pytest.approx(1.5, rel=0.01)
     at_wob = [w for a in onsets for w in [wob[int(a * FS)]] if w >= 600.0]
     assert long["regular_at_wob"] == len(at_wob) > 0
-    assert long["regular_at_wob_max_Nm"] <= 0.02 * 700.0**0.8 + 1e-9
+    assert long["regular_at_wob_max_Nm"] <= 1.01 * 0.02 * 700.0**0.8  # the filter rings a little
     assert breakaway(np.full_like(t, 5.0), torque, wob, FS) is None  # never stuck
 
 
