@@ -179,7 +179,16 @@ class ModelParams:
         hi=2.0,
         lo_open=False,
     )
-    ageing_time: float = _num(0.05, "s", "contact age theta_c at which the memory term reaches b ln 2", hi=1.0e4)
+    ageing_time: float = _num(
+        0.05, "s", "contact age theta_c at which the memory term reaches b ln 2 (saturating: b (1 - 1/e))", hi=1.0e4
+    )
+    ageing_law: str = _choice(
+        "logarithmic",
+        "how the memory grows with the contact's age: 'logarithmic' (Dieterich's, b ln(1 + theta / theta_c), "
+        "without bound) or 'saturating' (b (1 - exp(-theta / theta_c)): the contact's strength levels off at "
+        "mu_sb + b within a few theta_c)",
+        ("logarithmic", "saturating"),
+    )
     memory_slip: float = _num(
         0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3
     )
@@ -404,14 +413,28 @@ class ModelParams:
         """
         if self.contact_ageing == 0.0:
             return 0.0
-        return self.contact_ageing * math.log1p(self.memory_slip / (self.ageing_time * max(abs(speed), 1e-300)))
+        return self.contact_ageing * self.ageing_factor(self.memory_slip / max(abs(speed), 1e-300))
+
+    def ageing_factor(self, contact_age: float) -> float:
+        """The memory term's growth ``g(theta)`` at ``contact_age`` (s), multiplied by ``b`` in the coefficient.
+
+        ``ln(1 + theta / theta_c)`` (``ageing_law='logarithmic'``) or ``1 - exp(-theta / theta_c)``
+        (``'saturating'``); an age below 0 counts as 0.
+        """
+        x = max(contact_age, 0.0) / self.ageing_time
+        return -math.expm1(-x) if self.ageing_law == "saturating" else math.log1p(x)
+
+    def ageing_slope(self, contact_age: float) -> float:
+        """Slope of :meth:`ageing_factor` in theta (1/s), at ``max(contact_age, 0)``."""
+        x = max(contact_age, 0.0) / self.ageing_time
+        return (math.exp(-x) if self.ageing_law == "saturating" else 1.0 / (1.0 + x)) / self.ageing_time
 
     def static_friction_coefficient(self, contact_age: float = 0.0) -> float:
         """Break-away friction coefficient after the bit has been stuck for ``contact_age`` (s).
 
         ``mu_sb + b ln(1 + theta / theta_c)``: ``mu_sb`` for a fresh contact or a memoryless law.
         """
-        return self.mu_sb + self.contact_ageing * math.log1p(max(contact_age, 0.0) / self.ageing_time)
+        return self.mu_sb + self.contact_ageing * self.ageing_factor(contact_age)
 
     @property
     def memory(self) -> bool:

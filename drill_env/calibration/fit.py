@@ -186,6 +186,21 @@ LAWS: dict[str, dict[str, Any]] = {
         "memory": True,
         "doc": "the generalised exponent, the WOB law and friction with memory together",
     },
+    "exponential-wob-saturating": {
+        "delta": 1.0,
+        "wob": True,
+        "memory": True,
+        "ageing": "saturating",
+        "doc": "the WOB law and a memory that saturates: + b (1 - exp(-theta / theta_c)), the contact's strength "
+        "levelling off at mu_s + b (a long stick holds more than a short one, and no more than that)",
+    },
+    "generalised-wob-saturating": {
+        "delta": None,
+        "wob": True,
+        "memory": True,
+        "ageing": "saturating",
+        "doc": "the generalised exponent, the WOB law and a memory that saturates together",
+    },
 }
 """The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted, the
 torque on bit proportional to the WOB or a fitted power of it (``W_ref``: the record's median WOB), and
@@ -295,9 +310,10 @@ def _free(law: str) -> tuple[FreeParameter, ...]:
 
 def law_template(template: ModelParams, law: str, wob: np.ndarray) -> ModelParams:
     """``template`` ready for ``law``: a WOB law's reference is the record's median WOB (to 1 N)."""
+    ageing = LAWS[law].get("ageing", "logarithmic")
     if LAWS[law]["wob"]:
-        return template.replace(wob_reference=float(np.round(np.median(wob))))
-    return template.replace(wob_exponent=1.0)
+        return template.replace(wob_reference=float(np.round(np.median(wob))), ageing_law=ageing)
+    return template.replace(wob_exponent=1.0, ageing_law=ageing)
 
 
 def apply_values(template: ModelParams, law: str, values: dict[str, float]) -> ModelParams:
@@ -314,6 +330,7 @@ def apply_values(template: ModelParams, law: str, values: dict[str, float]) -> M
         changes["wob_exponent"] = 1.0
     if not LAWS[law]["memory"]:
         changes["contact_ageing"] = 0.0
+    changes["ageing_law"] = LAWS[law].get("ageing", "logarithmic")
     return template.replace(**changes)
 
 

@@ -110,7 +110,7 @@ def _rk4_driven(
 @njit(cache=True, error_model="numpy", inline="always")
 def _margin(yr: float, x: float, yb: float, theta: float, c: K._Consts, mu_s: float, ageing: float) -> float:
     """Break-away margin ``static_torque - reaction_torque`` (the kernels' expressions, on scalars)."""
-    tau_s = c.rbw * mu_s + c.rbw * ageing * K.ageing_factor(theta, c.age_rate)
+    tau_s = c.rbw * mu_s + c.rbw * ageing * K.ageing_factor(theta, c.age_rate, c.age_form)
     return tau_s - (-c.kb * x + c.cb * (yr - yb) - c.crb * yb)
 
 

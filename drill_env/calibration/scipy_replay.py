@@ -45,7 +45,10 @@ def scipy_replay(
         return q.bit_load(float(np.interp(s, t, wob)))
 
     def memory(age: float) -> float:
-        return q.contact_ageing * math.log1p(max(age, 0.0) / q.ageing_time) if q.memory else 0.0
+        if not q.memory:
+            return 0.0
+        x = max(age, 0.0) / q.ageing_time  # written out here, not the params' or the kernels'
+        return q.contact_ageing * (1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x))
 
     def law(w: float, s: float, age: float) -> float:
         decay = math.exp(-(abs(q.lambda_b * w) ** q.stribeck_exponent))

@@ -209,7 +209,7 @@ class ContinuationSystem:
         q = self.at(value)
         theta = float(x[ia])
         mu = q.static_friction_coefficient(theta)
-        dmu = q.contact_ageing / (q.ageing_time + theta) if theta > 0.0 else 0.0  # a negative age counts as 0
+        dmu = q.contact_ageing * q.ageing_slope(theta) if theta > 0.0 else 0.0  # a negative age counts as 0
         if q.wob_torque_gain == 0.0:
             ratio = mu / q.mu_sb
             g[ia] = dmu / q.mu_sb

@@ -19,7 +19,8 @@ State layout for a chain of ``N`` disks (table 0, pipe disks, collar ``N-2``, bi
               ``contact_ageing = 0`` (memoryless laws) it stays where it starts and acts on nothing.
 
 Friction with memory (Dieterich's ageing law): the bit's friction coefficient gains
-``b ln(1 + theta / theta_c)``; the contact age grows at one second per second while the
+``b ln(1 + theta / theta_c)`` (or, saturating, ``b (1 - exp(-theta / theta_c))``, which levels
+off at ``b``: ``P_AGE_FORM``); the contact age grows at one second per second while the
 bit is stuck and relaxes over a slip distance ``D_c``: ``theta' = 1 - theta |w| / D_c``.
 The longer the bit sticks, the more torque it takes to break it free; in steady sliding
 ``theta = D_c / w`` and the friction is ``mu(w) + b ln(1 + D_c / (theta_c w))``.
@@ -62,10 +63,13 @@ P_AGEING = 19  # contact ageing b: friction coefficient gained per e-fold of con
 P_AGE_RATE = 20  # 1 / theta_c (1/s)
 P_SLIP_RATE = 21  # 1 / D_c (1/rad)
 P_WGAIN = 22  # WOB's response to the torque on bit beta (N per N m; 0: the WOB is the command's)
-P_CHAIN = 23  # 1/J of each disk, then stiffnesses, then dampings
+P_AGE_FORM = 23  # the memory's growth with the contact's age: AGEING_LOG or AGEING_SATURATING
+P_CHAIN = 24  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
+AGEING_LOG = 0  # Dieterich's: b ln(1 + theta / theta_c), without bound
+AGEING_SATURATING = 1  # b (1 - exp(-theta / theta_c)): the contact's strength levels off at mu_sb + b
 DRIVE_TORQUE = 0
 DRIVE_DC_MOTOR = 1
 
@@ -202,16 +206,30 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
     if ageing == 0.0:
         return 0.0
     w = max(abs(speed), 1e-300)
-    return p[P_RB] * bit_load(p, wob) * ageing * np.log1p(p[P_AGE_RATE] / (p[P_SLIP_RATE] * w))
+    ratio = p[P_AGE_RATE] / (p[P_SLIP_RATE] * w)  # theta / theta_c at the steady age D_c / |w|
+    g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
+    return p[P_RB] * bit_load(p, wob) * ageing * g
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def ageing_factor(theta: float, age_rate: float) -> float:
-    """Memory term ``ln(1 + theta / theta_c)`` of the friction coefficient (multiplied by ``b``).
+def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
+    """Memory term of the friction coefficient (multiplied by ``b``) at contact age ``theta``.
 
-    A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
+    ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``, or
+    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``. A contact age below 0 (a state
+    set by hand, or a step of a predictor) counts as 0.
     """
+    if form == AGEING_SATURATING:
+        return -np.expm1(-max(theta, 0.0) * age_rate)
     return np.log1p(max(theta, 0.0) * age_rate)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
+    """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
+    if form == AGEING_SATURATING:
+        return age_rate * np.exp(-max(theta, 0.0) * age_rate)
+    return age_rate / (1.0 + max(theta, 0.0) * age_rate)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -220,7 +238,7 @@ def static_torque(z: np.ndarray, p: np.ndarray, wob: float) -> float:
     n = int(p[P_N])
     theta = z[2 * n + 1]
     load = p[P_RB] * bit_load(p, bit_wob(z, p, wob))
-    return load * p[P_MUS] + load * p[P_AGEING] * ageing_factor(theta, p[P_AGE_RATE])
+    return load * p[P_MUS] + load * p[P_AGEING] * ageing_factor(theta, p[P_AGE_RATE], p[P_AGE_FORM])
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -302,6 +320,7 @@ _Consts = namedtuple(
         "rbwa",  # R_b * W_b * b: torque per unit of the ageing factor
         "age_rate",  # 1 / theta_c
         "slip_rate",  # 1 / D_c
+        "age_form",  # AGEING_LOG or AGEING_SATURATING
         "wresp",  # True when the WOB answers the torque on bit (wob_torque_gain != 0)
         "wset",  # WOB setpoint (N), ctrl[1]
         "wgain",  # beta: N of WOB per N m of torque on bit
@@ -355,6 +374,7 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
         p[P_RB] * wob * p[P_AGEING],
         p[P_AGE_RATE],
         p[P_SLIP_RATE],
+        p[P_AGE_FORM],
         p[P_WGAIN] != 0.0,
         ctrl[1],
         p[P_WGAIN],
@@ -393,7 +413,7 @@ def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, 
         e = 0.0
     # the memory: its torque and the contact age's rate (scalars; zero without memory)
     if c.mem:
-        age_f = ageing_factor(theta, c.age_rate)
+        age_f = ageing_factor(theta, c.age_rate, c.age_form)
         # the slip speed |w| with the mode's sign: in forward (backward) slip the speed's
         # own (negated) value, so the field stays smooth through w = 0 where a step's
         # stages or a grazing orbit's Newton iterate cross it before the switch
@@ -711,7 +731,7 @@ def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, flo
         tau_s = c.tau_s
         rbwa = c.rbwa
     if c.mem:  # the static torque grows with the contact's age
-        tau_s += rbwa * ageing_factor(theta, c.age_rate)
+        tau_s += rbwa * ageing_factor(theta, c.age_rate, c.age_form)
     dv = c.dv
     n_g = 1
     g1 = 0.0
@@ -786,9 +806,9 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         jac[ia, ia] = -sign * yb * p[P_SLIP_RATE]
         jac[ia, ib] = -theta * p[P_SLIP_RATE] * sign
         if mode == SLIP_POS or mode == SLIP_NEG or mode == BAND_FWD or mode == BAND_BWD:
-            # the bit torque's memory term +-R_b W b ln(1 + theta / theta_c)
-            rate = p[P_AGE_RATE]
-            dt_dtheta = p[P_RB] * bit_load(p, bit_wob(z, p, ctrl[1])) * ageing * rate / (1.0 + max(theta, 0.0) * rate)
+            # the bit torque's memory term +-R_b W b g(theta)
+            slope_g = ageing_slope(theta, p[P_AGE_RATE], p[P_AGE_FORM])
+            dt_dtheta = p[P_RB] * bit_load(p, bit_wob(z, p, ctrl[1])) * ageing * slope_g
             sign = 1.0 if mode == SLIP_POS or mode == BAND_FWD else -1.0
             jac[ib, ia] = -sign * dt_dtheta * p[j0 + n - 1]
     if int(p[P_DRIVE]) == DRIVE_DC_MOTOR:
@@ -814,7 +834,7 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         if gain != 0.0 and wob > 0.0:
             # the WOB answers the torque on bit: T_b's load moves with tau_r = -k_b x_b + c_b (y_r - y_b) - c_rb y_b
             ib = 2 * n - 2
-            age = ageing_factor(z[2 * n + 1], p[P_AGE_RATE]) * p[P_AGEING]
+            age = ageing_factor(z[2 * n + 1], p[P_AGE_RATE], p[P_AGE_FORM]) * p[P_AGEING]
             if mode == SLIP_POS or mode == SLIP_NEG:
                 w = z[ib] if mode == SLIP_POS else -z[ib]
                 mu = p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * w, p[P_DELTA]) + age

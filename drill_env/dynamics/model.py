@@ -60,6 +60,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_AGE_RATE] = 1.0 / params.ageing_time
     head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
     head[K.P_WGAIN] = params.wob_torque_gain
+    head[K.P_AGE_FORM] = K.AGEING_SATURATING if params.ageing_law == "saturating" else K.AGEING_LOG
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
@@ -253,8 +254,8 @@ class Trajectory:
         wob = self.wob
         # the memory's share of the torque at each sample's contact age (0 without memory)
         load = self.params.R_b * np.array([self.params.bit_load(float(w)) for w in wob])
-        age = np.maximum(self.states[:, self.index.contact_age], 0.0)
-        memory = load * p[K.P_AGEING] * np.log1p(age * p[K.P_AGE_RATE])
+        age = self.states[:, self.index.contact_age]
+        memory = load * p[K.P_AGEING] * np.array([K.ageing_factor(a, p[K.P_AGE_RATE], p[K.P_AGE_FORM]) for a in age])
         static = self.params.mu_sb * load + memory
         out = np.empty(len(self.t))
         for k, z in enumerate(self.states):

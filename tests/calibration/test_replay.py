@@ -12,11 +12,20 @@ DT = 1e-3
 
 
 @pytest.mark.parametrize(
-    ("model", "wob"), [("rig-calibrated", 560.0), ("rig-calibrated", 700.0), ("rig-calibrated-memory", 620.0)]
+    ("model", "wob"),
+    [
+        ("rig-calibrated", 560.0),
+        ("rig-calibrated", 700.0),
+        ("rig-calibrated-memory", 620.0),
+        ("rig-calibrated:saturating", 620.0),
+    ],
 )
 def test_replay_matches_solve_ivp_with_events(model, wob):
-    """The kernel's replay (a WOB law, and friction with memory) against SciPy with events."""
-    q = preset(model)
+    """The kernel's replay (a WOB law, and friction with memory, logarithmic or saturating) against SciPy."""
+    name, _, law = model.partition(":")
+    q = preset(name)
+    if law:  # a memory that levels off at b = 0.05 within a few 20 ms of contact
+        q = q.replace(ageing_law=law, contact_ageing=0.05, ageing_time=0.02, memory_slip=0.4)
     t = np.arange(0.0, 3.0, DT)
     top = 8.0 + 5.0 * np.sin(2 * np.pi * 2.6 * t)
     wobs = wob * (1.0 + 0.05 * np.sin(2 * np.pi * 2.6 * t + 1.0))  # the WOB swings with the cycle too

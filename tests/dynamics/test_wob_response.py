@@ -9,6 +9,7 @@ from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import StateIndex, controls, pack, simulate
 from drill_env.dynamics.scipy_reference import simulate_reference
 from drill_env.params import preset
+from tests.dynamics.finite_differences import field_jacobian
 
 
 @pytest.fixture(scope="module")
@@ -61,17 +62,7 @@ def test_jacobian_matches_finite_differences(answering, mode):
     z[idx.contact_age] = 0.4
     jac = np.zeros((idx.dim, idx.dim))
     K.jacobian(z, mode, p, ctrl, jac)
-    num = np.zeros_like(jac)
-    f0, f1 = np.zeros(idx.dim), np.zeros(idx.dim)
-    for j in range(idx.dim):
-        h = 1e-6 * max(1.0, abs(z[j]))
-        zp, zm = z.copy(), z.copy()
-        zp[j] += h
-        zm[j] -= h
-        K.vector_field(zp, mode, p, ctrl, f1)
-        K.vector_field(zm, mode, p, ctrl, f0)
-        num[:, j] = (f1 - f0) / (2 * h)
-    np.testing.assert_allclose(jac, num, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(jac, field_jacobian(z, mode, p, ctrl), rtol=1e-5, atol=1e-6)
 
 
 def test_constant_rotation_balances_the_torque_that_bears_its_own_wob(answering):
