@@ -30,7 +30,7 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
         "--preset",
         default="field",
         help="base preset: field, rig-shaft1, rig-shaft2, rig-calibrated, rig-calibrated-0.4, rig-calibrated-16s, "
-        "rig-calibrated-memory (default field)",
+        "rig-calibrated-memory, rig-calibrated-free (default field)",
     )
     parser.add_argument("--config", help="YAML parameter file (may name its own 'preset:'); applied over --preset")
     parser.add_argument(

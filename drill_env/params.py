@@ -30,6 +30,11 @@ Presets (:func:`preset`):
     The 36 s record's fit with friction with memory (contact ageing) on top of the WOB
     law: the law ``calibrate`` now selects by held-out prediction
     (``drill_env/data/rig-calibrated-memory.yaml``, with its posterior draws).
+``rig-calibrated-free``
+    The 36 s record's rig fitted **free-running** (``python -m drill_env free-run``): the
+    structure its closed-loop block cross-validation selects, the drive on the record's
+    drive line and the bit side fitted on the windows' statistics of free runs
+    (``drill_env/data/rig-calibrated-free.yaml``; no posterior yet).
 """
 
 from __future__ import annotations
@@ -636,6 +641,7 @@ PRESETS: dict[str, Any] = {
     "rig-calibrated-0.4": lambda: _rig_calibrated("rig-calibrated-0.4"),
     "rig-calibrated-16s": lambda: _rig_calibrated("rig-calibrated-16s"),
     "rig-calibrated-memory": lambda: _rig_calibrated("rig-calibrated-memory"),
+    "rig-calibrated-free": lambda: _rig_calibrated("rig-calibrated-free"),
 }
 
 

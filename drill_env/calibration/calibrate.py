@@ -423,7 +423,9 @@ def validate(
     its own (:func:`~drill_env.calibration.fit.closed_loop_windows`), the whole-record
     figures by one run over the record. ``wob="measured"`` feeds the record's WOB in,
     sample by sample; ``"median"`` holds each window's median (the whole record's, for
-    the whole-record run). Phases drift apart, so only the window measures compare.
+    the whole-record run); ``"setpoint"`` feeds the setpoint the record implies
+    (:func:`~drill_env.calibration.wob.wob_setpoint`, its slow part), as ``free-run`` fits.
+    Phases drift apart, so only the window measures compare.
 
     Beside the stick phases of :data:`~drill_env.calibration.metrics.LONG_STICK_S` or
     more, the whole record's stalls (:func:`~drill_env.calibration.metrics.stall_phases`:

@@ -130,3 +130,21 @@ def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shippe
     assert locked, "the scales reach a friction that out-holds the motor"
     for r in locked:
         assert r["stalls"] and not r["released"][0]
+
+
+def test_the_free_running_preset_runs_free_as_its_docs_say(shipped_long):
+    """rig-calibrated-free, fed the record's setpoint: the windows and the top swing docs/free_run.md quotes."""
+    from pathlib import Path
+
+    from drill_env.calibration.calibrate import CITATION, validate
+
+    q = preset("rig-calibrated-free")
+    assert q.name == "rig-calibrated-free" and q.drive == "dc_motor" and q.memory
+    path = Path(F.__file__).resolve().parents[1] / "data" / "rig-calibrated-free.yaml"
+    assert CITATION in path.read_text()
+    report, _, _ = validate(q, shipped_long, mode="closed-loop", wob="setpoint")
+    assert sum(w["closed_loop_ok"] for w in report["windows"]) >= 6
+    shipped, _, _ = validate(preset("rig-calibrated"), shipped_long, mode="closed-loop", wob="setpoint")
+    # the free fit's top swings as the rig's does, closer than the replay-era preset's
+    err = report["whole_record"]["top_speed_swing_error"]
+    assert err < 0.25 and err < shipped["whole_record"]["top_speed_swing_error"]
