@@ -25,7 +25,7 @@ from drill_env.lazy import lazy_attributes  # noqa: E402
 # every ``--help`` and every worker process pays it).
 register_envs()
 
-__version__ = "0.7.1"
+__version__ = "0.8.0"
 """The package version (the one number; ``pyproject.toml`` reads it from here)."""
 
 _LAZY = {
