@@ -37,6 +37,7 @@ from drill_env.calibration.metrics import (
     long_sticks,
     measure_errors,
     nrmse,
+    span_slice,
     stall_phases,
     window_measures,
     wob_answer,
@@ -527,8 +528,8 @@ def validate(
 
 def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[float]) -> dict[str, float]:
     """Mean torque on bit and WOB (10 Hz low-passed) over a stick or stall ``[start, end]`` (s from the start)."""
-    i0, i1 = int(round(span[0] * fs)), max(int(round(span[1] * fs)), int(round(span[0] * fs)) + 1)
-    return {"torque_Nm": float(np.mean(torque_lp[i0:i1])), "wob_N": float(np.mean(wob_lp[i0:i1]))}
+    held = span_slice(span[0], span[1], fs)
+    return {"torque_Nm": float(np.mean(torque_lp[held])), "wob_N": float(np.mean(wob_lp[held]))}
 
 
 def _closed_loop_windows(

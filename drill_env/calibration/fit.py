@@ -1184,10 +1184,10 @@ def closed_loop_window_ok(measured: dict[str, Any], predicted: dict[str, Any]) -
 def whole_record_run(params: ModelParams, data: FitData, wob: str = "measured") -> dict[str, np.ndarray]:
     """One free run over the whole record (raw rates, shape ``(n,)``), at its measured WOB or its median."""
     n = len(data.t)
-    fed = whole_record_wob(params, data, wob)
-    w = fed[None, :] if wob in ("measured", "setpoint") else float(fed[0])
+    # a median's row is constant: the same run as that WOB held
+    fed = whole_record_wob(params, data, wob)[None, :]
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    run = closed_loop_run([params], n * data.dt, w, data.dt, start)
+    run = closed_loop_run([params], n * data.dt, fed, data.dt, start)
     return {k: v[0][:n] for k, v in run.items()}
 
 

@@ -321,8 +321,7 @@ def stall_margin(
         for k in scales
     ]
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    series = np.repeat(fed[None, :], len(qs), axis=0) if wob != "median" else float(fed[0])
-    run = F.closed_loop_run(qs, n * data.dt, series, data.dt, start)
+    run = F.closed_loop_run(qs, n * data.dt, np.repeat(fed[None, :], len(qs), axis=0), data.dt, start)
     duration = n * data.dt
     rows = []
     for i, k in enumerate(scales):

@@ -30,6 +30,7 @@ __all__ = [
     "long_sticks",
     "measure_errors",
     "nrmse",
+    "span_slice",
     "stall_phases",
     "window_measures",
     "window_spans",
@@ -125,6 +126,12 @@ def stall_phases(
     # the lengths in samples: seconds of float rounding must not drop a stall of exactly min_s
     keep = np.rint((phases[:, 1] - phases[:, 0]) * fs) >= np.rint(min_s * fs)
     return [[t0 + float(a), t0 + float(b)] for a, b in phases[keep]]
+
+
+def span_slice(start_s: float, end_s: float, fs: float) -> slice:
+    """The samples of a phase ``[start_s, end_s]`` (s from the signal's start), at least one."""
+    i0 = int(round(start_s * fs))
+    return slice(i0, max(int(round(end_s * fs)), i0 + 1))
 
 
 def nrmse(predicted: np.ndarray, measured: np.ndarray) -> float:
@@ -289,8 +296,7 @@ def drive_line(
     if bit_speed is not None:
         b = lowpass(bit_speed, fs, STICK_FILTER_HZ)
         for a0, a1 in stall_phases(w, b, fs):
-            i0, i1 = int(round(a0 * fs)), int(round(a1 * fs))
-            held = float(np.mean(q[i0:i1]))
+            held = float(np.mean(q[span_slice(a0, a1, fs)]))
             out["stalls"].append({"start_s": a0, "end_s": a1, "torque_Nm": held, "over_line": held - float(coef[0])})
     return out
 
@@ -319,8 +325,8 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     wob_lp = lowpass(np.asarray(wob, dtype=float), fs, BREAKAWAY_FILTER_HZ)
     rows = []
     for a, b in phases:
-        i0, i1 = int(round(a * fs)), max(int(round(b * fs)), int(round(a * fs)) + 1)
-        j = i0 + int(np.argmax(torque_lp[i0:i1]))
+        span = span_slice(a, b, fs)
+        j = span.start + int(np.argmax(torque_lp[span]))
         rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j])))
     if not rows:
         return None
