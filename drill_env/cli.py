@@ -319,6 +319,22 @@ def _check_outputs(*paths: str | None) -> None:
             raise ValueError(f"{p} is a directory; give a file name")
 
 
+def _parse_hold(text: str | None) -> dict[str, float]:
+    """``--hold NAME=VALUE[,NAME=VALUE]`` as a dict of floats (the names and ranges are checked by the fit)."""
+    out: dict[str, float] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--hold: expected NAME=VALUE with a number (J_b=3.1e-4); got {item.strip()!r}") from None
+    return out
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Calibrate the rig model on a measured record; write the model, report, plot and draws."""
     from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
@@ -342,8 +358,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         if law not in LAWS:
             raise ValueError(f"--laws: {law!r} is not a known law; one of {', '.join(LAWS)}")
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
+    hold = _parse_hold(args.hold)
     result = calibrate(
         record,
+        hold=hold,
         laws=laws or DEFAULT_LAWS,
         walkers=args.walkers,
         steps=args.steps,
@@ -611,6 +629,11 @@ def make_parser() -> argparse.ArgumentParser:
         "the law with the lowest held-out cost is selected (default 3, or 2 on a record of two windows)",
     )
     cal.add_argument("--no-cv", action="store_true", help="skip the cross-validation (then BIC selects the law)")
+    cal.add_argument(
+        "--hold",
+        help="replay fields kept at given values, not fitted, e.g. J_b=3.1e-4 (comma-separated NAME=VALUE; a "
+        "value known from elsewhere, or a field the replay trades for another)",
+    )
     cal.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop drive fit")
     cal.add_argument(
         "--closed-loop-wob",

@@ -158,10 +158,18 @@ def calibrate(
     seed: int = 0,
     progress: Callable[[str], None] | None = None,
     progress_bars: bool = True,
+    hold: dict[str, float] | None = None,
 ) -> CalibrationResult:
-    """Calibrate the rig model on ``record`` (see the module docstring for the steps)."""
+    """Calibrate the rig model on ``record`` (see the module docstring for the steps).
+
+    ``hold``: replay fields kept at the given values in every law's fit, fold and posterior
+    (:func:`~drill_env.calibration.fit.check_hold`; a field a law does not fit is refused).
+    """
     say = progress or (lambda _m: None)
     F.check_closed_loop_wob(closed_loop_wob)
+    hold = dict(hold or {})
+    for law in laws:
+        F.check_hold(law, hold)
     rng = np.random.default_rng(seed)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
@@ -195,7 +203,7 @@ def calibrate(
     pool = ThreadPoolExecutor(max_workers=FIT_THREADS)
     try:
         fits = {}
-        for law, fit in zip(laws, pool.map(lambda law: F.fit_replay(data, law), laws)):
+        for law, fit in zip(laws, pool.map(lambda law: F.fit_replay(data, law, hold=hold), laws)):
             fits[law] = fit
             say(f"replay fit, {law} law: cost {fit.cost:.4f} ({fit.evaluations} replays)")
         _common_information(fits)
@@ -209,7 +217,13 @@ def calibrate(
                 law, t_a, t_b = job
                 held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
                 fold = F.fit_replay(
-                    data, law, mask=data.mask() & ~held, start=fits[law].values, screen=False, max_nfev=FOLD_NFEV
+                    data,
+                    law,
+                    mask=data.mask() & ~held,
+                    start=fits[law].values,
+                    screen=False,
+                    max_nfev=FOLD_NFEV,
+                    hold=hold,
                 )
                 return fold, F.heldout_cost(fold.params, data, held)
 
@@ -241,7 +255,7 @@ def calibrate(
         )
         timings["posterior_s"] = time.perf_counter() - t0
         med = {n: float(np.median(posterior.draws[:, i])) for i, n in enumerate(posterior.names)}
-        params = F.apply_values(fits[best].params, best, med)
+        params = F.apply_values(fits[best].params, best, {**hold, **med})
     in_sample = F.replay_windows(params, data)
 
     for (t_a, t_b), fold in zip(blocks, fold_fits.get(best, [])):
@@ -316,6 +330,7 @@ def calibrate(
         "model": {
             "structure": "top assembly (table, pipe disk, collar; one rigid body) -> shaft (k_b, c_b) "
             "-> BHA and bit (J_b)",
+            "held": dict(hold),
             "assumed": {
                 "R_b": params.R_b,
                 "c_rt": params.c_rt,

@@ -53,6 +53,7 @@ __all__ = [
     "rig_template",
     "prepare",
     "fit_replay",
+    "check_hold",
     "select_law",
     "sample_posterior",
     "fit_closed_loop",
@@ -308,6 +309,28 @@ def _free(law: str) -> tuple[FreeParameter, ...]:
     return tuple(p for p in REPLAY_PARAMETERS if p.name not in skip)
 
 
+def check_hold(law: str, hold: dict[str, float] | None) -> dict[str, float]:
+    """``hold`` checked against ``law``'s free parameters: each name one of them, each value inside its prior.
+
+    A held field keeps its value through the fit, the cross-validation's folds and the
+    posterior (a value known from elsewhere, such as a measured inertia, or a field the
+    replay cannot identify and trades for another: it then counts as no parameter).
+    """
+    free = {p.name: p for p in _free(law)}
+    out: dict[str, float] = {}
+    for name, value in (hold or {}).items():
+        if name not in free:
+            raise ValueError(f"hold: {name!r} is not a field the {law} law fits; one of {', '.join(free)}")
+        p = free[name]
+        value = float(value)
+        if not (math.isfinite(value) and p.lo <= value <= p.hi):
+            raise ValueError(f"hold: {name} = {value:g} is outside its allowed range {p.lo:g} to {p.hi:g} {p.unit}")
+        out[name] = value
+    if len(out) == len(free):
+        raise ValueError(f"hold: every field of the {law} law is held; leave at least one to fit")
+    return out
+
+
 def law_template(template: ModelParams, law: str, wob: np.ndarray) -> ModelParams:
     """``template`` ready for ``law``: a WOB law's reference is the record's median WOB (to 1 N)."""
     ageing = LAWS[law].get("ageing", "logarithmic")
@@ -388,11 +411,14 @@ def _soft_stuck(bit_speed: np.ndarray) -> np.ndarray:
 class _Objective:
     """Residuals of the replay for many parameter sets at once (one parallel kernel call)."""
 
-    def __init__(self, data: FitData, template: ModelParams, law: str, mask: np.ndarray) -> None:
+    def __init__(
+        self, data: FitData, template: ModelParams, law: str, mask: np.ndarray, hold: dict[str, float] | None = None
+    ) -> None:
         self.data = data
         self.template = template
         self.law = law
-        self.free = _free(law)
+        self.hold = check_hold(law, hold)
+        self.free = tuple(p for p in _free(law) if p.name not in self.hold)
         idx = np.flatnonzero(mask)
         if len(idx) < 10:
             raise ValueError("the fit window holds too few usable samples")
@@ -415,7 +441,8 @@ class _Objective:
         self.n = len(self.cost_idx)
 
     def values(self, u: np.ndarray) -> dict[str, float]:
-        return {p.name: p.from_u(float(x)) for p, x in zip(self.free, u)}
+        """Model values of the fitted coordinates ``u``, the held fields with them."""
+        return {**self.hold, **{p.name: p.from_u(float(x)) for p, x in zip(self.free, u)}}
 
     def params(self, u: np.ndarray) -> ModelParams:
         return apply_values(self.template, self.law, self.values(u))
@@ -562,17 +589,19 @@ def fit_replay(
     start: dict[str, float] | None = None,
     screen: bool = True,
     max_nfev: int = 100,
+    hold: dict[str, float] | None = None,
 ) -> ReplayFit:
     """Least-squares replay fit of ``law`` on the samples in ``mask`` (default: all usable).
 
     ``screen``: try a few starts briefly first (the law's shape has local optima); a fit
     warm-started from a neighbouring optimum (a cross-validation fold) can skip it.
+    ``hold``: fields kept at the given values (:func:`check_hold`); they count as no parameter.
     """
     if law not in LAWS:
         raise ValueError(f"law = {law!r} is not known: one of {', '.join(LAWS)}")
     template = law_template(rig_template() if template is None else template, law, data.wob)
     mask = data.mask() if mask is None else mask
-    obj = _Objective(data, template, law, mask)
+    obj = _Objective(data, template, law, mask, hold)
     free = obj.free
     if start is None:
         start = _equation_error_start(data, mask, law, template)

@@ -243,6 +243,9 @@ def test_closed_loop_sticks_on_the_records_wob_swings():
         (["--steps", "-1"], "--steps -1: allowed 0 (no posterior) or more"),
         (["--walkers", "1"], "--walkers 1: allowed 2 or more"),
         (["--steps", "50", "--burn", "50"], "--burn 50: allowed 0 to 49"),
+        (["--hold", "J_b"], "--hold: expected NAME=VALUE with a number (J_b=3.1e-4); got 'J_b'"),
+        (["--hold", "J_b=1"], "hold: J_b = 1 is outside its allowed range 1e-05 to 0.1 kg m^2"),
+        (["--hold", "memory_slip=0.1"], "hold: 'memory_slip' is not a field the exponential law fits"),
     ],
 )
 def test_bad_posterior_sizes_name_the_flag_and_its_range(excerpt, tmp_path, capsys, args, message):

@@ -54,6 +54,39 @@ def test_synthetic_record_parameters_fall_inside_their_90_percent_intervals(synt
     assert summary["k_b"]["q95"] / summary["k_b"]["q05"] < 1.1
 
 
+def test_a_held_field_keeps_its_value_counts_as_no_parameter_and_is_not_sampled(synthetic):
+    truth, data = synthetic
+    fit = F.fit_replay(data, "exponential", hold={"J_b": truth.J_b})
+    assert fit.params.J_b == truth.J_b and fit.values["J_b"] == truth.J_b
+    assert fit.k == 5 and "J_b" not in [p.name for p in fit.objective.free]
+    # the rest is still recovered: the shaft to a few per cent, the break-away to a few
+    assert fit.params.k_b == pytest.approx(truth.k_b, rel=0.05)
+    assert fit.params.mu_sb == pytest.approx(truth.mu_sb, rel=0.1)
+    post = F.sample_posterior(fit, walkers=12, steps=40, burn=10, rng=np.random.default_rng(0), progress=False)
+    assert post.names == [p.name for p in fit.objective.free] and "J_b" not in post.names
+
+
+@pytest.mark.parametrize(
+    "law, hold, message",
+    [
+        ("exponential", {"contact_ageing": 0.01}, "'contact_ageing' is not a field the exponential law fits"),
+        ("exponential", {"J_b": 2.0}, "J_b = 2 is outside its allowed range 1e-05 to 0.1 kg m^2"),
+        ("exponential", {"J_b": float("nan")}, "J_b = nan is outside its allowed range"),
+    ],
+)
+def test_a_hold_the_law_cannot_take_is_refused_naming_the_field_and_range(law, hold, message):
+    with pytest.raises(ValueError, match=message.replace("^", r"\^").replace("(", r"\(")):
+        F.check_hold(law, hold)
+
+
+def test_holding_every_field_is_refused():
+    names = [p.name for p in F.REPLAY_PARAMETERS if p.name not in ("stribeck_exponent", "wob_exponent")]
+    names = [n for n in names if n not in F.MEMORY_PARAMETERS]
+    values = {p.name: p.lo for p in F.REPLAY_PARAMETERS if p.name in names}
+    with pytest.raises(ValueError, match="every field of the exponential law is held"):
+        F.check_hold("exponential", values)
+
+
 @pytest.fixture(scope="module")
 def shipped_fit(shipped):
     data = F.prepare(shipped)
