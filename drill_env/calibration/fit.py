@@ -226,7 +226,14 @@ def rig_template() -> ModelParams:
     )
 
 
-def with_top_assembly(params: ModelParams, J_top: float) -> ModelParams:
+def with_top_assembly(
+    params: ModelParams,
+    J_top: float,
+    *,
+    coupling_ratio: float | None = None,
+    motor_share: float = 0.5,
+    coupling_damping: float = 0.5,
+) -> ModelParams:
     """Set the top assembly: ``J_top`` shared by table (half), pipe disk and collar (a quarter each).
 
     Their connections are :data:`TOP_STIFFNESS_RATIO` times stiffer than the shaft and damped
@@ -236,21 +243,61 @@ def with_top_assembly(params: ModelParams, J_top: float) -> ModelParams:
     Setting ``rigid_joint_ratio = 0`` keeps them as springs (the stiff chain, which agrees
     with the rigid one to within 0.01 in stick fraction and 1 % in period; a test checks
     it). The integrator step follows from the fastest rate (:func:`stable_time_step`).
+
+    ``coupling_ratio``: a **compliant motor-table coupling** instead (a gearbox or belt that
+    winds up). The chain's table disk is then the motor's side, ``motor_share`` of
+    ``J_top``, where the drive acts; its connection to the pipe disk is the coupling,
+    ``coupling_ratio`` times the shaft's stiffness, damped at ``coupling_damping`` of its
+    critical rate; pipe disk and collar stay one rigid body, the rig's top (its encoder and
+    the shaft's upper end), and the simulator integrates three bodies. Replay is blind to
+    the coupling (it imposes the top's speed); only a free run sees it.
     """
     j_side = 0.25 * J_top
     k_top = TOP_STIFFNESS_RATIO * params.k_b
     c_top = 0.5 * 2.0 * math.sqrt(k_top * j_side)
-    q = params.replace(
-        J_t=0.5 * J_top,
-        J_p=j_side,
-        J_r=j_side,
-        k_p=k_top,
-        k_r=k_top,
-        c_p=c_top,
-        c_r=c_top,
-        rigid_joint_ratio=RIGID_TOP_RATIO,
-    )
+    changes: dict[str, float] = {
+        "J_t": 0.5 * J_top,
+        "J_p": j_side,
+        "J_r": j_side,
+        "k_p": k_top,
+        "k_r": k_top,
+        "c_p": c_top,
+        "c_r": c_top,
+    }
+    if coupling_ratio is not None:
+        if not (COUPLING_RATIOS[0] <= coupling_ratio <= COUPLING_RATIOS[1]) or not 0.0 < motor_share < 1.0:
+            raise ValueError(
+                f"coupling_ratio = {coupling_ratio:g}, motor_share = {motor_share:g}: allowed "
+                f"{COUPLING_RATIOS[0]:g} to {COUPLING_RATIOS[1]:g} times the shaft, and a share between 0 and 1"
+            )
+        j_motor, j_top_side = motor_share * J_top, 0.5 * (1.0 - motor_share) * J_top
+        k_c = coupling_ratio * params.k_b
+        j_eff = j_motor * 2.0 * j_top_side / J_top  # the coupling's own mode: the two sides against each other
+        changes.update(
+            J_t=j_motor,
+            J_p=j_top_side,
+            J_r=j_top_side,
+            k_p=k_c,
+            c_p=coupling_damping * 2.0 * math.sqrt(k_c * j_eff),
+            c_r=0.5 * 2.0 * math.sqrt(k_top * j_top_side),
+        )
+    q = params.replace(**changes, rigid_joint_ratio=RIGID_TOP_RATIO)
     return q.replace(time_step=stable_time_step(q))
+
+
+COUPLING_RATIOS = (0.3, 30.0)
+"""Allowed stiffness of a compliant motor-table coupling over the shaft's: within it neither the
+coupling nor the shaft counts as rigid (``RIGID_TOP_RATIO``), and the collar's joint always does."""
+
+TOP_COUPLING_PARAMETERS: tuple[FreeParameter, ...] = (
+    FreeParameter("coupling_ratio", COUPLING_RATIOS[0], COUPLING_RATIOS[1], "log", "-", "coupling stiffness / k_b"),
+    FreeParameter("motor_share", 0.1, 0.9, "logit", "-", "share of the top inertia on the motor's side"),
+    FreeParameter("coupling_damping", 0.02, 2.0, "log", "-", "coupling damping over its critical rate"),
+)
+"""The compliant coupling's fields (:func:`with_top_assembly`): a closed-loop fit given them
+builds the top assembly with the coupling."""
+
+TOP_COUPLING_NAMES = tuple(p.name for p in TOP_COUPLING_PARAMETERS)
 
 
 TOP_STIFFNESS_RATIO = 1000.0
@@ -996,7 +1043,9 @@ def closed_loop_run(
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))
     kernel(states, modes, packed, ctrls, h, settle, stats)
     ib = 2 * q0.n_disks - 2
-    # table speed, collar speed, shaft twist and bit speed before each sample's steps
+    # table speed, collar speed, shaft twist and bit speed before each sample's steps; the
+    # top's speed is the collar's body, the shaft's upper end (the table's too where the top
+    # assembly is rigid; the far side of a compliant motor-table coupling where it is not)
     cols = np.array([0, ib - 2, ib - 1, ib], dtype=np.int64)
     samples = np.empty((n_b, n, 4))
     sampled = K.advance_batch_sampled4 if q0.n_disks == 4 else K.advance_batch_sampled
@@ -1005,7 +1054,7 @@ def closed_loop_run(
     k_b = np.array([q.k_b for q in params_list])[:, None]
     c_b = np.array([q.c_b for q in params_list])[:, None]
     c_rb = np.array([q.c_rb for q in params_list])[:, None]
-    top = samples[:, :, 0]
+    top = samples[:, :, 1]
     bit = samples[:, :, 3]
     tq = -k_b * samples[:, :, 2] + c_b * (samples[:, :, 1] - samples[:, :, 3]) - c_rb * samples[:, :, 3]
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
@@ -1309,12 +1358,13 @@ def fit_closed_loop(
         u0 = mean_torque + (cm + bit_side.c_rt) * mean_top
         gear = bit_side.gear_ratio
         k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
-        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping")}
+        coupling = {k: v[k] for k in TOP_COUPLING_NAMES if k in v}
+        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping", *TOP_COUPLING_NAMES)}
         gain = others.get("wob_torque_gain", bit_side.wob_torque_gain)
         # the nominal WOB: the record's, or the setpoint it implies for a WOB that answers the bit
         nominal = median_wob if gain == 0.0 else float(np.median(wob_seen - gain * torque_seen))
         try:
-            q = with_top_assembly(bit_side, v["J_top"]).replace(
+            q = with_top_assembly(bit_side, v["J_top"], **coupling).replace(
                 voltage=CLOSED_LOOP_VOLTAGE,
                 torque_constant=k_motor,
                 emf_constant=k_motor,

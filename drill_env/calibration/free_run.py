@@ -87,6 +87,17 @@ STRUCTURES: dict[str, Structure] = {
             "the replay fit's bit side, the drive, and a WOB that answers the torque on bit (W = W_set + gain T)",
         ),
         Structure(
+            "drive+coupling",
+            F.TOP_COUPLING_NAMES,
+            "the replay fit's bit side, the drive, and a compliant motor-table coupling (a gearbox or belt that winds "
+            "up; replay, imposing the top's speed, cannot see it)",
+        ),
+        Structure(
+            "drive+bit+coupling",
+            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", *F.TOP_COUPLING_NAMES),
+            "as drive+bit, and a compliant motor-table coupling",
+        ),
+        Structure(
             "drive+bit+wob",
             ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", "wob_torque_gain"),
             "as drive+bit, and a WOB that answers the torque on bit (W = W_set + gain T, the setpoint from the "
@@ -105,7 +116,7 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
     its prior). A law with memory adds its three fields, a WOB law its exponent.
     """
     fields = list(structure.fields)
-    if set(fields) - {"wob_torque_gain"}:  # a structure that moves the bit side moves all of its law
+    if set(fields) - {"wob_torque_gain", *F.TOP_COUPLING_NAMES}:  # one that moves the bit side moves all its law
         if bit_side.contact_ageing > 0:
             fields += list(F.MEMORY_PARAMETERS)
         if bit_side.wob_exponent != 1.0:
@@ -113,8 +124,12 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
         if bit_side.stribeck_exponent != 1.0:
             fields.append("stribeck_exponent")
     prior = {p.name: p for p in F.REPLAY_PARAMETERS}
+    coupling = {p.name: p for p in F.TOP_COUPLING_PARAMETERS}
     out = list(F.CLOSED_LOOP_PARAMETERS)
     for name in fields:
+        if name in coupling:  # not a model field: the top assembly's shape, over its own prior
+            out.append(coupling[name])
+            continue
         value = float(getattr(bit_side, name))
         base = prior.get(name)
         lo_p, hi_p = (base.lo, base.hi) if base is not None else (0.0, math.inf)

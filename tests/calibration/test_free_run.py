@@ -148,3 +148,55 @@ def test_the_free_running_preset_runs_free_as_its_docs_say(shipped_long):
     # the free fit's top swings as the rig's does, closer than the replay-era preset's
     err = report["whole_record"]["top_speed_swing_error"]
     assert err < 0.25 and err < shipped["whole_record"]["top_speed_swing_error"]
+
+
+def test_a_compliant_coupling_makes_three_bodies_with_the_top_inertia_shared_as_asked():
+    q = preset("rig-calibrated")
+    J_top = q.J_t + q.J_p + q.J_r
+    c = F.with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.4, coupling_damping=0.2)
+    chain = c.chain()
+    assert chain.bodies == ("table", "pipe1+collar", "bit")
+    assert chain.inertia[0] == pytest.approx(0.4 * J_top) and sum(chain.inertia[:2]) == pytest.approx(J_top)
+    assert chain.stiffness[0] == pytest.approx(3.0 * q.k_b)
+    j_eff = chain.inertia[0] * chain.inertia[1] / J_top  # the two sides against each other
+    assert chain.damping[0] == pytest.approx(0.2 * 2.0 * np.sqrt(3.0 * q.k_b * j_eff))
+    for bad in ({"coupling_ratio": 0.1}, {"coupling_ratio": 3.0, "motor_share": 1.0}):
+        with pytest.raises(ValueError, match="coupling_ratio = .*allowed 0.3 to 30 times the shaft"):
+            F.with_top_assembly(q, J_top, **bad)
+
+
+def test_replay_cannot_see_the_coupling_and_a_stiff_one_runs_free_as_the_rigid_top():
+    from drill_env.calibration.replay import replay_batch
+
+    q = preset("rig-calibrated")
+    J_top = q.J_t + q.J_p + q.J_r
+    rigid = F.with_top_assembly(q, J_top)
+    stiff = F.with_top_assembly(q, J_top, coupling_ratio=30.0, coupling_damping=0.5)
+    soft = F.with_top_assembly(q, J_top, coupling_ratio=1.0, coupling_damping=0.5)
+    t = np.arange(3000) * 1e-3
+    top = 8.0 + 2.0 * np.sin(2 * np.pi * t / 0.37)
+    res = replay_batch([rigid, soft], top, np.full(len(t), 585.0), 1e-3, (8.0, 2.2))
+    np.testing.assert_array_equal(res.bit_speed[0], res.bit_speed[1])  # replay imposes the top's speed
+    runs = [F.closed_loop_run([c], 8.0, 700.0, 1e-3, (8.0, 8.0, 2.2)) for c in (rigid, stiff, soft)]
+    m = [F._window_measures_of({k: v[0] for k, v in r.items()}, 1000.0) for r in runs]
+    # the stiffest coupling allowed stays near the rigid top's cycle; one as soft as the shaft
+    # lengthens the period and lets the top swing: the two misses of the free-running rig
+    assert abs(m[1]["stick_fraction"] - m[0]["stick_fraction"]) < 0.1, m
+    assert m[1]["period_s"] == pytest.approx(m[0]["period_s"], rel=0.08), m
+    assert m[2]["period_s"] > 1.5 * m[0]["period_s"] and m[2]["top_speed_swing"] > 2.0 * m[0]["top_speed_swing"], m
+
+
+def test_a_coupled_rig_run_free_is_cross_validated_back_to_its_coupling():
+    q = preset("rig-calibrated")
+    J_top = q.J_t + q.J_p + q.J_r
+    truth = F.with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.5, coupling_damping=0.2)
+    n = 12000
+    t = np.arange(n) * 1e-3
+    wob = 585.0 + 25.0 * np.sin(2 * np.pi * t / 12.0)
+    run = F.closed_loop_run([truth], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    data = F.prepare(Record(t, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], wob, source="coupled"))
+    out = FR.closed_loop_cv(q, data, ("drive", "drive+coupling"), candidates=24, refine=1, generations=6)
+    coupled, rigid = out["structures"]["drive+coupling"], out["structures"]["drive"]
+    assert out["selected"] == "drive+coupling", (coupled["heldout_met"], rigid["heldout_met"])
+    assert np.expm1(coupled["heldout_cost"]) < np.expm1(rigid["heldout_cost"])
+    assert 1.5 < coupled["in_sample"]["values"]["coupling_ratio"] < 6.0
