@@ -301,7 +301,7 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
     """
     import gymnasium as gym
 
-    from drill_env.calibration.fit import _closed_loop_measures, closed_loop_run
+    from drill_env.calibration.closed_loop import _closed_loop_measures, closed_loop_run
     from drill_env.continuation.diagram import compute_diagram
 
     rigid = preset("rig-calibrated")

@@ -352,7 +352,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         args.burn = 0  # no posterior, so no burn-in: the default --burn need not be lowered by hand
     record = _read_record(args)
     laws = tuple(x.strip() for x in args.laws.split(",")) if args.laws else None
-    from drill_env.calibration.fit import DEFAULT_LAWS, LAWS
+    from drill_env.calibration.laws import DEFAULT_LAWS, LAWS
 
     for law in laws or ():
         if law not in LAWS:
@@ -437,7 +437,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 def cmd_free_run(args: argparse.Namespace) -> int:
     """Closed-loop block cross-validation of the free-running rig's candidate structures."""
     from drill_env.calibration.calibrate import dumps, record_citation
-    from drill_env.calibration.fit import prepare
+    from drill_env.calibration.fit_data import prepare
     from drill_env.calibration.free_run import STRUCTURES, closed_loop_cv, report_lines
 
     _check_outputs(args.json, args.save_model)

@@ -113,7 +113,7 @@ def _envs() -> None:
 
 def _calibration() -> None:
     from drill_env import preset
-    from drill_env.calibration.fit import closed_loop_run
+    from drill_env.calibration.closed_loop import closed_loop_run
     from drill_env.calibration.record import lowpass
     from drill_env.calibration.replay import replay, replay_batch
 

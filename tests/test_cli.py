@@ -189,7 +189,7 @@ cal = gym.make("drill_env/DrillRigCalibrated-v0"); cal.reset(seed=1); cal.step(n
 shaft = preset("rig-shaft2")
 replay(shaft, np.full(50, 3.0), np.full(50, 900.0), 0.01, (3.0, 0.0))
 replay_batch([shaft] * 3, np.full(50, 3.0), np.full(50, 900.0), 0.01, (3.0, 0.0))
-from drill_env.calibration.fit import closed_loop_run
+from drill_env.calibration.closed_loop import closed_loop_run
 closed_loop_run([preset("rig-calibrated")] * 2, 0.5, 900.0, 1e-3, (4.0, 4.0, 1.0))
 system = ContinuationSystem(field, "wob")
 x = system.reduce(end)

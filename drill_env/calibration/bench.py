@@ -10,7 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.calibration import fit as F
+from drill_env.calibration.fit_data import prepare
+from drill_env.calibration.laws import DEFAULT_LAWS, LAWS
 from drill_env.calibration.record import load_record, shipped_record_path
 from drill_env.calibration.replay import replay, replay_batch
 from drill_env.calibration.scipy_replay import scipy_replay
@@ -22,7 +23,7 @@ __all__ = ["run_calibration_bench"]
 CALIBRATION_TARGET_S = 120.0
 """A whole calibration with its posterior, on the 2 cores."""
 
-PRESET_LAWS = tuple(law for law in F.DEFAULT_LAWS if not F.LAWS[law]["memory"])
+PRESET_LAWS = tuple(law for law in DEFAULT_LAWS if not LAWS[law]["memory"])
 """The laws the shipped ``rig-calibrated`` is calibrated with (the defaults less the law with memory)."""
 
 
@@ -31,7 +32,7 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
     from drill_env.calibration.calibrate import calibrate, continuation_summary
 
     rec = load_record(shipped_record_path())
-    data = F.prepare(rec)
+    data = prepare(rec)
     q = preset("rig-calibrated")
     seconds = 4.0 if quick else 16.0
     n = int(round(seconds * data.fs))
@@ -65,7 +66,7 @@ def run_calibration_bench(quick: bool = False) -> dict[str, Any]:
         # both shipped records in one run: the 16 s one, and the 36 s one it is cut from, with
         # the default laws; then the 36 s record with the laws the shipped preset is made with
         totals = {}
-        runs = (("short", F.DEFAULT_LAWS, ""), ("long", F.DEFAULT_LAWS, ""), ("preset", PRESET_LAWS, ", preset's laws"))
+        runs = (("short", DEFAULT_LAWS, ""), ("long", DEFAULT_LAWS, ""), ("preset", PRESET_LAWS, ", preset's laws"))
         for which, laws, what in runs:
             record = load_record(shipped_record_path("short" if which == "short" else "long"))
             t0 = time.perf_counter()

@@ -21,9 +21,18 @@ from typing import Any, Callable
 
 import numpy as np
 
-from drill_env.calibration import fit as F
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.closed_loop import (
+    check_closed_loop_wob,
+    closed_loop_window_ok,
+    closed_loop_windows,
+    fit_closed_loop,
+    whole_record_run,
+    whole_record_wob,
+)
+from drill_env.calibration.fit_data import FitData, prepare, record_blocks
 from drill_env.calibration.free_run import stall_margin
+from drill_env.calibration.laws import DEFAULT_LAWS, LAWS, apply_values, check_hold
 from drill_env.calibration.metrics import (
     CLOSED_LOOP_TARGETS,
     LONG_STICK_S,
@@ -42,7 +51,19 @@ from drill_env.calibration.metrics import (
     window_measures,
     wob_answer,
 )
+from drill_env.calibration.posterior import Posterior, sample_posterior
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
+from drill_env.calibration.replay_fit import (
+    WOB_SPREAD_MIN,
+    ReplayFit,
+    fit_replay,
+    heldout_cost,
+    predict_replay,
+    replay_windows,
+    select_law,
+    wob_spread,
+)
+from drill_env.calibration.rig_model import with_top_assembly
 from drill_env.io import atomic_write_text, jsonable
 from drill_env.params import ModelParams, read_samples, save_yaml
 
@@ -114,10 +135,10 @@ class CalibrationResult:
     """What :func:`calibrate` produced: the model, the posterior and the report."""
 
     params: ModelParams
-    posterior: F.Posterior | None
+    posterior: Posterior | None
     report: dict[str, Any]
-    data: F.FitData
-    fits: dict[str, F.ReplayFit]
+    data: FitData
+    fits: dict[str, ReplayFit]
 
     def samples_as_params(self) -> list[dict[str, float]]:
         """Posterior draws as model-field dicts (see :data:`SAMPLE_FIELDS`)."""
@@ -126,12 +147,12 @@ class CalibrationResult:
         law, names = self.posterior.law, self.posterior.names
         rows = []
         for draw in self.posterior.draws:
-            q = F.apply_values(self.params, law, dict(zip(names, draw)))
+            q = apply_values(self.params, law, dict(zip(names, draw)))
             rows.append({k: float(getattr(q, k)) for k in SAMPLE_FIELDS})
         return rows
 
 
-def _common_information(fits: dict[str, F.ReplayFit]) -> None:
+def _common_information(fits: dict[str, ReplayFit]) -> None:
     """Give every law the same effective sample size, so that AIC and BIC compare like with like."""
     tau = max(float(np.max(f.tau)) for f in fits.values())
     for f in fits.values():
@@ -146,7 +167,7 @@ def record_citation(record: Record) -> str | None:
 def calibrate(
     record: Record,
     *,
-    laws: tuple[str, ...] = F.DEFAULT_LAWS,
+    laws: tuple[str, ...] = DEFAULT_LAWS,
     walkers: int = 24,
     steps: int = 300,
     burn: int = 100,
@@ -163,30 +184,30 @@ def calibrate(
     """Calibrate the rig model on ``record`` (see the module docstring for the steps).
 
     ``hold``: replay fields kept at the given values in every law's fit, fold and posterior
-    (:func:`~drill_env.calibration.fit.check_hold`; a field a law does not fit is refused).
+    (:func:`~drill_env.calibration.laws.check_hold`; a field a law does not fit is refused).
     """
     say = progress or (lambda _m: None)
-    F.check_closed_loop_wob(closed_loop_wob)
+    check_closed_loop_wob(closed_loop_wob)
     hold = dict(hold or {})
     for law in laws:
-        F.check_hold(law, hold)
+        check_hold(law, hold)
     rng = np.random.default_rng(seed)
     timings: dict[str, float] = {}
     t_all = time.perf_counter()
-    data = F.prepare(record)
+    data = prepare(record)
     say(f"cleaned: replaced samples per channel {data.cleaning}")
     # the blocks first: a fold count the record cannot hold is refused before any fit
     if folds is None:  # three blocks where the record holds them, else one per 4 s window
         folds = max(2, min(3, int(math.floor(len(data.t) * data.dt / WINDOW_S + 1e-9))))
-    blocks = F.record_blocks(data, folds) if cross_validate else []
+    blocks = record_blocks(data, folds) if cross_validate else []
 
     notes: list[str] = []
-    spread = F.wob_spread(data)
-    wob_laws = [law for law in laws if F.LAWS[law]["wob"]]
-    if wob_laws and spread < F.WOB_SPREAD_MIN:
+    spread = wob_spread(data)
+    wob_laws = [law for law in laws if LAWS[law]["wob"]]
+    if wob_laws and spread < WOB_SPREAD_MIN:
         laws = tuple(law for law in laws if law not in wob_laws)
         notes.append(
-            f"the WOB hardly varies (5-95 % spread {spread:.2%} of its median, below {F.WOB_SPREAD_MIN:.0%}): "
+            f"the WOB hardly varies (5-95 % spread {spread:.2%} of its median, below {WOB_SPREAD_MIN:.0%}): "
             f"a WOB law cannot be identified, so {', '.join(wob_laws)} {'was' if len(wob_laws) == 1 else 'were'} "
             "left out and the rest fitted"
         )
@@ -199,11 +220,11 @@ def calibrate(
     # the GIL, and each fit's numbers are its own, whatever runs beside it)
     cv: list[dict[str, Any]] = []
     heldout: dict[str, list[float]] = {}
-    fold_fits: dict[str, list[F.ReplayFit]] = {}
+    fold_fits: dict[str, list[ReplayFit]] = {}
     pool = ThreadPoolExecutor(max_workers=FIT_THREADS)
     try:
         fits = {}
-        for law, fit in zip(laws, pool.map(lambda law: F.fit_replay(data, law, hold=hold), laws)):
+        for law, fit in zip(laws, pool.map(lambda law: fit_replay(data, law, hold=hold), laws)):
             fits[law] = fit
             say(f"replay fit, {law} law: cost {fit.cost:.4f} ({fit.evaluations} replays)")
         _common_information(fits)
@@ -213,10 +234,10 @@ def calibrate(
         if cross_validate:
             t0 = time.perf_counter()
 
-            def fold_fit(job: tuple[str, float, float]) -> tuple[F.ReplayFit, float]:
+            def fold_fit(job: tuple[str, float, float]) -> tuple[ReplayFit, float]:
                 law, t_a, t_b = job
                 held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
-                fold = F.fit_replay(
+                fold = fit_replay(
                     data,
                     law,
                     mask=data.mask() & ~held,
@@ -225,7 +246,7 @@ def calibrate(
                     max_nfev=FOLD_NFEV,
                     hold=hold,
                 )
-                return fold, F.heldout_cost(fold.params, data, held)
+                return fold, heldout_cost(fold.params, data, held)
 
             jobs = [(law, t_a, t_b) for law in laws for t_a, t_b in blocks]
             results = iter(pool.map(fold_fit, jobs))
@@ -243,24 +264,24 @@ def calibrate(
             timings["cross_validation_s"] = time.perf_counter() - t0
     finally:
         pool.shutdown(wait=False, cancel_futures=True)  # an interrupt need not wait for the fits
-    best, law_table = F.select_law(fits, heldout or None)
+    best, law_table = select_law(fits, heldout or None)
     say(f"selected law: {best} ({'lowest held-out cost' if heldout else 'lowest BIC'})")
 
     posterior = None
     params = fits[best].params
     if steps > 0:
         t0 = time.perf_counter()
-        posterior = F.sample_posterior(
+        posterior = sample_posterior(
             fits[best], walkers=walkers, steps=steps, burn=burn, rng=rng, progress=progress_bars
         )
         timings["posterior_s"] = time.perf_counter() - t0
         med = {n: float(np.median(posterior.draws[:, i])) for i, n in enumerate(posterior.names)}
-        params = F.apply_values(fits[best].params, best, {**hold, **med})
-    in_sample = F.replay_windows(params, data)
+        params = apply_values(fits[best].params, best, {**hold, **med})
+    in_sample = replay_windows(params, data)
 
     for (t_a, t_b), fold in zip(blocks, fold_fits.get(best, [])):
         held = (data.t >= t_a - 1e-9) & (data.t < t_b - 1e-9)
-        windows = F.replay_windows(fold.params, data, held_out=held)
+        windows = replay_windows(fold.params, data, held_out=held)
         cv.append(
             {
                 "fit_s": "the rest of the record",
@@ -275,7 +296,7 @@ def calibrate(
     closed: dict[str, Any] | None = None
     if closed_loop:
         t0 = time.perf_counter()
-        cl = F.fit_closed_loop(params, data, wob=closed_loop_wob, rng=rng, progress=say)
+        cl = fit_closed_loop(params, data, wob=closed_loop_wob, rng=rng, progress=say)
         params = cl.params
         swing_err = (
             abs(cl.predicted["top_speed_swing"] - cl.measured["top_speed_swing"]) / cl.measured["top_speed_swing"]
@@ -308,7 +329,7 @@ def calibrate(
         )
     else:
         top = params.J_t + params.J_p + params.J_r
-        params = F.with_top_assembly(params, top).replace(wob=float(np.median(data.record.wob)))
+        params = with_top_assembly(params, top).replace(wob=float(np.median(data.record.wob)))
 
     cont = None
     if continuation:
@@ -427,7 +448,7 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
 
 def validate(
     params: ModelParams, record: Record, *, mode: str = "replay", wob: str = "measured", window_s: float = WINDOW_S
-) -> tuple[dict[str, Any], F.FitData, dict[str, np.ndarray]]:
+) -> tuple[dict[str, Any], FitData, dict[str, np.ndarray]]:
     """Run ``params`` against ``record`` and compare per window (see :func:`compare_windows`).
 
     Returns the report (JSON-ready), the cleaned data and the predicted signals.
@@ -435,8 +456,8 @@ def validate(
     ``mode="replay"``: the bit side driven by the measured top speed and WOB.
     ``mode="closed-loop"``: the whole model on its own at its voltage (its top speed is
     its own, and compared too), from the record's first state and settled for
-    :data:`~drill_env.calibration.fit.CLOSED_LOOP_SETTLE_S` first: each window by a run of
-    its own (:func:`~drill_env.calibration.fit.closed_loop_windows`), the whole-record
+    :data:`~drill_env.calibration.closed_loop.CLOSED_LOOP_SETTLE_S` first: each window by a run of
+    its own (:func:`~drill_env.calibration.closed_loop.closed_loop_windows`), the whole-record
     figures by one run over the record. ``wob="measured"`` feeds the record's WOB in,
     sample by sample; ``"median"`` holds each window's median (the whole record's, for
     the whole-record run); ``"setpoint"`` feeds the setpoint the record implies
@@ -453,13 +474,13 @@ def validate(
     """
     if mode not in ("replay", "closed-loop"):
         raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
-    F.check_closed_loop_wob(wob)
-    data = F.prepare(record)
+    check_closed_loop_wob(wob)
+    data = prepare(record)
     measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
     if mode == "replay":
-        predicted = F.predict_replay(params, data)
+        predicted = predict_replay(params, data)
     else:
-        predicted = F.whole_record_run(params, data, wob)
+        predicted = whole_record_run(params, data, wob)
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
     if mode == "closed-loop":
@@ -472,7 +493,7 @@ def validate(
     # was fed (the record's, its slow part or its median) plus the model's own response
     if mode == "closed-loop":
         wob_model = np.maximum(
-            F.whole_record_wob(params, data, wob) + params.wob_torque_gain * predicted["bit_torque"], 0
+            whole_record_wob(params, data, wob) + params.wob_torque_gain * predicted["bit_torque"], 0
         )
     else:
         wob_model = rec.wob
@@ -548,9 +569,9 @@ def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[
 
 
 def _closed_loop_windows(
-    params: ModelParams, data: F.FitData, windows: list[dict[str, Any]], wob: str
+    params: ModelParams, data: FitData, windows: list[dict[str, Any]], wob: str
 ) -> list[dict[str, Any]]:
-    """Each window predicted by a free run of its own (see :func:`~drill_env.calibration.fit.closed_loop_windows`).
+    """Each window predicted by a free run of its own (:func:`~drill_env.calibration.closed_loop.closed_loop_windows`).
 
     The measured side is the one ``windows`` already holds; ``errors`` add the top-speed
     swing (:data:`~drill_env.calibration.metrics.CLOSED_LOOP_TARGETS`); ``closed_loop_ok``
@@ -558,7 +579,7 @@ def _closed_loop_windows(
     period within 10 %).
     """
     spans = [(w["t0"], w["t1"]) for w in windows]
-    runs = F.closed_loop_windows([params], data, spans, wob)[0]
+    runs = closed_loop_windows([params], data, spans, wob)[0]
     rel = data.t - data.t[0]
     out = []
     for w, run in zip(windows, runs):
@@ -567,7 +588,7 @@ def _closed_loop_windows(
         entry["measured"] = w["measured"]
         entry["predicted"] = window_measures(run["bit_speed"], run["bit_torque"], data.fs, run["top_speed"])
         entry["errors"] = measure_errors(entry["measured"], entry["predicted"], CLOSED_LOOP_TARGETS)
-        entry["closed_loop_ok"] = F.closed_loop_window_ok(entry["measured"], entry["predicted"])
+        entry["closed_loop_ok"] = closed_loop_window_ok(entry["measured"], entry["predicted"])
         entry["bit_speed_nrmse"] = None  # phases of a free run drift: no sample-by-sample error
         entry["bit_torque_nrmse"] = None
         out.append(entry)

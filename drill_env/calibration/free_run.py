@@ -3,7 +3,7 @@
 Replay imposes the record's top speed, so it cannot show whether a model stalls, nor whether
 its own drive gives the record's period and top-speed swing. Here each candidate structure
 is fitted **free-running** (the model's own motor and chain, fed only the WOB) on the
-windows' statistics (:func:`~drill_env.calibration.fit.fit_closed_loop` with
+windows' statistics (:func:`~drill_env.calibration.closed_loop.fit_closed_loop` with
 ``statistics="window"``: stick fraction, period, top-speed band and mean, torque-on-bit
 band ends, bit-speed p99 and the longest stick) and judged by **closed-loop block
 cross-validation**: fitted on all blocks but one, it predicts the one it never saw. On the
@@ -25,9 +25,18 @@ from typing import Any, Callable
 
 import numpy as np
 
-from drill_env.calibration import fit as F
 from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.closed_loop import (
+    CLOSED_LOOP_PARAMETERS,
+    ClosedLoopFit,
+    closed_loop_run,
+    fit_closed_loop,
+    whole_record_wob,
+)
+from drill_env.calibration.fit_data import FitData, record_blocks, record_windows
+from drill_env.calibration.laws import MEMORY_PARAMETERS, REPLAY_PARAMETERS, FreeParameter
 from drill_env.calibration.metrics import STALL_MIN_S, drive_line, stall_phases
+from drill_env.calibration.rig_model import TOP_COUPLING_NAMES, TOP_COUPLING_PARAMETERS
 from drill_env.calibration.wob import wob_torque_gain
 from drill_env.params import ModelParams
 
@@ -46,7 +55,7 @@ STATISTICS_PER_WINDOW = 9
 period, torque band ends, bit-speed p99, longest stick): the sample size of AIC and BIC."""
 
 PRIOR_WEIGHT = 0.01
-"""Weight of the prior about the start (see :func:`~drill_env.calibration.fit.fit_closed_loop`): a tie-breaker in
+"""Weight of the prior about the start (:func:`~drill_env.calibration.closed_loop.fit_closed_loop`): a tie-breaker in
 directions the window statistics leave flat, small beside a window's cost (about 1 where it is missed)."""
 
 DRIVE_LINE_SPREAD = {"J_top": 0.1, "motor_damping": 0.1}
@@ -88,13 +97,13 @@ STRUCTURES: dict[str, Structure] = {
         ),
         Structure(
             "drive+coupling",
-            F.TOP_COUPLING_NAMES,
+            TOP_COUPLING_NAMES,
             "the replay fit's bit side, the drive, and a compliant motor-table coupling (a gearbox or belt that winds "
             "up; replay, imposing the top's speed, cannot see it)",
         ),
         Structure(
             "drive+bit+coupling",
-            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", *F.TOP_COUPLING_NAMES),
+            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", *TOP_COUPLING_NAMES),
             "as drive+bit, and a compliant motor-table coupling",
         ),
         Structure(
@@ -109,23 +118,23 @@ STRUCTURES: dict[str, Structure] = {
 ``drive+bit`` when the replay's selected law has them)."""
 
 
-def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F.FreeParameter, ...]:
+def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[FreeParameter, ...]:
     """The free parameters of ``structure`` on ``bit_side``: the drive's and the moved bit-side fields.
 
     Each bit-side field's bounds are :data:`BIT_SIDE_SPREAD` about its replay value (within
     its prior). A law with memory adds its three fields, a WOB law its exponent.
     """
     fields = list(structure.fields)
-    if set(fields) - {"wob_torque_gain", *F.TOP_COUPLING_NAMES}:  # one that moves the bit side moves all its law
+    if set(fields) - {"wob_torque_gain", *TOP_COUPLING_NAMES}:  # one that moves the bit side moves all its law
         if bit_side.contact_ageing > 0:
-            fields += list(F.MEMORY_PARAMETERS)
+            fields += list(MEMORY_PARAMETERS)
         if bit_side.wob_exponent != 1.0:
             fields.append("wob_exponent")
         if bit_side.stribeck_exponent != 1.0:
             fields.append("stribeck_exponent")
-    prior = {p.name: p for p in F.REPLAY_PARAMETERS}
-    coupling = {p.name: p for p in F.TOP_COUPLING_PARAMETERS}
-    out = list(F.CLOSED_LOOP_PARAMETERS)
+    prior = {p.name: p for p in REPLAY_PARAMETERS}
+    coupling = {p.name: p for p in TOP_COUPLING_PARAMETERS}
+    out = list(CLOSED_LOOP_PARAMETERS)
     for name in fields:
         if name in coupling:  # not a model field: the top assembly's shape, over its own prior
             out.append(coupling[name])
@@ -138,27 +147,27 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
         lo, hi = max(value / BIT_SIDE_SPREAD, lo_p), min(value * BIT_SIDE_SPREAD, hi_p)
         if name == "wob_exponent":
             lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
-            out.append(F.FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
+            out.append(FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
             continue
         if name == "stribeck_exponent":
             lo, hi = max(value - 1.0, 1.0), min(value + 1.0, 4.0)
-            out.append(F.FreeParameter(name, lo, hi, "linear", "-", "Stribeck exponent delta"))
+            out.append(FreeParameter(name, lo, hi, "linear", "-", "Stribeck exponent delta"))
             continue
         if name == "wob_torque_gain":
-            out.append(F.FreeParameter(name, 5.0, 300.0, "log", "N/(N m)", "the WOB's response to the torque on bit"))
+            out.append(FreeParameter(name, 5.0, 300.0, "log", "N/(N m)", "the WOB's response to the torque on bit"))
             continue
         doc = base.doc if base is not None else "Coulomb friction coefficient of the bit"
         unit = base.unit if base is not None else "-"
-        out.append(F.FreeParameter(name, lo, hi, "log", unit, doc))
+        out.append(FreeParameter(name, lo, hi, "log", unit, doc))
     return tuple(out)
 
 
-def _fold_windows(data: F.FitData, blocks: list[tuple[float, float]]) -> list[list[int]]:
-    spans = F.record_windows(data)
+def _fold_windows(data: FitData, blocks: list[tuple[float, float]]) -> list[list[int]]:
+    spans = record_windows(data)
     return [[j for j, (t0, _) in enumerate(spans) if a - 1e-9 <= t0 < b - 1e-9] for a, b in blocks]
 
 
-def _information(fit: F.ClosedLoopFit, k: int) -> dict[str, float]:
+def _information(fit: ClosedLoopFit, k: int) -> dict[str, float]:
     seen = [w for w in fit.windows if w["fitted"]]
     n = STATISTICS_PER_WINDOW * len(seen)
     chi2 = float(sum(min(w["cost"], 1e6) for w in seen))
@@ -188,7 +197,7 @@ def _window_entry(w: dict[str, Any]) -> dict[str, Any]:
 
 def closed_loop_cv(
     bit_side: ModelParams,
-    data: F.FitData,
+    data: FitData,
     structures: tuple[str, ...] = tuple(STRUCTURES),
     *,
     folds: int = 3,
@@ -217,8 +226,8 @@ def closed_loop_cv(
     unknown = [s for s in structures if s not in STRUCTURES]
     if unknown:
         raise ValueError(f"structures {unknown} are not known: choose from {', '.join(STRUCTURES)}")
-    blocks = F.record_blocks(data, folds)
-    spans = F.record_windows(data)
+    blocks = record_blocks(data, folds)
+    spans = record_windows(data)
 
     def drive_start(windows: list[int]) -> dict[str, float]:
         # the drive's line read off the fitted windows by equation error: the window
@@ -249,10 +258,10 @@ def closed_loop_cv(
         def fit_on(
             windows: list[int],
             rng_seed: int,
-            params: tuple[F.FreeParameter, ...] = params,
+            params: tuple[FreeParameter, ...] = params,
             start: dict[str, float] = start,
-        ) -> F.ClosedLoopFit:
-            return F.fit_closed_loop(
+        ) -> ClosedLoopFit:
+            return fit_closed_loop(
                 bit_side,
                 data,
                 wob=wob,
@@ -313,14 +322,14 @@ STALL_SCALES = tuple(float(x) for x in np.round(np.geomspace(0.8, 1.25, 41), 4))
 
 def stall_margin(
     params: ModelParams,
-    data: F.FitData,
+    data: FitData,
     wob: str = "setpoint",
     scales: tuple[float, ...] = STALL_SCALES,
     min_s: float = STALL_MIN_S,
 ) -> dict[str, Any]:
     """How far the free-running model is from a stall: its bit's friction scaled until it stalls.
 
-    One batch of whole-record free runs (:func:`~drill_env.calibration.fit.whole_record_run`'s
+    One batch of whole-record free runs (:func:`~drill_env.calibration.closed_loop.whole_record_run`'s
     start and WOB ``wob``), each with the bit's static and Coulomb friction coefficients and
     its memory multiplied by one of ``scales``; a stall is the top and bit stopped together
     for ``min_s`` or more (:func:`~drill_env.calibration.metrics.stall_phases`). Returns every
@@ -330,13 +339,13 @@ def stall_margin(
     away sits, as a rig that stalls now and then does, at the edge of the stall's basin.
     """
     n = len(data.t)
-    fed = F.whole_record_wob(params, data, wob)
+    fed = whole_record_wob(params, data, wob)
     qs = [
         params.replace(mu_sb=params.mu_sb * k, mu_cb=params.mu_cb * k, contact_ageing=params.contact_ageing * k)
         for k in scales
     ]
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    run = F.closed_loop_run(qs, n * data.dt, np.repeat(fed[None, :], len(qs), axis=0), data.dt, start)
+    run = closed_loop_run(qs, n * data.dt, np.repeat(fed[None, :], len(qs), axis=0), data.dt, start)
     duration = n * data.dt
     rows = []
     for i, k in enumerate(scales):

@@ -16,7 +16,7 @@ from drill_env.plotting import save_figure  # noqa: E402
 
 if TYPE_CHECKING:
     from drill_env.calibration.calibrate import CalibrationResult
-    from drill_env.calibration.fit import FitData
+    from drill_env.calibration.fit_data import FitData
 
 __all__ = ["plot_fit", "plot_validation"]
 
@@ -38,7 +38,7 @@ def _torque_panel(ax: plt.Axes, t: np.ndarray, measured: np.ndarray, model: np.n
 
 def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
     """Calibration figure: replay against the record, torque-speed loops, fitted laws, posterior."""
-    from drill_env.calibration.fit import predict_replay
+    from drill_env.calibration.replay_fit import predict_replay
 
     data = result.data
     fs = data.fs

@@ -1,6 +1,6 @@
 """Replay: the bit side of the model driven by a measured top speed and a measured WOB.
 
-In a calibrated rig model (:mod:`drill_env.calibration.fit`) the motor, gearbox and
+In a calibrated rig model (:mod:`drill_env.calibration.rig_model`) the motor, gearbox and
 couplings are the chain's top assembly (table, pipe disk and collar, joined stiffly), the
 flexible shaft is the collar-to-bit connection ``k_b, c_b``, and the BHA with the bit is
 the bit disk ``J_b``. Replay prescribes the collar's speed, sample by sample (linear
@@ -268,7 +268,7 @@ def pack_bit_side(params: ModelParams) -> np.ndarray:
 def replay_substeps(params: ModelParams, dt: float) -> int:
     """Steps per sample so that RK4 resolves the bit side's fastest rate (``h |lambda|max <= 1``).
 
-    The bound of :func:`~drill_env.calibration.fit.bit_side_rate` is set by damping (a
+    The bound of :func:`bit_side_rate` is set by damping (a
     real, fast-decaying rate), where RK4 at ``h |lambda| = 1`` is within 2 % of the exact
     decay; the replay's own check is SciPy (``tests/calibration/test_replay.py``).
     """

@@ -27,6 +27,6 @@ def write_csv(path, columns: dict[str, np.ndarray]) -> None:
 @pytest.fixture(scope="session")
 def shipped_long():
     """The shipped 36 s record (Real et al. 2018), cleaned as calibrate and validate clean it."""
-    from drill_env.calibration.fit import prepare
+    from drill_env.calibration.fit_data import prepare
 
     return prepare(load_record(shipped_record_path("long"))).record

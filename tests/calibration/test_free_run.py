@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 
-from drill_env.calibration import fit as F
 from drill_env.calibration import free_run as FR
+from drill_env.calibration.closed_loop import _window_measures_of, closed_loop_run, fit_closed_loop, whole_record_wob
+from drill_env.calibration.fit_data import prepare
 from drill_env.calibration.record import Record
+from drill_env.calibration.rig_model import with_top_assembly
 from drill_env.params import preset
 
 
@@ -16,9 +18,9 @@ def free_record():
     n = 12000
     t = np.arange(n) * 1e-3
     wob = 585.0 + 25.0 * np.sin(2 * np.pi * t / 12.0)
-    run = F.closed_loop_run([q], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    run = closed_loop_run([q], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
     rec = Record(t, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], wob, source="free run")
-    return q, F.prepare(rec)
+    return q, prepare(rec)
 
 
 def test_unknown_structures_and_bad_windows_are_refused(free_record):
@@ -26,9 +28,9 @@ def test_unknown_structures_and_bad_windows_are_refused(free_record):
     with pytest.raises(ValueError, match="not known"):
         FR.closed_loop_cv(q, data, ("drive", "gearbox"))
     with pytest.raises(ValueError, match="fit_windows"):
-        F.fit_closed_loop(q, data, fit_windows=[0, 7])
+        fit_closed_loop(q, data, fit_windows=[0, 7])
     with pytest.raises(ValueError, match="statistics"):
-        F.fit_closed_loop(q, data, statistics="moments")
+        fit_closed_loop(q, data, statistics="moments")
 
 
 def test_a_free_run_is_cross_validated_back_to_its_own_drive(free_record):
@@ -65,11 +67,11 @@ def _answering_record(gain: float, seconds: float = 12.0):
     n = int(seconds * 1000)
     t = np.arange(n) * 1e-3
     setpoint = q.wob + 20.0 * np.sin(2 * np.pi * t / seconds)
-    run = F.closed_loop_run([q], n * 1e-3, setpoint[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    run = closed_loop_run([q], n * 1e-3, setpoint[None, :], 1e-3, start=(8.0, 8.0, 2.2))
     torque = run["bit_torque"][0]
     wob = np.maximum(setpoint + gain * torque, 0.0)
     rec = Record(t, run["top_speed"][0], run["bit_speed"][0], torque, wob, source="free run")
-    return q, setpoint, F.prepare(rec)
+    return q, setpoint, prepare(rec)
 
 
 def test_the_setpoint_and_gain_of_an_answering_wob_are_read_back():
@@ -113,7 +115,7 @@ def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shippe
     memoryless rig stalls near the rig's own stall (16.2 s) a fifth of friction up, and
     lets go again as the rig did when the WOB fell.
     """
-    data = F.prepare(shipped_long)
+    data = prepare(shipped_long)
     q = preset("rig-calibrated")
     scales = (*FR.STALL_SCALES, 1.4, 1.6, 1.8, 2.0)  # and up to a bit that out-holds the motor
     margin = FR.stall_margin(q, data, "measured", scales=scales)
@@ -125,7 +127,7 @@ def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shippe
     a, b = first["stalls"][0]
     assert 15.9 <= a <= 16.7 and b - a >= 0.5 and first["released"][0]
     u0 = q.gear_ratio * q.torque_constant * q.voltage / q.armature_resistance
-    w_min = float(np.min(F.whole_record_wob(q, data, "measured")))
+    w_min = float(np.min(whole_record_wob(q, data, "measured")))
     locked = [r for r in margin["runs"] if q.R_b * q.bit_load(w_min) * q.mu_sb * r["scale"] > u0]
     assert locked, "the scales reach a friction that out-holds the motor"
     for r in locked:
@@ -140,7 +142,7 @@ def test_the_free_running_preset_runs_free_as_its_docs_say(shipped_long):
 
     q = preset("rig-calibrated-free")
     assert q.name == "rig-calibrated-free" and q.drive == "dc_motor" and q.memory
-    path = Path(F.__file__).resolve().parents[1] / "data" / "rig-calibrated-free.yaml"
+    path = Path(FR.__file__).resolve().parents[1] / "data" / "rig-calibrated-free.yaml"
     assert CITATION in path.read_text()
     report, _, _ = validate(q, shipped_long, mode="closed-loop", wob="setpoint")
     assert sum(w["closed_loop_ok"] for w in report["windows"]) >= 6
@@ -153,16 +155,22 @@ def test_the_free_running_preset_runs_free_as_its_docs_say(shipped_long):
 def test_a_compliant_coupling_makes_three_bodies_with_the_top_inertia_shared_as_asked():
     q = preset("rig-calibrated")
     J_top = q.J_t + q.J_p + q.J_r
-    c = F.with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.4, coupling_damping=0.2)
+    c = with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.4, coupling_damping=0.2)
     chain = c.chain()
     assert chain.bodies == ("table", "pipe1+collar", "bit")
     assert chain.inertia[0] == pytest.approx(0.4 * J_top) and sum(chain.inertia[:2]) == pytest.approx(J_top)
     assert chain.stiffness[0] == pytest.approx(3.0 * q.k_b)
     j_eff = chain.inertia[0] * chain.inertia[1] / J_top  # the two sides against each other
     assert chain.damping[0] == pytest.approx(0.2 * 2.0 * np.sqrt(3.0 * q.k_b * j_eff))
+    # the step it is given resolves it: a tenth of the step gives the same cycle
+    runs = [closed_loop_run([x], 8.0, 700.0, 1e-3, (8.0, 8.0, 2.2)) for x in (c, c.replace(time_step=c.time_step / 10))]
+    m = [_window_measures_of({k: v[0] for k, v in r.items()}, 1000.0) for r in runs]
+    assert c.time_step >= 5e-4 and m[0]["stick_fraction"] > 0.3, (c.time_step, m[0])
+    assert abs(m[0]["stick_fraction"] - m[1]["stick_fraction"]) < 1e-3, m
+    assert m[0]["period_s"] == pytest.approx(m[1]["period_s"], rel=5e-3), m
     for bad in ({"coupling_ratio": 0.1}, {"coupling_ratio": 3.0, "motor_share": 1.0}):
         with pytest.raises(ValueError, match="coupling_ratio = .*allowed 0.3 to 30 times the shaft"):
-            F.with_top_assembly(q, J_top, **bad)
+            with_top_assembly(q, J_top, **bad)
 
 
 def test_replay_cannot_see_the_coupling_and_a_stiff_one_runs_free_as_the_rigid_top():
@@ -170,15 +178,15 @@ def test_replay_cannot_see_the_coupling_and_a_stiff_one_runs_free_as_the_rigid_t
 
     q = preset("rig-calibrated")
     J_top = q.J_t + q.J_p + q.J_r
-    rigid = F.with_top_assembly(q, J_top)
-    stiff = F.with_top_assembly(q, J_top, coupling_ratio=30.0, coupling_damping=0.5)
-    soft = F.with_top_assembly(q, J_top, coupling_ratio=1.0, coupling_damping=0.5)
+    rigid = with_top_assembly(q, J_top)
+    stiff = with_top_assembly(q, J_top, coupling_ratio=30.0, coupling_damping=0.5)
+    soft = with_top_assembly(q, J_top, coupling_ratio=1.0, coupling_damping=0.5)
     t = np.arange(3000) * 1e-3
     top = 8.0 + 2.0 * np.sin(2 * np.pi * t / 0.37)
     res = replay_batch([rigid, soft], top, np.full(len(t), 585.0), 1e-3, (8.0, 2.2))
     np.testing.assert_array_equal(res.bit_speed[0], res.bit_speed[1])  # replay imposes the top's speed
-    runs = [F.closed_loop_run([c], 8.0, 700.0, 1e-3, (8.0, 8.0, 2.2)) for c in (rigid, stiff, soft)]
-    m = [F._window_measures_of({k: v[0] for k, v in r.items()}, 1000.0) for r in runs]
+    runs = [closed_loop_run([c], 8.0, 700.0, 1e-3, (8.0, 8.0, 2.2)) for c in (rigid, stiff, soft)]
+    m = [_window_measures_of({k: v[0] for k, v in r.items()}, 1000.0) for r in runs]
     # the stiffest coupling allowed stays near the rigid top's cycle; one as soft as the shaft
     # lengthens the period and lets the top swing: the two misses of the free-running rig
     assert abs(m[1]["stick_fraction"] - m[0]["stick_fraction"]) < 0.1, m
@@ -189,12 +197,12 @@ def test_replay_cannot_see_the_coupling_and_a_stiff_one_runs_free_as_the_rigid_t
 def test_a_coupled_rig_run_free_is_cross_validated_back_to_its_coupling():
     q = preset("rig-calibrated")
     J_top = q.J_t + q.J_p + q.J_r
-    truth = F.with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.5, coupling_damping=0.2)
+    truth = with_top_assembly(q, J_top, coupling_ratio=3.0, motor_share=0.5, coupling_damping=0.2)
     n = 12000
     t = np.arange(n) * 1e-3
     wob = 585.0 + 25.0 * np.sin(2 * np.pi * t / 12.0)
-    run = F.closed_loop_run([truth], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
-    data = F.prepare(Record(t, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], wob, source="coupled"))
+    run = closed_loop_run([truth], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    data = prepare(Record(t, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], wob, source="coupled"))
     out = FR.closed_loop_cv(q, data, ("drive", "drive+coupling"), candidates=24, refine=1, generations=6)
     coupled, rigid = out["structures"]["drive+coupling"], out["structures"]["drive"]
     assert out["selected"] == "drive+coupling", (coupled["heldout_met"], rigid["heldout_met"])

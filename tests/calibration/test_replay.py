@@ -67,10 +67,13 @@ def test_a_stuck_bit_never_holds_more_than_its_break_away_torque():
     step's remainder, the bit must break away at the next one. The bound is the largest
     threshold the record allows: its highest WOB and a contact as old as the record.
     """
-    from drill_env.calibration import fit as F
+    from drill_env.calibration.fit_data import prepare
+    from drill_env.calibration.laws import apply_values, law_template
     from drill_env.calibration.record import shipped_record_path
+    from drill_env.calibration.replay_fit import predict_replay
+    from drill_env.calibration.rig_model import rig_template
 
-    data = F.prepare(load_record(shipped_record_path("long")))
+    data = prepare(load_record(shipped_record_path("long")))
     law = "generalised-wob-ageing"
     values = {  # the 24-36 s fold's fit of this law (fitted on 0-24 s)
         "k_b": 2.0654631155350938, "c_b": 0.10298133834098072, "J_b": 0.00028986090927196726,
@@ -79,8 +82,8 @@ def test_a_stuck_bit_never_holds_more_than_its_break_away_torque():
         "contact_ageing": 0.04440054811920177, "ageing_time": 0.0034179520373596958,
         "memory_slip": 0.4872458661630694,
     }  # fmt: skip
-    q = F.apply_values(F.law_template(F.rig_template(), law, data.wob), law, values)
-    pred = F.predict_replay(q, data)
+    q = apply_values(law_template(rig_template(), law, data.wob), law, values)
+    pred = predict_replay(q, data)
     age = len(data.t) * data.dt
     bound = q.R_b * q.bit_load(float(np.max(data.wob))) * (q.mu_sb + q.contact_ageing * np.log1p(age / q.ageing_time))
     assert bound < 6.0

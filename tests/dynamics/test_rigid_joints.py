@@ -10,7 +10,7 @@ equilibrium points, to well inside the calibration's own posterior spread.
 import numpy as np
 import pytest
 
-from drill_env.calibration.fit import _closed_loop_measures, closed_loop_run
+from drill_env.calibration.closed_loop import _closed_loop_measures, closed_loop_run
 from drill_env.continuation.equilibria import TEST_HOPF, boundary_equilibrium_value, slip_equilibria
 from drill_env.continuation.system import ContinuationSystem
 from drill_env.dynamics import kernels as K
