@@ -114,8 +114,8 @@ def _envs() -> None:
 def _calibration() -> None:
     from drill_env import preset
     from drill_env.calibration.closed_loop import closed_loop_run
-    from drill_env.calibration.record import lowpass
     from drill_env.calibration.replay import replay, replay_batch
+    from drill_env.calibration.signals import lowpass
 
     rig = preset("rig-shaft1")
     top, wob = np.full(40, 4.0), np.full(40, rig.wob)

@@ -21,7 +21,6 @@ from typing import Any, Callable
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.closed_loop import (
     check_closed_loop_wob,
     closed_loop_window_ok,
@@ -64,6 +63,7 @@ from drill_env.calibration.replay_fit import (
     wob_spread,
 )
 from drill_env.calibration.rig_model import with_top_assembly
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 from drill_env.io import atomic_write_text, jsonable
 from drill_env.params import ModelParams, read_samples, save_yaml
 

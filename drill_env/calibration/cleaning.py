@@ -1,4 +1,4 @@
-"""Cleaning a raw rig record: glitch and burst rejection, zero-phase low-pass, stick detection.
+"""Cleaning a raw rig record: glitch and burst rejection.
 
 Encoders of a lab rig glitch (a sample or a few far off the signal) and now and then read
 a noisy burst lasting a second or more. :func:`reject_glitches` finds the glitches with a
@@ -8,7 +8,7 @@ replace only the flagged samples and return the mask, so everything else stays a
 recorded. Filters are SciPy's Butterworth designs run forwards and backwards
 (no phase lag, so measured and simulated signals filtered alike stay aligned).
 
-Stuck, everywhere in this package: the 10 Hz low-passed bit speed below 0.5 rad/s.
+The low-pass and the stuck test are :mod:`~drill_env.calibration.signals`'.
 """
 
 from __future__ import annotations
@@ -19,31 +19,14 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.ndimage import binary_dilation, label, median_filter, uniform_filter1d
 
-from drill_env.calibration.record import (  # noqa: F401  (the stick detection's old home re-exports it)
-    CHANNELS,
-    MIN_SLIP_S,
-    STICK_FILTER_HZ,
-    STUCK_SPEED,
-    Record,
-    lowpass,
-    onset_times,
-    stick_onsets,
-    stick_phases,
-    stuck_mask,
-)
+from drill_env.calibration.record import CHANNELS, Record
 
 __all__ = [
-    "STICK_FILTER_HZ",
     "CleanRecord",
     "average_dither",
     "clean_record",
-    "lowpass",
     "reject_bursts",
     "reject_glitches",
-    "onset_times",
-    "stick_onsets",
-    "stick_phases",
-    "stuck_mask",
 ]
 
 DITHER_WINDOW_S = 0.2

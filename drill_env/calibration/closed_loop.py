@@ -16,11 +16,11 @@ import numpy as np
 from scipy.optimize import differential_evolution, minimize
 from scipy.stats import qmc
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.fit_data import FitData, record_windows
 from drill_env.calibration.laws import FreeParameter
 from drill_env.calibration.metrics import window_measures
 from drill_env.calibration.rig_model import TOP_COUPLING_NAMES, stable_time_step, with_top_assembly
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.wob import wob_setpoint
 from drill_env.params import ModelParams
 

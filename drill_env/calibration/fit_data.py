@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, clean_record, lowpass
+from drill_env.calibration.cleaning import clean_record
 from drill_env.calibration.metrics import WINDOW_S, window_spans
 from drill_env.calibration.record import Record
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 
 __all__ = ["INPUT_FILTER_HZ", "FitData", "prepare", "record_blocks", "record_windows"]
 

@@ -25,7 +25,6 @@ from typing import Any, Callable
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.closed_loop import (
     CLOSED_LOOP_PARAMETERS,
     ClosedLoopFit,
@@ -37,6 +36,7 @@ from drill_env.calibration.fit_data import FitData, record_blocks, record_window
 from drill_env.calibration.laws import MEMORY_PARAMETERS, REPLAY_PARAMETERS, FreeParameter
 from drill_env.calibration.metrics import STALL_MIN_S, drive_line, stall_phases
 from drill_env.calibration.rig_model import TOP_COUPLING_NAMES, TOP_COUPLING_PARAMETERS
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.wob import wob_torque_gain
 from drill_env.params import ModelParams
 

@@ -13,8 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times, stick_phases
-from drill_env.calibration.record import STUCK_SPEED
+from drill_env.calibration.signals import STICK_FILTER_HZ, STUCK_SPEED, lowpass, onset_times, stick_phases
 
 __all__ = [
     "BREAKAWAY_FILTER_HZ",
@@ -115,7 +114,7 @@ def stall_phases(
     """Stalls: top and bit (10 Hz low-passed) both below the stuck speed for ``min_s`` or more, as ``[start, end]``.
 
     Times in s from ``t0``. The joint stop is cut into phases as sticks are
-    (:func:`~drill_env.calibration.record.stick_phases`: a release shorter than
+    (:func:`~drill_env.calibration.signals.stick_phases`: a release shorter than
     ``MIN_SLIP_S`` does not end one). A stall lies inside a stick: the part of it during
     which the top stood still too. One running at either end of the signal ends there.
     """

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass  # noqa: E402
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass  # noqa: E402
 from drill_env.plotting import save_figure  # noqa: E402
 
 if TYPE_CHECKING:

@@ -17,13 +17,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import curve_fit, least_squares
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass, onset_times
 from drill_env.calibration.fit_data import FitData
 from drill_env.calibration.laws import LAWS, apply_values, check_hold, law_parameters, law_template
 from drill_env.calibration.metrics import compare_windows
-from drill_env.calibration.record import STUCK_SPEED
 from drill_env.calibration.replay import replay_batch
 from drill_env.calibration.rig_model import rig_template
+from drill_env.calibration.signals import STICK_FILTER_HZ, STUCK_SPEED, lowpass, onset_times
 from drill_env.params import ModelParams
 
 __all__ = [

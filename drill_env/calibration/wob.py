@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.calibration.cleaning import STICK_FILTER_HZ, lowpass
+from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 
 __all__ = ["SETPOINT_FILTER_HZ", "slow_part", "wob_setpoint", "wob_torque_gain"]
 

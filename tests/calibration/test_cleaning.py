@@ -2,16 +2,9 @@
 
 import numpy as np
 
-from drill_env.calibration.cleaning import (
-    clean_record,
-    onset_times,
-    reject_bursts,
-    reject_glitches,
-    stick_onsets,
-    stick_phases,
-    stuck_mask,
-)
-from drill_env.calibration.record import Record
+from drill_env.calibration.cleaning import clean_record, reject_bursts, reject_glitches
+from drill_env.calibration.record import Record, stick_onsets
+from drill_env.calibration.signals import onset_times, stick_phases, stuck_mask
 
 
 def test_shipped_record_glitches_are_the_encoder_spikes(shipped):

@@ -146,7 +146,7 @@ def test_lowpass_is_scipys_sosfiltfilt_bit_for_bit(shipped, order, cutoff):
     """The parallel zero-phase filter is SciPy's, on the record's rows and on noise (order 3: a first-order section)."""
     from scipy.signal import butter, sosfiltfilt
 
-    from drill_env.calibration.record import lowpass
+    from drill_env.calibration.signals import lowpass
 
     noise = np.random.default_rng(0).standard_normal((3, 5000))
     rows = np.stack([shipped.bit_speed, shipped.bit_torque, shipped.wob])
