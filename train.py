@@ -37,6 +37,7 @@ import drill_env  # noqa: F401  (registers the ids)
 from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm
 from agents.threads import configure_threads
 from agents.zoo import linear_schedule, load_hyperparams, parse_policy_kwargs
+from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
@@ -314,7 +315,7 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
         try:
             values["env_kwargs"] = parse_env_kwargs(ns.env_kwargs)
         except ValueError as exc:
-            raise SystemExit(f"train.py: error: {exc}") from None
+            raise SystemExit(f"train.py: error: {error_text(exc)}") from None
     return TrainArgs(**values)
 
 
@@ -332,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         train(parse_args(argv))
     except ValueError as exc:
-        print(f"train.py: error: {exc}", file=sys.stderr)
+        print(f"train.py: error: {error_text(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return INTERRUPTED  # the run folder holds a loadable model (said above)

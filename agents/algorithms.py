@@ -18,6 +18,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from drill_env.errors import ParameterError
+
 __all__ = ["ALGOS", "LIBRARIES", "algorithm_class", "check_algorithm"]
 
 LIBRARIES = ("sb3", "sbx")
@@ -44,12 +46,12 @@ OFF_POLICY = ("sac", "tqc", "crossq")
 def check_algorithm(algo: str, library: str = "sb3") -> None:
     """Raise ``ValueError`` naming the field and the allowed values unless ``algo`` exists in ``library``."""
     if algo not in ALGOS:
-        raise ValueError(f"--algo {algo!r} is unknown: allowed {', '.join(ALGOS)}")
+        raise ParameterError("algo", f"{{name}} {algo!r} is unknown: allowed {', '.join(ALGOS)}")
     if library not in LIBRARIES:
-        raise ValueError(f"--library {library!r} is unknown: allowed {', '.join(LIBRARIES)}")
+        raise ParameterError("library", f"{{name}} {library!r} is unknown: allowed {', '.join(LIBRARIES)}")
     if (algo, library) not in _CLASSES:
         offered = ", ".join(a for a, lib in _CLASSES if lib == library)
-        raise ValueError(f"--algo {algo} is not in --library {library}: allowed there {offered}")
+        raise ParameterError("algo", f"{{name}} {algo} is not in the {library} library: allowed there {offered}")
 
 
 def algorithm_class(algo: str, library: str = "sb3") -> Any:

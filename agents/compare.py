@@ -24,6 +24,7 @@ from agents.evaluate import (
     read_run,
     surface_only_kwargs,
 )
+from drill_env.cli_support import error_text
 from drill_env.io import atomic_write_text, interruptible, jsonable
 
 __all__ = ["compare", "summarise", "summary_table", "table", "variant_of", "main"]
@@ -209,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
             args.env, args.runs, args.episodes, args.seed, args.surface_only, extra, tuple(args.tier), not args.quiet
         )
     except ValueError as exc:
-        print(f"agents.compare: error: {exc}", file=sys.stderr)
+        print(f"agents.compare: error: {error_text(exc)}", file=sys.stderr)
         return 2
     for t in args.tier:
         if len(args.tier) > 1:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.evaluate import read_run
-from drill_env.cli_support import DeprecatedFlag
+from drill_env.cli_support import DeprecatedFlag, error_text
 
 __all__ = ["evaluation_curve", "curriculum_curves", "plot_curves", "main"]
 
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         plot_curves(args.runs, args.plot)
     except ValueError as exc:
-        print(f"agents.curves: error: {exc}", file=sys.stderr)
+        print(f"agents.curves: error: {error_text(exc)}", file=sys.stderr)
         return 2
     print(f"wrote {args.plot}")
     return 0

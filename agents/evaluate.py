@@ -28,6 +28,8 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
 from agents.metrics import EpisodeTrace, episode_metrics
+from drill_env.cli_support import error_text
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text, interruptible, jsonable
 
 
@@ -398,7 +400,7 @@ def evaluate(
     from agents.tiers import TIERS, tier_options
 
     if episodes < 1:
-        raise ValueError(f"--episodes = {episodes} must be >= 1")
+        raise ParameterError("episodes", f"{{name}} = {episodes} must be >= 1")
     if tier not in TIERS:
         raise ValueError(f"--tier {tier!r} is unknown: allowed {', '.join(TIERS)}")
     record = read_run(Path(policy_path).parent) if policy_path else None
@@ -509,7 +511,7 @@ def main(argv: list[str] | None = None) -> int:
             args.env, args.controller or "constant", args.episodes, args.seed, env_kwargs, args.policy, args.tier
         )
     except ValueError as exc:
-        print(f"agents.evaluate: error: {exc}", file=sys.stderr)
+        print(f"agents.evaluate: error: {error_text(exc)}", file=sys.stderr)
         return 2
     public = {k: v for k, v in result.items() if not k.startswith("_")}
     if args.json:

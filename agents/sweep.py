@@ -43,6 +43,7 @@ import numpy as np
 import yaml
 
 from agents.algorithms import ALGOS, LIBRARIES
+from drill_env.cli_support import error_text
 from drill_env.io import atomic_write_text
 
 __all__ = ["SweepSpec", "load_sweep", "trial_name", "run_sweep", "results_table", "main"]
@@ -338,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.out or ROOT / "sweeps" / "runs" / spec.name)
         trials = run_sweep(spec, out, args.address, args.quiet)
     except (ValueError, RuntimeError) as exc:
-        print(f"agents.sweep: error: {exc}", file=sys.stderr)
+        print(f"agents.sweep: error: {error_text(exc)}", file=sys.stderr)
         return 2
     rows = summarise_trials(trials)
     print(results_table(rows))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from drill_env.errors import ParameterError
+
 __all__ = ["configure_threads"]
 
 
@@ -26,7 +28,7 @@ def configure_threads(threads: int | None) -> int:
 
     n = 1 if threads is None else int(threads)
     if not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"--threads {n} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
+        raise ParameterError("threads", f"{{name}} {n} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
     torch.set_num_threads(n)
     numba.set_num_threads(n)
     if "jax" not in sys.modules:

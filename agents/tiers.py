@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from drill_env.envs.tiers import MISMATCH_SPREAD, draw_drift, draw_plant
+from drill_env.errors import ParameterError
 
 __all__ = ["TIERS", "TIER_STREAM", "tier_generator", "tier_options"]
 
@@ -35,7 +36,7 @@ def tier_generator(tier: str, seed: int) -> np.random.Generator:
 def tier_options(env: gym.Env, tier: str, starts: list[dict[str, Any]], seed: int) -> list[dict[str, Any]]:
     """Reset options of each episode of ``tier``: ``starts[k]`` (episode seed ``seed + k``) with the tier's draw."""
     if tier not in TIERS:
-        raise ValueError(f"--tier {tier!r} is unknown: allowed {', '.join(TIERS)}")
+        raise ParameterError("tier", f"{{name}} {tier!r} is unknown: allowed {', '.join(TIERS)}")
     if tier == "window":
         return [dict(s) for s in starts]
     base = env.unwrapped

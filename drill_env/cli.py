@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from drill_env.cli_support import DeprecatedFlag
+from drill_env.cli_support import DeprecatedFlag, error_text
 from drill_env.io import atomic_write_text, interruptible
 from drill_env.params import ModelParams, field_table, load_yaml, parse_overrides, preset, save_yaml
 
@@ -554,7 +554,7 @@ def make_parser() -> argparse.ArgumentParser:
     cont.add_argument("--out", dest="json", action=DeprecatedFlag, new="--json")
     cont.add_argument("--plot", help="write the diagram as PNG")
     cont.add_argument("--quiet", action="store_true", help="no progress lines")
-    cont.set_defaults(func=cmd_continuation)
+    cont.set_defaults(func=cmd_continuation, flags={"start": "--from", "stop": "--to"})
     smap = sub.add_parser(
         "stability-map", help="two-parameter stability map: H, F1, BEB, GR-SL, F2 curves, regions, grid check"
     )
@@ -581,7 +581,10 @@ def make_parser() -> argparse.ArgumentParser:
     )
     smap.add_argument("--seed", type=int, default=0, help="seed of the draws and start points (default 0)")
     smap.add_argument("--quiet", action="store_true", help="no progress lines")
-    smap.set_defaults(func=cmd_stability_map)
+    smap.set_defaults(
+        func=cmd_stability_map,
+        flags={"x_range": "--from/--to", "y_range": "--from2/--to2", "n": "--check", "draws": "--samples"},
+    )
     att = sub.add_parser("attractors", help="attractor library (S1, S2, S3 across the multistable window)")
     add_model_arguments(att)
     att.add_argument("--all", action="store_true", help="regenerate every library shipped in drill_env/data")
@@ -699,7 +702,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ValueError as exc:
-        print(f"drill-env {args.command_name}: error: {exc}", file=sys.stderr)
+        print(f"drill-env {args.command_name}: error: {error_text(exc, getattr(args, 'flags', None))}", file=sys.stderr)
         return 2
 
 

@@ -6,7 +6,17 @@ import argparse
 import sys
 from typing import Any
 
-__all__ = ["DeprecatedFlag"]
+from drill_env.errors import ParameterError
+
+__all__ = ["DeprecatedFlag", "error_text"]
+
+
+def error_text(exc: Exception, aliases: dict[str, str] | None = None) -> str:
+    """The line a command line prints for ``exc``: a :class:`ParameterError` names its flag, not the parameter.
+
+    ``aliases``: the flag of a parameter whose flag is not ``--`` and its name with dashes.
+    """
+    return exc.for_flag(aliases) if isinstance(exc, ParameterError) else str(exc)
 
 
 class DeprecatedFlag(argparse.Action):

@@ -273,3 +273,17 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
     lines = [line for line in err.splitlines() if line.strip()]
     assert lines[-1].startswith("drill-env: interrupted") and "Traceback" not in err, err
     assert not out.exists()
+
+
+def test_a_parameter_error_names_the_parameter_in_python_and_the_flag_on_the_command_line(capsys):
+    from drill_env.continuation import compute_diagram
+    from drill_env.errors import ParameterError
+    from drill_env.params import preset as load_preset
+
+    with pytest.raises(ParameterError, match=r"^start and stop must be two different finite values, got 5.0, 5.0"):
+        compute_diagram(load_preset("field"), "wob", 5.0, 5.0)
+    assert main(["continuation", "--from", "5", "--to", "5"]) == 2
+    assert "--from/--to must be two different finite values, got 5.0, 5.0" in capsys.readouterr().err
+    err = ParameterError("wob_from", "{name} is bad")
+    assert str(err) == "wob_from is bad" and err.for_flag() == "--wob-from is bad"
+    assert err.for_flag({"wob_from": "--from"}) == "--from is bad"

@@ -64,6 +64,7 @@ from drill_env.calibration.replay_fit import (
 )
 from drill_env.calibration.rig_model import with_top_assembly
 from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text, jsonable
 from drill_env.params import ModelParams, read_samples, save_yaml
 
@@ -213,7 +214,7 @@ def calibrate(
         )
         say(notes[-1])
         if not laws:
-            raise ValueError("--laws: every law asked for is a WOB law, and this record's WOB is constant")
+            raise ParameterError("laws", "{name}: every law asked for is a WOB law, and this record's WOB is constant")
 
     t0 = time.perf_counter()
     # the fits are independent: two at a time, on two threads (the replay kernels release

@@ -47,6 +47,7 @@ from drill_env.continuation.equilibria import (
 )
 from drill_env.continuation.palc import BranchPoint
 from drill_env.continuation.system import ContinuationSystem
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text
 from drill_env.params import ModelParams
 
@@ -193,7 +194,7 @@ def compute_diagram(
 ) -> Diagram:
     """Compute the diagram of ``params`` in ``parameter`` over ``[start, stop]``."""
     if not (math.isfinite(start) and math.isfinite(stop)) or start == stop:
-        raise ValueError(f"--from/--to must be two different finite values, got {start}, {stop}")
+        raise ParameterError("start/stop", f"{{name}} must be two different finite values, got {start}, {stop}")
     say = progress or (lambda _msg: None)
     system = ContinuationSystem(params, parameter)
     lo, hi = sorted((start, stop))

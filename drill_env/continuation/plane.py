@@ -45,6 +45,7 @@ from drill_env.continuation.equilibria import _bilinear, first_lyapunov_coeffici
 from drill_env.continuation.palc import Branch, BranchPoint, Settings, continue_branch, fd_columns, newton
 from drill_env.continuation.system import ContinuationSystem, _with_value
 from drill_env.dynamics import kernels as K
+from drill_env.errors import ParameterError
 from drill_env.params import ModelParams
 
 __all__ = ["PlaneSystem", "Curve", "CURVE_LABELS", "continue_curve", "PLANE_ALIASES"]
@@ -105,17 +106,18 @@ class PlaneSystem:
 
     def __post_init__(self) -> None:
         allowed = continuable_parameters(self.params)
-        for flag, name in (("--x", self.x), ("--y", self.y)):
+        for field_name, name in (("x", self.x), ("y", self.y)):
             if name not in allowed:
-                raise ValueError(
-                    f"{flag} = {name!r} cannot be continued in this model (drive = {self.params.drive!r}): "
-                    f"allowed {', '.join(allowed)}"
+                raise ParameterError(
+                    field_name,
+                    f"{{name}} = {name!r} cannot be continued in this model (drive = {self.params.drive!r}): "
+                    f"allowed {', '.join(allowed)}",
                 )
         if self.model_name(self.x) == self.model_name(self.y):
-            raise ValueError(f"--x and --y are the same parameter ({self.x!r}); choose two different ones")
-        for flag, (lo, hi) in (("--from/--to", self.x_range), ("--from2/--to2", self.y_range)):
+            raise ParameterError("x/y", f"{{name}} are the same parameter ({self.x!r}); choose two different ones")
+        for field_name, (lo, hi) in (("x_range", self.x_range), ("y_range", self.y_range)):
             if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
-                raise ValueError(f"{flag} must be finite with from < to, got [{lo}, {hi}]")
+                raise ParameterError(field_name, f"{{name}} must be finite with from < to, got [{lo}, {hi}]")
 
     # -- names and units -------------------------------------------------------------------
     @staticmethod

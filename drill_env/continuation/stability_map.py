@@ -44,6 +44,7 @@ from drill_env.continuation.plane import (
 )
 from drill_env.dynamics.equilibria import constant_rotation_speeds, drive_torque_line
 from drill_env.dynamics.model import StateIndex, equilibrium_state, simulate_batch
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text
 from drill_env.params import ModelParams
 
@@ -486,7 +487,7 @@ def grid_check(
     a point of some curve.
     """
     if n < 2:
-        raise ValueError(f"--check must be at least 2 cells per side, got {n}")
+        raise ParameterError("n", f"{{name}} must be at least 2 cells per side, got {n}")
     plane = smap.plane
     (x0, x1), (y0, y1) = plane.x_range, plane.y_range
     dx, dy = (x1 - x0) / n, (y1 - y0) / n
@@ -545,7 +546,7 @@ def posterior_map(
     ``known`` (the base map, say) reuse that map instead of continuing again.
     """
     if not draws:
-        raise ValueError("--samples holds no draws")
+        raise ParameterError("draws", "{name} holds no draws")
     (x0, x1), (y0, y1) = x_range, y_range
     xs = x0 + (x1 - x0) * (np.arange(n) + 0.5) / n
     ys = y0 + (y1 - y0) * (np.arange(n) + 0.5) / n

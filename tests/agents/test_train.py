@@ -94,15 +94,16 @@ def test_sac_on_jax_trains_resumes_and_evaluates_as_the_library_it_was_saved_by(
 def test_algorithm_and_library_are_checked_by_name():
     from agents.algorithms import algorithm_class, check_algorithm
 
-    with pytest.raises(ValueError, match="--algo 'a2c' is unknown: allowed ppo, sac, ppo_lstm, tqc, crossq"):
+    # the library names the parameter, the command line its flag
+    with pytest.raises(ValueError, match="^algo 'a2c' is unknown: allowed ppo, sac, ppo_lstm, tqc, crossq"):
         check_algorithm("a2c")
     with pytest.raises(
-        ValueError, match="--algo ppo_lstm is not in --library sbx: allowed there ppo, sac, tqc, crossq"
+        ValueError, match="^algo ppo_lstm is not in the sbx library: allowed there ppo, sac, tqc, crossq"
     ):
         check_algorithm("ppo_lstm", "sbx")
     assert algorithm_class("crossq", "sb3").__name__ == "CrossQ"
     res = run("--algo", "ppo_lstm", "--library", "sbx", "--out", "/nonexistent/never")
-    assert res.returncode == 2 and "--algo ppo_lstm is not in --library sbx" in res.stderr
+    assert res.returncode == 2 and "--algo ppo_lstm is not in the sbx library" in res.stderr
 
 
 def test_bad_input_is_named(tmp_path):
