@@ -12,7 +12,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy"),  # files, timing, CLI, lazy names
+    ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # files, CLI, errors
     ("drill_env.params",),  # the parameters
     ("drill_env.dynamics",),  # the physics kernels and the simulator
     ("drill_env.starts", "drill_env.plotting"),  # start states and figures of a trajectory
