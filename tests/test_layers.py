@@ -12,7 +12,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # files, CLI, errors
+    ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # ground floor
     ("drill_env.params",),  # the parameters
     ("drill_env.dynamics",),  # the physics kernels and the simulator
     ("drill_env.starts", "drill_env.plotting"),  # start states and figures of a trajectory
@@ -126,3 +126,34 @@ def test_the_checks_can_fail(tmp_path, monkeypatch):
         assert "drill_env.dynamics.a" in str(exc) and "drill_env.dynamics.b" in str(exc)
     else:
         raise AssertionError("the circle was not found")
+
+
+def test_no_module_outside_dynamics_reaches_a_private_name_of_it():
+    """The kernels' face is public: outside ``drill_env.dynamics`` nothing imports or reads ``_name`` from it."""
+    bad = []
+    for path in _sources():
+        here = _module(path)
+        if here.startswith("drill_env.dynamics"):
+            continue
+        tree = ast.parse(path.read_text())
+        aliases: set[str] = set()  # names bound to a dynamics module
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("drill_env.dynamics"):
+                for a in node.names:
+                    if a.name.startswith("_"):
+                        bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: imports {a.name} from {node.module}")
+                    aliases.add(a.asname or a.name)
+            elif isinstance(node, ast.ImportFrom) and node.module == "drill_env":
+                aliases.update(a.asname or a.name for a in node.names if a.name == "dynamics")
+            elif isinstance(node, ast.Import):
+                aliases.update(a.asname for a in node.names if a.name.startswith("drill_env.dynamics") and a.asname)
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in aliases
+                and node.attr.startswith("_")
+                and not node.attr.startswith("__")
+            ):
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: reaches {node.value.id}.{node.attr}")
+    assert not bad, "\n".join(bad)

@@ -43,8 +43,8 @@ __all__ = [
 
 
 # The replay's hot path follows the simulator's rules (see the notes above
-# ``drill_env.dynamics.kernels._Consts``): the friction law's load (a power of the WOB) is
-# evaluated once per WOB value in :class:`~drill_env.dynamics.kernels._Consts`, not once per
+# ``drill_env.dynamics.kernels.FieldConstants``): the friction law's load (a power of the WOB) is
+# evaluated once per WOB value in :class:`~drill_env.dynamics.kernels.FieldConstants`, not once per
 # stage and guard; the chain length is the literal 2, so offsets fold and loops unroll; and
 # the inlined helpers touch arrays outside branches only, which keeps the reference counts
 # out of the loop (they also made the threads of a batch fight over one cache line). The
@@ -58,10 +58,10 @@ _IB = 2 * _N - 2  # index of the bit speed
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _consts_at(p: np.ndarray, ctrl: np.ndarray, wob: float) -> K._Consts:
+def _consts_at(p: np.ndarray, ctrl: np.ndarray, wob: float) -> K.FieldConstants:
     """The field's constants at WOB ``wob`` (the load's power evaluated here, once)."""
     ctrl[1] = wob
-    return K._consts_n(p, ctrl, _N)
+    return K.field_constants(p, ctrl, _N)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -71,9 +71,9 @@ def _rk4_driven(
     h: float,
     ya: float,
     yb: float,
-    ca: K._Consts,
-    cm: K._Consts,
-    cb: K._Consts,
+    ca: K.FieldConstants,
+    cm: K.FieldConstants,
+    cb: K.FieldConstants,
     p: np.ndarray,
     out: np.ndarray,
     ks: np.ndarray,
@@ -96,7 +96,7 @@ def _rk4_driven(
         else:
             c, y = cb, yb
         tmp[0] = y
-        K._field(tmp, mode, p, c, ks, s)
+        K.hoisted_field(tmp, mode, p, c, ks, s)
         ks[s, 0] = 0.0  # the collar's speed is prescribed
         a = 0.5 * h if s < 2 else h
         for i in range(d):
@@ -108,14 +108,14 @@ def _rk4_driven(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _margin(yr: float, x: float, yb: float, theta: float, c: K._Consts, mu_s: float, ageing: float) -> float:
+def _margin(yr: float, x: float, yb: float, theta: float, c: K.FieldConstants, mu_s: float, ageing: float) -> float:
     """Break-away margin ``static_torque - reaction_torque`` (the kernels' expressions, on scalars)."""
     tau_s = c.rbw * mu_s + c.rbw * ageing * K.ageing_factor(theta, c.age_rate, c.age_form)
     return tau_s - (-c.kb * x + c.cb * (yr - yb) - c.crb * yb)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _guard(z: np.ndarray, mode: int, c: K._Consts, mu_s: float, ageing: float) -> float:
+def _guard(z: np.ndarray, mode: int, c: K.FieldConstants, mu_s: float, ageing: float) -> float:
     """Positive inside the mode: bit speed while slipping, break-away margin while stuck.
 
     The state is read up front so that the branch works on scalars only.

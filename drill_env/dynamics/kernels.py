@@ -267,7 +267,7 @@ def drive_voltage(p: np.ndarray, command: float) -> float:
 #   copies (``if mode == STICK: _rk4(z, STICK, ...)``) breaks the rule and doubled the
 #   step time again, so the mode stays a (well predicted) runtime branch on scalars.
 #   Check: ``perf`` shows no ``lock incq/decq`` samples (NRT_incref/decref) in a run.
-# * Packed-parameter loads and ``int(p[P_N])`` are hoisted into :class:`_Consts`, a named
+# * Packed-parameter loads and ``int(p[P_N])`` are hoisted into :class:`FieldConstants`, a named
 #   tuple of scalars (registers, no refcount). LLVM must assume that stores to ``dz`` may
 #   alias ``p``, so loading parameters inside the field meant reloading them.
 # * The chain length: :func:`advance` calls the step loop with a literal ``n = 4`` for
@@ -287,8 +287,8 @@ def drive_voltage(p: np.ndarray, command: float) -> float:
 # let LLVM re-associate and fuse differently depending on the surrounding code, so
 # results can differ from the previous build in the last bits (about one ulp per step).
 
-_Consts = namedtuple(
-    "_Consts",
+FieldConstants = namedtuple(
+    "FieldConstants",
     [
         "n",  # disks in the chain
         "ib",  # index of the bit speed, 2 n - 2
@@ -334,8 +334,8 @@ _Consts = namedtuple(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
-    """Scalars of ``p`` and ``ctrl`` for a chain of ``n`` disks (see :class:`_Consts`).
+def field_constants(p: np.ndarray, ctrl: np.ndarray, n: int) -> FieldConstants:
+    """Scalars of ``p`` and ``ctrl`` for a chain of ``n`` disks (see :class:`FieldConstants`).
 
     ``n`` must be ``int(p[P_N])``; it is an argument so that a compile-time constant can
     be passed (then all offsets fold and the loops over the chain unroll).
@@ -343,7 +343,7 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
     gear = p[P_GEAR]
     vmax = p[P_VMAX]
     wob = bit_load(p, ctrl[1])  # the setpoint's load: the bit's own with no response
-    return _Consts(
+    return FieldConstants(
         n,
         2 * n - 2,
         P_CHAIN,
@@ -387,13 +387,13 @@ def _consts_n(p: np.ndarray, ctrl: np.ndarray, n: int) -> _Consts:
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _consts(p: np.ndarray, ctrl: np.ndarray) -> _Consts:
-    """Scalars of ``p`` and ``ctrl`` that the field and guards use (see :class:`_Consts`)."""
-    return _consts_n(p, ctrl, int(p[P_N]))
+def _consts(p: np.ndarray, ctrl: np.ndarray) -> FieldConstants:
+    """Scalars of ``p`` and ``ctrl`` that the field and guards use (see :class:`FieldConstants`)."""
+    return field_constants(p, ctrl, int(p[P_N]))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _field(z: np.ndarray, mode: int, p: np.ndarray, c: _Consts, dz: np.ndarray, row: int) -> None:
+def hoisted_field(z: np.ndarray, mode: int, p: np.ndarray, c: FieldConstants, dz: np.ndarray, row: int) -> None:
     """:func:`vector_field` on hoisted constants, into ``dz[row, row]``; arrays are touched outside branches only.
 
     ``dz`` is 2-D so that RK4 can keep its four stages in one array and inline the field
@@ -482,7 +482,7 @@ def _rk4(
     mode: int,
     h: float,
     p: np.ndarray,
-    c: _Consts,
+    c: FieldConstants,
     out: np.ndarray,
     ks: np.ndarray,
     tmp: np.ndarray,
@@ -493,7 +493,7 @@ def _rk4(
     for i in range(d):
         tmp[i] = z[i]
     for s in range(4):
-        _field(tmp, mode, p, c, ks, s)
+        hoisted_field(tmp, mode, p, c, ks, s)
         a = 0.5 * h if s < 2 else h
         for i in range(d):
             tmp[i] = z[i] + a * ks[s, i]
@@ -505,13 +505,13 @@ def _rk4(
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _field_chain4(
     t0: float, t1: float, t2: float, t3: float, t4: float, t5: float, t6: float, t7: float, t8: float, t9: float,
-    mode: int, c: _Consts,
+    mode: int, c: FieldConstants,
     k1: float, k2: float, k3: float, c1: float, c2: float, c3: float, jp: float, jr: float,
 ) -> tuple[float, float, float, float, float, float, float, float, float, float]:  # fmt: skip
-    """:func:`_field` of the four-disk chain on scalars, for the paper's law without memory.
+    """:func:`hoisted_field` of the four-disk chain on scalars, for the paper's law without memory.
 
     State ``(y_t, x_p, y_p, x_r, y_r, x_b, y_b, i, angle, contact age)``; ``mode`` is
-    STICK or SLIP. The same expressions as :func:`_field` for that case; the Karnopp law,
+    STICK or SLIP. The same expressions as :func:`hoisted_field` for that case; the Karnopp law,
     other Stribeck exponents and memory take the general field (each branch here is
     compiled into every RK4 stage). A real call with scalars only (no reference counts):
     LLVM inlines it into each stage, and numba types it once.
@@ -544,12 +544,12 @@ def _field_chain4(
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def _rk4_chain4_at(
     z0: float, z1: float, z2: float, z3: float, z4: float, z5: float, z6: float, z7: float, z8: float, z9: float,
-    mode: int, h: float, c: _Consts,
+    mode: int, h: float, c: FieldConstants,
     k1: float, k2: float, k3: float, c1: float, c2: float, c3: float, jp: float, jr: float,
 ) -> tuple[float, float, float, float, float, float, float, float, float, float]:  # fmt: skip
     """:func:`_rk4` for the four-disk chain with the state in registers.
 
-    The same field and the same sums as :func:`_field` and :func:`_rk4` (``k1 + 2 (k2 +
+    The same field and the same sums as :func:`hoisted_field` and :func:`_rk4` (``k1 + 2 (k2 +
     k3) + k4``), as straight-line code on scalars: a stage's argument and its rates never
     go through memory. Through arrays LLVM cannot tell that ``z``, ``out`` and the stage
     rows do not overlap, so every stage stored its values and loaded them back, on the
@@ -591,7 +591,7 @@ def _rk4_chain4_at(
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _chain4(p: np.ndarray, c: _Consts) -> tuple[float, float, float, float, float, float, float, float]:
+def _chain4(p: np.ndarray, c: FieldConstants) -> tuple[float, float, float, float, float, float, float, float]:
     """``(k_1, k_2, k_3, c_1, c_2, c_3, 1/J_p, 1/J_r)`` of a four-disk chain."""
     return p[c.k0], p[c.k0 + 1], p[c.k0 + 2], p[c.c0], p[c.c0 + 1], p[c.c0 + 2], p[c.j0 + 1], p[c.j0 + 2]
 
@@ -605,7 +605,7 @@ def _free_steps_chain4(
     step0: int,
     max_steps: int,
     p: np.ndarray,
-    c: _Consts,
+    c: FieldConstants,
     g0_old: float,
     stuck_time: float,
     stuck_since_record: float,
@@ -713,7 +713,7 @@ def _free_steps_n_compiled(  # noqa: ANN202
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, float]:
+def _guard_values(z: np.ndarray, mode: int, c: FieldConstants) -> tuple[int, float, float]:
     """:func:`guards` as scalars: ``(count, g0, g1)`` (``g1`` is 0 when unused).
 
     The state is read up front so that the branches below work on scalars only.
@@ -758,7 +758,7 @@ def _guard_values(z: np.ndarray, mode: int, c: _Consts) -> tuple[int, float, flo
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def vector_field(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, dz: np.ndarray) -> None:
     """Write ``dz = f_mode(z)`` for the chain in relative coordinates."""
-    _field(z, mode, p, _consts(p, ctrl), dz.reshape((1, dz.shape[0])), 0)
+    hoisted_field(z, mode, p, _consts(p, ctrl), dz.reshape((1, dz.shape[0])), 0)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -796,7 +796,7 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
     if ageing > 0.0:
         theta = z[ia]
         yb = z[ib]
-        # theta' = 1 - theta |w| / D_c, |w| with the mode's sign in slip (see _field)
+        # theta' = 1 - theta |w| / D_c, |w| with the mode's sign in slip (see hoisted_field)
         if mode == SLIP_POS:
             sign = 1.0
         elif mode == SLIP_NEG:
@@ -997,12 +997,12 @@ def advance(
     Returns ``(mode, n_ev)``. A real (not inlined) call: its array arguments are bound
     once per call, so the loop does no reference counting; the small kernels it uses are
     inlined into it and written so that none is left (see the note above
-    :class:`_Consts`).
+    :class:`FieldConstants`).
     """
     out = work[0]
     ks = work[1:5]
     tmp = work[5]
-    c = _consts_n(p, ctrl, n)
+    c = field_constants(p, ctrl, n)
     d = 2 * n + 2  # state_dim (a constant in the n = 4 copy)
     stuck_since_record = 0.0
     stuck_time = acc[0]  # accumulated in a register, same sums in the same order

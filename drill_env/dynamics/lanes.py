@@ -27,7 +27,7 @@ RK4 sum is accumulated stage by stage, ``((k1 + 2 k2) + 2 k3) + k4``; and LLVM m
 multiply-adds differently. A string's trajectory therefore agrees with the scalar
 kernel's to rounding per step (``tests/dynamics/test_lanes.py``), as the scalar kernels
 agree with themselves across builds (see the note above
-:class:`~drill_env.dynamics.kernels._Consts`).
+:class:`~drill_env.dynamics.kernels.FieldConstants`).
 """
 
 from __future__ import annotations
@@ -269,10 +269,10 @@ def _step(W: np.ndarray, z: int, out: int, gz: int, gout: int, h: float) -> int:
 
 @njit(cache=True, error_model="numpy", fastmath=_FLAGS)
 def _load_constants(params: np.ndarray, ctrls: np.ndarray, b0: int, W: np.ndarray) -> None:
-    """The field's constants (:func:`~drill_env.dynamics.kernels._consts_n`) of each lane, into their rows."""
+    """The field's constants (:func:`~drill_env.dynamics.kernels.field_constants`) of each lane, into their rows."""
     for lane in range(LANES):
         p = params[b0 + lane]
-        c = K._consts_n(p, ctrls[b0 + lane], _N)
+        c = K.field_constants(p, ctrls[b0 + lane], _N)
         dc = 1.0 if c.dc else 0.0  # a torque drive: u = u0 and no current
         values = (
             c.jt,
