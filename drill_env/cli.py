@@ -453,7 +453,14 @@ def cmd_free_run(args: argparse.Namespace) -> int:
     data = prepare(record)
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
     out = closed_loop_cv(
-        load_yaml(args.model), data, names, folds=args.folds, generations=args.generations, seed=args.seed, progress=say
+        load_yaml(args.model),
+        data,
+        names,
+        folds=args.folds,
+        wob=args.wob,
+        generations=args.generations,
+        seed=args.seed,
+        progress=say,
     )
     chosen = out["structures"][out["selected"]]["params"]
     for entry in out["structures"].values():
@@ -657,10 +664,11 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--mode", choices=("replay", "closed-loop"), default="replay", help="how the model is driven")
     val.add_argument(
         "--wob",
-        choices=("measured", "median", "setpoint"),
+        choices=("measured", "median", "setpoint", "held"),
         default="measured",
-        help="closed loop: feed the record's WOB in sample by sample (default), hold each window's median, or "
-        "feed the setpoint it implies (its slow part, as an env commands it; the rule free-run fits with)",
+        help="closed loop: feed the record's WOB in sample by sample (default), hold each window's median, "
+        "feed the setpoint it implies (its slow part, as an env commands it; the rule free-run fits with), or hold "
+        "the whole record's median in every window",
     )
     val.add_argument("--json", help="write the validation report (JSON)")
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
@@ -675,6 +683,13 @@ def make_parser() -> argparse.ArgumentParser:
     fr.add_argument("--units", help=units_help)
     fr.add_argument("--structures", default="drive,drive+bit", help="structures to compare (default drive,drive+bit)")
     fr.add_argument("--folds", type=int, default=3, help="contiguous blocks of whole 4 s windows (default 3)")
+    fr.add_argument(
+        "--wob",
+        choices=("setpoint", "held"),
+        default="setpoint",
+        help="the WOB the free runs are fed: the setpoint the record implies (default), or the whole record's "
+        "median in every window",
+    )
     fr.add_argument(
         "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"
     )

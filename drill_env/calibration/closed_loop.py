@@ -138,10 +138,12 @@ def closed_loop_run(
     return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
 
 
-CLOSED_LOOP_WOB = ("measured", "median", "setpoint")
+CLOSED_LOOP_WOB = ("measured", "median", "setpoint", "held")
 """What a free run sees as WOB: the record's measured WOB, sample by sample; a window's median held constant;
-or the setpoint the record implies, its slow part (:func:`~drill_env.calibration.wob.wob_setpoint`), as an env
-commands it. A model whose WOB answers the bit is fed the setpoint in every mode but the median's."""
+the setpoint the record implies, its slow part (:func:`~drill_env.calibration.wob.wob_setpoint`), as an env
+commands it; or the whole record's median held through every window (``"held"``: the test of whether the
+rig's stick-slip follows the load cell's slow swings at all). A model whose WOB answers the bit is fed the
+setpoint in every mode but the medians'."""
 CLOSED_LOOP_LEAD_S = 2.0
 """Seconds of the record a window's free run goes through before the window, so that it forgets its start."""
 WINDOW_MARGIN_S = 0.5
@@ -191,7 +193,8 @@ def closed_loop_windows(
                 rows = [w[np.clip(np.arange(i0 - pre, i0 - pre + length), 0, n_rec - 1)] for i0, _ in cuts]
             else:
                 raw = wob_setpoint(data.record.wob, data.bit_torque, gain, fs)
-                rows = [np.full(length, float(np.median(raw[i0:i1]))) for i0, i1 in cuts]
+                held = float(np.median(raw))
+                rows = [np.full(length, held if wob == "held" else float(np.median(raw[i0:i1]))) for i0, i1 in cuts]
             blocks[gain] = np.stack(rows)
         return blocks[gain]
 
@@ -346,8 +349,9 @@ def whole_record_wob(params: ModelParams, data: FitData, wob: str = "measured") 
     """The WOB command :func:`whole_record_run` feeds the model, per sample (N).
 
     The record's WOB (less the response to its torque when the model's WOB answers the
-    bit), its slow part (``"setpoint"``), or its median held (``"median"``). The WOB the
-    model's bit bears is this plus its own response, ``max(W + gain T, 0)``.
+    bit), its slow part (``"setpoint"``), or its median held (``"median"`` and ``"held"``,
+    the same over the whole record). The WOB the model's bit bears is this plus its own
+    response, ``max(W + gain T, 0)``.
     """
     check_closed_loop_wob(wob)
     gain = params.wob_torque_gain

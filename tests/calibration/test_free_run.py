@@ -208,3 +208,22 @@ def test_a_coupled_rig_run_free_is_cross_validated_back_to_its_coupling():
     assert out["selected"] == "drive+coupling", (coupled["heldout_met"], rigid["heldout_met"])
     assert np.expm1(coupled["heldout_cost"]) < np.expm1(rigid["heldout_cost"])
     assert 1.5 < coupled["in_sample"]["values"]["coupling_ratio"] < 6.0
+
+
+def test_a_held_wob_feeds_every_window_the_whole_records_median(free_record):
+    import dataclasses
+
+    from drill_env.calibration.closed_loop import closed_loop_windows
+    from drill_env.calibration.fit_data import record_windows
+
+    q, data = free_record
+    spans = record_windows(data)
+    held = closed_loop_windows([q], data, spans, "held")[0]
+    flat = np.full(len(data.t), float(np.median(data.record.wob)))
+    still = dataclasses.replace(data, wob=flat, record=dataclasses.replace(data.record, wob=flat))
+    same = closed_loop_windows([q], still, spans, "measured")[0]
+    swinging = closed_loop_windows([q], data, spans, "median")[0]
+    for a, b in zip(held, same):
+        np.testing.assert_array_equal(a["bit_speed"], b["bit_speed"])
+    # each window's own median is another WOB where the record's swings (585 +- 25 N)
+    assert not np.array_equal(held[0]["bit_speed"], swinging[0]["bit_speed"])
