@@ -335,8 +335,10 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     line = None
     if len(regular) >= 3 and np.all(regular[:, 2:] > 0.0):
         lw, lt = np.log(regular[:, 3]), np.log(regular[:, 2])
-        e, c = np.polyfit(lw, lt, 1)
-        line = (float(np.exp(c)), float(e))
+        # a WOB held constant (a free run fed one WOB) has no line through it to fit
+        if np.ptp(lw) > 1e-6:
+            e, c = np.polyfit(lw, lt, 1)
+            line = (float(np.exp(c)), float(e))
         out["regular"] = {
             "count": len(regular),
             "torque_p5_Nm": float(np.percentile(regular[:, 2], 5)),
@@ -344,7 +346,7 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
             "wob_p5_N": float(np.percentile(regular[:, 3], 5)),
             "wob_p95_N": float(np.percentile(regular[:, 3], 95)),
             "duration_median_s": float(np.median(regular[:, 1])),
-            "wob_exponent": line[1],
+            "wob_exponent": None if line is None else line[1],
             "r": _correlation(lw, lt),
         }
     for a, dur, torque, wob in arr[arr[:, 1] >= LONG_STICK_S]:

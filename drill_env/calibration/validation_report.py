@@ -124,8 +124,12 @@ def _add_breakaway(lines: list[str], side: str, ba: dict | None) -> None:
         lines.append(
             f"break-away, {side}: {reg['count']} regular sticks (median {reg['duration_median_s']:.3f} s) at "
             f"{reg['torque_p5_Nm']:.2f}-{reg['torque_p95_Nm']:.2f} N m and "
-            f"{reg['wob_p5_N']:.0f}-{reg['wob_p95_N']:.0f} N (p5-p95); T_b ~ W^{reg['wob_exponent']:.2f}"
-            + ("" if reg["r"] is None else f" (r {reg['r']:.2f})")
+            f"{reg['wob_p5_N']:.0f}-{reg['wob_p95_N']:.0f} N (p5-p95); "
+            + (
+                "one WOB, no line"
+                if reg["wob_exponent"] is None
+                else f"T_b ~ W^{reg['wob_exponent']:.2f}" + ("" if reg["r"] is None else f" (r {reg['r']:.2f})")
+            )
         )
     for st in ba["long"]:
         line = "" if st["line_torque_Nm"] is None else f", {st['torque_Nm'] / st['line_torque_Nm']:.2f} x the line's"

@@ -115,6 +115,14 @@ def test_break_away_reads_the_regular_sticks_line_and_sets_a_long_stick_against_
     assert long["regular_at_wob"] == len(at_wob) > 0
     assert long["regular_at_wob_max_Nm"] <= 1.01 * 0.02 * 700.0**0.8  # the filter rings a little
     assert breakaway(np.full_like(t, 5.0), torque, wob, FS) is None  # never stuck
+    # one WOB throughout (a free run fed a held WOB): the sticks are counted, no line is fitted
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        held = breakaway(bit, torque, np.full_like(t, 550.0), FS)
+    assert held["regular"]["count"] == len(onsets) and held["regular"]["wob_exponent"] is None
+    assert held["long"][0]["line_torque_Nm"] is None
 
 
 def test_the_long_records_long_stick_is_a_measured_stall_and_replay_cannot_tell_one():
