@@ -58,15 +58,14 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
     w = max(bit_speed, 0.0) if bit_speed > 0.05 else 0.0
     if params.memory and w > 0:
         z[index.contact_age] = params.memory_slip / w  # the age steady sliding holds
-    for i in range(n - 1):
-        z[2 * i] = top_speed
-    z[2 * n - 2] = w
+    for disk in range(n - 1):  # every body above the shaft turns with the top
+        z[index.speed(disk)] = top_speed
+    z[index.bit_speed] = w
     load = bit_torque + params.c_rb * w
-    stiffness = [params.k_p] * params.n_pipe + [params.k_r]
-    for i, k in enumerate(stiffness, start=1):
-        z[2 * i - 1] = -load / k
-    z[2 * n - 3] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
-    z[2 * n - 1] = (load + params.c_rt * top_speed) / (params.gear_ratio * params.torque_constant)
+    for connection, k in enumerate(params.chain().stiffness[:-1], start=1):  # the top's own, carrying the load
+        z[index.twist(connection)] = -load / k
+    z[index.bit_twist] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
+    z[index.current] = (load + params.c_rt * top_speed) / (params.gear_ratio * params.torque_constant)
     return z
 
 
@@ -90,8 +89,7 @@ def closed_loop_run(
     simulator's batch kernel. Returns ``top_speed``, ``bit_speed`` and ``bit_torque`` (the
     shaft's torque on the bit) of shape (B, n).
     """
-    from drill_env.dynamics import kernels as K
-    from drill_env.dynamics.model import StateIndex, batch_kernel, controls, pack
+    from drill_env.dynamics.model import StateIndex, batch_kernel, controls, pack, sampled_batch_kernel
 
     q0 = params_list[0]
     h = min(q.time_step for q in params_list)  # one step for the batch: the smallest any string needs
@@ -120,14 +118,13 @@ def closed_loop_run(
     kernel = batch_kernel(n_b, q0.n_disks)
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))
     kernel(states, modes, packed, ctrls, h, settle, stats)
-    ib = 2 * q0.n_disks - 2
+    index = StateIndex(q0.n_disks)
     # table speed, collar speed, shaft twist and bit speed before each sample's steps; the
     # top's speed is the collar's body, the shaft's upper end (the table's too where the top
     # assembly is rigid; the far side of a compliant motor-table coupling where it is not)
-    cols = np.array([0, ib - 2, ib - 1, ib], dtype=np.int64)
+    cols = np.array([index.table_speed, index.collar_speed, index.bit_twist, index.bit_speed], dtype=np.int64)
     samples = np.empty((n_b, n, 4))
-    sampled = K.advance_batch_sampled4 if q0.n_disks == 4 else K.advance_batch_sampled
-    sampled(states, modes, packed, ctrls, h, per, stats, cols, samples, series)
+    sampled_batch_kernel(q0.n_disks)(states, modes, packed, ctrls, h, per, stats, cols, samples, series)
     # the shaft's torque on the bit (kernels.reaction_torque), for all strings at once
     k_b = np.array([q.k_b for q in params_list])[:, None]
     c_b = np.array([q.c_b for q in params_list])[:, None]

@@ -350,6 +350,17 @@ def batch_kernel(n_strings: int, n_disks: int = 4, lanes: bool = True):  # noqa:
     return K.advance_batch_serial4 if n_disks == 4 else K.advance_batch_serial
 
 
+def sampled_batch_kernel(n_disks: int = 4):  # noqa: ANN201 - a numba dispatcher
+    """The batch kernel that samples chosen state entries while it advances (one column per sample period).
+
+    ``kernel(states, modes, packed, ctrls, h, steps_per_sample, stats, cols, samples, wob_series)``:
+    each string's ``cols`` entries before each sample period's steps into ``samples[b, k]``,
+    its WOB command set to ``wob_series[b, k]`` for that period. Four-disk strings get the
+    unrolled step loop.
+    """
+    return K.advance_batch_sampled4 if n_disks == 4 else K.advance_batch_sampled
+
+
 def simulate_batch(
     params: Sequence[ModelParams] | ModelParams,
     states: np.ndarray,
