@@ -485,7 +485,7 @@ def validate(
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
     if mode == "closed-loop":
-        windows = _closed_loop_windows(params, data, windows, wob)
+        windows = _free_run_window_report(params, data, windows, wob)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     rec = data.record
     lp_wob = lowpass(rec.wob, data.fs, STICK_FILTER_HZ)
@@ -569,7 +569,7 @@ def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[
     return {"torque_Nm": float(np.mean(torque_lp[held])), "wob_N": float(np.mean(wob_lp[held]))}
 
 
-def _closed_loop_windows(
+def _free_run_window_report(
     params: ModelParams, data: FitData, windows: list[dict[str, Any]], wob: str
 ) -> list[dict[str, Any]]:
     """Each window predicted by a free run of its own (:func:`~drill_env.calibration.closed_loop.closed_loop_windows`).
