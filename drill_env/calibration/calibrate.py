@@ -607,6 +607,13 @@ def save_model(result: CalibrationResult, path: str | Path) -> None:
         "(rigid_joint_ratio), so the simulator steps at the shaft's time scale; rigid_joint_ratio: 0 restores\n"
         "the stiff springs of the fit (same results within the posterior spread).\n"
         "Posterior draws: calibrate --samples."
+        + (
+            "\nHeld at given values, not fitted: "
+            + ", ".join(f"{k} = {v:g}" for k, v in result.report["model"]["held"].items())
+            + "."
+            if result.report["model"].get("held")
+            else ""
+        )
     )
     save_yaml(result.params, path, header=header)
 

@@ -313,3 +313,14 @@ def test_free_run_end_to_end_writes_a_model_with_its_provenance(calibrated, exce
     header = out.read_text().splitlines()[:3]
     assert "free-run" in header[0] and "excerpt.csv" in header[1] and "Data:" not in "".join(header)
     assert record_citation(load_record(shipped_record_path("long"))) == CITATION
+
+
+def test_a_held_field_is_kept_reported_and_written_in_the_header(excerpt, tmp_path):
+    out, report = tmp_path / "held.yaml", tmp_path / "held.json"
+    argv = ["calibrate", "--data", str(excerpt), "--laws", "exponential", "--hold", "J_b=2.5e-4"]
+    argv += ["--steps", "0", "--no-cv", "--no-closed-loop", "--quiet", "--save-model", str(out), "--json", str(report)]
+    assert main(argv) == 0
+    rep = json.loads(report.read_text())
+    assert rep["model"]["held"] == {"J_b": 2.5e-4} and rep["laws"][0]["parameters"] == 5
+    assert load_yaml(out).J_b == 2.5e-4
+    assert "# Held at given values, not fitted: J_b = 0.00025." in out.read_text()
