@@ -33,7 +33,8 @@ Presets (:func:`preset`):
 ``rig-calibrated-free``
     The 36 s record's rig fitted **free-running** (``python -m drill_env free-run``): the
     structure its closed-loop block cross-validation selects, the drive on the record's
-    drive line and the bit side fitted on the windows' statistics of free runs
+    drive line and the bit side, with a saturating memory, fitted on the windows'
+    statistics of free runs fed the record's median WOB
     (``drill_env/data/rig-calibrated-free.yaml``; no posterior yet).
 """
 

@@ -135,21 +135,28 @@ def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shippe
 
 
 def test_the_free_running_preset_runs_free_as_its_docs_say(shipped_long):
-    """rig-calibrated-free, fed the record's setpoint: the windows and the top swing docs/free_run.md quotes."""
+    """rig-calibrated-free on the median WOB held: the windows, the top swing and the stall docs/free_run.md quote."""
     from pathlib import Path
 
     from drill_env.calibration.calibrate import CITATION, validate
+    from drill_env.calibration.fit_data import prepare
 
     q = preset("rig-calibrated-free")
-    assert q.name == "rig-calibrated-free" and q.drive == "dc_motor" and q.memory
+    assert q.name == "rig-calibrated-free" and q.drive == "dc_motor" and q.memory and q.ageing_law == "saturating"
     path = Path(FR.__file__).resolve().parents[1] / "data" / "rig-calibrated-free.yaml"
     assert CITATION in path.read_text()
-    report, _, _ = validate(q, shipped_long, mode="closed-loop", wob="setpoint")
-    assert sum(w["closed_loop_ok"] for w in report["windows"]) >= 6
-    shipped, _, _ = validate(preset("rig-calibrated"), shipped_long, mode="closed-loop", wob="setpoint")
-    # the free fit's top swings as the rig's does, closer than the replay-era preset's
+    report, _, _ = validate(q, shipped_long, mode="closed-loop", wob="held")
+    assert sum(w["closed_loop_ok"] for w in report["windows"]) >= 7
+    shipped, _, _ = validate(preset("rig-calibrated"), shipped_long, mode="closed-loop", wob="held")
+    # the free fit's top swings as the rig's does (4 %), the replay-era preset's does not
     err = report["whole_record"]["top_speed_swing_error"]
-    assert err < 0.25 and err < shipped["whole_record"]["top_speed_swing_error"]
+    assert err < 0.1 and err < shipped["whole_record"]["top_speed_swing_error"]
+    # fed the record's own WOB with a fifth more friction, it stalls where the rig did, and lets go
+    margin = FR.stall_margin(q, prepare(shipped_long), "measured", scales=np.array([1.15, 1.2]))
+    first = margin["first"]
+    assert first is not None and first["scale"] == 1.2, margin["runs"]
+    (start, end), released = first["stalls"][0], first["released"][0]
+    assert abs(start - 16.2) < 0.3 and 0.8 < end - start < 1.6 and released, first
 
 
 def test_a_compliant_coupling_makes_three_bodies_with_the_top_inertia_shared_as_asked():
