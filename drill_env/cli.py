@@ -436,11 +436,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 def cmd_free_run(args: argparse.Namespace) -> int:
     """Closed-loop block cross-validation of the free-running rig's candidate structures."""
-    from drill_env.calibration.calibrate import dumps, record_citation
+    from drill_env.calibration.calibrate import dumps, record_citation, write_sample_rows
     from drill_env.calibration.fit_data import prepare
     from drill_env.calibration.free_run import STRUCTURES, closed_loop_cv, report_lines
 
-    _check_outputs(args.json, args.save_model)
+    _check_outputs(args.json, args.save_model, args.samples)
+    for flag, value, least in (("--posterior-steps", args.posterior_steps, 2), ("--walkers", args.walkers, 4)):
+        if value < least:
+            raise ValueError(f"{flag} {value}: allowed {least} or more")
     if not Path(args.model).exists():
         raise ValueError(f"--model {args.model}: no such file")
     names = tuple(x.strip() for x in args.structures.split(","))
@@ -463,8 +466,28 @@ def cmd_free_run(args: argparse.Namespace) -> int:
         progress=say,
     )
     chosen = out["structures"][out["selected"]]["params"]
+    whole = out["structures"][out["selected"]]["fit"]
     for entry in out["structures"].values():
         entry.pop("params")
+        entry.pop("fit")
+    samples_line = "No posterior draws."
+    if args.samples:
+        from drill_env.calibration.posterior import free_run_sample_rows, sample_free_run_posterior
+
+        post = sample_free_run_posterior(
+            whole,
+            walkers=args.walkers,
+            steps=args.posterior_steps,
+            burn=args.posterior_steps // 3,
+            rng=np.random.default_rng(args.seed),
+            progress=not args.quiet,
+        )
+        rows = free_run_sample_rows(whole, post)
+        write_sample_rows(rows, list(rows[0]), args.samples)
+        out["posterior"] = post.summary(whole.objective.free)
+        samples_line = (
+            f"Posterior draws ({len(rows)}, the free run's cost read as a likelihood): {Path(args.samples).name}."
+        )
     if args.json:
         atomic_write_text(args.json, dumps(out))
     if args.save_model:
@@ -475,10 +498,17 @@ def cmd_free_run(args: argparse.Namespace) -> int:
                 f"Rig model fitted free-running by `python -m drill_env free-run` (structure {out['selected']},\n"
                 f"selected by closed-loop block cross-validation) on {Path(record.source).name}.\n"
                 + (f"Data: {citation}.\n" if (citation := record_citation(record)) else "")
-                + f"The bit side's start: the replay fit {Path(args.model).name}. No posterior draws."
+                + f"The bit side's start: the replay fit {Path(args.model).name}. {samples_line}"
             ),
         )
     print("\n".join(report_lines(out)))
+    if args.samples:
+        ps = out["posterior"]
+        print(
+            f"posterior: {ps['n_draws']} draws ({ps['walkers']} walkers x {ps['steps']} steps, acceptance "
+            f"{ps['acceptance_fraction']:.2f}) written to {args.samples}; 90 % intervals: "
+            + ", ".join(f"{k} {v['q05']:.3g}-{v['q95']:.3g}" for k, v in ps["parameters"].items())
+        )
     return 0
 
 
@@ -682,7 +712,13 @@ def make_parser() -> argparse.ArgumentParser:
     fr.add_argument("--columns", help=cols_help)
     fr.add_argument("--units", help=units_help)
     fr.add_argument("--structures", default="drive,drive+bit", help="structures to compare (default drive,drive+bit)")
-    fr.add_argument("--folds", type=int, default=3, help="contiguous blocks of whole 4 s windows (default 3)")
+    fr.add_argument(
+        "--folds",
+        type=int,
+        default=3,
+        help="contiguous blocks of whole 4 s windows (default 3); 0: no cross-validation, the whole-record fits "
+        "only (selected by BIC)",
+    )
     fr.add_argument(
         "--wob",
         choices=("setpoint", "held"),
@@ -697,6 +733,13 @@ def make_parser() -> argparse.ArgumentParser:
     fr.add_argument("--json", help="write the cross-validation report (JSON)")
     fr.add_argument("--save-model", help="write the selected structure's whole-record fit (YAML)")
     fr.add_argument("--name", default="rig-calibrated", help="name the saved model carries")
+    fr.add_argument(
+        "--samples",
+        help="sample the selected structure's posterior about its whole-record fit and write the draws (CSV, the "
+        "envs' posterior= file)",
+    )
+    fr.add_argument("--posterior-steps", type=int, default=300, help="steps of each walker (default 300; a third burn)")
+    fr.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     fr.add_argument("--quiet", action="store_true", help="no progress lines")
     fr.set_defaults(func=cmd_free_run)
     comp = sub.add_parser("compile", help="compile and cache the numba kernels ahead of use (make setup runs it)")

@@ -440,10 +440,15 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
     rows = result.samples_as_params()
     if not rows:
         raise ValueError("no posterior draws to write (calibrate ran with --steps 0)")
+    write_sample_rows(rows, SAMPLE_FIELDS, path)
+
+
+def write_sample_rows(rows: list[dict[str, float]], fields: tuple[str, ...] | list[str], path: str | Path) -> None:
+    """Write posterior draws (model-field dicts) as CSV, one field per column, atomically."""
     buf = io.StringIO()
-    buf.write(",".join(SAMPLE_FIELDS) + "\n")
+    buf.write(",".join(fields) + "\n")
     for r in rows:
-        buf.write(",".join(f"{r[k]:.9g}" for k in SAMPLE_FIELDS) + "\n")
+        buf.write(",".join(f"{r[k]:.9g}" for k in fields) + "\n")
     atomic_write_text(path, buf.getvalue())
 
 

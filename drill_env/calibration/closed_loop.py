@@ -29,6 +29,7 @@ __all__ = [
     "CLOSED_LOOP_SETTLE_S",
     "CLOSED_LOOP_WOB",
     "ClosedLoopFit",
+    "ClosedLoopObjective",
     "check_closed_loop_wob",
     "closed_loop_initial_state",
     "closed_loop_run",
@@ -263,6 +264,8 @@ class ClosedLoopFit:
     simulations: int
     wob: str = "measured"
     windows: list[dict[str, Any]] = field(default_factory=list)
+    objective: ClosedLoopObjective | None = field(default=None, repr=False)
+    u: np.ndarray | None = field(default=None, repr=False)
 
 
 def _closed_loop_measures(run: dict[str, np.ndarray], fs: float) -> list[dict[str, Any]]:
@@ -357,6 +360,119 @@ def whole_record_wob(params: ModelParams, data: FitData, wob: str = "measured") 
     return np.full(len(data.t), float(np.median(wob_setpoint(data.record.wob, data.bit_torque, gain, data.fs))))
 
 
+class ClosedLoopObjective:
+    """The free-running fit's cost: fitted values to a model, a batch of models to each window's cost.
+
+    ``parameters`` are the fitted fields (:data:`CLOSED_LOOP_PARAMETERS` and any model field;
+    a value replaces the bit side's), in their sampling coordinates ``u``. The drive line
+    passes through the fitted windows' mean torque and top speed: the stall torque follows
+    from the damping (:data:`CLOSED_LOOP_VOLTAGE`). :meth:`cost` is what
+    :func:`fit_closed_loop` minimises, :meth:`window_costs` what the free-running posterior
+    reads (:func:`~drill_env.calibration.posterior.sample_free_run_posterior`).
+    """
+
+    def __init__(
+        self,
+        bit_side: ModelParams,
+        data: FitData,
+        *,
+        wob: str = "measured",
+        parameters: tuple[FreeParameter, ...] = (),
+        fit_windows: list[int] | None = None,
+        statistics: str = "drive",
+        start: dict[str, float] | None = None,
+        prior_weight: float = 0.0,
+        prior_scale: dict[str, float] | None = None,
+    ) -> None:
+        check_closed_loop_wob(wob)
+        if statistics not in CLOSED_LOOP_STATISTICS:
+            raise ValueError(f"statistics = {statistics!r} is not allowed: one of {', '.join(CLOSED_LOOP_STATISTICS)}")
+        self.bit_side, self.data, self.wob, self.statistics = bit_side, data, wob, statistics
+        self.free = parameters or CLOSED_LOOP_PARAMETERS
+        self.all_spans = record_windows(data)
+        self.chosen = list(range(len(self.all_spans))) if fit_windows is None else sorted(set(fit_windows))
+        if not self.chosen or self.chosen[0] < 0 or self.chosen[-1] >= len(self.all_spans):
+            raise ValueError(f"fit_windows = {fit_windows}: indices in 0..{len(self.all_spans) - 1}, at least one")
+        self.all_targets = measured_windows(data, self.all_spans)
+        self.spans = [self.all_spans[j] for j in self.chosen]
+        self.targets = [self.all_targets[j] for j in self.chosen]
+        self.lo = np.array([p.u_bounds[0] for p in self.free])
+        self.hi = np.array([p.u_bounds[1] for p in self.free])
+        # the drive line passes through the fitted windows' mean torque and top speed (a held-out
+        # block's own means would leak into its prediction)
+        seen = np.zeros(len(data.t), dtype=bool)
+        for t0, t1 in self.spans:
+            seen |= (data.t >= t0 - 1e-9) & (data.t < t1 - 1e-9)
+        self._mean_torque = float(np.mean(data.record.bit_torque[seen]))
+        self._mean_top = float(np.mean(data.record.top_speed[seen]))
+        self._median_wob = float(np.median(data.record.wob[seen]))
+        self._wob_seen, self._torque_seen = data.record.wob[seen], data.bit_torque[seen]
+        self.prior_weight = prior_weight
+        self._anchored = np.array([bool(start) and p.name in start for p in self.free])
+        self._u_start = np.array([p.to_u(start[p.name]) if start and p.name in start else 0.0 for p in self.free])
+        # log(2) by default: the prior's unit is a factor of two
+        self._scales = np.array([math.log1p((prior_scale or {}).get(p.name, 1.0)) for p in self.free])
+
+    def build(self, u: np.ndarray) -> ModelParams | None:
+        """The model of the sampling coordinates ``u`` (``None`` where no valid model has them)."""
+        bit_side = self.bit_side
+        v = {p.name: p.from_u(float(x)) for p, x in zip(self.free, u)}
+        cm = v["motor_damping"]
+        u0 = self._mean_torque + (cm + bit_side.c_rt) * self._mean_top
+        gear = bit_side.gear_ratio
+        k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
+        coupling = {k: v[k] for k in TOP_COUPLING_NAMES if k in v}
+        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping", *TOP_COUPLING_NAMES)}
+        gain = others.get("wob_torque_gain", bit_side.wob_torque_gain)
+        # the nominal WOB: the record's, or the setpoint it implies for a WOB that answers the bit
+        nominal = self._median_wob if gain == 0.0 else float(np.median(self._wob_seen - gain * self._torque_seen))
+        try:
+            q = with_top_assembly(bit_side, v["J_top"], **coupling).replace(
+                voltage=CLOSED_LOOP_VOLTAGE,
+                torque_constant=k_motor,
+                emf_constant=k_motor,
+                armature_resistance=(gear * k_motor) ** 2 / cm,
+                wob=max(nominal, 0.0),
+                **others,
+            )
+            # the step from the final drive: with_top_assembly saw the template's
+            q = q.replace(time_step=stable_time_step(q))
+        except ValueError:
+            return None
+        return q
+
+    def window_costs(self, U: np.ndarray) -> np.ndarray:
+        """Each fitted window's cost (:func:`_closed_loop_cost`) for each row of ``U``: ``(len(U), windows)``.
+
+        Rows without a valid model are NaN.
+        """
+        built = [self.build(u) for u in U]
+        ok = [i for i, q in enumerate(built) if q is not None]
+        costs = np.full((len(U), len(self.spans)), np.nan)
+        if ok:
+            runs = closed_loop_windows([built[i] for i in ok], self.data, self.spans, self.wob)
+            for i, row in zip(ok, runs):
+                for j, (r, target) in enumerate(zip(row, self.targets)):
+                    costs[i, j] = _closed_loop_cost(_window_measures_of(r, self.data.fs), target, self.statistics)
+        return costs
+
+    def prior(self, U: np.ndarray) -> np.ndarray:
+        """The weak Gaussian prior about the start, per row of ``U`` (0 without a start or a weight)."""
+        if self.prior_weight > 0 and self._anchored.any():
+            return self.prior_weight * np.sum(((U - self._u_start) / self._scales)[:, self._anchored] ** 2, axis=1)
+        return np.zeros(len(U))
+
+    def cost(self, U: np.ndarray) -> np.ndarray:
+        """The fit's cost per row of ``U``: the windows' mean ``log(1 + c)`` and the prior."""
+        # log1p: a window no drive matches (an intermittent one) must not outweigh the rest
+        costs = np.array(
+            [1e6 if np.isnan(row[0]) else float(np.mean([np.log1p(c) for c in row])) for row in self.window_costs(U)]
+        )
+        if self.prior_weight > 0 and self._anchored.any():
+            costs = costs + self.prior(U)
+        return costs
+
+
 def fit_closed_loop(
     bit_side: ModelParams,
     data: FitData,
@@ -401,80 +517,22 @@ def fit_closed_loop(
     ``prior_scale``: a field's own scale instead (a relative spread: 0.1 for a value
     identified to 10 %, such as the drive line's).
     """
-    check_closed_loop_wob(wob)
-    if statistics not in CLOSED_LOOP_STATISTICS:
-        raise ValueError(f"statistics = {statistics!r} is not allowed: one of {', '.join(CLOSED_LOOP_STATISTICS)}")
     rng = np.random.default_rng(0) if rng is None else rng
-    fs = data.fs
-    all_spans = record_windows(data)
-    chosen = list(range(len(all_spans))) if fit_windows is None else sorted(set(fit_windows))
-    if not chosen or chosen[0] < 0 or chosen[-1] >= len(all_spans):
-        raise ValueError(f"fit_windows = {fit_windows}: indices in 0..{len(all_spans) - 1}, at least one")
-    all_targets = measured_windows(data, all_spans)
-    spans = [all_spans[j] for j in chosen]
-    targets = [all_targets[j] for j in chosen]
-    free = parameters
-    lo = np.array([p.u_bounds[0] for p in free])
-    hi = np.array([p.u_bounds[1] for p in free])
-    # the drive line passes through the fitted windows' mean torque and top speed (a held-out
-    # block's own means would leak into its prediction)
-    seen = np.zeros(len(data.t), dtype=bool)
-    for t0, t1 in spans:
-        seen |= (data.t >= t0 - 1e-9) & (data.t < t1 - 1e-9)
-    mean_torque = float(np.mean(data.record.bit_torque[seen]))
-    mean_top = float(np.mean(data.record.top_speed[seen]))
-    median_wob = float(np.median(data.record.wob[seen]))
-    wob_seen, torque_seen = data.record.wob[seen], data.bit_torque[seen]
-
-    def build(u: np.ndarray) -> ModelParams | None:
-        v = {p.name: p.from_u(float(x)) for p, x in zip(free, u)}
-        cm = v["motor_damping"]
-        u0 = mean_torque + (cm + bit_side.c_rt) * mean_top
-        gear = bit_side.gear_ratio
-        k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
-        coupling = {k: v[k] for k in TOP_COUPLING_NAMES if k in v}
-        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping", *TOP_COUPLING_NAMES)}
-        gain = others.get("wob_torque_gain", bit_side.wob_torque_gain)
-        # the nominal WOB: the record's, or the setpoint it implies for a WOB that answers the bit
-        nominal = median_wob if gain == 0.0 else float(np.median(wob_seen - gain * torque_seen))
-        try:
-            q = with_top_assembly(bit_side, v["J_top"], **coupling).replace(
-                voltage=CLOSED_LOOP_VOLTAGE,
-                torque_constant=k_motor,
-                emf_constant=k_motor,
-                armature_resistance=(gear * k_motor) ** 2 / cm,
-                wob=max(nominal, 0.0),
-                **others,
-            )
-            # the step from the final drive: with_top_assembly saw the template's
-            q = q.replace(time_step=stable_time_step(q))
-        except ValueError:
-            return None
-        return q
-
-    def window_costs(runs: list[dict[str, np.ndarray]]) -> list[tuple[dict[str, Any], float]]:
-        out = []
-        for r, target in zip(runs, targets):
-            m = _window_measures_of(r, fs)
-            out.append((m, _closed_loop_cost(m, target, statistics)))
-        return out
-
-    def evaluate(U: np.ndarray) -> np.ndarray:
-        built = [build(u) for u in U]
-        ok = [i for i, q in enumerate(built) if q is not None]
-        costs = np.full(len(U), 1e6)
-        if ok:
-            runs = closed_loop_windows([built[i] for i in ok], data, spans, wob)
-            for i, row in zip(ok, runs):
-                # log1p: a window no drive matches (an intermittent one) must not outweigh the rest
-                costs[i] = float(np.mean([np.log1p(c) for _, c in window_costs(row)]))
-        if prior_weight > 0 and anchored.any():
-            costs = costs + prior_weight * np.sum(((U - u_start) / scales)[:, anchored] ** 2, axis=1)
-        return costs
-
-    anchored = np.array([bool(start) and p.name in start for p in free])
-    u_start = np.array([p.to_u(start[p.name]) if start and p.name in start else 0.0 for p in free])
-    scales = np.array([math.log1p((prior_scale or {}).get(p.name, 1.0)) for p in free])  # log(2) by default
+    objective = ClosedLoopObjective(
+        bit_side,
+        data,
+        wob=wob,
+        parameters=parameters,
+        fit_windows=fit_windows,
+        statistics=statistics,
+        start=start,
+        prior_weight=prior_weight,
+        prior_scale=prior_scale,
+    )
+    free, spans, fs = objective.free, objective.spans, data.fs
+    all_spans, all_targets, chosen = objective.all_spans, objective.all_targets, objective.chosen
+    lo, hi = objective.lo, objective.hi
+    build, evaluate = objective.build, objective.cost
 
     sampler = qmc.LatinHypercube(d=len(free), seed=rng)
     U = qmc.scale(sampler.random(candidates), lo, hi)
@@ -539,4 +597,4 @@ def fit_closed_loop(
     measured = _window_measures_of({"bit_speed": data.bit_speed, "bit_torque": data.bit_torque, "top_speed": top}, fs)
     measured["top_speed_mean"] = float(np.mean(data.record.top_speed))
     values = {p.name: p.from_u(float(x)) for p, x in zip(free, best_u)}
-    return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window)
+    return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window, objective, best_u)

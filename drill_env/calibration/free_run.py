@@ -221,12 +221,16 @@ def closed_loop_cv(
     window's measured and predicted statistics (with whether the closed-loop targets hold);
     the whole-record fit's AIC and BIC; the held-out windows met in all; and the structure
     that meets the most held-out windows (ties: the lower mean held-out cost, then fewer
-    parameters).
+    parameters). ``folds=0``: no cross-validation, each structure's whole-record fit only,
+    the one of lowest BIC selected (the fit a preset or a posterior is made from, without
+    the folds' hour).
     """
     unknown = [s for s in structures if s not in STRUCTURES]
     if unknown:
         raise ValueError(f"structures {unknown} are not known: choose from {', '.join(STRUCTURES)}")
-    blocks = record_blocks(data, folds)
+    if folds < 0 or folds == 1:
+        raise ValueError(f"folds = {folds}: allowed 0 (no cross-validation: the whole-record fit only) or 2 and more")
+    blocks = record_blocks(data, folds) if folds else []
     spans = record_windows(data)
 
     def drive_start(windows: list[int]) -> dict[str, float]:
@@ -304,14 +308,19 @@ def closed_loop_cv(
         entry["heldout_met"] = sum(f["met"] for f in entry["folds"])
         entry["heldout_windows"] = sum(len(f["windows"]) for f in entry["folds"])
         costs = [w["cost"] for f in entry["folds"] for w in f["windows"]]
-        entry["heldout_cost"] = float(np.mean([math.log1p(min(c, 1e6)) for c in costs]))
+        entry["heldout_cost"] = float(np.mean([math.log1p(min(c, 1e6)) for c in costs])) if costs else None
         entry["params"] = whole.params
+        entry["fit"] = whole  # for the posterior; like params, not JSON
         out["structures"][name] = entry
-    ranked = sorted(
-        out["structures"].items(),
-        key=lambda kv: (-kv[1]["heldout_met"], kv[1]["heldout_cost"], len(kv[1]["parameters"])),
-    )
+    if folds:
+        ranked = sorted(
+            out["structures"].items(),
+            key=lambda kv: (-kv[1]["heldout_met"], kv[1]["heldout_cost"], len(kv[1]["parameters"])),
+        )
+    else:  # no held-out evidence: the in-sample BIC
+        ranked = sorted(out["structures"].items(), key=lambda kv: kv[1]["in_sample"]["bic"])
     out["selected"] = ranked[0][0]
+    out["selected_by"] = "held-out windows met" if folds else "BIC (no cross-validation)"
     return out
 
 
@@ -386,11 +395,16 @@ def report_lines(report: dict[str, Any]) -> list[str]:
                 verdict = "met" if w["ok"] else "missed"
                 lines.append(f"{name:12s} {w['t0']:4.0f}-{w['t1']:<4.0f} {cells}  {verdict}")
         ins = entry["in_sample"]
+        heldout = (
+            f"held-out windows met {entry['heldout_met']} of {entry['heldout_windows']} "
+            f"(mean log(1 + cost) {entry['heldout_cost']:.3f}); "
+            if entry["folds"]
+            else "no held-out windows; "
+        )
         lines.append(
-            f"{name:12s} held-out windows met {entry['heldout_met']} of {entry['heldout_windows']} "
-            f"(mean log(1 + cost) {entry['heldout_cost']:.3f}); in sample {ins['met']} of {len(ins['windows'])}; "
+            f"{name:12s} {heldout}in sample {ins['met']} of {len(ins['windows'])}; "
             f"k {ins['k']}, AIC {ins['aic']:.1f}, BIC {ins['bic']:.1f}"
         )
-    lines.append(f"selected by held-out windows met: {report['selected']}")
+    lines.append(f"selected by {report.get('selected_by', 'held-out windows met')}: {report['selected']}")
     lines.append("(measured/predicted; targets: stick fraction within 0.05 and period within 10 %)")
     return lines

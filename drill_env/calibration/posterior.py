@@ -1,4 +1,4 @@
-"""The replay parameters' posterior, sampled with ``emcee`` about the least-squares optimum."""
+"""Posteriors sampled with ``emcee``: the replay fit's and the free-running fit's, each about its optimum."""
 
 from __future__ import annotations
 
@@ -9,10 +9,12 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.calibration.closed_loop import ClosedLoopFit
+from drill_env.calibration.free_run import STATISTICS_PER_WINDOW
 from drill_env.calibration.laws import FreeParameter
 from drill_env.calibration.replay_fit import ReplayFit
 
-__all__ = ["Posterior", "sample_posterior"]
+__all__ = ["FREE_RUN_SAMPLE_SKIP", "Posterior", "free_run_sample_rows", "sample_free_run_posterior", "sample_posterior"]
 
 
 @dataclass
@@ -78,6 +80,56 @@ class Posterior:
         }
 
 
+def _run_emcee(
+    log_prob: Any, p0: np.ndarray, steps: int, burn: int, thin: int, rng: np.random.Generator, desc: str, progress: bool
+) -> tuple[np.ndarray, float, list[float] | None]:
+    """Run the ensemble from ``p0``: the thinned chain after ``burn``, the acceptance, the autocorrelation times."""
+    import emcee
+
+    walkers, ndim = p0.shape
+    sampler = emcee.EnsembleSampler(walkers, ndim, log_prob, vectorize=True)
+    # emcee draws its moves from its own RandomState: seed it from our generator
+    sampler.random_state = np.random.RandomState(int(rng.integers(2**31))).get_state()
+    sampler.run_mcmc(p0, steps, progress=progress, progress_kwargs={"desc": desc})
+    chain = sampler.get_chain(discard=burn, thin=thin, flat=True)
+    # emcee warns when the chain is shorter than 50 autocorrelation times; the times and the
+    # effective number of draws go into the report instead
+    log = logging.getLogger("emcee")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        tau = [float(x) for x in sampler.get_autocorr_time(discard=burn, quiet=True)]
+    except Exception:  # noqa: BLE001 - too short a chain for an estimate
+        tau = None
+    finally:
+        log.setLevel(level)
+    return chain, float(np.mean(sampler.acceptance_fraction)), tau
+
+
+def _posterior(
+    law: str,
+    free: tuple[FreeParameter, ...],
+    chain: np.ndarray,
+    acceptance: float,
+    tau: list[float] | None,
+    steps: int,
+    walkers: int,
+    burn: int,
+) -> Posterior:
+    draws = np.array([[p.from_u(x) for p, x in zip(free, row)] for row in chain])
+    return Posterior(
+        law=law,
+        names=[p.name for p in free],
+        draws=draws,
+        u_draws=chain,
+        acceptance=acceptance,
+        autocorr_steps=tau,
+        steps=steps,
+        walkers=walkers,
+        burn_fraction=burn / steps,
+    )
+
+
 def sample_posterior(
     fit: ReplayFit,
     *,
@@ -97,8 +149,6 @@ def sample_posterior(
     misses recurs cycle after cycle, so a cycle is the unit of independent evidence (as in a
     bootstrap over cycles). Walkers start around the least-squares optimum.
     """
-    import emcee
-
     rng = np.random.default_rng(0) if rng is None else rng
     obj = fit.objective
     free = obj.free
@@ -118,32 +168,89 @@ def sample_posterior(
     sd = np.sqrt(np.clip(np.diag(fit.u_cov), 1e-8, (0.05 * (hi - lo)) ** 2))
     p0 = fit.u + rng.standard_normal((walkers, len(free))) * sd
     p0 = np.clip(p0, lo + 1e-6, hi - 1e-6)
-    sampler = emcee.EnsembleSampler(walkers, len(free), log_prob, vectorize=True)
-    # emcee draws its moves from its own RandomState: seed it from our generator
-    sampler.random_state = np.random.RandomState(int(rng.integers(2**31))).get_state()
-    sampler.run_mcmc(p0, steps, progress=progress, progress_kwargs={"desc": f"posterior ({fit.law})"})
-    chain = sampler.get_chain(discard=burn, thin=thin, flat=True)
-    # emcee warns when the chain is shorter than 50 autocorrelation times; the times and the
-    # effective number of draws go into the report instead
-    log = logging.getLogger("emcee")
-    level = log.level
-    log.setLevel(logging.ERROR)
-    try:
-        tau = [float(x) for x in sampler.get_autocorr_time(discard=burn, quiet=True)]
-    except Exception:  # noqa: BLE001 - too short a chain for an estimate
-        tau = None
-    finally:
-        log.setLevel(level)
-    names = [p.name for p in free]
-    draws = np.array([[p.from_u(x) for p, x in zip(free, row)] for row in chain])
-    return Posterior(
-        law=fit.law,
-        names=names,
-        draws=draws,
-        u_draws=chain,
-        acceptance=float(np.mean(sampler.acceptance_fraction)),
-        autocorr_steps=tau,
-        steps=steps,
-        walkers=walkers,
-        burn_fraction=burn / steps,
-    )
+    chain, acceptance, tau = _run_emcee(log_prob, p0, steps, burn, thin, rng, f"posterior ({fit.law})", progress)
+    return _posterior(fit.law, free, chain, acceptance, tau, steps, walkers, burn)
+
+
+FREE_RUN_SAMPLE_SKIP = ("name", "wob", "time_step")
+"""Model fields a free-running draw never carries: the name, the nominal WOB (the env sets its
+own) and the step (the preset's, checked stable for every draw by :func:`free_run_sample_rows`)."""
+
+
+def sample_free_run_posterior(
+    fit: ClosedLoopFit,
+    *,
+    walkers: int = 24,
+    steps: int = 300,
+    burn: int = 100,
+    thin: int = 2,
+    start_spread: float = 0.02,
+    rng: np.random.Generator | None = None,
+    progress: bool = True,
+) -> Posterior:
+    """Posterior of a free-running fit's parameters, sampled with ``emcee`` about its optimum.
+
+    The fit's own robust cost read as a likelihood: each window's statistics, standardised
+    by the closed-loop tolerances (``c`` the sum of their squares), are a multivariate
+    Student t of one degree of freedom, ``-log p = (1 + d) / 2 log(1 + c)`` with ``d``
+    :data:`~drill_env.calibration.free_run.STATISTICS_PER_WINDOW`, independent across
+    the fitted windows; the fit's weak prior about its start, and a uniform one over the
+    bounds. So ``log p = -(1 + d) / 2 * windows * J`` with ``J`` the fitted cost, whose
+    minimum the fit found: the posterior's mode is the fit, and its spread is what the
+    windows allow within their tolerances. A heavy-tailed likelihood because a window no
+    parameters meet (a stall, a knife-edge stick) must not pull the whole posterior to it.
+    Walkers start within ``start_spread`` of the box's width about the optimum.
+    """
+    if fit.objective is None or fit.u is None:
+        raise ValueError("fit: a free-running fit from fit_closed_loop (it carries its objective)")
+    rng = np.random.default_rng(0) if rng is None else rng
+    obj = fit.objective
+    free = obj.free
+    lo, hi = obj.lo, obj.hi
+    kappa = 0.5 * (1.0 + STATISTICS_PER_WINDOW)
+    n_windows = len(obj.spans)
+
+    def log_prob(U: np.ndarray) -> np.ndarray:
+        out = np.full(len(U), -np.inf)
+        inside = np.all((U > lo) & (U < hi), axis=1)
+        if inside.any():
+            c = obj.window_costs(U[inside])
+            lp = -kappa * (np.sum(np.log1p(c), axis=1) + n_windows * obj.prior(U[inside]))
+            out[inside] = np.where(np.isnan(lp), -np.inf, lp)
+        return out
+
+    width = hi - lo
+    p0 = fit.u + rng.standard_normal((walkers, len(free))) * start_spread * width
+    p0 = np.clip(p0, lo + 1e-6 * width, hi - 1e-6 * width)
+    chain, acceptance, tau = _run_emcee(log_prob, p0, steps, burn, thin, rng, "free-run posterior", progress)
+    return _posterior("free run", free, chain, acceptance, tau, steps, walkers, burn)
+
+
+def free_run_sample_rows(fit: ClosedLoopFit, posterior: Posterior) -> list[dict[str, float]]:
+    """The draws as model fields (the env's posterior rows): every field some draw moves.
+
+    Each draw is built as the fit builds its models (the drive line, the top assembly), so
+    a row carries the motor's constants and the top's inertias, not the fit's coordinates.
+    Raises where a draw needs a shorter time step than the fit's model: the env runs every
+    draw at the preset's step.
+    """
+    if fit.objective is None:
+        raise ValueError("fit: a free-running fit from fit_closed_loop (it carries its objective)")
+    from drill_env.calibration.rig_model import stable_time_step
+
+    models = [fit.objective.build(u) for u in posterior.u_draws]
+    if any(q is None for q in models):
+        raise ValueError("a posterior draw builds no valid model")
+    base = fit.params.to_dict()
+    dicts = [q.to_dict() for q in models]  # type: ignore[union-attr]
+    moved = [
+        k
+        for k, v in base.items()
+        if k not in FREE_RUN_SAMPLE_SKIP and isinstance(v, float) and any(d[k] != v for d in dicts)
+    ]
+    shortest = min(stable_time_step(q) for q in models)  # type: ignore[arg-type]
+    if shortest < fit.params.time_step:
+        raise ValueError(
+            f"a posterior draw needs a time step of {shortest:g} s, shorter than the fit's {fit.params.time_step:g} s"
+        )
+    return [{k: float(d[k]) for k in moved} for d in dicts]

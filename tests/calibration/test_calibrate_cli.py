@@ -9,7 +9,7 @@ import pytest
 from drill_env.calibration.calibrate import validate
 from drill_env.calibration.record import load_record, shipped_record_path
 from drill_env.cli import main
-from drill_env.params import load_yaml, preset
+from drill_env.params import load_yaml, preset, read_samples
 
 WINDOW_KEYS = {"stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95"}
 
@@ -284,6 +284,9 @@ def test_validate_says_whether_the_wob_answers_the_torque():
         (["--structures", "drive,drive+motor"], "--structures: 'drive+motor' is not a known structure"),
         (["--generations", "-1"], "--generations -1: allowed 0 or more"),
         (["--folds", "9"], "folds = 9: a 8 s record holds 2 window(s) of 4 s; allowed range 2 <= folds <= 2"),
+        (["--folds", "1"], "folds = 1: allowed 0 (no cross-validation: the whole-record fit only) or 2 and more"),
+        (["--samples", "s.csv", "--posterior-steps", "1"], "--posterior-steps 1: allowed 2 or more"),
+        (["--samples", "s.csv", "--walkers", "2"], "--walkers 2: allowed 4 or more"),
     ],
 )
 def test_free_run_refuses_bad_input_and_writes_nothing(calibrated, excerpt, tmp_path, capsys, args, message):
@@ -313,6 +316,34 @@ def test_free_run_end_to_end_writes_a_model_with_its_provenance(calibrated, exce
     header = out.read_text().splitlines()[:3]
     assert "free-run" in header[0] and "excerpt.csv" in header[1] and "Data:" not in "".join(header)
     assert record_citation(load_record(shipped_record_path("long"))) == CITATION
+
+
+def test_free_run_without_folds_samples_a_posterior_the_env_reads(calibrated, excerpt, tmp_path, capsys):
+    """--folds 0: the whole-record fit alone; --samples: its posterior as the envs' draws, named in the header."""
+    out, samples, report = tmp_path / "free.yaml", tmp_path / "free-samples.csv", tmp_path / "free.json"
+    argv = ["free-run", "--model", str(calibrated["out"]), "--data", str(excerpt), "--structures", "drive"]
+    argv += ["--folds", "0", "--generations", "0", "--quiet", "--save-model", str(out), "--json", str(report)]
+    assert main([*argv, "--samples", str(samples), "--posterior-steps", "6", "--walkers", "6"]) == 0
+    text = capsys.readouterr().out
+    assert "no held-out windows" in text and "selected by BIC (no cross-validation): drive" in text
+    assert "posterior: 12 draws (6 walkers x 6 steps" in text
+    rep = json.loads(report.read_text())
+    assert rep["structures"]["drive"]["folds"] == [] and rep["posterior"]["n_draws"] == 12
+    assert "Posterior draws (12, the free run's cost read as a likelihood): free-samples.csv." in out.read_text()
+    draws = read_samples(samples)
+    q = load_yaml(out)
+    # every draw is a whole drive: the motor's constants and the top's inertia, not the fit's coordinates
+    assert set(draws[0]) >= {"J_t", "armature_resistance", "torque_constant", "emf_constant"}
+    damping = []
+    for d in draws:
+        m = q.replace(**d)
+        damping.append(m.gear_ratio**2 * m.torque_constant * m.emf_constant / m.armature_resistance)
+    # each row is its draw: the rows' back-EMF damping has the posterior's median, and it moves
+    assert np.median(damping) == pytest.approx(rep["posterior"]["parameters"]["motor_damping"]["median"], rel=1e-6)
+    assert np.std(damping) > 0
+    env = gym.make("drill_env/DrillRigCalibrated-v0", model=str(out), posterior=str(samples), posterior_split="all")
+    obs, _ = env.reset(seed=0)
+    assert np.all(np.isfinite(obs))
 
 
 def test_a_held_field_is_kept_reported_and_written_in_the_header(excerpt, tmp_path):

@@ -234,3 +234,23 @@ def test_a_held_wob_feeds_every_window_the_whole_records_median(free_record):
         np.testing.assert_array_equal(a["bit_speed"], b["bit_speed"])
     # each window's own median is another WOB where the record's swings (585 +- 25 N)
     assert not np.array_equal(held[0]["bit_speed"], swinging[0]["bit_speed"])
+
+
+def test_the_free_run_posterior_brackets_the_drive_that_ran_the_record(free_record):
+    """The posterior about the whole-record fit (no folds) holds the true drive; its mode is the fit."""
+    from drill_env.calibration.posterior import sample_free_run_posterior
+
+    q, data = free_record
+    out = FR.closed_loop_cv(q, data, ("drive",), folds=0, candidates=24, refine=1)
+    assert out["structures"]["drive"]["folds"] == [] and out["selected_by"].startswith("BIC")
+    fit = out["structures"]["drive"]["fit"]
+    post = sample_free_run_posterior(fit, walkers=8, steps=40, burn=15, progress=False, rng=np.random.default_rng(1))
+    summary = post.summary(fit.objective.free)["parameters"]
+    c_m = q.gear_ratio**2 * q.torque_constant * q.emf_constant / q.armature_resistance
+    truth = {"motor_damping": c_m, "J_top": q.J_t + q.J_p + q.J_r}
+    print({k: (v["q05"], v["median"], v["q95"], truth[k]) for k, v in summary.items()})
+    for name, value in truth.items():
+        assert summary[name]["q05"] <= value <= summary[name]["q95"], name
+    # the fit's cost is the posterior's mode: no draw costs much less than the fit
+    costs = fit.objective.cost(post.u_draws)
+    assert costs.min() > fit.cost - 0.05
