@@ -73,7 +73,8 @@ def compare(
         (tier, None, run) for tier in tiers for run in runs
     ]
     rows = []
-    for tier, name, run in tqdm(jobs, desc="evaluating", unit="policy", disable=not progress):
+    # disable=None: the bar on a terminal only, not carriage-return frames in a log
+    for tier, name, run in tqdm(jobs, desc="evaluating", unit="policy", disable=None if progress else True):
         if run is None:
             result = evaluate(env_id, name, episodes, seed, kwargs, tier=tier)
             label = name

@@ -482,12 +482,16 @@ def cmd_free_run(args: argparse.Namespace) -> int:
             rng=np.random.default_rng(args.seed),
             progress=not args.quiet,
         )
-        rows = free_run_sample_rows(whole, post)
+        rows, step = free_run_sample_rows(whole, post)
         write_sample_rows(rows, list(rows[0]), args.samples)
-        out["posterior"] = post.summary(whole.objective.free)
+        out["posterior"] = {**post.summary(whole.objective.free), "time_step_s": step}
         samples_line = (
             f"Posterior draws ({len(rows)}, the free run's cost read as a likelihood): {Path(args.samples).name}."
         )
+        if step < chosen.time_step:
+            # an env runs every draw at the model's step: the one the fastest draw needs
+            samples_line += f"\nThe step is the draws' ({step:g} s; the fit's own {chosen.time_step:g} s)."
+            chosen = chosen.replace(time_step=step)
     if args.json:
         atomic_write_text(args.json, dumps(out))
     if args.save_model:
@@ -496,7 +500,7 @@ def cmd_free_run(args: argparse.Namespace) -> int:
             args.save_model,
             header=(
                 f"Rig model fitted free-running by `python -m drill_env free-run` (structure {out['selected']},\n"
-                f"selected by closed-loop block cross-validation) on {Path(record.source).name}.\n"
+                f"selected by {out['selected_by']}) on {Path(record.source).name}.\n"
                 + (f"Data: {citation}.\n" if (citation := record_citation(record)) else "")
                 + f"The bit side's start: the replay fit {Path(args.model).name}. {samples_line}"
             ),
@@ -506,8 +510,8 @@ def cmd_free_run(args: argparse.Namespace) -> int:
         ps = out["posterior"]
         print(
             f"posterior: {ps['n_draws']} draws ({ps['walkers']} walkers x {ps['steps']} steps, acceptance "
-            f"{ps['acceptance_fraction']:.2f}) written to {args.samples}; 90 % intervals: "
-            + ", ".join(f"{k} {v['q05']:.3g}-{v['q95']:.3g}" for k, v in ps["parameters"].items())
+            f"{ps['acceptance_fraction']:.2f}) written to {args.samples}, stepped at {ps['time_step_s']:g} s; "
+            "90 % intervals: " + ", ".join(f"{k} {v['q05']:.3g}-{v['q95']:.3g}" for k, v in ps["parameters"].items())
         )
     return 0
 

@@ -35,7 +35,8 @@ Presets (:func:`preset`):
     structure its closed-loop block cross-validation selects, the drive on the record's
     drive line and the bit side, with a saturating memory, fitted on the windows'
     statistics of free runs fed the record's median WOB
-    (``drill_env/data/rig-calibrated-free.yaml``; no posterior yet).
+    (``drill_env/data/rig-calibrated-free.yaml``, with the draws of its free-running
+    posterior). ``DrillRigCalibrated-v0`` runs it.
 """
 
 from __future__ import annotations

@@ -320,7 +320,9 @@ def closed_loop_cv(
     else:  # no held-out evidence: the in-sample BIC
         ranked = sorted(out["structures"].items(), key=lambda kv: kv[1]["in_sample"]["bic"])
     out["selected"] = ranked[0][0]
-    out["selected_by"] = "held-out windows met" if folds else "BIC (no cross-validation)"
+    out["selected_by"] = (
+        "closed-loop block cross-validation (held-out windows met)" if folds else "BIC (no cross-validation)"
+    )
     return out
 
 

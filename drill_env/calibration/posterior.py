@@ -90,7 +90,8 @@ def _run_emcee(
     sampler = emcee.EnsembleSampler(walkers, ndim, log_prob, vectorize=True)
     # emcee draws its moves from its own RandomState: seed it from our generator
     sampler.random_state = np.random.RandomState(int(rng.integers(2**31))).get_state()
-    sampler.run_mcmc(p0, steps, progress=progress, progress_kwargs={"desc": desc})
+    # disable=None: tqdm draws the bar on a terminal only, not carriage-return frames into a log
+    sampler.run_mcmc(p0, steps, progress=progress, progress_kwargs={"desc": desc, "disable": None})
     chain = sampler.get_chain(discard=burn, thin=thin, flat=True)
     # emcee warns when the chain is shorter than 50 autocorrelation times; the times and the
     # effective number of draws go into the report instead
@@ -174,7 +175,7 @@ def sample_posterior(
 
 FREE_RUN_SAMPLE_SKIP = ("name", "wob", "time_step")
 """Model fields a free-running draw never carries: the name, the nominal WOB (the env sets its
-own) and the step (the preset's, checked stable for every draw by :func:`free_run_sample_rows`)."""
+own) and the step (one for every draw: :func:`free_run_sample_rows`)."""
 
 
 def sample_free_run_posterior(
@@ -226,17 +227,18 @@ def sample_free_run_posterior(
     return _posterior("free run", free, chain, acceptance, tau, steps, walkers, burn)
 
 
-def free_run_sample_rows(fit: ClosedLoopFit, posterior: Posterior) -> list[dict[str, float]]:
-    """The draws as model fields (the env's posterior rows): every field some draw moves.
+def free_run_sample_rows(fit: ClosedLoopFit, posterior: Posterior) -> tuple[list[dict[str, float]], float]:
+    """The draws as model fields (the env's posterior rows: every field some draw moves), and their step.
 
     Each draw is built as the fit builds its models (the drive line, the top assembly), so
     a row carries the motor's constants and the top's inertias, not the fit's coordinates.
-    Raises where a draw needs a shorter time step than the fit's model: the env runs every
-    draw at the preset's step.
+    The step is one for every draw (an env runs all its draws at one), at most the fit's:
+    :func:`~drill_env.calibration.rig_model.shared_time_step`; a model file that carries the
+    draws takes it.
     """
     if fit.objective is None:
         raise ValueError("fit: a free-running fit from fit_closed_loop (it carries its objective)")
-    from drill_env.calibration.rig_model import stable_time_step
+    from drill_env.calibration.rig_model import shared_time_step
 
     models = [fit.objective.build(u) for u in posterior.u_draws]
     if any(q is None for q in models):
@@ -248,9 +250,5 @@ def free_run_sample_rows(fit: ClosedLoopFit, posterior: Posterior) -> list[dict[
         for k, v in base.items()
         if k not in FREE_RUN_SAMPLE_SKIP and isinstance(v, float) and any(d[k] != v for d in dicts)
     ]
-    shortest = min(stable_time_step(q) for q in models)  # type: ignore[arg-type]
-    if shortest < fit.params.time_step:
-        raise ValueError(
-            f"a posterior draw needs a time step of {shortest:g} s, shorter than the fit's {fit.params.time_step:g} s"
-        )
-    return [{k: float(d[k]) for k in moved} for d in dicts]
+    step = shared_time_step(models, fit.params.time_step)  # type: ignore[arg-type]
+    return [{k: float(d[k]) for k in moved} for d in dicts], step

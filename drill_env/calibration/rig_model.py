@@ -28,6 +28,7 @@ __all__ = [
     "TOP_COUPLING_PARAMETERS",
     "TOP_STIFFNESS_RATIO",
     "rig_template",
+    "shared_time_step",
     "stable_time_step",
     "with_top_assembly",
 ]
@@ -143,15 +144,19 @@ def _fastest_rate(params: ModelParams) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(jac))))
 
 
-def stable_time_step(params: ModelParams) -> float:
-    """The longest step of :data:`TIME_STEPS` that resolves the bit and keeps the top assembly stable.
+BIT_STEP_RESOLVES = 0.25
+"""``h |lambda|`` of the bit side :func:`stable_time_step` keeps one model within."""
 
-    Two rates of the slipping chain: the bit side's (shaft, BHA and bit, the stick-slip
-    itself) needs ``h |lambda| <= 0.25``, because a stick-slip cycle is sensitive: at
-    ``h |lambda| = 1`` a closed-loop run still sticks and slips where at a tenth of the step
-    it settles (seen on the calibrated rig). The top assembly's stiff, well damped modes
-    only need RK4 to be stable, ``h |lambda| <= 1.5`` (its limit is about 2.8).
-    """
+BIT_STEP_MEASURED = 0.37
+"""``h |lambda|`` of the bit side at which a closed-loop run was measured to give the stick
+fraction and period of a tenth of the step to four digits (the calibrated rig at 1 ms)."""
+
+TOP_STEP_STABLE = 1.5
+"""``h |lambda|`` of the stiff top assembly's modes RK4 stays stable within (its limit is about 2.8)."""
+
+
+def _step_rates(params: ModelParams) -> tuple[float, float]:
+    """The bit side's rate and the slipping chain's fastest (1/s), as the step rules read them."""
     rate_all = _fastest_rate(params)
     rate_bit = bit_side_rate(params)
     if params.n_disks in (2, 3):
@@ -161,7 +166,35 @@ def stable_time_step(params: ModelParams) -> float:
         # (1 ms on the calibrated rig) a closed-loop run gives the stick fraction and period of
         # a tenth of the step to four digits.
         rate_bit = min(rate_bit, 0.5 * rate_all)
+    return rate_bit, rate_all
+
+
+def _longest_step(rates: list[tuple[float, float]], bit_bound: float, longest: float = TIME_STEPS[0]) -> float:
     for h in TIME_STEPS:
-        if h * rate_bit <= 0.25 and h * rate_all <= 1.5:
+        if h <= longest and all(h * rb <= bit_bound and h * ra <= TOP_STEP_STABLE for rb, ra in rates):
             return h
     return TIME_STEPS[-1]
+
+
+def stable_time_step(params: ModelParams) -> float:
+    """The longest step of :data:`TIME_STEPS` that resolves the bit and keeps the top assembly stable.
+
+    Two rates of the slipping chain: the bit side's (shaft, BHA and bit, the stick-slip
+    itself) needs ``h |lambda| <= 0.25`` (:data:`BIT_STEP_RESOLVES`), because a stick-slip
+    cycle is sensitive: at ``h |lambda| = 1`` a closed-loop run still sticks and slips where
+    at a tenth of the step it settles (seen on the calibrated rig). The top assembly's stiff,
+    well damped modes only need RK4 to be stable, ``h |lambda| <= 1.5``
+    (:data:`TOP_STEP_STABLE`).
+    """
+    return _longest_step([_step_rates(params)], BIT_STEP_RESOLVES)
+
+
+def shared_time_step(models: list[ModelParams], longest: float) -> float:
+    """One step for many models (an env's posterior draws), at most ``longest``.
+
+    The longest of :data:`TIME_STEPS` at which every model's top assembly is stable and its
+    bit side within :data:`BIT_STEP_MEASURED`, the bound measured accurate: one model's own
+    step keeps a margin below it (:func:`stable_time_step`), and a few draws in a
+    posterior's tail would otherwise slow every episode down.
+    """
+    return _longest_step([_step_rates(q) for q in models], BIT_STEP_MEASURED, longest)

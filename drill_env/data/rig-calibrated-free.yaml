@@ -1,14 +1,20 @@
 # Rig model fitted free-running by `python -m drill_env free-run` (structure drive+bit,
 # selected by closed-loop block cross-validation, fed the record's median WOB held) on lab-rig-stick-slip-long.csv.gz.
 # Data: F. F. Real, D. M. Lobo, T. G. Ritto, F. A. N. C. Pinto, Experimental analysis of stick-slip in drilling dynamics in a laboratory test-rig, J. Pet. Sci. Eng. 170 (2018) 755-762, doi:10.1016/j.petrol.2018.07.008.
-# The bit side's start: the saturating-memory replay fit with the bit's inertia held. No posterior draws.
-# Made by (see docs/free_run.md):
+# The bit side's start: the saturating-memory replay fit with the bit's inertia held.
+# Posterior draws (2400, the free run's cost read as a likelihood): rig-calibrated-free-samples.csv.
+# Made by (see docs/free_run.md): the replay fit, the cross-validation that selects drive+bit,
+# then its whole-record fit alone (the same fit, bit for bit) with its posterior:
 #   python -m drill_env calibrate --data drill_env/data/lab-rig-stick-slip-long.csv.gz \
 #       --laws generalised-wob-saturating --hold J_b=1e-4 --steps 0 --no-cv --no-closed-loop \
 #       --save-model rig-saturating-held.yaml
 #   python -m drill_env free-run --model rig-saturating-held.yaml \
 #       --data drill_env/data/lab-rig-stick-slip-long.csv.gz --structures drive,drive+bit --wob held \
-#       --generations 20 --save-model rig-calibrated-free.yaml --name rig-calibrated-free
+#       --generations 20
+#   python -m drill_env free-run --model rig-saturating-held.yaml \
+#       --data drill_env/data/lab-rig-stick-slip-long.csv.gz --structures drive+bit --wob held --folds 0 \
+#       --generations 20 --save-model rig-calibrated-free.yaml --name rig-calibrated-free \
+#       --samples rig-calibrated-free-samples.csv
 name: rig-calibrated-free
 n_pipe: 1
 J_t: 0.00102564899541391

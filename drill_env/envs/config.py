@@ -197,7 +197,13 @@ Training on ``train`` and evaluating on ``eval`` keeps the evaluation's models u
 """
 
 
-SHIPPED_POSTERIORS = ("rig-calibrated", "rig-calibrated-0.4", "rig-calibrated-16s", "rig-calibrated-memory")
+SHIPPED_POSTERIORS = (
+    "rig-calibrated",
+    "rig-calibrated-0.4",
+    "rig-calibrated-16s",
+    "rig-calibrated-free",
+    "rig-calibrated-memory",
+)
 """Posterior draws shipped beside the calibrated presets of the same names."""
 
 

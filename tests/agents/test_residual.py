@@ -35,7 +35,8 @@ def test_a_zero_residual_is_the_controller_itself():
         for key in ("stick", "bit", "wob", "a0", "a1"):
             np.testing.assert_array_equal(a["trace"][key], b["trace"][key])
     # and the controller does control: the bit leaves its rest and turns near the target
-    assert all(abs(r["trace"]["bit"][-50:].mean() - 4.0) < 1.0 for r in alone)
+    target = gym.make(ENV).unwrapped.cfg.target_speed
+    assert all(abs(r["trace"]["bit"][-50:].mean() - target) < 0.25 * target for r in alone)
 
 
 def test_the_residual_adds_to_the_controllers_action_and_moves_the_plant():

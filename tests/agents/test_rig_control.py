@@ -65,7 +65,8 @@ def test_oracle_succeeds_on_held_out_draws_of_the_calibrated_rig():
 def test_calibrated_rig_env_defaults_and_level_draws():
     env = gym.make("drill_env/DrillRigCalibrated-v0")
     cfg = env.unwrapped.cfg
-    assert cfg.posterior == "rig-calibrated" and cfg.posterior_split == "eval"
+    assert cfg.posterior == "rig-calibrated-free" and cfg.posterior_split == "eval"
+    assert cfg.model.name == "rig-calibrated-free" and cfg.target_speed == 8.0
     assert cfg.control_period == 0.01 and cfg.success_tail_steps == 1000
     assert all(526.0 <= w <= 598.0 for w in cfg.wob_levels)  # inside the record's range
     seen = {0: set(), 2: set()}

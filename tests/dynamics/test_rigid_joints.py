@@ -119,7 +119,11 @@ def test_the_calibrated_env_steps_at_its_models_own_time_step() -> None:
 
     import drill_env  # noqa: F401  (registers the envs)
 
-    rigid_env = gym.make("drill_env/DrillRigCalibrated-v0").unwrapped
+    free_env = gym.make("drill_env/DrillRigCalibrated-v0").unwrapped  # rig-calibrated-free, J_b 1e-4
+    assert free_env.cfg.time_step == 2.5e-4 and free_env.batch.index.dim == 6
+    rigid_env = gym.make(
+        "drill_env/DrillRigCalibrated-v0", model="rig-calibrated", posterior="rig-calibrated"
+    ).unwrapped
     assert rigid_env.cfg.time_step == 1e-3 and rigid_env.batch.index.dim == 6
     stiff_env = gym.make("drill_env/DrillRigCalibrated-v0", model="rig-calibrated-16s", posterior="rig-calibrated-16s")
     assert stiff_env.unwrapped.cfg.time_step == 1e-4 and stiff_env.unwrapped.batch.index.dim == 10

@@ -39,10 +39,22 @@ def test_the_bit_at_rest_is_estimated_stuck() -> None:
     assert first[names.index("bit_speed_estimate")] == 0.0
 
 
-@pytest.mark.parametrize("env_id", ["drill_env/DrillRig-v0", "drill_env/DrillRigCalibrated-v0"])
-def test_the_estimate_follows_the_bit_through_stick_slip(env_id: str) -> None:
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        ("drill_env/DrillRig-v0", {}),
+        # the observer runs the env's model: on the model itself (a posterior draw of the
+        # free-running fit, whose spread is wide, leaves it about 30 % off the bit's swing)
+        ("drill_env/DrillRigCalibrated-v0", {"posterior": None}),
+        (
+            "drill_env/DrillRigCalibrated-v0",
+            {"model": "rig-calibrated", "posterior": "rig-calibrated", "target_speed": 4.0},
+        ),
+    ],
+)
+def test_the_estimate_follows_the_bit_through_stick_slip(env_id: str, kwargs: dict) -> None:
     # a drive that leaves the rig in stick-slip: the bit's speed swings, the top's much less
-    _, rows, _ = _run(env_id, 400, 0.3)
+    _, rows, _ = _run(env_id, 400, 0.3, **kwargs)
     true, estimate, top = rows[100:].T
     assert true.std() > 1.0  # the bit sticks and slips
     error = np.sqrt(np.mean((estimate - true) ** 2))

@@ -1,23 +1,28 @@
-# DrillRigCalibrated-v0: the rig identified from the measured record (Real et al. 2018) by
-# `python -m drill_env calibrate`, one posterior draw per episode. The identified rig is fast:
-# its bit (J_b ~ 1e-4 kg m^2) sits behind the soft shaft (k_b ~ 1.6 N m/rad), a 20 Hz torsional
-# mode, and at 4 rad/s rotation is unstable at the record's WOBs with growth rates of tens to
-# hundreds per second. A 20 Hz controller cannot hold it (the full-state oracle fails too, see
-# docs/rig.md), so the task runs at the 100 Hz a lab rig's data acquisition gives easily, and
-# its targets are WOBs inside the record's own range (mean WOB 526-598 N per 4 s window), where
-# the model was identified, rather than the paper's friction levels far outside it.
+# DrillRigCalibrated-v0: the rig identified from the measured record (Real et al. 2018), run
+# free as the record's rig ran: preset rig-calibrated-free, the structure closed-loop block
+# cross-validation selects (`python -m drill_env free-run`, docs/free_run.md), one draw of its
+# free-running posterior per episode. The identified rig is fast: its bit (J_b 1e-4 kg m^2) sits
+# behind the soft shaft (k_b ~ 1.9 N m/rad), a 20 Hz torsional mode, and its rotation is
+# unstable at the record's WOBs with growth rates of tens per second. A 20 Hz controller cannot
+# hold it, so the task runs at the 100 Hz a lab rig's data acquisition gives easily. Its targets
+# lie where the model was identified: WOBs inside the record's range (mean WOB 526-598 N per 4 s
+# window) and the bit speed at the record's mean top speed (8.2 rad/s). Below it the model is
+# extrapolated: from rest at 4 rad/s the first break-away throws the bit to 15 rad/s, where the
+# record's fitted friction has all but vanished, and even the full-state oracle cannot pull it
+# back (docs/rig.md). The earlier presets stay one keyword away:
+#   model=rig-calibrated posterior=rig-calibrated target_speed=4.0
 model:
-  preset: rig-calibrated
+  preset: rig-calibrated-free
 library: null
-posterior: rig-calibrated
+posterior: rig-calibrated-free
 posterior_split: eval        # held-out draws by default; training configs ask for 'train'
 wob_levels: [530.0, 560.0, 590.0]   # N: inside the record's range
 control_period: 0.01         # s (100 Hz)
-time_step: null              # the model's own: 1 ms for rig-calibrated (its top assembly is one
-                             # rigid body), 0.1 ms for rig-calibrated-16s (four stiff disks)
+time_step: null              # the model's own: 0.25 ms for rig-calibrated-free (its bit's 1e-4
+                             # kg m^2), 1 ms for rig-calibrated, 0.1 ms for rig-calibrated-16s
 episode_seconds: 20.0        # 2000 control steps, about 50 stick-slip periods of the record
 success_tail_seconds: 10.0   # success is judged on the last 10 s
-target_speed: 4.0            # rad/s
+target_speed: 8.0            # rad/s: the record's mean top speed
 drive_span: 0.9
 wob_span: 300.0              # N
 action_exponent: 3.0
