@@ -320,7 +320,13 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
         simulate_batch(q, z0, 0.1)  # compile outside the timing
         row["simulate_s"] = best_time(lambda q=q, z0=z0: simulate_batch(q, z0, CLOSED_LOOP_S), 3)
         # the calibrated task's own env, at its model's time step (time_step: null)
-        env = gym.make("drill_env/DrillRigCalibrated-v0", overrides=_changes(q, rigid))
+        env = gym.make(
+            "drill_env/DrillRigCalibrated-v0",
+            model="rig-calibrated",
+            posterior="rig-calibrated",
+            target_speed=4.0,
+            overrides=_changes(q, rigid),
+        )
         row["env_time_step_s"] = env.unwrapped.cfg.time_step
         env.reset(seed=0)
         action = env.action_space.sample() * 0.0

@@ -9,11 +9,12 @@ and ranges).
 from __future__ import annotations
 
 import argparse
+import importlib
 import io
 import json
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -125,60 +126,54 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+BENCH_SUITES: dict[str, tuple[str, str]] = {
+    "simulator": ("drill_env.bench:run_simulator_bench", "simulator"),
+    "continuation": ("drill_env.continuation.bench:run_continuation_bench", "continuation"),
+    "map": ("drill_env.continuation.bench:run_map_bench", "stability map"),
+    "rigid-top": ("drill_env.bench:run_rigid_top_bench", "the calibrated rig's rigid top assembly"),
+    "envs": ("drill_env.envs.bench:run_env_bench", "environments"),
+    # the agents layer sits above drill_env and registers its suite as an entry point, so
+    # drill_env never imports it
+    "training": ("entry point drill_env.bench:training", "training"),
+    "calibration": ("drill_env.calibration.bench:run_calibration_bench", "calibration"),
+}
+"""``bench --suite`` names, in the order they run: where each suite's function lives and its heading."""
+
+
+def _bench_suite(name: str) -> Callable[..., dict[str, Any]]:
+    """The function that runs suite ``name`` (its module imported only when chosen)."""
+    target = BENCH_SUITES[name][0]
+    if target.startswith("entry point "):
+        from importlib.metadata import entry_points
+
+        group, ep_name = target.removeprefix("entry point ").split(":")
+        suites = {ep.name: ep for ep in entry_points(group=group)}
+        if ep_name not in suites:
+            raise ValueError(
+                f"--suite {name}: no package registers it (the agents package does, under the "
+                f"'{group}' entry points; reinstall the project)"
+            )
+        return suites[ep_name].load()
+    module, function = target.split(":")
+    return getattr(importlib.import_module(module), function)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
-    """Run the simulator benchmark and print its table."""
+    """Run the chosen benchmark suites (:data:`BENCH_SUITES`) and print their tables."""
     figures = {}
     chosen = set(args.suite)
     if "all" in chosen:
-        chosen |= {"simulator", "continuation", "rigid-top", "envs", "training", "calibration"}
-    if "simulator" in chosen:
-        from drill_env.bench import run_simulator_bench
-
-        print("## simulator\n")
-        figures["simulator"] = run_simulator_bench(quick=args.quick)
-    if "continuation" in chosen:
-        from drill_env.continuation.bench import run_continuation_bench
-
-        print("\n## continuation\n")
-        figures["continuation"] = run_continuation_bench(quick=args.quick)
+        chosen |= set(BENCH_SUITES) - {"map"}
     # the full continuation suite already includes the map; a quick one leaves it out
-    if "map" in chosen and not ("continuation" in chosen and not args.quick):
-        from drill_env.continuation.bench import run_map_bench
+    if "continuation" in chosen and not args.quick:
+        chosen.discard("map")
+    for n, name in enumerate(s for s in BENCH_SUITES if s in chosen):
+        print(("\n" if n else "") + f"## {BENCH_SUITES[name][1]}\n")
+        figures[name] = _bench_suite(name)(quick=args.quick)
+        if name in ("continuation", "map") and not args.quick and "rig_map" not in figures:
+            from drill_env.continuation.bench import run_rig_map_bench
 
-        print("\n## stability map\n")
-        figures["map"] = run_map_bench(quick=args.quick)
-    if ("map" in chosen or "continuation" in chosen) and not args.quick:
-        from drill_env.continuation.bench import run_rig_map_bench
-
-        figures["rig_map"] = run_rig_map_bench()
-    if "rigid-top" in chosen:
-        from drill_env.bench import run_rigid_top_bench
-
-        print("\n## the calibrated rig's rigid top assembly\n")
-        figures["rigid-top"] = run_rigid_top_bench(quick=args.quick)
-    if "envs" in chosen:
-        from drill_env.envs.bench import run_env_bench
-
-        print("\n## environments\n")
-        figures["envs"] = run_env_bench(quick=args.quick)
-    if "training" in chosen:
-        # the agents layer sits above drill_env and registers its suite as an entry point,
-        # so drill_env never imports it
-        from importlib.metadata import entry_points
-
-        suites = {ep.name: ep for ep in entry_points(group="drill_env.bench")}
-        if "training" not in suites:
-            raise ValueError(
-                "--suite training: no package registers it (the agents package does, under the "
-                "'drill_env.bench' entry points; reinstall the project)"
-            )
-        print("\n## training\n")
-        figures["training"] = suites["training"].load()(quick=args.quick)
-    if "calibration" in chosen:
-        from drill_env.calibration.bench import run_calibration_bench
-
-        print("\n## calibration\n")
-        figures["calibration"] = run_calibration_bench(quick=args.quick)
+            figures["rig_map"] = run_rig_map_bench()
     if args.json:
         atomic_write_text(args.json, json.dumps(figures, indent=2) + "\n")
     return 0
@@ -578,7 +573,7 @@ def make_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
         "--suite",
-        choices=("simulator", "continuation", "map", "rigid-top", "envs", "training", "calibration", "all"),
+        choices=(*BENCH_SUITES, "all"),
         nargs="+",
         default=["all"],
         help="which tables, one or more (continuation includes the stability map; map runs it alone)",
