@@ -91,11 +91,11 @@ def model_overrides(items: list[str]) -> dict[str, Any]:
 
 def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
     """Zoo-style ``--env-kwargs KEY:VALUE ...`` (values read as YAML) into a dict."""
+    from drill_env.cli_support import split_assignment
+
     pairs: dict[str, Any] = {}
     for item in items or []:
-        if ":" not in item:
-            raise ValueError(f"--env-kwargs expects KEY:VALUE, got {item!r}")
-        key, text = item.split(":", 1)
+        key, text = split_assignment(item, "--env-kwargs", sep=":", example="target_speed:8.0", label="KEY")
         pairs[key] = yaml.safe_load(text)
     return pairs
 

@@ -316,17 +316,17 @@ def _check_outputs(*paths: str | None) -> None:
 
 def _parse_hold(text: str | None) -> dict[str, float]:
     """``--hold NAME=VALUE[,NAME=VALUE]`` as a dict of floats (the names and ranges are checked by the fit)."""
+    from drill_env.cli_support import split_assignment
+
     out: dict[str, float] = {}
     for item in (text or "").split(","):
         if not item.strip():
             continue
-        name, sep, value = item.partition("=")
+        name, value = split_assignment(item.strip(), "--hold", example="J_b=3.1e-4")
         try:
-            if not sep:
-                raise ValueError
-            out[name.strip()] = float(value)
+            out[name] = float(value)
         except ValueError:
-            raise ValueError(f"--hold: expected NAME=VALUE with a number (J_b=3.1e-4); got {item.strip()!r}") from None
+            raise ValueError(f"--hold {name}={value!r}: the value must be a number (J_b=3.1e-4)") from None
     return out
 
 

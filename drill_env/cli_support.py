@@ -8,7 +8,7 @@ from typing import Any
 
 from drill_env.errors import ParameterError
 
-__all__ = ["DeprecatedFlag", "error_text"]
+__all__ = ["DeprecatedFlag", "error_text", "split_assignment"]
 
 
 def error_text(exc: Exception, aliases: dict[str, str] | None = None) -> str:
@@ -17,6 +17,20 @@ def error_text(exc: Exception, aliases: dict[str, str] | None = None) -> str:
     ``aliases``: the flag of a parameter whose flag is not ``--`` and its name with dashes.
     """
     return exc.for_flag(aliases) if isinstance(exc, ParameterError) else str(exc)
+
+
+def split_assignment(item: str, flag: str, sep: str = "=", example: str = "", label: str = "NAME") -> tuple[str, str]:
+    """``NAME<sep>VALUE`` as ``(name, value text)``, stripped: the one parser of every assignment flag.
+
+    ``--set`` and ``--hold`` write ``NAME=VALUE``; ``--env-kwargs`` writes ``KEY:VALUE``, as
+    the rl-zoo does. Each caller reads the value as its flag's type. A missing separator or
+    an empty name gets one line naming the flag and the form (with ``example``).
+    """
+    name, found, value = item.partition(sep)
+    if not found or not name.strip():
+        form = f"{label}{sep}VALUE" + (f" ({example})" if example else "")
+        raise ValueError(f"{flag} expects {form}, got {item!r}")
+    return name.strip(), value.strip()
 
 
 class DeprecatedFlag(argparse.Action):

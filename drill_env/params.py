@@ -671,15 +671,14 @@ def _coerce(name: str, text: Any) -> Any:
 
 def parse_overrides(items: list[str] | None) -> dict[str, Any]:
     """Parse ``NAME=VALUE`` strings (``--set``) into typed field values."""
+    from drill_env.cli_support import split_assignment
+
     out: dict[str, Any] = {}
     for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--set expects NAME=VALUE, got {item!r}")
-        name, text = item.split("=", 1)
-        name = name.strip()
+        name, text = split_assignment(item, "--set", example="wob=600")
         if name not in _FIELD_NAMES:
             raise ValueError(f"unknown parameter {name!r} in --set; known: {', '.join(sorted(_FIELD_NAMES))}")
-        out[name] = _coerce(name, text.strip())
+        out[name] = _coerce(name, text)
     return out
 
 

@@ -86,6 +86,8 @@ def test_overrides_are_typed_and_checked():
         parse_overrides(["foo=1"])
     with pytest.raises(ValueError, match="J_t must be a number"):
         parse_overrides(["J_t=heavy"])
+    with pytest.raises(ValueError, match=r"--set expects NAME=VALUE \(wob=600\), got 'mu_sb'"):
+        parse_overrides(["mu_sb"])
 
 
 def test_rig_torsion_constant_is_read_per_degree():
