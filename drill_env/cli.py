@@ -332,7 +332,7 @@ def _parse_hold(text: str | None) -> dict[str, float]:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Calibrate the rig model on a measured record; write the model, report, plot and draws."""
-    from drill_env.calibration.calibrate import calibrate, dumps, save_model, write_samples
+    from drill_env.calibration.calibrate import calibrate, calibration_lines, dumps, save_model, write_samples
 
     _check_outputs(args.save_model, args.json, args.plot, args.samples)
     if not args.name.strip() or any(c in args.name for c in "/\\:\n"):
@@ -384,48 +384,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         plot_fit(result, args.plot)
     if args.save_model:
         save_model(result, args.save_model)
-    rep = result.report
-    for note in rep["notes"]:
-        print(f"note: {note}")
-    print(f"{'law':22s} {'params':>6s} {'cost':>8s} {'BIC':>9s} {'held-out':>9s}  per fold")
-    for row in rep["laws"]:
-        per = row["heldout_cost_per_fold"]
-        cells = " / ".join(f"{c:.4f}" for c in per) if per else "-"
-        held = f"{row['heldout_cost']:.4f}" if row["heldout_cost"] is not None else "-"
-        mark = "  (selected)" if row["selected"] else ""
-        print(f"{row['law']:22s} {row['parameters']:6d} {row['cost']:8.4f} {row['bic']:9.1f} {held:>9s}  {cells}{mark}")
-    print(rep["law_verdict"])
-    post = rep["posterior"]
-    if post:
-        print(f"{'parameter':20s} {'median':>12s} {'90% interval':>27s}")
-        for name, v in post["parameters"].items():
-            print(f"{name:20s} {v['median']:12.5g} [{v['q05']:12.5g}, {v['q95']:12.5g}] {v['unit']}")
-        for d in post["poorly_identified"]:
-            print(f"poorly identified: {d['combination']} (posterior/prior spread {d['posterior_over_prior_sd']:.2f})")
-    s = rep["replay_in_sample"]["summary"]
-    worst = s["bit_speed_nrmse_max"]
-    print(f"replay, in sample: targets met {s['all_within_targets']}, worst bit-speed NRMSE {worst:.3f}")
-    for fold in rep["cross_validation"]:
-        s = fold["summary"]
-        a, b = fold["predict_s"]
-        print(
-            f"cross-validation, predict {a:g}-{b:g} s (fit on the rest): held-out targets met "
-            f"{s['all_within_targets']}, worst NRMSE {s['bit_speed_nrmse_max']:.3f}"
-        )
-    if rep["closed_loop"]:
-        c = rep["closed_loop"]
-        swing = f"{c['predicted']['top_speed_swing']:.3f} rad/s against {c['measured']['top_speed_swing']:.3f}"
-        print(
-            f"closed loop ({c['wob']} WOB): stick fraction within 0.05 and period within 10 % in "
-            f"{c['windows_ok']} of {len(c['windows'])} windows; top-speed swing {swing} measured "
-            f"({c['top_speed_swing_error']:.1%})"
-        )
-    if rep["continuation"] and "error" not in rep["continuation"]:
-        c = rep["continuation"]
-        pts = ", ".join(f"{p['label']} {p['wob_N']:.4g} N" for p in c["special_points"])
-        w = c["multistable_window"]
-        print(f"continuation in WOB: {pts}; " + (f"window {w['min']:.4g}-{w['max']:.4g} N" if w else "no window"))
-    print(f"calibrated in {rep['timings_s']['total_s']:.1f} s")
+    print("\n".join(calibration_lines(result.report)))
     return 0
 
 
