@@ -141,13 +141,20 @@ class DrillBatch:
         self._info = np.zeros((n, len(SK.INFO_KEYS)))
         self._obs = np.zeros((n, self.obs_dim), dtype=np.float32)
         self._actions = np.zeros((n, 2))
-        # the kernel's arrays as one tuple, in SK.BUFFERS order (all are updated in place)
-        self._bufs = (
-            self._actions, self._noise_draws, self._noise_next, self._cfg_packed, self.states, self.modes,
-            self.packed, self.ctrls, self.stats, self.wob, self.target_wob, self.target_speed, self.nominal,
-            self.prev_action, self.steps, self.clipped, self.counts, self.history, self._obs_codes, self.obs_low,
-            self.obs_high, self._rewards, self._info, self._obs,
-        )  # fmt: skip
+        # the kernel's arrays as one tuple, in SK.BUFFERS order (all are updated in place),
+        # each named once here: a name the kernels lack, or one they take and this lacks, fails
+        arrays = {
+            "actions": self._actions, "noise_draws": self._noise_draws, "noise_next": self._noise_next,
+            "cfg": self._cfg_packed, "states": self.states, "modes": self.modes, "packed": self.packed,
+            "ctrls": self.ctrls, "stats": self.stats, "wob": self.wob, "target_wob": self.target_wob,
+            "target_speed": self.target_speed, "nominal": self.nominal, "prev_action": self.prev_action,
+            "steps": self.steps, "clipped_count": self.clipped, "counts": self.counts, "history": self.history,
+            "obs_codes": self._obs_codes, "obs_low": self.obs_low, "obs_high": self.obs_high,
+            "rewards": self._rewards, "info": self._info, "obs": self._obs,
+        }  # fmt: skip
+        if set(arrays) != set(SK.BUFFERS):
+            raise RuntimeError(f"the env's arrays {sorted(arrays)} are not the step kernel's {sorted(SK.BUFFERS)}")
+        self._bufs = tuple(arrays[name] for name in SK.BUFFERS)
         # drift within an episode (reset option 'drift'): per-string schedule and state
         self.friction_scale = np.ones(n)
         self.drift: list[dict[str, float] | None] = [None] * n

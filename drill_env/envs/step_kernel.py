@@ -107,6 +107,24 @@ INFO_KEYS = (
     "clipped_actions",
     "stuck",
 )
+"""The per-step info entries, in the order of the kernels' ``info`` columns."""
+# the kernels write each entry at its name's column (numba reads these as constants)
+I_REWARD_STICK = INFO_KEYS.index("reward_stick")
+I_REWARD_WOB_TRACKING = INFO_KEYS.index("reward_wob_tracking")
+I_REWARD_BIT_SPEED_TRACKING = INFO_KEYS.index("reward_bit_speed_tracking")
+I_REWARD_ROP = INFO_KEYS.index("reward_rop")
+I_REWARD_EFFORT = INFO_KEYS.index("reward_effort")
+I_REWARD_ON_TARGET = INFO_KEYS.index("reward_on_target")
+I_STICK_FRACTION = INFO_KEYS.index("stick_fraction")
+I_MEAN_BIT_SPEED = INFO_KEYS.index("mean_bit_speed")
+I_WOB = INFO_KEYS.index("wob")
+I_WOB_TARGET = INFO_KEYS.index("wob_target")
+I_BIT_SPEED_TARGET = INFO_KEYS.index("bit_speed_target")
+I_ROP_PROXY = INFO_KEYS.index("rop_proxy")
+I_DRIVE_COMMAND = INFO_KEYS.index("drive_command")
+I_ACTION_CLIPPED = INFO_KEYS.index("action_clipped")
+I_CLIPPED_ACTIONS = INFO_KEYS.index("clipped_actions")
+I_STUCK = INFO_KEYS.index("stuck")
 # observation entry -> source: 0-3 the delayed readings (top speed, bottom speed,
 # current, WOB), 4 target WOB, 5 target speed, 6-7 the previous action, 8 the delayed
 # reading of the twist between the encoders (history slot 4)
@@ -272,22 +290,22 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     prev_action[i, 1] = a1
     steps[i] += 1
     # info row, in INFO_KEYS order
-    info[i, 0] = r_stick
-    info[i, 1] = r_wob
-    info[i, 2] = r_speed
-    info[i, 3] = r_rop
-    info[i, 4] = r_effort
-    info[i, 5] = r_on
-    info[i, 6] = stick_fraction
-    info[i, 7] = mean_bit_speed
-    info[i, 8] = w_now
-    info[i, 9] = tw
-    info[i, 10] = ts
-    info[i, 11] = rop
-    info[i, 12] = command
-    info[i, 13] = 1.0 if clipped else 0.0
-    info[i, 14] = clipped_count[i]
-    info[i, 15] = 1.0 if modes[i] == K.STICK else 0.0
+    info[i, I_REWARD_STICK] = r_stick
+    info[i, I_REWARD_WOB_TRACKING] = r_wob
+    info[i, I_REWARD_BIT_SPEED_TRACKING] = r_speed
+    info[i, I_REWARD_ROP] = r_rop
+    info[i, I_REWARD_EFFORT] = r_effort
+    info[i, I_REWARD_ON_TARGET] = r_on
+    info[i, I_STICK_FRACTION] = stick_fraction
+    info[i, I_MEAN_BIT_SPEED] = mean_bit_speed
+    info[i, I_WOB] = w_now
+    info[i, I_WOB_TARGET] = tw
+    info[i, I_BIT_SPEED_TARGET] = ts
+    info[i, I_ROP_PROXY] = rop
+    info[i, I_DRIVE_COMMAND] = command
+    info[i, I_ACTION_CLIPPED] = 1.0 if clipped else 0.0
+    info[i, I_CLIPPED_ACTIONS] = clipped_count[i]
+    info[i, I_STUCK] = 1.0 if modes[i] == K.STICK else 0.0
     observe(i, history, target_wob, target_speed, prev_action, obs_codes, obs_low, obs_high, obs)
 
 
