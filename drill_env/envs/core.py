@@ -186,8 +186,37 @@ class DrillBatch:
 
     # -- reset -------------------------------------------------------------------------
     def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
-        """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps)."""
+        """Start string ``i`` afresh; all randomness from ``rng`` (kept for its steps).
+
+        In four parts, in the order they draw from ``rng``: the options checked (before
+        anything of string ``i`` changes), the start (level, attractor, WOB), the plant
+        (posterior draw, randomisation, mismatch, drift) and the state placed on its start.
+        """
         self.release_rng(i)
+        options, drift, draw_a_drift, plant, region = self._checked_options(options)
+        self.rngs[i] = rng
+        attractor, wob, region_start = self._draw_start(rng, options, region)
+        self._draw_plant(i, rng, options, wob, plant, region_start, drift, draw_a_drift)
+        lib = self.library
+        if region_start is not None:
+            z, mode = region_start[2], region_start[3]
+        elif lib is not None:
+            z, mode = lib.sample(rng, lib.nearest(wob), attractor)
+        else:
+            z, mode = self._fallback_state(attractor, self.params[i], wob)
+        self.states[i] = z
+        self.modes[i] = mode
+        self.start_attractor[i] = attractor
+        self.wob[i] = wob
+        self.prev_action[i] = 0.0
+        self.steps[i] = 0
+        self.clipped[i] = 0
+        self._reset_sensors(i)
+
+    def _checked_options(
+        self, options: dict[str, Any] | None
+    ) -> tuple[dict[str, Any], dict[str, Any] | None, bool, dict[str, Any] | None, str | None]:
+        """The reset options checked: (options, the drift asked for, whether to draw one, the plant, the region)."""
         options = dict(options or {})
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
@@ -208,7 +237,12 @@ class DrillBatch:
                 raise ValueError(
                     f"region = {region!r} is not in the map starts: allowed {', '.join(self.map_starts.names())}"
                 )
-        self.rngs[i] = rng
+        return options, drift, draw_a_drift, plant, region
+
+    def _draw_start(
+        self, rng: np.random.Generator, options: dict[str, Any], region: str | None
+    ) -> tuple[str, float, Any]:
+        """The episode's start: (attractor, target WOB, the map point drawn in ``region`` or None)."""
         level = options.get("level", self.cfg.curriculum_level)
         if level not in LEVELS:
             raise ValueError(f"level = {level!r} is out of range: allowed 0..{max(LEVELS)}")
@@ -244,6 +278,20 @@ class DrillBatch:
             wob = levels[int(rng.integers(reachable))] if reachable > 1 else levels[0]
         else:
             wob = self.base.wob
+        return attractor, wob, region_start
+
+    def _draw_plant(
+        self,
+        i: int,
+        rng: np.random.Generator,
+        options: dict[str, Any],
+        wob: float,
+        plant: dict[str, Any] | None,
+        region_start: Any,
+        drift: dict[str, Any] | None,
+        draw_a_drift: bool,
+    ) -> None:
+        """String ``i``'s reference model and plant at ``wob``, its references and its drift."""
         params = self._randomised(options.get("params"), rng).replace(wob=wob)
         if region_start is not None:
             # the drive setting is part of the drawn map point
@@ -271,20 +319,6 @@ class DrillBatch:
             # training on changes within episodes: the evaluation tier's distribution, from this env's stream
             drift = draw_drift(rng, self.drift_window(), self.cfg.episode_seconds, wob)
         self._start_drift(i, drift)
-        if region_start is not None:
-            z, mode = region_start[2], region_start[3]
-        elif lib is not None:
-            z, mode = lib.sample(rng, lib.nearest(wob), attractor)
-        else:
-            z, mode = self._fallback_state(attractor, self.params[i], wob)
-        self.states[i] = z
-        self.modes[i] = mode
-        self.start_attractor[i] = attractor
-        self.wob[i] = wob
-        self.prev_action[i] = 0.0
-        self.steps[i] = 0
-        self.clipped[i] = 0
-        self._reset_sensors(i)
 
     def _set_references(self, i: int, wob: float, command: float | None = None) -> None:
         """Target bit speed and nominal drive of string ``i`` at target ``wob``, from its reference model.
