@@ -21,9 +21,9 @@ from agents.evaluate import (
     evaluate,
     model_overrides,
     parse_env_kwargs,
-    read_run,
     surface_only_kwargs,
 )
+from agents.runs import read_run
 from drill_env.cli_support import error_text
 from drill_env.io import atomic_write_text, interruptible, jsonable
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.evaluate import read_run
+from agents.runs import read_run
 from drill_env.cli_support import DeprecatedFlag, error_text
 
 __all__ = ["evaluation_curve", "curriculum_curves", "plot_curves", "main"]

@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +25,8 @@ import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
 from agents.baselines import CONTROLLERS, make_controller
-from agents.metrics import EpisodeTrace, episode_metrics
+from agents.rollout import episode_starts, run_episodes
+from agents.runs import load_policy, read_run
 from drill_env.cli_support import error_text
 from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text, interruptible, jsonable
@@ -62,15 +61,10 @@ __all__ = [
     "EPISODE_KEYS",
     "TRAINING_ONLY",
     "surface_only_kwargs",
-    "RunRecord",
     "evaluate",
-    "episode_starts",
     "parse_env_kwargs",
     "add_set_argument",
     "model_overrides",
-    "read_run",
-    "run_episode",
-    "run_episodes",
     "main",
 ]
 
@@ -98,279 +92,6 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
         key, text = split_assignment(item, "--env-kwargs", sep=":", example="target_speed:8.0", label="KEY")
         pairs[key] = yaml.safe_load(text)
     return pairs
-
-
-def _load_policy(path: str, algo_name: str | None, library: str = "sb3") -> Any:
-    """The model at ``path`` and the VecNormalize statistics beside it (or None)."""
-    from agents.algorithms import algorithm_class
-
-    p = Path(path)
-    if not p.exists():
-        raise ValueError(f"--policy {path!r} not found")
-    if algo_name is None:  # a model without its run folder: guess from the path
-        algo_name = "sac" if "sac" in p.as_posix().lower() else "ppo"
-    algo = algorithm_class(algo_name, library)
-    model = algo.load(p, device="cpu") if library == "sb3" else algo.load(p)
-    norm = p.parent / "vecnormalize.pkl"
-    stats = None
-    if norm.exists():
-        import pickle
-
-        with open(norm, "rb") as fh:
-            stats = pickle.load(fh)
-    return model, stats
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """How a run folder's policy was trained, from its ``args.yml`` and ``config.yml``.
-
-    A policy is evaluated on the env it learned (a surface-only policy cannot even read
-    a full observation), with the frame stack it learned on.
-    """
-
-    algo: str | None  # None for a folder without args.yml
-    env_kwargs: dict[str, Any]  # the config's env_kwargs, then the command line's
-    frame_stack: int  # 1 = none
-    label: str  # "PPO [64, 64] seed 0 (1M steps)"; the folder path without args.yml
-    normalized: bool = False  # trained on VecNormalize statistics: vecnormalize.pkl must be beside the model
-    library: str = "sb3"  # sb3 (PyTorch) or sbx (JAX): the library the model was saved by
-    residual: str | None = None  # a residual policy's controller (agents.residual), or None
-    residual_scale: float = 0.5  # and the scale of the policy's output
-
-
-def read_run(folder: str | Path) -> RunRecord:
-    """The :class:`RunRecord` of a run folder written by ``train.py``."""
-    folder = Path(folder)
-
-    def load(name: str) -> dict[str, Any]:
-        path = folder / name
-        return (yaml.safe_load(path.read_text()) or {}) if path.exists() else {}
-
-    args = load("args.yml")
-    hp = next(iter(load("config.yml").values()), None) or {}  # one entry: the run's env id
-    env_kwargs = {**(hp.get("env_kwargs") or {}), **(args.get("env_kwargs") or {})}
-    if args:
-        arch = re.search(r"net_arch\s*=\s*(\[[^\]]*\])", str(hp.get("policy_kwargs", "")))
-        label = (
-            f"{str(args.get('algo', '?')).upper()}{f' {arch.group(1)}' if arch else ''} seed {args.get('seed', '?')}"
-        )
-        steps = args.get("timesteps") or hp.get("n_timesteps")
-        if steps:
-            label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
-        if env_kwargs.get("surface_only"):
-            label += ", surface only"
-        if env_kwargs.get("observer"):
-            label += ", bit observer"
-        if env_kwargs.get("plant_spread"):
-            label += ", randomised plant"
-        if env_kwargs.get("drift_probability"):
-            label += " and drift" if env_kwargs.get("plant_spread") else ", trained with drift"
-        if env_kwargs.get("episode_seconds"):
-            label += f", {float(env_kwargs['episode_seconds']):g} s training episodes"
-    else:
-        label = str(folder)
-    normalized = bool(args) and bool(hp.get("normalize", True))  # train.py's default
-    library = str(args.get("library", "sb3"))
-    if library != "sb3":
-        algo = str(args.get("algo", "?")).upper()
-        label = label.replace(algo, f"{algo} ({library})", 1)
-    residual = hp.get("residual")
-    scale = float(hp.get("residual_scale", 0.5))
-    if residual and args:
-        label += f", residual on {residual} (x{scale:g})"
-    frame_stack = int(hp.get("frame_stack", 1) or 1)
-    return RunRecord(args.get("algo"), env_kwargs, frame_stack, label, normalized, library, residual, scale)
-
-
-class _FrameStack:
-    """The last ``frames`` (normalised) observations of each of ``n`` envs, oldest first.
-
-    Zeros before an episode's first observation: what SB3's ``VecFrameStack`` feeds a
-    policy trained with ``frame_stack: frames``.
-    """
-
-    def __init__(self, n: int, frames: int, obs_dim: int) -> None:
-        self.stack = np.zeros((n, frames * obs_dim), dtype=np.float32)
-        self.obs_dim = obs_dim
-
-    def push(self, obs: np.ndarray) -> np.ndarray:
-        """Add one observation per env, ``(n, obs_dim)``; returns the stacks."""
-        self.stack = np.roll(self.stack, -self.obs_dim, axis=1)
-        self.stack[:, -self.obs_dim :] = obs
-        return self.stack.copy()
-
-
-# what an evaluation records at each step (arrays of shape (steps, envs))
-TRACE_KEYS = (
-    "stick", "bit", "top", "wob", "wob_target", "rop", "power", "reward", "current", "a0", "a1", "bit_angle", "fric",
-)  # fmt: skip
-
-
-def _record_step(
-    rec: dict[str, np.ndarray], t: int, batch: Any, info: dict[str, Any], action: Any, reward: Any
-) -> None:
-    """Row ``t`` of the trace after a step of ``batch`` (a single env's info holds scalars, a vector env's arrays)."""
-    idx = batch.index
-    z = batch.states
-    rec["stick"][t] = info["stick_fraction"]
-    rec["bit"][t] = info["mean_bit_speed"]
-    rec["top"][t] = z[:, 0]
-    rec["wob"][t] = info["wob"]
-    rec["wob_target"][t] = info["wob_target"]
-    rec["rop"][t] = info["rop_proxy"]
-    current = z[:, idx.current]
-    rec["power"][t] = info["drive_command"] * current if batch.cfg.model.drive == "dc_motor" else 0.0
-    rec["reward"][t] = reward
-    rec["current"][t] = current
-    a = np.clip(np.asarray(action, dtype=np.float64).reshape(batch.n, 2), -1, 1)
-    rec["a0"][t], rec["a1"][t] = a[:, 0], a[:, 1]
-    rec["bit_angle"][t] = z[:, idx.table_angle] + z[:, idx.twists()].sum(axis=1)
-    rec["fric"][t] = info["friction_scale"]
-
-
-def run_episode(
-    env: gym.Env, policy: Any, seed: int, options: dict[str, Any], norm: Any = None, frame_stack: int = 1
-) -> dict[str, Any]:
-    """One episode; returns metrics and the trace arrays for plotting."""
-    obs, info = env.reset(seed=seed, options=options)
-    base = env.unwrapped
-    stack = _FrameStack(1, frame_stack, len(obs))
-    if hasattr(policy, "reset"):
-        policy.reset()
-    rec = {k: np.zeros((base.max_episode_steps, 1)) for k in TRACE_KEYS}
-    t, done = 0, False
-    state, start = None, np.array([True])  # recurrent policies carry a hidden state
-    while not done:
-        o = obs if norm is None else norm.normalize_obs(obs[None, :])[0]
-        if frame_stack > 1:
-            o = stack.push(o[None, :])[0]
-        action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
-        start = np.array([False])
-        obs, reward, term, trunc, info = env.step(action)
-        done = term or trunc
-        _record_step(rec, t, base.batch, info, action, reward)
-        t += 1
-    arrays = {k: v[:t, 0].copy() for k, v in rec.items()}
-    batch = base.batch
-    cfg = base.cfg
-    return _episode_result(
-        arrays, cfg.control_period, batch.target_wob[0], batch.target_speed[0], options, seed, cfg.success_tail_seconds
-    )
-
-
-def _episode_result(
-    arrays: dict[str, np.ndarray],
-    dt: float,
-    wob_target: float,
-    speed_target: float,
-    options: dict,
-    seed: int,
-    tail_s: float = 30.0,
-) -> dict[str, Any]:
-    """Metrics of one recorded episode, judged against the targets it ended with over its last ``tail_s``."""
-    trace = EpisodeTrace(
-        dt=dt,
-        stick_fraction=arrays["stick"],
-        bit_speed=arrays["bit"],
-        top_speed=arrays["top"],
-        wob=arrays["wob"],
-        wob_target=float(wob_target),
-        bit_speed_target=float(speed_target),
-        rop_proxy=arrays["rop"],
-        power=arrays["power"],
-        reward=arrays["reward"],
-    )
-    return {
-        "metrics": episode_metrics(trace, tail_s),
-        "options": options,
-        "seed": seed,
-        "trace": arrays,
-    }
-
-
-def episode_starts(env: gym.Env, episodes: int, seed: int) -> list[dict[str, Any]]:
-    """The fixed evaluation starts: reset options for each episode, from ``seed``.
-
-    With an attractor library: S2 and S3 alternately at target WOBs drawn across the
-    multistable window (5-95 %). Without one (the rig): from rest with the bit stuck, at
-    the config's WOB levels in turn, as the paper's tests start.
-    """
-    base = env.unwrapped
-    lib = base.batch.library
-    if lib is None:
-        levels = base.cfg.wob_levels or (base.cfg.model.wob,)
-        return [{"attractor": "S3", "wob": float(levels[k % len(levels)])} for k in range(episodes)]
-    rng = np.random.default_rng(seed)
-    lo, hi = lib.window
-    return [
-        {"attractor": "S2" if k % 2 == 0 else "S3", "wob": float(lo + (hi - lo) * rng.uniform(0.05, 0.95))}
-        for k in range(episodes)
-    ]
-
-
-def run_episodes(
-    venv: Any,
-    policy: Any,
-    seed: int,
-    options: list[dict[str, Any]],
-    norm: Any = None,
-    frame_stack: int = 1,
-    controller: str | None = None,
-    residual: tuple[str, float] | None = None,
-) -> list[dict[str, Any]]:
-    """Episode ``k`` of ``options`` in env ``k`` of the native vector env, all stepped together.
-
-    Env ``k`` is seeded ``seed + k``, so episode ``k`` is the one :func:`run_episode`
-    plays with that seed and options. A trained policy acts on the whole batch in one
-    call; a classical ``controller`` gets one instance per env (they keep state).
-    ``residual`` (controller name, scale): the policy's output is a residual on that
-    controller's action (agents.residual), as the run was trained.
-    """
-    n = venv.num_envs
-    if len(options) != n:
-        raise ValueError(f"{len(options)} episode options for {n} envs")
-    keys = sorted({k for o in options for k in o})
-    batched = {k: [o.get(k) for o in options] for k in keys}
-    for k in ("level", "params", "region"):
-        if k in batched and any(v != batched[k][0] for v in batched[k]):
-            raise ValueError(f"reset option {k!r} must be the same in every episode of a batch")
-        if k in batched:
-            batched[k] = batched[k][0]
-    obs, _ = venv.reset(seed=seed, options=batched)
-    controllers = [make_controller(controller, venv, k) for k in range(n)] if controller else None
-    base = None
-    if residual is not None:
-        from agents.residual import Residual
-
-        base = Residual(residual[0], venv, residual[1])
-        base.observe(obs)
-    stack = _FrameStack(n, frame_stack, obs.shape[1]) if frame_stack > 1 else None
-    b = venv.batch
-    rec = {k: np.zeros((venv.max_episode_steps, n)) for k in TRACE_KEYS}
-    state, start = None, np.ones(n, dtype=bool)
-    for t in range(venv.max_episode_steps):
-        if controllers is not None:
-            action = np.stack([c.act(o) for c, o in zip(controllers, obs)]).astype(np.float32)  # as predict gives
-        else:
-            o = obs if norm is None else norm.normalize_obs(obs)
-            if stack is not None:
-                o = stack.push(o)
-            action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
-            if base is not None:
-                action = base.combine(action)
-        start[:] = False
-        obs, reward, _, _, info = venv.step(action)
-        if base is not None:
-            base.observe(obs)
-        _record_step(rec, t, b, info, action, reward)
-    results = []
-    for k, o in enumerate(options):
-        arrays = {name: v[:, k].copy() for name, v in rec.items()}
-        cfg = b.cfg
-        targets = (b.target_wob[k], b.target_speed[k])
-        results.append(_episode_result(arrays, cfg.control_period, *targets, o, seed + k, cfg.success_tail_seconds))
-    return results
 
 
 def mean_defined(values: list[float | None]) -> float | None:
@@ -411,7 +132,7 @@ def evaluate(
     venv = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point", **(env_kwargs or {}))
     norm, frame_stack, policy, controller = None, 1, None, None
     if record is not None:
-        policy, norm = _load_policy(policy_path, record.algo, record.library)
+        policy, norm = load_policy(policy_path, record.algo, record.library)
         if record.normalized and norm is None:
             # a policy fed raw readings instead of the statistics it learned on acts at random
             raise ValueError(f"{policy_path}: the run trained with normalize, but no vecnormalize.pkl is beside it")

@@ -1,6 +1,6 @@
 """Evaluation tiers: the benchmark's window, a mismatched model, and drift within episodes.
 
-* ``window``: the fixed starts of :func:`agents.evaluate.episode_starts`.
+* ``window``: the fixed starts of :func:`agents.rollout.episode_starts`.
 * ``mismatch``: the same starts, each on a plant drawn around the nominal model
   (:data:`drill_env.envs.tiers.MISMATCH_SPREAD`); the references stay the model's.
 * ``drift``: the same starts on the nominal plant; during the episode the rock's friction

@@ -154,7 +154,7 @@ def test_compare_table_lists_every_baseline(capsys):
 def test_rig_baselines_use_the_episode_nominal_drive_and_target_speed():
     import gymnasium as gym
 
-    from agents.evaluate import episode_starts
+    from agents.rollout import episode_starts
 
     env = gym.make("drill_env/DrillRig-v0")
     starts = episode_starts(env, 4, seed=0)

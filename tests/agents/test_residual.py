@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import drill_env  # noqa: F401
-from agents.evaluate import episode_starts, run_episodes
 from agents.residual import ResidualVecEnv, check_residual
+from agents.rollout import episode_starts, run_episodes
 from drill_env.envs.sb3 import make_sb3_vec_env
 
 ENV = "drill_env/DrillRigCalibrated-v0"
@@ -92,7 +92,8 @@ def test_a_residual_run_trains_and_evaluates_as_it_was_trained(tmp_path, monkeyp
 
     import yaml
 
-    from agents.evaluate import evaluate, read_run
+    from agents.evaluate import evaluate
+    from agents.runs import read_run
 
     root = Path(__file__).parents[2]
     hp = yaml.safe_load((root / "configs" / "ppo_rig_residual.yml").read_text())[ENV]

@@ -6,8 +6,9 @@ import pytest
 
 import drill_env  # noqa: F401
 from agents.baselines import CONTROLLERS, make_controller, series_stiffness
-from agents.evaluate import episode_starts, evaluate, surface_only_kwargs
+from agents.evaluate import evaluate, surface_only_kwargs
 from agents.model_based import kalman_gain, linearise_rig, lqr_gain
+from agents.rollout import episode_starts
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import drive_command_for_rotation
 from drill_env.dynamics.model import batch_kernel, pack

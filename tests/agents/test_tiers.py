@@ -10,7 +10,8 @@ import pytest
 from scipy.stats import trim_mean
 
 import drill_env  # noqa: F401
-from agents.evaluate import episode_starts, evaluate, run_episode
+from agents.evaluate import evaluate
+from agents.rollout import episode_starts, run_episode
 from agents.tiers import tier_options
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed

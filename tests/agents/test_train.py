@@ -83,7 +83,7 @@ def test_sac_on_jax_trains_resumes_and_evaluates_as_the_library_it_was_saved_by(
     res = run("--resume", str(out), "--timesteps", "600", *common)
     assert res.returncode == 0, res.stderr
     assert "(600 steps)" in res.stdout
-    from agents.evaluate import read_run
+    from agents.runs import read_run
 
     assert read_run(out).library == "sbx" and read_run(out).label.startswith("SAC (sbx)")
     code, stdout, stderr = evaluate_run(out / "best_model.zip", capsys)
@@ -138,11 +138,11 @@ def test_evaluation_frame_stack_matches_sb3():
     from gymnasium import spaces
     from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
-    from agents.evaluate import _FrameStack
+    from agents.rollout import FrameStack
 
     rng = np.random.default_rng(0)
     space = spaces.Box(-10, 10, (5,), np.float32)
-    ours, theirs = _FrameStack(3, 4, 5), StackedObservations(3, 4, space)  # three envs, as a batch
+    ours, theirs = FrameStack(3, 4, 5), StackedObservations(3, 4, space)  # three envs, as a batch
     obs = rng.normal(size=(3, 5)).astype(np.float32)
     np.testing.assert_array_equal(ours.push(obs), theirs.reset(obs))
     for _ in range(6):
@@ -172,7 +172,7 @@ def test_every_agent_config_is_zoo_format_and_builds_its_env():
 
 
 def test_run_label_names_algorithm_network_seed_and_budget(tmp_path):
-    from agents.evaluate import read_run
+    from agents.runs import read_run
 
     (tmp_path / "args.yml").write_text(yaml.safe_dump({"algo": "sac", "seed": 3, "timesteps": None}))
     hp = {"n_timesteps": 3e5, "policy_kwargs": "dict(net_arch=[256, 256])"}
