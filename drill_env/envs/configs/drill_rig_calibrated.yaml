@@ -5,12 +5,12 @@
 # behind the soft shaft (k_b ~ 1.9 N m/rad), a 20 Hz torsional mode, and its rotation is
 # unstable at the record's WOBs with growth rates of tens per second. A 20 Hz controller cannot
 # hold it, so the task runs at the 100 Hz a lab rig's data acquisition gives easily. Its targets
-# lie where the model was identified: WOBs inside the record's range (mean WOB 526-598 N per 4 s
-# window) and the bit speed at the record's mean top speed (8.2 rad/s). Below it the model is
-# extrapolated: from rest at 4 rad/s the first break-away throws the bit to 15 rad/s, where the
-# record's fitted friction has all but vanished, and even the full-state oracle cannot pull it
-# back (docs/rig.md). The earlier presets stay one keyword away:
-#   model=rig-calibrated posterior=rig-calibrated target_speed=4.0
+# lie at the record's operating point, where the model was identified: WOBs inside the
+# record's range (mean WOB 526-598 N per 4 s window) and the bit at the record's mean top speed
+# (8.2 rad/s at 6 V). The record's rig never slides steadily; at half that speed the model-based
+# controllers, which saturate the drive at the start, see the first break-away throw the bit to
+# about 15 rad/s and lose it there (docs/rig.md has the table at 4 rad/s). The earlier presets
+# stay one keyword away: model=rig-calibrated posterior=rig-calibrated target_speed=4.0
 model:
   preset: rig-calibrated-free
 library: null
