@@ -1,4 +1,15 @@
-"""Batch drivers: many strings advanced in parallel, recorded or sampled while they run."""
+"""Batch drivers: many strings advanced in parallel, recorded or sampled while they run.
+
+Each driver stands twice, on purpose: ``advance_batch`` and ``advance_batch4``,
+``advance_batch_sampled`` and ``advance_batch_sampled4``, ``advance_batch_serial`` and
+``advance_batch_serial4``, ``simulate_recorded`` and ``simulate_recorded4``. The twins share
+one body (``advance_string``, ``_sample_string``, ``_simulate_recorded``) and differ only in
+passing the chain length as the literal 4 instead of ``int(p[P_N])``: numba then compiles the
+four-disk chain's loops unrolled, with its state in registers (the paper's string: docs/benchmarks.md,
+"One string in registers"), while the general twin serves every other chain. A copy-finder lists them
+as duplicates; they are a compile-time specialisation, and ``dynamics.model`` picks the twin
+for a chain (``batch_kernel``, ``sampled_batch_kernel``).
+"""
 
 from __future__ import annotations
 
