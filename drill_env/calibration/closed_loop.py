@@ -468,9 +468,7 @@ class ClosedLoopObjective:
         costs = np.array(
             [1e6 if np.isnan(row[0]) else float(np.mean([np.log1p(c) for c in row])) for row in self.window_costs(U)]
         )
-        if self.prior_weight > 0 and self._anchored.any():
-            costs = costs + self.prior(U)
-        return costs
+        return costs + self.prior(U)
 
 
 def fit_closed_loop(
