@@ -26,7 +26,7 @@ from drill_env.io import atomic_write_text
 from drill_env.params import preset
 from drill_env.timing import best_time
 
-__all__ = ["run_simulator_bench", "run_rigid_top_bench"]
+__all__ = ["run_simulator_bench", "run_rigid_top_bench", "run_wave_bench"]
 
 PERIOD_RTOL = 1e-4
 WOB = 3.0e4
@@ -381,3 +381,79 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
 def _changes(q: Any, base: Any) -> dict[str, float]:
     """The fields of ``q`` that differ from ``base`` (the env's model overrides)."""
     return {k: v for k, v in q.to_dict().items() if v != getattr(base, k)}
+
+
+PUBLISHED_WAVE_SOLVER = {
+    "name": "published numba wave solver (DrillPyze README: 3,337 m at 10 m cells, torsional only)",
+    "real_time_factor": 200.0,
+    "cells": 334,
+    "time_step_s": 1.85e-3,
+}
+"""What a published solver reports for itself (not measured here): its rate per cell is what the target names."""
+
+
+def run_wave_bench(quick: bool = False) -> dict[str, Any]:
+    """The distributed string against the lumped one, in one run: real-time factors, cost per cell update, batches.
+
+    Rows: the paper's four-disk field string (the lumped tier) on one core; Well A on the
+    wave solver at 10 m cells on one core, off bottom in stick-slip under the stiff PI; 64
+    wells batched on every core. The published solver's own figures stand beside them as it
+    reports them (its rate per cell update), not re-measured.
+    """
+    import numba
+
+    from drill_env.dynamics import wave
+    from drill_env.well import well
+
+    t_sim = 20.0 if quick else 120.0
+    lumped = preset("field")
+    simulate(lumped, 1.0, wob=STICK_SLIP_WOB)  # compile outside the timing
+    lumped_s = best_time(lambda: simulate(lumped, t_sim, wob=STICK_SLIP_WOB), 3)
+    w = well("well-a").replace(rpm=40)
+    grid = wave.discretise(w, 10.0)
+    drive = wave.stiff_pi(w)
+    wave.simulate_well(grid, 1.0, drive)  # compile outside the timing
+    single_s = best_time(lambda: wave.simulate_well(grid, t_sim, drive, record_dt=0.01), 3)
+    cell_updates = grid.n * round(t_sim / grid.dt)
+    n_batch = 64
+    lanes = [wave.discretise(w.replace(rpm=30 + 0.5 * i), 10.0) for i in range(n_batch)]
+    drives = [wave.stiff_pi(g.well) for g in lanes]
+    wave.WellBatch(lanes[:2], drives[:2]).advance(0.5)  # compile the parallel kernel
+
+    def batch_run() -> None:
+        wave.WellBatch(lanes, drives).advance(t_sim)
+
+    batch_s = best_time(batch_run, 2)
+    pub = PUBLISHED_WAVE_SOLVER
+    pub_ns = 1e9 / (pub["real_time_factor"] * pub["cells"] / pub["time_step_s"])
+    rows = {
+        "lumped four-disk field string (one core)": {"real_time_factor": t_sim / lumped_s},
+        "Well A, 10 m cells, stick-slip (one core)": {
+            "real_time_factor": t_sim / single_s,
+            "ns_per_cell_update": 1e9 * single_s / cell_updates,
+            "cells": grid.n,
+            "time_step_s": grid.dt,
+        },
+        f"{n_batch} wells batched ({numba.config.NUMBA_NUM_THREADS} threads), aggregate": {
+            "real_time_factor": n_batch * t_sim / batch_s,
+            "ns_per_cell_update": 1e9 * batch_s / (n_batch * cell_updates),
+        },
+        pub["name"]: {"real_time_factor": pub["real_time_factor"], "ns_per_cell_update": pub_ns, "cells": pub["cells"]},
+    }
+    single = rows["Well A, 10 m cells, stick-slip (one core)"]
+    batch = rows[f"{n_batch} wells batched ({numba.config.NUMBA_NUM_THREADS} threads), aggregate"]
+    print(f"| {t_sim:g} s simulated | real time x | ns per cell update | against Well A on one core |")
+    print("|---|---|---|---|")
+    for name, r in rows.items():
+        ns = f"{r['ns_per_cell_update']:.2f}" if "ns_per_cell_update" in r else ""
+        print(
+            f"| {name} | {r['real_time_factor']:,.0f} | {ns} "
+            f"| {r['real_time_factor'] / single['real_time_factor']:.2f} |"
+        )
+    print(
+        f"\ntargets: Well A at 10 m >= 1000x real time on one core ({single['real_time_factor']:,.0f}x); 64 wells "
+        f">= 4x that in aggregate ({batch['real_time_factor'] / single['real_time_factor']:.1f}x); "
+        "cost per cell update "
+        f"{pub_ns / single['ns_per_cell_update']:.1f}x below the published solver's own figure"
+    )
+    return {"rows": rows}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -15,7 +16,7 @@ import numpy as np  # noqa: E402
 from drill_env.dynamics import kernels as K  # noqa: E402
 from drill_env.dynamics.model import Trajectory  # noqa: E402
 
-__all__ = ["plot_trajectory", "save_figure"]
+__all__ = ["plot_trajectory", "plot_well_run", "save_figure"]
 
 
 def save_figure(fig: plt.Figure, path: str | os.PathLike[str], dpi: int = 110) -> None:
@@ -73,4 +74,33 @@ def plot_trajectory(traj: Trajectory, path: str | os.PathLike[str], title: str |
         ax_drive.set(ylabel="table torque u (N m)", title="constant-torque drive")
     ax_drive.set_xlabel("time (s)")
     fig.suptitle(title or f"{traj.params.name}: WOB {traj.ctrl[1]:.5g} N (stick phases shaded)")
+    save_figure(fig, path)
+
+
+def plot_well_run(run: Any, path: str | os.PathLike[str], title: str | None = None) -> None:
+    """A distributed string's run: speed along depth over time, and the surface's speed and torque.
+
+    ``run`` is a :class:`drill_env.dynamics.wave.WellRun` recorded with a speed profile
+    (``profile_dt > 0``). The top panel shows each depth's speed over time (the wave running
+    down and back); the lower ones the top drive's and the bit's speed and the torque at the
+    surface.
+    """
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, gridspec_kw={"height_ratios": [2.2, 1, 1]})
+    ax = axes[0]
+    if run.profile.shape[0]:
+        mesh = ax.pcolormesh(run.profile_t, run.grid.node_md, run.profile.T, shading="auto", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label="speed (rad/s)", pad=0.01)
+    ax.invert_yaxis()
+    ax.set_ylabel("measured depth (m)")
+    ax.set_title(title or f"{run.grid.well.name}: speed along the string")
+    axes[1].plot(run.t, run.bit_speed, lw=0.8, label="bit")
+    axes[1].plot(run.t, run.top_speed, lw=0.8, label="top drive")
+    axes[1].set_ylabel("speed (rad/s)")
+    axes[1].legend(loc="upper right", fontsize=8)
+    axes[2].plot(run.t, run.top_torque / 1e3, lw=0.8, label="pipe at surface")
+    axes[2].plot(run.t, run.drive_torque / 1e3, lw=0.6, alpha=0.7, label="drive")
+    axes[2].set_ylabel("torque (kN m)")
+    axes[2].set_xlabel("time (s)")
+    axes[2].legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
     save_figure(fig, path)

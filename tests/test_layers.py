@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # ground floor
-    ("drill_env.params",),  # the parameters
+    ("drill_env.params", "drill_env.well"),  # the parameters: the lumped model's and a well's
     ("drill_env.dynamics",),  # the physics kernels and the simulator
     ("drill_env.starts", "drill_env.plotting"),  # start states and figures of a trajectory
     ("drill_env.continuation",),
