@@ -377,31 +377,37 @@ def simulate_well(
     bit[WK.WB_J] = well.bit_inertia
     bit[WK.WB_WOB] = well.wob
     p = pack(bit_params(well))
-    energy = np.zeros(WK.N_ENERGY)
+    energy = np.zeros((1, WK.N_ENERGY))
     stored0 = stored_energy(grid, st)
-    WK.wave_lane(
-        st.d_inv,
-        st.u_inv,
-        st.speed,
-        st.direction,
-        grid.za,
-        grid.zb,
-        grid.static,
-        grid.kinetic,
-        grid.viscous,
-        well.weakening_speed,
-        weakening_code(well),
-        drive.packed(well),
-        bit,
-        p,
-        st.top,
+    col = lambda a: np.ascontiguousarray(a[:, None])  # noqa: E731 (one lane: a column)
+    d_inv, u_inv, speed = col(st.d_inv), col(st.u_inv), col(st.speed)
+    direction = col(st.direction.astype(np.float64))
+    top = st.top[None, :].copy()
+    WK.wave_lanes(
+        d_inv,
+        u_inv,
+        speed,
+        direction,
+        col(grid.za),
+        col(grid.zb),
+        col(grid.static),
+        col(grid.kinetic),
+        col(grid.viscous),
+        np.array([well.weakening_speed]),
+        np.array([weakening_code(well)]),
+        drive.packed(well)[None, :],
+        bit[None, :],
+        p[None, :],
+        top,
         energy,
-        grid.dt,
-        n_steps,
-        rec,
+        np.array([grid.dt]),
+        np.array([n_steps], dtype=np.int64),
+        rec[None],
         every,
-        profile,
+        profile[None],
     )
+    st = WaveState(d_inv[:, 0].copy(), u_inv[:, 0].copy(), speed[:, 0].copy(), direction[:, 0].astype(np.int8), top[0])
+    energy = energy[0]
     t0 = float(0.0 if state is None else state.top[WK.WT_TIME])
     keep = slice(None, None, prof_every // every) if n_prof else slice(0, 0)
     return WellRun(
@@ -588,8 +594,11 @@ def _period(t: np.ndarray, x: np.ndarray) -> float:
 class WellBatch:
     """Many wells on grids of one size, advanced together on every core (``kernels.wave.wave_batch``).
 
-    Each lane keeps its own grid, drive and state; ``advance`` runs every lane for the
-    same simulated time at its own step and returns the last record of each lane.
+    The wells are packed in groups of :data:`~drill_env.dynamics.kernels.wave.LANES`, each
+    group's nodes interleaved so that its lanes step in SIMD registers, the groups spread
+    over the cores; a last group is filled with idle copies. Each lane keeps its own grid,
+    drive and state; ``advance`` runs every lane for the same simulated time at its own step.
+    All wells share one side-friction weakening.
     """
 
     def __init__(self, grids: list[WellGrid], drives: list[TopDrive], states: list[WaveState] | None = None) -> None:
@@ -598,35 +607,62 @@ class WellBatch:
         n = grids[0].n
         if any(g.n != n for g in grids):
             raise ValueError(f"every grid must have the same number of cells; got {sorted({g.n for g in grids})}")
+        if len({g.well.side_weakening for g in grids}) > 1:
+            raise ValueError("every well of a batch must have the same side_weakening")
         states = [rest_state(g) for g in grids] if states is None else [s.copy() for s in states]
         self.grids = grids
-        self.d_inv = np.stack([s.d_inv for s in states])
-        self.u_inv = np.stack([s.u_inv for s in states])
-        self.speed = np.stack([s.speed for s in states])
-        self.direction = np.stack([s.direction for s in states])
-        self.top = np.stack([s.top for s in states])
-        self.za = np.stack([g.za for g in grids])
-        self.zb = np.stack([g.zb for g in grids])
-        self.static = np.stack([g.static for g in grids])
-        self.kinetic = np.stack([g.kinetic for g in grids])
-        self.viscous = np.stack([g.viscous for g in grids])
-        self.weakening_speed = np.array([g.well.weakening_speed for g in grids])
-        self.weakening = np.array([weakening_code(g.well) for g in grids])
-        self.drive = np.stack([d.packed(g.well) for g, d in zip(grids, drives)])
-        self.bit = np.zeros((len(grids), WK.N_BIT))
-        self.bit[:, WK.WB_J] = [g.well.bit_inertia for g in grids]
-        self.bit[:, WK.WB_WOB] = [g.well.wob for g in grids]
-        self.bit_law = np.stack([pack(bit_params(g.well)) for g in grids])
-        self.energy = np.zeros((len(grids), WK.N_ENERGY))
-        self.dt = np.array([g.dt for g in grids])
+        self.size = len(grids)
+        lanes = WK.LANES
+        self.groups = -(-self.size // lanes)
+        fill = list(range(self.size)) + [self.size - 1] * (self.groups * lanes - self.size)
+
+        def nodes(values: list[np.ndarray], dtype: type = np.float64) -> np.ndarray:
+            # (groups, n + 1, lanes): node j of lane l of group g at [g, j, l]
+            a = np.stack([values[i] for i in fill]).astype(dtype)
+            return np.ascontiguousarray(a.reshape(self.groups, lanes, -1).transpose(0, 2, 1))
+
+        def rows(values: list[np.ndarray]) -> np.ndarray:
+            a = np.stack([np.atleast_1d(values[i]) for i in fill]).astype(np.float64)
+            return np.ascontiguousarray(a.reshape(self.groups, lanes, *a.shape[1:]))
+
+        self.d_inv = nodes([s.d_inv for s in states])
+        self.u_inv = nodes([s.u_inv for s in states])
+        self.speed = nodes([s.speed for s in states])
+        self.direction = nodes([s.direction for s in states])
+        self.za = nodes([g.za for g in grids])
+        self.zb = nodes([g.zb for g in grids])
+        self.static = nodes([g.static for g in grids])
+        self.kinetic = nodes([g.kinetic for g in grids])
+        self.viscous = nodes([g.viscous for g in grids])
+        self.top = rows([s.top for s in states])
+        self.weakening_speed = rows([np.float64(g.well.weakening_speed) for g in grids])[..., 0]
+        self.weakening = rows([np.float64(weakening_code(g.well)) for g in grids])[..., 0]
+        self.drive = rows([d.packed(g.well) for g, d in zip(grids, drives)])
+        bits = []
+        for g in grids:
+            b = np.zeros(WK.N_BIT)
+            b[WK.WB_J], b[WK.WB_WOB] = g.well.bit_inertia, g.well.wob
+            bits.append(b)
+        self.bit = rows(bits)
+        self.bit_law = rows([pack(bit_params(g.well)) for g in grids])
+        self.energy = np.zeros((self.groups, lanes, WK.N_ENERGY))
+        self.dt = rows([np.float64(g.dt) for g in grids])[..., 0]
+        self.active = rows([np.float64(i < self.size) for i in range(len(fill))])[..., 0] > 0
 
     def __len__(self) -> int:
-        return len(self.grids)
+        return self.size
+
+    def _lanes(self, a: np.ndarray) -> np.ndarray:
+        """A per-lane array ``(groups, lanes, ...)`` as ``(wells, ...)``."""
+        return a.reshape(self.groups * WK.LANES, *a.shape[2:])[: self.size]
+
+    def _node(self, a: np.ndarray, j: int) -> np.ndarray:
+        return a[:, j, :].reshape(-1)[: self.size]
 
     def advance(self, duration: float) -> np.ndarray:
-        """Advance every lane by ``duration`` seconds (whole steps of its own); the last record (``R_*``) of each."""
-        steps = np.maximum(np.round(duration / self.dt), 1).astype(np.int64)
-        rec = np.zeros((len(self), 1, WK.N_RECORD))
+        """Advance every well by ``duration`` seconds (whole steps of its own); the state of each as ``R_*`` columns."""
+        steps = np.where(self.active, np.maximum(np.round(duration / self.dt), 1), 0).astype(np.int64)
+        rec = np.zeros((self.groups, WK.LANES, 0, WK.N_RECORD))
         WK.wave_batch(
             self.d_inv,
             self.u_inv,
@@ -649,13 +685,15 @@ class WellBatch:
             rec,
             0,
         )
-        out = np.empty((len(self), WK.N_RECORD))
-        out[:, WK.R_TIME] = self.top[:, WK.WT_TIME]
-        out[:, WK.R_TOP_SPEED] = self.speed[:, 0]
+        top = self._lanes(self.top)
+        out = np.empty((self.size, WK.N_RECORD))
+        out[:, WK.R_TIME] = top[:, WK.WT_TIME]
+        out[:, WK.R_TOP_SPEED] = self._node(self.speed, 0)
         # a link's torque is the mean of the two invariants in it: the first link's and the last's
-        out[:, WK.R_TOP_TORQUE] = 0.5 * (self.d_inv[:, 0] + self.u_inv[:, 1])
-        out[:, WK.R_DRIVE_TORQUE] = self.top[:, WK.WT_TORQUE]
-        out[:, WK.R_BIT_SPEED] = self.speed[:, -1]
-        out[:, WK.R_BIT_TORQUE] = 0.5 * (self.d_inv[:, -2] + self.u_inv[:, -1])
-        out[:, WK.R_STUCK_NODES] = np.mean(self.direction[:, 1:] == 0, axis=1)
+        out[:, WK.R_TOP_TORQUE] = 0.5 * (self._node(self.d_inv, 0) + self._node(self.u_inv, 1))
+        out[:, WK.R_DRIVE_TORQUE] = top[:, WK.WT_TORQUE]
+        out[:, WK.R_BIT_SPEED] = self._node(self.speed, -1)
+        out[:, WK.R_BIT_TORQUE] = 0.5 * (self._node(self.d_inv, -2) + self._node(self.u_inv, -1))
+        stuck = (self.direction[:, 1:, :] == 0).mean(axis=1).reshape(-1)[: self.size]
+        out[:, WK.R_STUCK_NODES] = stuck
         return out

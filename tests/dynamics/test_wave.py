@@ -274,3 +274,22 @@ def test_rest_state_stays_at_rest_without_drive():
     grid = discretise(well("well-a"))
     run = simulate_well(grid, 2.0, TopDrive("off", 0.0), state=rest_state(grid))
     assert np.all(run.bit_speed == 0.0) and np.all(run.top_speed == 0.0)
+
+
+def test_a_batch_runs_each_well_as_it_runs_alone():
+    """Lanes with their own steps (a stiffer string steps faster), in SIMD groups and padding, bit for bit."""
+    from drill_env.dynamics.wave import WellBatch
+
+    base = well("well-a").replace(rpm=40)
+    stiffer = base.replace(
+        sections=tuple(s.__class__(**{**s.__dict__, "shear_modulus": 1.1 * s.shear_modulus}) for s in base.sections)
+    )
+    wells = [base, stiffer, base.replace(rpm=55), base.replace(open_static=0.5)] * 3  # 12 lanes: two groups of 8
+    grids = [discretise(w) for w in wells]
+    assert grids[0].n == grids[1].n and grids[0].dt != grids[1].dt
+    batch = WellBatch(grids, [stiff_pi(w) for w in wells])
+    out = batch.advance(20.0)
+    for i in (0, 1, 2, 3, 11):
+        alone = simulate_well(grids[i], 20.0, stiff_pi(wells[i]), record_dt=1.0)
+        assert out[i, 4] == alone.state.speed[-1]
+        assert np.array_equal(batch.d_inv[i // 8, :, i % 8], alone.state.d_inv)

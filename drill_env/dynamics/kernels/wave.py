@@ -203,8 +203,12 @@ def _bit_step(
     return sgn * v
 
 
+LANES = 8
+"""Wells a batch's worker steps side by side: one AVX register of float64 holds 4, two hold 8."""
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
-def wave_lane(
+def wave_lanes(
     d_inv: np.ndarray,
     u_inv: np.ndarray,
     w: np.ndarray,
@@ -214,107 +218,156 @@ def wave_lane(
     fs: np.ndarray,
     fk: np.ndarray,
     kv: np.ndarray,
-    vw: float,
-    form: float,
+    vw: np.ndarray,
+    form: np.ndarray,
     drv: np.ndarray,
     bit: np.ndarray,
     p: np.ndarray,
     top: np.ndarray,
     energy: np.ndarray,
-    dt: float,
-    n_steps: int,
+    dt: np.ndarray,
+    n_steps: np.ndarray,
     rec: np.ndarray,
     rec_every: int,
     profile: np.ndarray,
 ) -> None:
-    """Advance one well ``n_steps`` steps of ``dt`` (its CFL-1 step), in place.
+    """Advance ``L`` wells side by side, lane ``l`` by ``n_steps[l]`` steps of its CFL-1 step ``dt[l]``, in place.
 
-    ``d_inv[j]`` is the down-going invariant leaving node ``j`` (it reaches ``j + 1`` next
-    step), ``u_inv[j]`` the up-going one leaving ``j``; ``w`` the nodes' speeds and ``sdir``
-    each node's sliding direction (0 stuck). ``za[j]``/``zb[j]`` are the impedances above
-    and below node ``j``; ``fs``, ``fk``, ``kv`` its static and kinetic side friction
-    torque and viscous rate (its half cells'). Every ``rec_every``-th step fills a row of
-    ``rec`` (:data:`R_TIME` ...) and, if ``profile`` has rows, of ``profile`` (the nodes'
-    speeds); both may have 0 rows.
+    Node arrays are ``(n + 1, L)``, node ``j`` of lane ``l`` at ``[j, l]``, so that the inner
+    loop over lanes runs in SIMD registers. ``d_inv[j]`` is the down-going invariant leaving
+    node ``j`` (it reaches ``j + 1`` next step), ``u_inv[j]`` the up-going one; ``w`` the
+    nodes' speeds and ``sdir`` each node's sliding direction (+1, -1, or 0 stuck).
+    ``za[j]``/``zb[j]`` are the impedances above and below node ``j``; ``fs``, ``fk``, ``kv``
+    its static and kinetic side-friction torques and viscous rate (its half cells'). Per
+    lane: ``vw``, ``form`` (the weakening), ``drv`` (``WD_*``), ``bit`` (``WB_*``), ``p`` (the
+    bit law packed as the lumped model's), ``top`` (``WT_*``), ``energy`` (``E_*``). Every
+    ``rec_every``-th step of a lane fills a row of ``rec[l]`` (``R_*``) and, while ``profile``
+    has rows, of ``profile[l]`` (the nodes' speeds). A lane past its own steps waits: its
+    values are kept as they are. Every lane has the same weakening ``form``.
     """
-    n = w.shape[0] - 1
-    r = 0
-    n_rec = rec.shape[0]
-    n_prof = profile.shape[0]
-    for step in range(n_steps):
+    m, n_lanes = w.shape
+    n = m - 1
+    n_rec = rec.shape[1]
+    n_prof = profile.shape[1]
+    carry = np.empty(n_lanes)
+    tau0 = np.empty(n_lanes)
+    stuck = np.empty(n_lanes)
+    side = np.zeros(n_lanes)
+    loss = np.zeros((m, n_lanes))  # each node's side-friction loss this step, summed after the sweep
+    izs = np.empty((m, n_lanes))
+    for j in range(m):
+        for lane in range(n_lanes):
+            izs[j, lane] = 1.0 / (za[j, lane] + zb[j, lane] + kv[j, lane])
+    max_steps = 0
+    for lane in range(n_lanes):
+        max_steps = max(max_steps, n_steps[lane])
+    step_form = form[0] == WEAKEN_STEP  # one weakening for all lanes (the batch face groups them so)
+    uniform = True  # every lane runs every step: the compiler drops the lanes' masks from the sweep
+    for lane in range(n_lanes):
+        uniform = uniform and n_steps[lane] == max_steps
+    for step in range(max_steps):
         # the top drive (node 0): U arriving from node 1
-        uin = u_inv[1]
-        w0_old = w[0]
-        w0 = _drive_step(drv, top, w0_old, uin, zb[0], dt)
-        energy[E_DRIVE] += top[WT_TORQUE] * w0 * dt
-        energy[E_TOP] += drv[WD_C] * w0 * w0 * dt
-        w[0] = w0
-        tau0 = uin + zb[0] * w0
-        carry = d_inv[0]  # the D node 1 receives: node 0's, from the last step
-        d_inv[0] = uin + 2.0 * zb[0] * w0
-        top[WT_ANGLE] += w0 * dt
-        stuck = 0
-        # interior nodes: massless junctions with side friction, exact stick
+        for lane in range(n_lanes):
+            carry[lane] = d_inv[0, lane]  # the D node 1 receives: node 0's, from the last step
+            if step >= n_steps[lane]:
+                continue
+            h = dt[lane]
+            uin = u_inv[1, lane]
+            w0 = _drive_step(drv[lane], top[lane], w[0, lane], uin, zb[0, lane], h)
+            energy[lane, E_DRIVE] += top[lane, WT_TORQUE] * w0 * h
+            energy[lane, E_TOP] += drv[lane, WD_C] * w0 * w0 * h
+            w[0, lane] = w0
+            tau0[lane] = uin + zb[0, lane] * w0
+            d_inv[0, lane] = uin + 2.0 * zb[0, lane] * w0
+            top[lane, WT_ANGLE] += w0 * h
+        # interior nodes: massless junctions with side friction, exact stick; written without
+        # branches (selects) so that the lanes share the vector registers
         for j in range(1, n):
-            din = carry
-            carry = d_inv[j]
-            uin = u_inv[j + 1]
-            net = din - uin
-            a_ = za[j]
-            b_ = zb[j]
-            zs = a_ + b_ + kv[j]
-            dirj = sdir[j]
-            if dirj == 0:
-                if abs(net) <= fs[j]:
-                    wj = 0.0
+            for lane in range(n_lanes):
+                act = uniform or step < n_steps[lane]
+                din = carry[lane]
+                old_d = d_inv[j, lane]
+                carry[lane] = old_d
+                uin = u_inv[j + 1, lane]
+                net = din - uin
+                a_ = za[j, lane]
+                b_ = zb[j, lane]
+                iz = izs[j, lane]
+                d = sdir[j, lane]
+                f_s = fs[j, lane]
+                wj_old = w[j, lane]
+                if step_form:
+                    level = f_s if abs(wj_old) < vw[lane] else fk[j, lane]
                 else:
-                    dirj = 1 if net > 0 else -1
-                    wj = (net - dirj * fs[j]) / zs
-            else:
-                wj = (net - dirj * _kinetic(fs[j], fk[j], w[j], vw, form)) / zs
-                if wj * dirj <= 0.0:
-                    if abs(net) <= fs[j]:
-                        dirj = 0
-                        wj = 0.0
-                    else:
-                        dirj = -dirj
-                        wj = (net - dirj * fs[j]) / zs
-            if dirj == 0:
-                stuck += 1
-            else:
-                energy[E_SIDE] += (net - a_ * wj - b_ * wj) * wj * dt
-            sdir[j] = dirj
-            w[j] = wj
-            d_inv[j] = uin + 2.0 * b_ * wj
-            u_inv[j] = din - 2.0 * a_ * wj
+                    level = fk[j, lane] + (f_s - fk[j, lane]) * np.exp(-abs(wj_old) / vw[lane])
+                slide = (net - d * level) * iz  # sliding on in its direction
+                keeps = d * slide > 0.0
+                breaks = abs(net) > f_s  # a stuck node, or one whose slide would turn back, breaks loose
+                sg = 1.0 if net > 0.0 else -1.0
+                wj = slide if keeps else ((net - sg * f_s) * iz if breaks else 0.0)
+                dj = d if keeps else (sg if breaks else 0.0)
+                loss[j, lane] = (net - (a_ + b_) * wj) * wj if act else 0.0
+                sdir[j, lane] = dj if act else d
+                w[j, lane] = wj if act else wj_old
+                d_inv[j, lane] = uin + 2.0 * b_ * wj if act else old_d
+                u_inv[j, lane] = din - 2.0 * a_ * wj if act else u_inv[j, lane]
+        # the sweep's losses: a reduction per lane (an accumulator inside the sweep would chain
+        # every node's update to the last one's through memory)
+        for lane in range(n_lanes):
+            acc = 0.0
+            for j in range(1, n):
+                acc += loss[j, lane]
+            side[lane] += acc * dt[lane]
         # the bit (node n): D arriving from node n-1
-        din = carry
-        wb_old = w[n]
-        wb = _bit_step(din, wb_old, za[n], fs[n], fk[n], kv[n], vw, form, bit, p, dt)
-        tau_b = din - za[n] * wb
-        # what the pipe's torque and the bit's momentum give up is dissipated at the bit
-        energy[E_BIT] += (tau_b * wb - 0.5 * bit[WB_J] * (wb * wb - wb_old * wb_old) / dt) * dt
-        if wb == 0.0:
-            stuck += 1
-            sdir[n] = 0
-        else:
-            sdir[n] = 1 if wb > 0 else -1
-        w[n] = wb
-        u_inv[n] = din - 2.0 * za[n] * wb
-        top[WT_BIT_ANGLE] += wb * dt
-        top[WT_TIME] += dt
-        if rec_every > 0 and (step + 1) % rec_every == 0 and r < n_rec:
-            rec[r, R_TIME] = top[WT_TIME]
-            rec[r, R_TOP_SPEED] = w0
-            rec[r, R_TOP_TORQUE] = tau0
-            rec[r, R_DRIVE_TORQUE] = top[WT_TORQUE]
-            rec[r, R_BIT_SPEED] = wb
-            rec[r, R_BIT_TORQUE] = tau_b
-            rec[r, R_STUCK_NODES] = stuck / n
-            if r < n_prof:
-                for j in range(n + 1):
-                    profile[r, j] = w[j]
-            r += 1
+        for lane in range(n_lanes):
+            if step >= n_steps[lane]:
+                continue
+            h = dt[lane]
+            din = carry[lane]
+            wb_old = w[n, lane]
+            wb = _bit_step(
+                din,
+                wb_old,
+                za[n, lane],
+                fs[n, lane],
+                fk[n, lane],
+                kv[n, lane],
+                vw[lane],
+                form[lane],
+                bit[lane],
+                p[lane],
+                h,
+            )
+            tau_b = din - za[n, lane] * wb
+            # what the pipe's torque and the bit's momentum give up is dissipated at the bit
+            energy[lane, E_BIT] += (tau_b * wb - 0.5 * bit[lane, WB_J] * (wb * wb - wb_old * wb_old) / h) * h
+            if wb == 0.0:
+                sdir[n, lane] = 0.0
+            else:
+                sdir[n, lane] = 1.0 if wb > 0 else -1.0
+            w[n, lane] = wb
+            u_inv[n, lane] = din - 2.0 * za[n, lane] * wb
+            top[lane, WT_BIT_ANGLE] += wb * h
+            top[lane, WT_TIME] += h
+            if rec_every > 0 and (step + 1) % rec_every == 0:
+                r = (step + 1) // rec_every - 1
+                if r < n_rec:
+                    count = 0.0
+                    for j in range(1, m):
+                        count += 1.0 if sdir[j, lane] == 0.0 else 0.0
+                    stuck[lane] = count
+                    rec[lane, r, R_TIME] = top[lane, WT_TIME]
+                    rec[lane, r, R_TOP_SPEED] = w[0, lane]
+                    rec[lane, r, R_TOP_TORQUE] = tau0[lane]
+                    rec[lane, r, R_DRIVE_TORQUE] = top[lane, WT_TORQUE]
+                    rec[lane, r, R_BIT_SPEED] = wb
+                    rec[lane, r, R_BIT_TORQUE] = tau_b
+                    rec[lane, r, R_STUCK_NODES] = stuck[lane] / n
+                if r < n_prof:
+                    for j in range(m):
+                        profile[lane, r, j] = w[j, lane]
+    for lane in range(n_lanes):
+        energy[lane, E_SIDE] += side[lane]
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, parallel=True)
@@ -340,29 +393,29 @@ def wave_batch(
     rec: np.ndarray,
     rec_every: int,
 ) -> None:
-    """Advance many wells in parallel, one row each (see :func:`wave_lane`); ``n_steps`` per lane."""
-    empty = np.empty((0, w.shape[1]))
-    for b in prange(w.shape[0]):
-        wave_lane(
-            d_inv[b],
-            u_inv[b],
-            w[b],
-            sdir[b],
-            za[b],
-            zb[b],
-            fs[b],
-            fk[b],
-            kv[b],
-            vw[b],
-            form[b],
-            drv[b],
-            bit[b],
-            p[b],
-            top[b],
-            energy[b],
-            dt[b],
-            n_steps[b],
-            rec[b],
+    """Advance groups of wells on every core, group ``g`` (its lanes' arrays at ``[g]``) as :func:`wave_lanes` does."""
+    empty = np.empty((w.shape[2], 0, w.shape[1]))
+    for g in prange(w.shape[0]):
+        wave_lanes(
+            d_inv[g],
+            u_inv[g],
+            w[g],
+            sdir[g],
+            za[g],
+            zb[g],
+            fs[g],
+            fk[g],
+            kv[g],
+            vw[g],
+            form[g],
+            drv[g],
+            bit[g],
+            p[g],
+            top[g],
+            energy[g],
+            dt[g],
+            n_steps[g],
+            rec[g],
             rec_every,
             empty,
         )
