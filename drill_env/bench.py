@@ -424,6 +424,20 @@ def run_wave_bench(quick: bool = False) -> dict[str, Any]:
         wave.WellBatch(lanes, drives).advance(t_sim)
 
     batch_s = best_time(batch_run, 2)
+    import gymnasium as gym
+
+    env = gym.make("drill_env/DrillStringWave-v0")
+    env.reset(seed=0, options={"start": "stick-slip"})
+    hold = np.zeros(env.action_space.shape, dtype=np.float32)
+    n_env = 500 if quick else 3000
+    for _ in range(20):
+        env.step(hold)
+    t0 = time.perf_counter()
+    for _ in range(n_env):
+        _, _, _, truncated, _ = env.step(hold)
+        if truncated:
+            env.reset()
+    env_rate = n_env / (time.perf_counter() - t0)
     pub = PUBLISHED_WAVE_SOLVER
     pub_ns = 1e9 / (pub["real_time_factor"] * pub["cells"] / pub["time_step_s"])
     rows = {
@@ -450,8 +464,10 @@ def run_wave_bench(quick: bool = False) -> dict[str, Any]:
             f"| {name} | {r['real_time_factor']:,.0f} | {ns} "
             f"| {r['real_time_factor'] / single['real_time_factor']:.2f} |"
         )
+    print(f"\nDrillStringWave-v0 (Well A, setpoint mode, 0.1 s control period): {env_rate:,.0f} steps/s (target 3,000)")
+    rows["DrillStringWave-v0"] = {"steps_per_s": env_rate}
     print(
-        f"\ntargets: Well A at 10 m >= 1000x real time on one core ({single['real_time_factor']:,.0f}x); 64 wells "
+        f"targets: Well A at 10 m >= 1000x real time on one core ({single['real_time_factor']:,.0f}x); 64 wells "
         f">= 4x that in aggregate ({batch['real_time_factor'] / single['real_time_factor']:.1f}x); "
         "cost per cell update "
         f"{pub_ns / single['ns_per_cell_update']:.1f}x below the published solver's own figure"

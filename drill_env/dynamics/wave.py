@@ -18,6 +18,7 @@ depth and the energy ledger.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -612,7 +613,8 @@ class WellBatch:
         states = [rest_state(g) for g in grids] if states is None else [s.copy() for s in states]
         self.grids = grids
         self.size = len(grids)
-        lanes = WK.LANES
+        # a batch of a few wells is one group of that many lanes: no idle lanes, no threads
+        lanes = self.lanes = min(WK.LANES, self.size)
         self.groups = -(-self.size // lanes)
         fill = list(range(self.size)) + [self.size - 1] * (self.groups * lanes - self.size)
 
@@ -647,23 +649,86 @@ class WellBatch:
         self.bit_law = rows([pack(bit_params(g.well)) for g in grids])
         self.energy = np.zeros((self.groups, lanes, WK.N_ENERGY))
         self.dt = rows([np.float64(g.dt) for g in grids])[..., 0]
-        self.active = rows([np.float64(i < self.size) for i in range(len(fill))])[..., 0] > 0
 
     def __len__(self) -> int:
         return self.size
 
-    def _lanes(self, a: np.ndarray) -> np.ndarray:
+    def _at(self, i: int) -> tuple[int, int]:
+        if not 0 <= i < self.size:
+            raise IndexError(f"well {i} is not in a batch of {self.size}")
+        return divmod(i, self.lanes)
+
+    def set_well(self, i: int, grid: WellGrid, drive: TopDrive, state: WaveState) -> None:
+        """Put well ``i`` on a new grid (same number of cells), drive and state: an env's reset."""
+        if grid.n != self.grids[0].n or grid.well.side_weakening != self.grids[0].well.side_weakening:
+            raise ValueError(f"well {i}: a batch's wells share the number of cells ({self.grids[0].n}) and weakening")
+        g, lane = self._at(i)
+        self.grids[i] = grid
+        for name, value in (
+            ("d_inv", state.d_inv),
+            ("u_inv", state.u_inv),
+            ("speed", state.speed),
+            ("direction", state.direction),
+            ("za", grid.za),
+            ("zb", grid.zb),
+            ("static", grid.static),
+            ("kinetic", grid.kinetic),
+            ("viscous", grid.viscous),
+        ):
+            getattr(self, name)[g, :, lane] = value
+        self.top[g, lane] = state.top
+        self.weakening_speed[g, lane] = grid.well.weakening_speed
+        self.drive[g, lane] = drive.packed(grid.well)
+        self.bit[g, lane] = 0.0
+        self.bit[g, lane, WK.WB_J] = grid.well.bit_inertia
+        self.bit[g, lane, WK.WB_WOB] = grid.well.wob
+        self.bit_law[g, lane] = pack(bit_params(grid.well))
+        self.energy[g, lane] = 0.0
+        self.dt[g, lane] = grid.dt
+
+    def scale_side_friction(self, i: int, factor: float) -> None:
+        """Scale well ``i``'s side friction (static and kinetic) by ``factor``: a new formation."""
+        g, lane = self._at(i)
+        grid = self.grids[i]
+        self.grids[i] = dataclasses.replace(grid, static=grid.static * factor, kinetic=grid.kinetic * factor)
+        self.static[g, :, lane] = self.grids[i].static
+        self.kinetic[g, :, lane] = self.grids[i].kinetic
+
+    def state(self, i: int) -> WaveState:
+        """Well ``i``'s state (a copy)."""
+        g, lane = self._at(i)
+        return WaveState(
+            self.d_inv[g, :, lane].copy(),
+            self.u_inv[g, :, lane].copy(),
+            self.speed[g, :, lane].copy(),
+            self.direction[g, :, lane].astype(np.int8),
+            self.top[g, lane].copy(),
+        )
+
+    def drives(self) -> np.ndarray:
+        """The drive rows (``WD_*``) as ``(wells, N_DRIVE)``: a view, to write commands into."""
+        return self.lane_values(self.drive)
+
+    def tops(self) -> np.ndarray:
+        """The top-drive states (``WT_*``) as ``(wells, N_TOP)``: a view."""
+        return self.lane_values(self.top)
+
+    def bits(self) -> np.ndarray:
+        """The bit rows (``WB_*``) as ``(wells, N_BIT)``: a view, to write the WOB into."""
+        return self.lane_values(self.bit)
+
+    def lane_values(self, a: np.ndarray) -> np.ndarray:
         """A per-lane array ``(groups, lanes, ...)`` as ``(wells, ...)``."""
-        return a.reshape(self.groups * WK.LANES, *a.shape[2:])[: self.size]
+        return a.reshape(self.groups * self.lanes, *a.shape[2:])[: self.size]
 
     def _node(self, a: np.ndarray, j: int) -> np.ndarray:
         return a[:, j, :].reshape(-1)[: self.size]
 
-    def advance(self, duration: float) -> np.ndarray:
-        """Advance every well by ``duration`` seconds (whole steps of its own); the state of each as ``R_*`` columns."""
-        steps = np.where(self.active, np.maximum(np.round(duration / self.dt), 1), 0).astype(np.int64)
-        rec = np.zeros((self.groups, WK.LANES, 0, WK.N_RECORD))
-        WK.wave_batch(
+    def run(self, steps: np.ndarray) -> None:
+        """Advance well ``i`` by ``steps[i]`` of its own steps (0 holds it), in one kernel call."""
+        n_steps = np.zeros(self.groups * self.lanes, dtype=np.int64)
+        n_steps[: self.size] = steps
+        args = (
             self.d_inv,
             self.u_inv,
             self.speed,
@@ -681,11 +746,18 @@ class WellBatch:
             self.top,
             self.energy,
             self.dt,
-            steps,
-            rec,
-            0,
+            n_steps.reshape(self.groups, self.lanes),
         )
-        top = self._lanes(self.top)
+        if self.groups == 1:  # one group: the serial kernel (no thread pool to wake)
+            no_profile = np.zeros((self.lanes, 0, self.d_inv.shape[1]))
+            WK.wave_lanes(*(a[0] for a in args), np.zeros((self.lanes, 0, WK.N_RECORD)), 0, no_profile)
+        else:
+            WK.wave_batch(*args, np.zeros((self.groups, self.lanes, 0, WK.N_RECORD)), 0)
+
+    def advance(self, duration: float) -> np.ndarray:
+        """Advance every well by ``duration`` seconds (whole steps of its own); the state of each as ``R_*`` columns."""
+        self.run(np.maximum(np.round(duration / self.lane_values(self.dt)), 1).astype(np.int64))
+        top = self.lane_values(self.top)
         out = np.empty((self.size, WK.N_RECORD))
         out[:, WK.R_TIME] = top[:, WK.WT_TIME]
         out[:, WK.R_TOP_SPEED] = self._node(self.speed, 0)

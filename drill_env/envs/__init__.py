@@ -12,6 +12,9 @@ _LAZY = {
     "DrillRigCalibratedVectorEnv": "drill_env.envs.vector",
     "DrillRigVectorEnv": "drill_env.envs.vector",
     "DrillStringVectorEnv": "drill_env.envs.vector",
+    "DrillStringWaveEnv": "drill_env.envs.drill_string_wave",
+    "DrillStringWaveVectorEnv": "drill_env.envs.drill_string_wave",
+    "WaveEnvConfig": "drill_env.envs.drill_string_wave",
 }
 
 
@@ -21,7 +24,7 @@ __getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 def register_envs() -> None:
-    """Register ``drill_env/DrillString-v0``, ``DrillRig-v0`` and ``DrillRigCalibrated-v0`` (idempotent)."""
+    """Register the ``drill_env/`` ids: DrillString, DrillRig, DrillRigCalibrated, DrillStringWave (idempotent)."""
     import gymnasium as gym
 
     for name, single, vector in (
@@ -31,6 +34,11 @@ def register_envs() -> None:
             "DrillRigCalibrated",
             "drill_env.envs.drill_rig:DrillRigCalibratedEnv",
             "drill_env.envs.vector:DrillRigCalibratedVectorEnv",
+        ),
+        (
+            "DrillStringWave",
+            "drill_env.envs.drill_string_wave:DrillStringWaveEnv",
+            "drill_env.envs.drill_string_wave:DrillStringWaveVectorEnv",
         ),
     ):
         env_id = f"drill_env/{name}-v0"

@@ -23,6 +23,7 @@ from numba import njit, prange
 
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.sensors import count_rate, edge_count
+from drill_env.envs.reward import REWARD_KEYS, reward_terms
 
 BUFFERS = (
     "actions",
@@ -90,12 +91,7 @@ __all__ = [
 ) = range(22)
 
 INFO_KEYS = (
-    "reward_stick",
-    "reward_wob_tracking",
-    "reward_bit_speed_tracking",
-    "reward_rop",
-    "reward_effort",
-    "reward_on_target",
+    *REWARD_KEYS,
     "stick_fraction",
     "mean_bit_speed",
     "wob",
@@ -247,20 +243,24 @@ def _step_row(i: int, bufs: tuple, n_disks: int) -> None:
     stick_fraction = stats[i, 0] / dt
     tw = target_wob[i]
     ts = target_speed[i]
-    rel_wob = abs(w_now - tw) / tw
-    rel_speed = abs(mean_bit_speed - ts) / ts
-    rop = max(w_now * mean_bit_speed, 0.0) / (tw * ts)
     d0 = a0 - prev_action[i, 0]
     d1 = a1 - prev_action[i, 1]
-    effort = d0 * d0 + d1 * d1
-    r_stick = cfg[C_STICK] * stick_fraction
-    r_wob = cfg[C_WOB_TRACK] * rel_wob
-    r_speed = cfg[C_SPEED_TRACK] * rel_speed
-    r_rop = cfg[C_ROP] * min(rop, 1.0)
-    r_effort = cfg[C_EFFORT] * effort
-    x_w = rel_wob / cfg[C_TOL_WOB]
-    x_s = rel_speed / cfg[C_TOL_SPEED]
-    r_on = cfg[C_ON_TARGET] * (1.0 - stick_fraction) * math.exp(-(x_w * x_w) - x_s * x_s)
+    r_stick, r_wob, r_speed, r_rop, r_effort, r_on, rop = reward_terms(
+        cfg[C_STICK],
+        cfg[C_WOB_TRACK],
+        cfg[C_SPEED_TRACK],
+        cfg[C_ROP],
+        cfg[C_EFFORT],
+        cfg[C_ON_TARGET],
+        cfg[C_TOL_WOB],
+        cfg[C_TOL_SPEED],
+        stick_fraction,
+        w_now,
+        tw,
+        mean_bit_speed,
+        ts,
+        d0 * d0 + d1 * d1,
+    )
     rewards[i] = r_stick + r_wob + r_speed + r_rop + r_effort + r_on
     # encoders and sensors: counts over the control period, noise from the row's draws
     z = states[i]

@@ -31,6 +31,18 @@ def per_env_options(options: dict[str, Any] | None, i: int, n: int) -> dict[str,
     return out
 
 
+def per_env_seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
+    """One seed per env: ``None`` for all, ``s + i`` from an int ``s``, or a list of ``n`` seeds as given."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"got {len(seeds)} seeds for {n} envs")
+    return seeds
+
+
 class DrillStringVectorEnv(VectorEnv):
     """``num_envs`` drill-strings in one batch (see :class:`~drill_env.envs.DrillStringEnv`).
 
@@ -77,14 +89,7 @@ class DrillStringVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset all envs (or those in ``options["reset_mask"]``)."""
         n = self.num_envs
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"got {len(seeds)} seeds for {n} envs")
+        seeds = per_env_seeds(seed, n)
         mask = (
             np.ones(n, dtype=bool) if not options or "reset_mask" not in options else np.asarray(options["reset_mask"])
         )
@@ -109,7 +114,7 @@ class DrillStringVectorEnv(VectorEnv):
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env; envs whose episode ended last step are reset instead."""
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2)
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, *self.single_action_space.shape)
         resetting = self._autoreset.copy()
         for i in np.nonzero(resetting)[0]:
             self.batch.reset_index(int(i), self.batch.rngs[i], None)

@@ -77,7 +77,9 @@ WT_ANGLE = 3  # top drive angle (rad)
 WT_BIT_ANGLE = 4  # bit angle (rad)
 WT_TIME = 5  # the lane's time (s)
 WT_REF = 6  # the speed reference, ramping towards the setpoint (rad/s)
-N_TOP = 7
+WT_BIT_STUCK = 7  # time the bit has spent stuck (s): what an env's stick fraction counts
+WT_TORQUE_INT = 8  # integral of the pipe's torque at the surface (N m s): what a torque sub averages
+N_TOP = 9
 
 # energy ledger: offsets (J)
 E_DRIVE = 0  # work the drive torque does
@@ -278,6 +280,7 @@ def wave_lanes(
             energy[lane, E_TOP] += drv[lane, WD_C] * w0 * w0 * h
             w[0, lane] = w0
             tau0[lane] = uin + zb[0, lane] * w0
+            top[lane, WT_TORQUE_INT] += tau0[lane] * h
             d_inv[0, lane] = uin + 2.0 * zb[0, lane] * w0
             top[lane, WT_ANGLE] += w0 * h
         # interior nodes: massless junctions with side friction, exact stick; written without
@@ -343,6 +346,7 @@ def wave_lanes(
             energy[lane, E_BIT] += (tau_b * wb - 0.5 * bit[lane, WB_J] * (wb * wb - wb_old * wb_old) / h) * h
             if wb == 0.0:
                 sdir[n, lane] = 0.0
+                top[lane, WT_BIT_STUCK] += h
             else:
                 sdir[n, lane] = 1.0 if wb > 0 else -1.0
             w[n, lane] = wb
