@@ -136,6 +136,9 @@ def _simulate_well(args: argparse.Namespace) -> int:
         **{k: float(v) for k, v in summary._asdict().items()},
         "first_mode_hz": wave.first_mode_frequency(w),
         "breakoff_torque": character.breakoff_torque,
+        "breakoff_twist": character.breakoff_twist,
+        "build_up_time": character.build_up_time,
+        "free_period": character.free_period,
         "character": character.kind,
         "energy_residual": run.energy_residual(),
     }
@@ -169,6 +172,53 @@ def _simulate_well(args: argparse.Namespace) -> int:
         f"bit_speed={summary.bit_speed_min:.3g}..{summary.bit_speed_max:.3g} "
         f"surface_torque_swing={summary.surface_torque_swing:.4g} character={character.kind}"
     )
+    return 0
+
+
+def _axis_values(text: str, flag: str) -> np.ndarray:
+    """``LO:HI:N`` (N evenly spaced values) or a comma-separated list."""
+    try:
+        if ":" in text:
+            lo, hi, n = text.split(":")
+            if int(n) < 1:
+                raise ValueError
+            return np.linspace(float(lo), float(hi), int(n))
+        return np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ValueError(f"{flag} = {text!r}: expected LO:HI:N (N >= 1 values) or a comma-separated list") from None
+
+
+def cmd_wave_map(args: argparse.Namespace) -> int:
+    """``wave-map``: the wave tier's stick-slip map by batched simulation."""
+    from drill_env.dynamics.wave_map import REGIONS, wave_map
+    from drill_env.well import parse_well_overrides, well
+
+    w = well(args.well)
+    changes = parse_well_overrides(args.set)
+    w = w.replace(**changes) if changes else w
+    m = wave_map(
+        w,
+        _axis_values(args.rpm, "--rpm"),
+        _axis_values(args.values, "--values"),
+        axis=args.axis,
+        controller=args.controller,
+        t_end=args.t_end,
+        window=args.window,
+        cell_size=args.cell_size,
+        progress=True,
+    )
+    if args.json:
+        atomic_write_text(args.json, json.dumps(m.to_dict(), indent=2) + "\n")
+    if args.plot:
+        from drill_env.plotting import plot_wave_map
+
+        plot_wave_map(m, args.plot)
+    head = f"{args.axis} \\ rpm"
+    print(f"stick fraction ({w.name}, {m.controller}; region: r rotation, t torsional, s stick-slip)")
+    print(f"{head:>14} " + " ".join(f"{r:>7.4g}" for r in m.rpm))
+    for i, v in enumerate(m.values):
+        cells = " ".join(f"{m.stick_fraction[i, j]:>6.2f}{REGIONS[m.region[i, j]][0]}" for j in range(m.rpm.size))
+        print(f"{v:>14.4g} {cells}")
     return 0
 
 
@@ -626,6 +676,21 @@ def make_parser() -> argparse.ArgumentParser:
         "--ramp", type=float, default=0.0, help="with --well: the drive's setpoint ramp (rad/s^2; default 0, a step)"
     )
     sim.set_defaults(func=cmd_simulate)
+    wmap = sub.add_parser("wave-map", help="the wave tier's stick-slip map over setpoint and friction (or WOB)")
+    wmap.add_argument(
+        "--well", default="well-a", help="a shipped well (well-a, well-c) or a well YAML (default well-a)"
+    )
+    wmap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="change a well field")
+    wmap.add_argument("--rpm", default="20:80:7", help="setpoints: LO:HI:N or a list (default 20:80:7)")
+    wmap.add_argument("--axis", choices=("friction", "wob"), default="friction", help="the second axis")
+    wmap.add_argument("--values", default="0.6:1.4:5", help="its values: LO:HI:N or a list (default 0.6:1.4:5)")
+    wmap.add_argument("--controller", choices=WELL_CONTROLLERS, default="stiff", help="the top drive's controller")
+    wmap.add_argument("--t-end", type=float, default=200.0, help="each point's run from rest (s; default 200)")
+    wmap.add_argument("--window", type=float, default=60.0, help="measured over its last seconds (default 60)")
+    wmap.add_argument("--cell-size", type=float, help="the wave solver's cell (m); default the well's")
+    wmap.add_argument("--json", help="write the map as JSON")
+    wmap.add_argument("--plot", help="write the map as PNG")
+    wmap.set_defaults(func=cmd_wave_map)
     bench = sub.add_parser("bench", help="simulator benchmark: our kernel against SciPy, batched throughput")
     bench.add_argument(
         "--suite",

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from drill_env.dynamics import kernels as K  # noqa: E402
 from drill_env.dynamics.model import Trajectory  # noqa: E402
 
-__all__ = ["plot_trajectory", "plot_well_run", "save_figure"]
+__all__ = ["plot_trajectory", "plot_well_run", "plot_wave_map", "save_figure"]
 
 
 def save_figure(fig: plt.Figure, path: str | os.PathLike[str], dpi: int = 110) -> None:
@@ -102,5 +102,21 @@ def plot_well_run(run: Any, path: str | os.PathLike[str], title: str | None = No
     axes[2].set_ylabel("torque (kN m)")
     axes[2].set_xlabel("time (s)")
     axes[2].legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def plot_wave_map(m: Any, path: str | os.PathLike[str]) -> None:
+    """A :class:`~drill_env.dynamics.wave_map.WaveMap`: stick fraction over the grid, the regions' borders drawn."""
+    from drill_env.dynamics.wave_map import MAP_AXES
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    mesh = ax.pcolormesh(m.rpm, m.values, m.stick_fraction, shading="nearest", cmap="magma_r", vmin=0, vmax=1)
+    fig.colorbar(mesh, ax=ax, label="bit stick fraction")
+    if m.rpm.size > 1 and m.values.size > 1:
+        ax.contour(m.rpm, m.values, m.region, levels=[0.5, 1.5], colors=["white", "cyan"], linewidths=1.2)
+    ax.set_xlabel("setpoint (rpm)")
+    ax.set_ylabel(MAP_AXES[m.axis][0])
+    ax.set_title(f"{m.well}, {m.controller}: stick-slip map (contours: torsional, stick-slip)")
     fig.tight_layout()
     save_figure(fig, path)

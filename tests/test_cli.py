@@ -287,3 +287,20 @@ def test_a_parameter_error_names_the_parameter_in_python_and_the_flag_on_the_com
     err = ParameterError("wob_from", "{name} is bad")
     assert str(err) == "wob_from is bad" and err.for_flag() == "--wob-from is bad"
     assert err.for_flag({"wob_from": "--from"}) == "--from is bad"
+
+
+def test_simulate_well_and_wave_map_commands(tmp_path, capsys):
+    import json as _json
+
+    out = tmp_path / "w.json"
+    assert main(["simulate", "--well", "well-a", "--set", "rpm=40", "--t-end", "20", "--json", str(out)]) == 0
+    d = _json.loads(out.read_text())
+    assert d["well"] == "well-a" and d["cells"] == 250 and 0 <= d["stick_fraction"] <= 1
+    m = tmp_path / "m.json"
+    assert (
+        main(["wave-map", "--rpm", "40,80", "--values", "1.0", "--t-end", "60", "--window", "20", "--json", str(m)])
+        == 0
+    )
+    assert len(_json.loads(m.read_text())["rpm"]) == 2
+    assert main(["simulate", "--well", "well-a", "--set", "rpmx=4", "--t-end", "5"]) == 2
+    assert "unknown well field 'rpmx'" in capsys.readouterr().err

@@ -568,7 +568,7 @@ def _period(t: np.ndarray, x: np.ndarray) -> float:
 
     A release that sticks again before the bit reaches its mean speed belongs to the same
     stick. Without sticks, the period of the bit speed's strongest spectral line,
-    parabola-refined; NaN for a flat or too short record.
+    parabola-refined; NaN for a record too short or swinging less than 1 % of its mean.
     """
     stuck = x == 0.0
     mean = float(x.mean())
@@ -581,7 +581,7 @@ def _period(t: np.ndarray, x: np.ndarray) -> float:
         if len(kept) >= 3:
             return float((t[kept[-1]] - t[kept[0]]) / (len(kept) - 1))
     y = x - mean
-    if y.size < 16 or not np.any(np.abs(y) > 1e-9 * max(1.0, abs(mean))):
+    if y.size < 16 or np.ptp(x) < 0.01 * max(abs(mean), 1e-9):  # no oscillation to speak of
         return float("nan")
     spec = np.abs(np.fft.rfft(y * np.hanning(y.size), 8 * y.size))
     low = 16  # two cycles in the record at least: a drift is not a period

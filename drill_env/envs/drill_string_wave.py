@@ -45,6 +45,8 @@ __all__ = ["WaveEnvConfig", "WaveStringBatch", "DrillStringWaveEnv", "DrillStrin
 
 WAVE_MODES = ("torque", "setpoint")
 WAVE_STARTS = ("stick-slip", "rotation", "random")
+WAVE_DRIVES = {"stiff": wave.stiff_pi, "soft-torque": wave.soft_torque, "z-torque": wave.z_torque}
+"""The industrial top-drive controllers a setpoint-mode env can run, by name."""
 WAVE_SPREADS = {
     "mismatch": {"friction": 0.2, "stiffness": 0.1, "mud_damping": 0.5},
 }
@@ -63,6 +65,9 @@ class WaveEnvConfig:
     rpm: float | None = 40.0
     """The target speed (rpm; ``None``: the well file's); at 40 rpm the stiff PI keeps both wells in stick-slip."""
     mode: str = "setpoint"
+    drive: str = "stiff"
+    """Setpoint mode: the controller inside the top drive whose setpoint the agent sets: ``stiff`` (the rig's stiff PI),
+    ``soft-torque`` or ``z-torque``, each tuned by its published rule (:mod:`drill_env.dynamics.wave`)."""
     control_period: float = 0.1
     episode_seconds: float = 60.0
     cell_size: float | None = None
@@ -95,6 +100,8 @@ class WaveEnvConfig:
     def __post_init__(self) -> None:
         if self.mode not in WAVE_MODES:
             raise ValueError(f"mode = {self.mode!r} is not allowed: one of {WAVE_MODES}")
+        if self.drive not in WAVE_DRIVES:
+            raise ValueError(f"drive = {self.drive!r} is not allowed: one of {tuple(WAVE_DRIVES)}")
         if self.start not in WAVE_STARTS:
             raise ValueError(f"start = {self.start!r} is not allowed: one of {WAVE_STARTS}")
         for name, hi in (
@@ -211,6 +218,22 @@ def _draw_plant(base: Well, spread: dict[str, float], rng: np.random.Generator) 
     return base.replace(**changes) if changes else base
 
 
+def _hand_over(state: wave.WaveState, before: wave.TopDrive, after: wave.TopDrive) -> wave.WaveState:
+    """``state`` with the drive's own state set so that ``after`` starts with the torque ``before`` last gave.
+
+    The stick-slip starts come from the stiff PI; another controller takes over bumplessly
+    (its integral set to carry the same torque), with its torque low-pass at the pipe's torque.
+    """
+    st = state.copy()
+    top = st.top
+    torque = top[WK.WT_TORQUE]
+    top[WK.WT_LP] = st.torque()[0]
+    error = after.setpoint - st.speed[0]
+    top[WK.WT_INT] = (torque - after.feed_forward - after.kp * error) / after.ki if after.ki > 0 else 0.0
+    del before  # the stiff PI's gains are in the torque it last gave
+    return st
+
+
 class WaveStringBatch:
     """The wave tier's engine: ``n`` wells, their drives and sensors, stepped a control period at a time."""
 
@@ -283,7 +306,7 @@ class WaveStringBatch:
     def _drive(self, w: Well) -> wave.TopDrive:
         """The drive law the kernel runs: the stiff PI (setpoint mode) or a bare torque command (torque mode)."""
         if self.cfg.mode == "setpoint":
-            return wave.stiff_pi(w, self.well.speed_setpoint)
+            return WAVE_DRIVES[self.cfg.drive](w, self.well.speed_setpoint)
         return wave.TopDrive("agent torque", self.well.speed_setpoint, feed_forward=self.steady_torque)
 
     def _stick_slip_state(self, grid: wave.WellGrid, rng: np.random.Generator) -> wave.WaveState:
@@ -331,7 +354,7 @@ class WaveStringBatch:
         if start == "rotation":
             state = wave.rotating_state(grid, self.well.speed_setpoint, drive)
         else:
-            state = self._stick_slip_state(grid, rng)  # the stiff PI's integral carries on in setpoint mode
+            state = _hand_over(self._stick_slip_state(grid, rng), wave.stiff_pi(plant, self.well.speed_setpoint), drive)
         self.batch.set_well(i, grid, drive, state)
         self.start_attractor[i] = "S1" if start == "rotation" else "S2"
         self.modes[i] = 1 if state.speed[-1] != 0 else 0
@@ -502,7 +525,9 @@ class DrillStringWaveEnv(gym.Env):
 
     ``Box(-1, 1, (1,))`` off bottom, ``(2,)`` on bottom (the WOB second, ``W* + wob_span u``
     through a lag and a rate limit). With ``u = sign(a) |a|^action_exponent``:
-    ``mode="setpoint"`` (default) sets the stiff PI's speed setpoint ``w* (1 + speed_span u)``;
+    ``mode="setpoint"`` (default) sets the speed setpoint ``w* (1 + speed_span u)`` of the
+    controller inside the drive (``drive``: ``stiff``, the rig's stiff PI, or ``soft-torque``
+    or ``z-torque``; holding ``a = 0`` is that controller alone);
     ``mode="torque"`` sets the drive torque ``T_ref (1 + torque_span u)`` (clipped to
     ``[0, T_max]``), ``T_ref`` the torque of steady rotation at the target.
 

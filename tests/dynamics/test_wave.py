@@ -293,3 +293,15 @@ def test_a_batch_runs_each_well_as_it_runs_alone():
         alone = simulate_well(grids[i], 20.0, stiff_pi(wells[i]), record_dt=1.0)
         assert out[i, 4] == alone.state.speed[-1]
         assert np.array_equal(batch.d_inv[i // 8, :, i % 8], alone.state.d_inv)
+
+
+def test_stick_slip_map_finds_the_stiff_pi_limit_cycle_and_rotation():
+    from drill_env.dynamics.wave_map import wave_map
+
+    m = wave_map(well("well-a"), np.array([40.0, 80.0]), np.array([1.0]), t_end=120.0, window=30.0)
+    assert m.stick_fraction.shape == (1, 2)
+    assert m.stick_fraction[0, 0] > 0.3 and m.stick_fraction[0, 1] == 0.0  # 40 rpm sticks, 80 rpm turns
+    assert m.starts("stick-slip") == [(40.0, 1.0)]
+    assert (80.0, 1.0) in m.starts("rotation") + m.starts("torsional")  # turning, perhaps still ringing
+    with pytest.raises(ValueError, match="axis"):
+        wave_map(well("well-a"), np.array([40.0]), np.array([1.0]), axis="depth")
