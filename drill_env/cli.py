@@ -523,9 +523,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 def cmd_free_run(args: argparse.Namespace) -> int:
     """Closed-loop block cross-validation of the free-running rig's candidate structures."""
-    from drill_env.calibration.calibrate import dumps, record_citation, write_sample_rows
+    from drill_env.calibration.calibrate import dumps, free_run, record_citation, write_sample_rows
     from drill_env.calibration.fit_data import prepare
-    from drill_env.calibration.free_run import STRUCTURES, closed_loop_cv, report_lines
+    from drill_env.calibration.free_run import STRUCTURES
 
     _check_outputs(args.json, args.save_model, args.samples)
     for flag, value, least in (("--posterior-steps", args.posterior_steps, 2), ("--walkers", args.walkers, 4)):
@@ -540,66 +540,40 @@ def cmd_free_run(args: argparse.Namespace) -> int:
     if args.generations < 0:
         raise ValueError(f"--generations {args.generations}: allowed 0 or more")
     record = _read_record(args)
-    data = prepare(record)
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
-    out = closed_loop_cv(
+    outcome = free_run(
         load_yaml(args.model),
-        data,
+        prepare(record),
         names,
         folds=args.folds,
         wob=args.wob,
         generations=args.generations,
         seed=args.seed,
         progress=say,
+        posterior_steps=args.posterior_steps if args.samples else 0,
+        walkers=args.walkers,
+        posterior_progress=not args.quiet,
+        samples_name=Path(args.samples).name if args.samples else "",
     )
-    chosen = out["structures"][out["selected"]]["params"]
-    whole = out["structures"][out["selected"]]["fit"]
-    for entry in out["structures"].values():
-        entry.pop("params")
-        entry.pop("fit")
-    samples_line = "No posterior draws."
+    out = outcome.report
     if args.samples:
-        from drill_env.calibration.posterior import free_run_sample_rows, sample_free_run_posterior
-
-        post = sample_free_run_posterior(
-            whole,
-            walkers=args.walkers,
-            steps=args.posterior_steps,
-            burn=args.posterior_steps // 3,
-            rng=np.random.default_rng(args.seed),
-            progress=not args.quiet,
-        )
-        rows, step = free_run_sample_rows(whole, post)
-        write_sample_rows(rows, list(rows[0]), args.samples)
-        out["posterior"] = {**post.summary(whole.objective.free), "time_step_s": step}
-        samples_line = (
-            f"Posterior draws ({len(rows)}, the free run's cost read as a likelihood): {Path(args.samples).name}."
-        )
-        if step < chosen.time_step:
-            # an env runs every draw at the model's step: the one the fastest draw needs
-            samples_line += f"\nThe step is the draws' ({step:g} s; the fit's own {chosen.time_step:g} s)."
-            chosen = chosen.replace(time_step=step)
+        write_sample_rows(outcome.sample_rows, list(outcome.sample_rows[0]), args.samples)
     if args.json:
         atomic_write_text(args.json, dumps(out))
     if args.save_model:
         save_yaml(
-            chosen.replace(name=args.name),
+            outcome.model.replace(name=args.name),
             args.save_model,
             header=(
                 f"Rig model fitted free-running by `python -m drill_env free-run` (structure {out['selected']},\n"
                 f"selected by {out['selected_by']}) on {Path(record.source).name}.\n"
                 + (f"Data: {citation}.\n" if (citation := record_citation(record)) else "")
-                + f"The bit side's start: the replay fit {Path(args.model).name}. {samples_line}"
+                + f"The bit side's start: the replay fit {Path(args.model).name}. {outcome.samples_note}"
             ),
         )
-    print("\n".join(report_lines(out)))
+    print("\n".join(outcome.lines()))
     if args.samples:
-        ps = out["posterior"]
-        print(
-            f"posterior: {ps['n_draws']} draws ({ps['walkers']} walkers x {ps['steps']} steps, acceptance "
-            f"{ps['acceptance_fraction']:.2f}) written to {args.samples}, stepped at {ps['time_step_s']:g} s; "
-            "90 % intervals: " + ", ".join(f"{k} {v['q05']:.3g}-{v['q95']:.3g}" for k, v in ps["parameters"].items())
-        )
+        print(f"posterior draws written to {args.samples}")
     return 0
 
 

@@ -71,6 +71,8 @@ from drill_env.params import ModelParams, read_samples, save_yaml
 __all__ = [
     "CITATION",
     "CalibrationResult",
+    "FreeRunOutcome",
+    "free_run",
     "calibrate",
     "calibration_lines",
     "validate",
@@ -681,3 +683,83 @@ def calibration_lines(rep: dict[str, Any]) -> list[str]:
         )
     lines.append(f"calibrated in {rep['timings_s']['total_s']:.1f} s")
     return lines
+
+
+@dataclass
+class FreeRunOutcome:
+    """What ``free-run`` found: the report, the selected model and, when sampled, its posterior draws."""
+
+    report: dict[str, Any]
+    """The cross-validation report (:func:`~drill_env.calibration.free_run.closed_loop_cv`), with ``posterior``."""
+    model: ModelParams
+    """The selected structure's whole-record fit, at the step its draws need if that is smaller."""
+    sample_rows: list[dict[str, float]] | None
+    """The posterior draws as model-field rows, or ``None``."""
+    samples_note: str
+    """What a model file's header says of the draws."""
+
+    def lines(self) -> list[str]:
+        """The printed summary: the report's lines, then the posterior's."""
+        from drill_env.calibration.free_run import report_lines
+
+        out = report_lines(self.report)
+        ps = self.report.get("posterior")
+        if ps is not None:
+            out.append(
+                f"posterior: {ps['n_draws']} draws ({ps['walkers']} walkers x {ps['steps']} steps, acceptance "
+                f"{ps['acceptance_fraction']:.2f}), stepped at {ps['time_step_s']:g} s; 90 % intervals: "
+                + ", ".join(f"{k} {v['q05']:.3g}-{v['q95']:.3g}" for k, v in ps["parameters"].items())
+            )
+        return out
+
+
+def free_run(
+    model: ModelParams,
+    data: Any,
+    structures: tuple[str, ...],
+    *,
+    folds: int = 3,
+    wob: str = "setpoint",
+    generations: int = 20,
+    seed: int = 0,
+    progress: Any = None,
+    posterior_steps: int = 0,
+    walkers: int = 24,
+    posterior_progress: bool = True,
+    samples_name: str = "the samples file",
+) -> FreeRunOutcome:
+    """The ``free-run`` workflow: the structures' closed-loop cross-validation, then their posterior.
+
+    With ``posterior_steps > 0`` the selected structure's free-running posterior about its
+    whole-record fit is sampled (``emcee``) and returned as model-field rows.
+    """
+    from drill_env.calibration.free_run import closed_loop_cv
+
+    out = closed_loop_cv(
+        model, data, structures, folds=folds, wob=wob, generations=generations, seed=seed, progress=progress
+    )
+    chosen = out["structures"][out["selected"]]["params"]
+    whole = out["structures"][out["selected"]]["fit"]
+    for entry in out["structures"].values():
+        entry.pop("params")
+        entry.pop("fit")
+    if posterior_steps <= 0:
+        return FreeRunOutcome(out, chosen, None, "No posterior draws.")
+    from drill_env.calibration.posterior import free_run_sample_rows, sample_free_run_posterior
+
+    post = sample_free_run_posterior(
+        whole,
+        walkers=walkers,
+        steps=posterior_steps,
+        burn=posterior_steps // 3,
+        rng=np.random.default_rng(seed),
+        progress=posterior_progress,
+    )
+    rows, step = free_run_sample_rows(whole, post)
+    out["posterior"] = {**post.summary(whole.objective.free), "time_step_s": step}
+    note = f"Posterior draws ({len(rows)}, the free run's cost read as a likelihood): {samples_name}."
+    if step < chosen.time_step:
+        # an env runs every draw at the model's step: the one the fastest draw needs
+        note += f"\nThe step is the draws' ({step:g} s; the fit's own {chosen.time_step:g} s)."
+        chosen = chosen.replace(time_step=step)
+    return FreeRunOutcome(out, chosen, rows, note)
