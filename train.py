@@ -140,7 +140,11 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     from agents.evaluate import EPISODE_KEYS
 
     eval_kwargs = {k: v for k, v in env_kwargs.items() if k not in EPISODE_KEYS}
-    eval_venv = VecMonitor(raw(n_eval_envs, **{**eval_kwargs, "curriculum_level": 3}))
+    # the benchmark's starts (the env's config says which: the lumped tier's level 3, the wave tier's stick-slip)
+    import gymnasium as gym
+
+    evaluation = gym.make(args.env, **eval_kwargs).unwrapped.cfg.evaluation_settings()
+    eval_venv = VecMonitor(raw(n_eval_envs, **{**eval_kwargs, **evaluation}))
     eval_venv.seed(10_000 + args.seed)
     norm_path = run / "vecnormalize.pkl"
     if normalize:
@@ -190,7 +194,10 @@ def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> A
     ckpt_cb = CheckpointCallback(
         save_freq=max(1, args.eval_freq // n_envs), save_path=str(run / "checkpoints"), save_vecnormalize=True
     )
-    return CallbackList([eval_cb, ckpt_cb, CurriculumCallback()])
+    callbacks = [eval_cb, ckpt_cb]
+    if hasattr(eval_venv.get_attr("cfg")[0], "curriculum_level"):  # an env with curriculum levels (the lumped tier)
+        callbacks.append(CurriculumCallback())
+    return CallbackList(callbacks)
 
 
 def save_run(model: Any, run: Path) -> None:

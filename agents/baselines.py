@@ -474,6 +474,8 @@ CONTROLLERS = {
 
 def make_controller(name: str, env: Any, row: int = 0) -> Controller:
     """Controller ``name`` for ``env`` (a Gymnasium env made by ``gym.make`` or directly), string ``row``."""
+    if name == HoldSetpoint.name and is_wave_task(env):
+        return HoldSetpoint(env.unwrapped.cfg.action_dim)  # type: ignore[return-value]
     if name not in CONTROLLERS:
         raise ValueError(f"controller = {name!r} is unknown: allowed {', '.join(CONTROLLERS)}")
     base = env.unwrapped
@@ -484,3 +486,50 @@ def make_controller(name: str, env: Any, row: int = 0) -> Controller:
         raise ValueError(f"controller {name!r} reads or commands the DC motor: it needs drive = 'dc_motor'")
     window = base.batch.library.window if base.batch.library is not None else None
     return cls(base.cfg, list(base.batch.obs_names), window, base.batch, row)
+
+
+WAVE_BASELINES = {"stiff-pi": "stiff", "soft-torque": "soft-torque", "z-torque": "z-torque"}
+"""The wave tier's baselines: each industrial drive holding the target setpoint (``DrillStringWave-v0`` in
+setpoint mode with that ``drive``, action 0). They run inside the drive at the solver's step, as on a rig."""
+
+
+def is_wave_task(env: Any) -> bool:
+    """Whether ``env`` (an env or vector env, or a registered id) is the wave tier's."""
+    from drill_env.envs.drill_string_wave import DrillStringWaveEnv, WaveEnvConfig
+
+    if isinstance(env, str):
+        import gymnasium as gym
+
+        entry = gym.spec(env).entry_point
+        return entry is DrillStringWaveEnv or (isinstance(entry, str) and entry.endswith(":DrillStringWaveEnv"))
+    return isinstance(getattr(env.unwrapped, "cfg", None), WaveEnvConfig)
+
+
+class HoldSetpoint:
+    """The action 0 in every step: in setpoint mode, the drive's own controller at the target."""
+
+    name = "hold"
+
+    def __init__(self, action_dim: int) -> None:
+        self.action = np.zeros(action_dim, dtype=np.float32)
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The zero action."""
+        return self.action.copy()
+
+    def predict(
+        self, obs: np.ndarray, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, None]:
+        """SB3's ``predict``: zeros for each observation."""
+        obs = np.asarray(obs)
+        return (np.zeros((obs.shape[0], self.action.size), np.float32) if obs.ndim > 1 else self.action.copy()), None
+
+
+def wave_baseline_kwargs(name: str) -> dict[str, Any]:
+    """The env settings a wave baseline runs with: setpoint mode, its drive."""
+    if name not in WAVE_BASELINES:
+        raise ValueError(f"wave baseline = {name!r} is unknown: allowed {', '.join(WAVE_BASELINES)}")
+    return {"mode": "setpoint", "drive": WAVE_BASELINES[name]}

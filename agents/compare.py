@@ -14,7 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from agents.baselines import CONTROLLERS, is_rig_task
+from agents.baselines import CONTROLLERS, WAVE_BASELINES, is_rig_task, is_wave_task
 from agents.evaluate import (
     PICKLE_WARNING,
     add_set_argument,
@@ -63,12 +63,16 @@ def compare(
     from tqdm import tqdm
 
     kwargs = surface_only_kwargs(env_id, env_kwargs) if surface_only else dict(env_kwargs or {})
-    probe = gym.make(env_id, **kwargs).unwrapped.cfg
-    names = [
-        n
-        for n, c in CONTROLLERS.items()
-        if not (surface_only and c.bit_encoder) and not (c.rig_only and not is_rig_task(probe))
-    ]
+    probe_env = gym.make(env_id, **kwargs)
+    probe = probe_env.unwrapped.cfg
+    if is_wave_task(probe_env):
+        names = list(WAVE_BASELINES)  # the industrial drives, each holding the setpoint
+    else:
+        names = [
+            n
+            for n, c in CONTROLLERS.items()
+            if not (surface_only and c.bit_encoder) and not (c.rig_only and not is_rig_task(probe))
+        ]
     jobs = [(tier, name, None) for tier in tiers for name in names] + [
         (tier, None, run) for tier in tiers for run in runs
     ]

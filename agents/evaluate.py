@@ -24,7 +24,14 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
-from agents.baselines import CONTROLLERS, make_controller
+from agents.baselines import (
+    CONTROLLERS,
+    WAVE_BASELINES,
+    HoldSetpoint,
+    is_wave_task,
+    make_controller,
+    wave_baseline_kwargs,
+)
 from agents.rollout import episode_starts, run_episodes
 from agents.runs import load_policy, read_run
 from drill_env.cli_support import error_text
@@ -40,6 +47,8 @@ def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -
     """
     env_kwargs = dict(env_kwargs or {})
     probe = gym.make(env_id, **env_kwargs).unwrapped
+    if is_wave_task(probe):  # the wave tier observes the surface by default, one period late
+        return env_kwargs
     overrides = {**(env_kwargs.get("overrides") or {}), "measurement_delay": probe.cfg.control_period}
     return {**env_kwargs, "surface_only": True, "overrides": overrides}
 
@@ -125,6 +134,10 @@ def evaluate(
     if tier not in TIERS:
         raise ValueError(f"--tier {tier!r} is unknown: allowed {', '.join(TIERS)}")
     record = read_run(Path(policy_path).parent) if policy_path else None
+    wave = is_wave_task(env_id)
+    if record is None and wave and policy_name in WAVE_BASELINES:
+        # an industrial drive holding its setpoint: the wave env in setpoint mode with that drive
+        env_kwargs = {**(env_kwargs or {}), **wave_baseline_kwargs(policy_name)}
     if record is not None:
         # the run's observation keywords, not its training randomisation: the tier picks the plant
         trained = {k: v for k, v in record.env_kwargs.items() if k not in TRAINING_ONLY}
@@ -137,6 +150,10 @@ def evaluate(
             # a policy fed raw readings instead of the statistics it learned on acts at random
             raise ValueError(f"{policy_path}: the run trained with normalize, but no vecnormalize.pkl is beside it")
         frame_stack = record.frame_stack
+    elif wave:
+        if policy_name not in WAVE_BASELINES:
+            raise ValueError(f"controller {policy_name!r} is not the wave tier's: allowed {', '.join(WAVE_BASELINES)}")
+        controller = HoldSetpoint.name
     else:
         make_controller(policy_name, venv)  # checks the name and the env (d-oskil needs the bit encoder)
         controller = policy_name
@@ -206,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument(
         "--policy", help="trained model zip (vecnormalize.pkl and the run's env keywords beside it are used)"
     )
-    group.add_argument("--controller", choices=sorted(CONTROLLERS), default=None, help="classical controller")
+    group.add_argument(
+        "--controller", choices=sorted([*CONTROLLERS, *WAVE_BASELINES]), default=None, help="classical controller"
+    )
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default 10)")
     parser.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default 1000)")
     parser.add_argument(

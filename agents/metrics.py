@@ -81,7 +81,10 @@ def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, floa
         "ssi_mean": float(turning.mean()) if len(turning) else None,
         "ssi_last": float(ssi[-1]) if len(ssi) and np.isfinite(ssi[-1]) else None,
         "ssi_stuck_windows": float(np.mean(~np.isfinite(ssi))) if len(ssi) else 0.0,
-        "wob_tracking_error": float(np.mean(np.abs(trace.wob - trace.wob_target)) / trace.wob_target),
+        # off bottom (no WOB target) there is no WOB to track
+        "wob_tracking_error": float(np.mean(np.abs(trace.wob - trace.wob_target)) / trace.wob_target)
+        if trace.wob_target > 0
+        else 0.0,
         "rop_proxy": float(trace.rop_proxy.mean()),
         "energy_MJ": float(np.sum(trace.power) * dt / 1e6),
         "return": float(trace.reward.sum()),

@@ -37,10 +37,30 @@ TRACE_KEYS = (
 )  # fmt: skip
 
 
+_TRACE_INFO = {
+    "stick": "stick_fraction",
+    "bit": "mean_bit_speed",
+    "wob": "wob",
+    "wob_target": "wob_target",
+    "rop": "rop_proxy",
+    "fric": "friction_scale",
+}
+
+
 def _record_step(
     rec: dict[str, np.ndarray], t: int, batch: Any, info: dict[str, Any], action: Any, reward: Any
 ) -> None:
     """Row ``t`` of the trace after a step of ``batch`` (a single env's info holds scalars, a vector env's arrays)."""
+    if hasattr(batch, "trace_channels"):  # an engine that says what its state gives (the wave tier)
+        for key in ("stick", "bit", "wob", "wob_target", "rop", "fric"):
+            rec[key][t] = info[_TRACE_INFO[key]]
+        for key, value in batch.trace_channels(info).items():
+            rec[key][t] = value
+        rec["reward"][t] = reward
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(batch.n, -1), -1, 1)
+        rec["a0"][t] = a[:, 0]
+        rec["a1"][t] = a[:, 1] if a.shape[1] > 1 else 0.0
+        return
     idx = batch.index
     z = batch.states
     rec["stick"][t] = info["stick_fraction"]
@@ -127,6 +147,8 @@ def episode_starts(env: gym.Env, episodes: int, seed: int) -> list[dict[str, Any
     the config's WOB levels in turn, as the paper's tests start.
     """
     base = env.unwrapped
+    if hasattr(base.batch, "evaluation_starts"):  # an engine with starts of its own (the wave tier)
+        return base.batch.evaluation_starts(episodes, seed)
     lib = base.batch.library
     if lib is None:
         levels = base.cfg.wob_levels or (base.cfg.model.wob,)

@@ -40,6 +40,8 @@ def tier_options(env: gym.Env, tier: str, starts: list[dict[str, Any]], seed: in
     if tier == "window":
         return [dict(s) for s in starts]
     base = env.unwrapped
+    if hasattr(base.batch, "tier_options"):  # an engine that draws its own tiers (the wave tier)
+        return [base.batch.tier_options(tier, start, tier_generator(tier, seed + k)) for k, start in enumerate(starts)]
     model = base.cfg.model
     out = []
     for k, start in enumerate(starts):

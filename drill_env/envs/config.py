@@ -189,6 +189,11 @@ class EnvConfig:
         """Copy with changes (validated)."""
         return dataclasses.replace(self, **changes)
 
+    @staticmethod
+    def evaluation_settings() -> dict[str, Any]:
+        """The settings a training run's evaluation env takes: the benchmark's starts (curriculum level 3)."""
+        return {"curriculum_level": 3}
+
 
 POSTERIOR_SPLITS = ("all", "train", "eval")
 """Which posterior draws an env samples: all, the even-numbered (train) or the odd-numbered (eval).

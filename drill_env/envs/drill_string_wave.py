@@ -41,7 +41,16 @@ from drill_env.envs.reward import TERM_KEYS, reward_batch
 from drill_env.envs.vector import DrillStringVectorEnv
 from drill_env.well import Well, well
 
-__all__ = ["WaveEnvConfig", "WaveStringBatch", "DrillStringWaveEnv", "DrillStringWaveVectorEnv", "WAVE_SPREADS"]
+__all__ = [
+    "WaveEnvConfig",
+    "WaveStringBatch",
+    "DrillStringWaveEnv",
+    "DrillStringWaveVectorEnv",
+    "WAVE_SPREADS",
+    "WAVE_DRIVES",
+    "plant_changes",
+    "draw_drift",
+]
 
 WAVE_MODES = ("torque", "setpoint")
 WAVE_STARTS = ("stick-slip", "rotation", "random")
@@ -177,6 +186,11 @@ class WaveEnvConfig:
         """Copy with changes (validated)."""
         return dataclasses.replace(self, **changes)
 
+    @staticmethod
+    def evaluation_settings() -> dict[str, Any]:
+        """The settings a training run's evaluation env takes: the benchmark's starts, in stick-slip."""
+        return {"start": "stick-slip"}
+
 
 OBS_NAMES = ("top_speed", "surface_torque", "bit_speed_target", "prev_drive")
 OBS_SOURCES = {
@@ -202,8 +216,16 @@ def observation_names(cfg: WaveEnvConfig) -> list[str]:
     return names
 
 
-def _draw_plant(base: Well, spread: dict[str, float], rng: np.random.Generator) -> Well:
-    """A plant about ``base``: each spread factor uniform in ``1 +- width``."""
+def draw_drift(rng: np.random.Generator, episode_seconds: float) -> dict[str, float]:
+    """A new formation mid-episode: the side friction scaled by 0.8-1.25 from 30-60 % of the episode on."""
+    return {
+        "friction_time": float(rng.uniform(0.3, 0.6) * episode_seconds),
+        "friction_scale": float(rng.uniform(0.8, 1.25)),
+    }
+
+
+def plant_changes(base: Well, spread: dict[str, float], rng: np.random.Generator) -> dict[str, Any]:
+    """Well fields of a plant about ``base`` (a reset option ``plant``): each factor uniform in ``1 +- width``."""
     changes: dict[str, Any] = {}
     if spread.get("friction"):
         f = 1.0 + rng.uniform(-1, 1) * spread["friction"]
@@ -215,7 +237,7 @@ def _draw_plant(base: Well, spread: dict[str, float], rng: np.random.Generator) 
         changes["sections"] = tuple(dataclasses.replace(s, shear_modulus=s.shear_modulus * g) for s in base.sections)
     if spread.get("mud_damping"):
         changes["mud_damping"] = base.mud_damping * (1.0 + rng.uniform(-1, 1) * spread["mud_damping"])
-    return base.replace(**changes) if changes else base
+    return changes
 
 
 def _hand_over(state: wave.WaveState, before: wave.TopDrive, after: wave.TopDrive) -> wave.WaveState:
@@ -341,14 +363,11 @@ class WaveStringBatch:
         if options.get("plant"):
             plant = self.well.replace(**options["plant"])
         elif self.cfg.plant_spread:
-            plant = _draw_plant(self.well, self.cfg.plant_spread, rng)
+            plant = self.well.replace(**plant_changes(self.well, self.cfg.plant_spread, rng))
         grid = self.grid if plant is self.well else wave.discretise(plant, self.cfg.cell_size)
         drift = options.get("drift")
         if drift is None and self.cfg.drift_probability > 0 and rng.uniform() < self.cfg.drift_probability:
-            drift = {
-                "friction_time": float(rng.uniform(0.3, 0.6) * self.cfg.episode_seconds),
-                "friction_scale": float(rng.uniform(0.8, 1.25)),
-            }
+            drift = draw_drift(rng, self.cfg.episode_seconds)
         self.drift[i] = dict(drift) if drift else None
         drive = self._drive(plant)
         if start == "rotation":
@@ -485,6 +504,31 @@ class WaveStringBatch:
         )
         np.clip(table[:, self._obs_source], self.obs_low, self.obs_high, out=self._obs_f64)
         self._obs[:] = self._obs_f64
+
+    # -- what an evaluation asks of the engine (agents.rollout, agents.tiers) -------------
+    def evaluation_starts(self, episodes: int, seed: int) -> list[dict[str, Any]]:
+        """The benchmark's starts: every episode in the stiff PI's stick-slip (its phase from the episode's seed)."""
+        del seed  # the phase is drawn from each episode's own generator
+        return [{"start": "stick-slip"} for _ in range(episodes)]
+
+    def tier_options(self, tier: str, start: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+        """One episode's reset options of ``tier`` (``window``, ``mismatch``, ``drift``), its draw from ``rng``."""
+        if tier == "mismatch":
+            return {**start, "plant": plant_changes(self.well, WAVE_SPREADS["mismatch"], rng)}
+        if tier == "drift":
+            return {**start, "drift": draw_drift(rng, self.cfg.episode_seconds)}
+        return dict(start)
+
+    def trace_channels(self, info: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The state-derived rows of an evaluation's trace: top speed, drive power, bit angle (no motor current)."""
+        tops = self.batch.tops()
+        top = info["top_speed"]
+        return {
+            "top": top,
+            "current": np.zeros(self.n),
+            "power": tops[:, WK.WT_TORQUE] * top,
+            "bit_angle": tops[:, WK.WT_BIT_ANGLE].copy(),
+        }
 
     def observations(self) -> np.ndarray:
         """All observations, ``(n, obs_dim)``."""

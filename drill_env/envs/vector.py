@@ -16,13 +16,17 @@ from drill_env.envs.core import DrillBatch
 __all__ = ["DrillStringVectorEnv", "DrillRigVectorEnv", "per_env_options"]
 
 
+PER_ENV_OPTIONS = ("wob", "attractor", "level", "plant", "drift", "start")
+"""Reset options a vector env takes one per env (a list); ``start`` is the wave tier's."""
+
+
 def per_env_options(options: dict[str, Any] | None, i: int, n: int) -> dict[str, Any]:
-    """Options of env ``i``: ``wob``, ``attractor``, ``level``, ``plant``, ``drift`` may be length-``n`` lists."""
+    """Options of env ``i``; each key of :data:`PER_ENV_OPTIONS` may be a length-``n`` list."""
     out = {}
     for key, value in (options or {}).items():
         if key == "reset_mask":
             continue
-        if key in ("wob", "attractor", "level", "plant", "drift") and isinstance(value, (list, tuple, np.ndarray)):
+        if key in PER_ENV_OPTIONS and isinstance(value, (list, tuple, np.ndarray)):
             if len(value) != n:
                 raise ValueError(f"options[{key!r}] has {len(value)} entries for {n} envs")
             out[key] = value[i].item() if isinstance(value, np.ndarray) else value[i]

@@ -160,7 +160,8 @@ def test_every_agent_config_is_zoo_format_and_builds_its_env():
     assert {p.name for p in configs} >= {"ppo.yml", "sac.yml", "ppo_surface.yml", "ppo_lstm.yml"}
     for path in configs:
         data = yaml.safe_load(path.read_text())
-        assert "default" in data, path
+        # a config for the lumped tier carries its default; one for another tier names its env only
+        assert "default" in data or (data and all(k in gym.registry for k in data)), path
         for env_id, hp in data.items():
             assert env_id == "default" or env_id in gym.registry, (path, env_id)
             assert float(hp["n_timesteps"]) >= 1e5 and hp["policy"] in ("MlpPolicy", "MlpLstmPolicy")
