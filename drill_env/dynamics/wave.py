@@ -726,33 +726,23 @@ class WellBatch:
 
     def run(self, steps: np.ndarray) -> None:
         """Advance well ``i`` by ``steps[i]`` of its own steps (0 holds it), in one kernel call."""
-        n_steps = np.zeros(self.groups * self.lanes, dtype=np.int64)
-        n_steps[: self.size] = steps
-        args = (
-            self.d_inv,
-            self.u_inv,
-            self.speed,
-            self.direction,
-            self.za,
-            self.zb,
-            self.static,
-            self.kinetic,
-            self.viscous,
-            self.weakening_speed,
-            self.weakening,
-            self.drive,
-            self.bit,
-            self.bit_law,
-            self.top,
-            self.energy,
-            self.dt,
-            n_steps.reshape(self.groups, self.lanes),
-        )
-        if self.groups == 1:  # one group: the serial kernel (no thread pool to wake)
-            no_profile = np.zeros((self.lanes, 0, self.d_inv.shape[1]))
-            WK.wave_lanes(*(a[0] for a in args), np.zeros((self.lanes, 0, WK.N_RECORD)), 0, no_profile)
-        else:
-            WK.wave_batch(*args, np.zeros((self.groups, self.lanes, 0, WK.N_RECORD)), 0)
+        if self.__dict__.get("_kernel_args") is None:
+            # the arrays are written in place from here on: their views and the step counts are made once
+            self._n_steps = np.zeros((self.groups, self.lanes), dtype=np.int64)
+            args = (
+                self.d_inv, self.u_inv, self.speed, self.direction, self.za, self.zb, self.static, self.kinetic,
+                self.viscous, self.weakening_speed, self.weakening, self.drive, self.bit, self.bit_law, self.top,
+                self.energy, self.dt, self._n_steps,
+            )  # fmt: skip
+            if self.groups == 1:  # one group: the serial kernel (no thread pool to wake)
+                no_profile = np.zeros((self.lanes, 0, self.d_inv.shape[1]))
+                self._kernel_args = (*(a[0] for a in args), np.zeros((self.lanes, 0, WK.N_RECORD)), 0, no_profile)
+            else:
+                self._kernel_args = (*args, np.zeros((self.groups, self.lanes, 0, WK.N_RECORD)), 0)
+        flat = self._n_steps.reshape(-1)
+        flat[: self.size] = steps
+        flat[self.size :] = 0
+        (WK.wave_lanes if self.groups == 1 else WK.wave_batch)(*self._kernel_args)
 
     def advance(self, duration: float) -> np.ndarray:
         """Advance every well by ``duration`` seconds (whole steps of its own); the state of each as ``R_*`` columns."""

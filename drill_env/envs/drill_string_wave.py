@@ -240,6 +240,10 @@ def plant_changes(base: Well, spread: dict[str, float], rng: np.random.Generator
     return changes
 
 
+_LEDGER = [WK.WT_ANGLE, WK.WT_BIT_ANGLE, WK.WT_BIT_STUCK, WK.WT_TORQUE_INT]
+"""The top-drive state's running integrals a control step differences: angles, the bit's stuck time, torque."""
+
+
 def _hand_over(state: wave.WaveState, before: wave.TopDrive, after: wave.TopDrive) -> wave.WaveState:
     """``state`` with the drive's own state set so that ``after`` starts with the torque ``before`` last gave.
 
@@ -284,6 +288,8 @@ class WaveStringBatch:
         self._obs = np.zeros((self.n, len(self.names)), dtype=np.float32)
         self._obs_f64 = np.zeros((self.n, len(self.names)))
         self._noise_std = np.array([cfg.speed_noise_std, cfg.torque_noise_std, cfg.wob_noise_std])
+        self._reading = np.zeros((self.n, 3))
+        self._table = np.zeros((self.n, len(OBS_SOURCES)))
         t_max = self.well.top_drive_torque_max
         low = {
             "top_speed": -cfg.speed_bound,
@@ -386,7 +392,7 @@ class WaveStringBatch:
         self.history[i] = reading
         self.mwd[i] = state.speed[-1]
         self.mwd_queue[i] = []
-        self._last[i] = (top[WK.WT_ANGLE], top[WK.WT_BIT_ANGLE], top[WK.WT_BIT_STUCK], top[WK.WT_TORQUE_INT])
+        self._last[i] = top[_LEDGER]
         self._observe()
 
     # -- step -------------------------------------------------------------------------------
@@ -430,10 +436,7 @@ class WaveStringBatch:
             self.batch.bits()[:, WK.WB_WOB] = self.wob
         dt_all = np.where(act, cfg.control_period, 0.0)
         self._advance(dt_all)
-        tops = self.batch.tops()
-        now = np.column_stack(
-            [tops[:, WK.WT_ANGLE], tops[:, WK.WT_BIT_ANGLE], tops[:, WK.WT_BIT_STUCK], tops[:, WK.WT_TORQUE_INT]]
-        )
+        now = self.batch.tops()[:, _LEDGER]
         span = now - self._last
         self._last = np.where(act[:, None], now, self._last)
         period = cfg.control_period
@@ -475,10 +478,10 @@ class WaveStringBatch:
     def _read(self, act: np.ndarray, top_speed: np.ndarray, torque: np.ndarray, bit_speed: np.ndarray) -> None:
         """Sensor readings with noise (each well's own generator) into the delay ring, and the MWD's sample queue."""
         cfg = self.cfg
-        noise = np.zeros((self.n, 3))
+        reading = self._reading
+        reading[:, 0], reading[:, 1], reading[:, 2] = top_speed, torque, self.wob
         for i in np.flatnonzero(act):
-            noise[i] = self.rngs[i].standard_normal(3)
-        reading = np.column_stack([top_speed, torque, self.wob]) + noise * self._noise_std
+            reading[i] += self.rngs[i].standard_normal(3) * self._noise_std
         self.history[act, :-1] = self.history[act, 1:]
         self.history[act, -1] = reading[act]
         if cfg.downhole:
@@ -491,17 +494,12 @@ class WaveStringBatch:
 
     def _observe(self) -> None:
         """Every observation from the oldest readings in the ring, the targets and the last action."""
-        old = self.history[:, 0]
-        table = np.column_stack(
-            [
-                old,
-                self.target_speed,
-                self.target_wob,
-                self.prev_action,
-                np.zeros((self.n, 2 - self.prev_action.shape[1])),
-                self.mwd,
-            ]
-        )
+        table = self._table
+        table[:, 0:3] = self.history[:, 0]
+        table[:, 3] = self.target_speed
+        table[:, 4] = self.target_wob
+        table[:, 5 : 5 + self.prev_action.shape[1]] = self.prev_action
+        table[:, 7] = self.mwd
         np.clip(table[:, self._obs_source], self.obs_low, self.obs_high, out=self._obs_f64)
         self._obs[:] = self._obs_f64
 
