@@ -72,6 +72,9 @@ class WaveEnvConfig:
     well_changes: dict[str, Any] = field(default_factory=dict)
     """Well fields changed from the file (``{"wob": 100e3}`` puts the bit on bottom)."""
     rpm: float | None = 40.0
+    rpm_range: tuple[float, float] | None = (25.0, 45.0)
+    """Each episode's target speed drawn uniformly in this band (rpm; ``None``: always ``rpm``), in training and in
+    the benchmark's starts: Well A's stiff PI sticks and slips across it at every friction factor of its map."""
     """The target speed (rpm; ``None``: the well file's); at 40 rpm the stiff PI keeps both wells in stick-slip."""
     mode: str = "setpoint"
     drive: str = "stiff"
@@ -133,6 +136,11 @@ class WaveEnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} = {v!r} must be finite and >= 0")
+        if self.rpm_range is not None:
+            lo, hi = (float(v) for v in self.rpm_range)
+            if not (0 < lo <= hi <= 400):
+                raise ValueError(f"rpm_range = {self.rpm_range!r} must be (lo, hi) with 0 < lo <= hi <= 400 rpm")
+            object.__setattr__(self, "rpm_range", (lo, hi))
         if not (1.0 <= self.action_exponent <= 5.0):
             raise ValueError(f"action_exponent = {self.action_exponent!r} is out of range: allowed [1, 5]")
         if not 0.0 <= self.drift_probability <= 1.0:
@@ -271,7 +279,10 @@ class WaveStringBatch:
         self.target_speed = np.full(self.n, self.well.speed_setpoint)
         self.target_wob = np.full(self.n, self.well.wob)
         self.steady_torque = float(wave.rotating_state(self.grid, self.well.speed_setpoint).torque()[0])
-        self.batch = wave.WellBatch([self.grid] * self.n, [self._drive(self.well)] * self.n)
+        self.ref_torque = np.full(self.n, self.steady_torque)  # torque mode's T_ref: steady rotation at the target
+        self.batch = wave.WellBatch(
+            [self.grid] * self.n, [self._drive(self.well, self.well.speed_setpoint, self.steady_torque)] * self.n
+        )
         self.rngs = [np.random.default_rng(0) for _ in range(self.n)]
         self.steps = np.zeros(self.n, dtype=np.int64)
         self.names = observation_names(cfg)
@@ -313,7 +324,7 @@ class WaveStringBatch:
         }
         self.obs_low = np.array([low[k] for k in self.names], dtype=np.float32)
         self.obs_high = np.array([high[k] for k in self.names], dtype=np.float32)
-        self._cycle: list[wave.WaveState] | None = None
+        self._cycles: dict[float, list[wave.WaveState]] = {}
         self._last = np.zeros((self.n, 4))  # angles, stuck time and torque integral at the last step
         w = cfg.reward
         self._weights = np.array(
@@ -331,38 +342,49 @@ class WaveStringBatch:
         self._obs_source = np.array([OBS_SOURCES[k] for k in self.names])
 
     # -- drives and starts ----------------------------------------------------------------
-    def _drive(self, w: Well) -> wave.TopDrive:
-        """The drive law the kernel runs: the stiff PI (setpoint mode) or a bare torque command (torque mode)."""
+    def _drive(self, w: Well, speed: float, torque: float) -> wave.TopDrive:
+        """The drive law the kernel runs: the config's controller (setpoint mode) or a torque command (torque mode)."""
         if self.cfg.mode == "setpoint":
-            return WAVE_DRIVES[self.cfg.drive](w, self.well.speed_setpoint)
-        return wave.TopDrive("agent torque", self.well.speed_setpoint, feed_forward=self.steady_torque)
+            return WAVE_DRIVES[self.cfg.drive](w, speed)
+        return wave.TopDrive("agent torque", speed, feed_forward=torque)
 
-    def _stick_slip_state(self, grid: wave.WellGrid, rng: np.random.Generator) -> wave.WaveState:
-        """The stiff PI's own motion after the warm-up, at a random phase (the nominal plant's from a cached cycle)."""
+    def _stick_slip_state(self, grid: wave.WellGrid, speed: float, rng: np.random.Generator) -> wave.WaveState:
+        """The stiff PI's own motion at ``speed`` after the warm-up, at a random phase.
+
+        The nominal plant's come from a cached run per target (to 0.1 rad/s): 40 phases over 10 s.
+        """
         cfg = self.cfg
         extra = rng.uniform(0.0, 10.0)
-        stiff = wave.stiff_pi(grid.well, self.well.speed_setpoint)
-        if grid is self.grid:
-            if self._cycle is None:
-                run = wave.simulate_well(grid, cfg.warmup_seconds, stiff)
-                states, st = [], run.state
-                for _ in range(40):  # 40 phases over 10 s
-                    st = wave.simulate_well(grid, 0.25, stiff, state=st).state
-                    states.append(st)
-                self._cycle = states
-            return self._cycle[min(int(extra / 0.25), len(self._cycle) - 1)].copy()
-        return wave.simulate_well(grid, cfg.warmup_seconds + extra, stiff).state
+        if grid is not self.grid:
+            stiff = wave.stiff_pi(grid.well, speed)
+            return wave.simulate_well(grid, cfg.warmup_seconds + extra, stiff).state
+        key = round(speed, 1)
+        if key not in self._cycles:
+            stiff = wave.stiff_pi(grid.well, key)
+            states, st = [], wave.simulate_well(grid, cfg.warmup_seconds, stiff).state
+            for _ in range(40):
+                st = wave.simulate_well(grid, 0.25, stiff, state=st).state
+                states.append(st)
+            self._cycles[key] = states
+        cycle = self._cycles[key]
+        return cycle[min(int(extra / 0.25), len(cycle) - 1)].copy()
 
     def reset_index(self, i: int, rng: np.random.Generator, options: dict[str, Any] | None) -> None:
         """Start well ``i`` afresh, all randomness from ``rng``; options: ``start``, ``plant``, ``drift``."""
         options = dict(options or {})
-        unknown = set(options) - {"start", "plant", "drift"}
+        unknown = set(options) - {"start", "plant", "drift", "rpm"}
         if unknown:
-            raise ValueError(f"reset options {sorted(unknown)} are unknown: allowed start, plant, drift")
+            raise ValueError(f"reset options {sorted(unknown)} are unknown: allowed start, plant, drift, rpm")
         start = options.get("start", self.cfg.start)
         if start not in WAVE_STARTS:
             raise ValueError(f"options['start'] = {start!r} is not allowed: one of {WAVE_STARTS}")
         self.rngs[i] = rng
+        rpm = options.get("rpm")
+        if rpm is None:
+            rpm = rng.uniform(*self.cfg.rpm_range) if self.cfg.rpm_range is not None else self.well.rpm
+        if not (isinstance(rpm, (int, float)) and 0 < rpm <= 400):
+            raise ValueError(f"options['rpm'] = {rpm!r} is out of range: allowed (0, 400] rpm")
+        speed = float(rpm) * 2.0 * math.pi / 60.0
         if start == "random":
             start = "stick-slip" if rng.uniform() < 0.5 else "rotation"
         plant = self.well
@@ -375,11 +397,14 @@ class WaveStringBatch:
         if drift is None and self.cfg.drift_probability > 0 and rng.uniform() < self.cfg.drift_probability:
             drift = draw_drift(rng, self.cfg.episode_seconds)
         self.drift[i] = dict(drift) if drift else None
-        drive = self._drive(plant)
+        # the references are the model's (the nominal well at this target), whatever the plant
+        self.target_speed[i] = speed
+        self.ref_torque[i] = float(wave.rotating_state(self.grid, speed).torque()[0])
+        drive = self._drive(plant, speed, self.ref_torque[i])
         if start == "rotation":
-            state = wave.rotating_state(grid, self.well.speed_setpoint, drive)
+            state = wave.rotating_state(grid, speed, drive)
         else:
-            state = _hand_over(self._stick_slip_state(grid, rng), wave.stiff_pi(plant, self.well.speed_setpoint), drive)
+            state = _hand_over(self._stick_slip_state(grid, speed, rng), wave.stiff_pi(plant, speed), drive)
         self.batch.set_well(i, grid, drive, state)
         self.start_attractor[i] = "S1" if start == "rotation" else "S2"
         self.modes[i] = 1 if state.speed[-1] != 0 else 0
@@ -423,9 +448,7 @@ class WaveStringBatch:
             command = self.target_speed * (1.0 + cfg.speed_span * u[:, 0])
             drives[:, WK.WD_WSP] = np.where(act, command, drives[:, WK.WD_WSP])
         else:
-            command = np.clip(
-                self.steady_torque * (1.0 + cfg.torque_span * u[:, 0]), 0.0, self.well.top_drive_torque_max
-            )
+            command = np.clip(self.ref_torque * (1.0 + cfg.torque_span * u[:, 0]), 0.0, self.well.top_drive_torque_max)
             drives[:, WK.WD_TFF] = np.where(act, command, drives[:, WK.WD_TFF])
         if cfg.on_bottom:
             wob_cmd = np.clip(self.target_wob + cfg.wob_span * u[:, 1], 0.0, None)
@@ -505,9 +528,15 @@ class WaveStringBatch:
 
     # -- what an evaluation asks of the engine (agents.rollout, agents.tiers) -------------
     def evaluation_starts(self, episodes: int, seed: int) -> list[dict[str, Any]]:
-        """The benchmark's starts: every episode in the stiff PI's stick-slip (its phase from the episode's seed)."""
-        del seed  # the phase is drawn from each episode's own generator
-        return [{"start": "stick-slip"} for _ in range(episodes)]
+        """The benchmark's starts: every episode in the stiff PI's stick-slip, its target across ``rpm_range``.
+
+        The targets are drawn from ``seed`` (the phase from each episode's own generator).
+        """
+        if self.cfg.rpm_range is None:
+            return [{"start": "stick-slip", "rpm": float(self.well.rpm)} for _ in range(episodes)]
+        lo, hi = self.cfg.rpm_range
+        rng = np.random.default_rng(seed)
+        return [{"start": "stick-slip", "rpm": float(lo + (hi - lo) * rng.uniform())} for _ in range(episodes)]
 
     def tier_options(self, tier: str, start: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
         """One episode's reset options of ``tier`` (``window``, ``mismatch``, ``drift``), its draw from ``rng``."""
@@ -571,7 +600,8 @@ class DrillStringWaveEnv(gym.Env):
     controller inside the drive (``drive``: ``stiff``, the rig's stiff PI, or ``soft-torque``
     or ``z-torque``; holding ``a = 0`` is that controller alone);
     ``mode="torque"`` sets the drive torque ``T_ref (1 + torque_span u)`` (clipped to
-    ``[0, T_max]``), ``T_ref`` the torque of steady rotation at the target.
+    ``[0, T_max]``), ``T_ref`` the torque of steady rotation at the target. Each episode's
+    target speed is drawn in ``rpm_range`` (25-45 rpm; ``reset(options={"rpm": 40})`` sets it).
 
     ## Observation Space
 

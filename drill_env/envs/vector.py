@@ -16,8 +16,8 @@ from drill_env.envs.core import DrillBatch
 __all__ = ["DrillStringVectorEnv", "DrillRigVectorEnv", "per_env_options"]
 
 
-PER_ENV_OPTIONS = ("wob", "attractor", "level", "plant", "drift", "start")
-"""Reset options a vector env takes one per env (a list); ``start`` is the wave tier's."""
+PER_ENV_OPTIONS = ("wob", "attractor", "level", "plant", "drift", "start", "rpm")
+"""Reset options a vector env takes one per env (a list); ``start`` and ``rpm`` are the wave tier's."""
 
 
 def per_env_options(options: dict[str, Any] | None, i: int, n: int) -> dict[str, Any]:

@@ -61,7 +61,7 @@ def test_vector_env_is_the_single_env_per_index():
 
 def test_holding_the_setpoint_leaves_the_stiff_pi_in_stick_slip_and_rotation_steady():
     env = DrillStringWaveEnv(episode_seconds=20.0)
-    env.reset(seed=0, options={"start": "stick-slip"})
+    env.reset(seed=0, options={"start": "stick-slip", "rpm": 40.0})
     stick = [env.step(np.zeros(1))[4]["stick_fraction"] for _ in range(200)]
     assert np.mean(stick) > 0.3  # the stiff PI's own stick-slip, at 40 rpm in Well A
     env.reset(seed=0, options={"start": "rotation"})
@@ -77,7 +77,7 @@ def test_torque_mode_holds_steady_rotation_at_the_reference_torque():
     for _ in range(100):
         obs, _, _, _, info = env.step(np.zeros(1))
     assert info["mean_bit_speed"] == pytest.approx(info["bit_speed_target"], rel=0.02)
-    assert info["drive_command"] == pytest.approx(env.unwrapped.batch.steady_torque)
+    assert info["drive_command"] == pytest.approx(env.unwrapped.batch.ref_torque[0])
 
 
 def test_mismatch_and_drift_change_the_plant_and_report_it():
@@ -108,6 +108,24 @@ def test_bad_settings_name_the_field():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan]))
+
+
+def test_each_episode_draws_its_target_in_the_band_and_the_benchmark_spreads_its_starts():
+    env = DrillStringWaveEnv(start="rotation", **SHORT)
+    targets = []
+    for s in range(4):
+        _, info = env.reset(seed=s)
+        targets.append(info["bit_speed_target"] * 60 / (2 * np.pi))
+    assert all(25.0 <= t <= 45.0 for t in targets) and len(set(targets)) == 4
+    _, info = env.reset(seed=0, options={"rpm": 30.0})
+    assert info["bit_speed_target"] == pytest.approx(np.pi)
+    starts = env.batch.evaluation_starts(6, seed=3)
+    assert all(s["start"] == "stick-slip" and 25 <= s["rpm"] <= 45 for s in starts)
+    assert starts == env.batch.evaluation_starts(6, seed=3)
+    with pytest.raises(ValueError, match="rpm"):
+        env.reset(seed=0, options={"rpm": -1.0})
+    with pytest.raises(ValueError, match="rpm_range"):
+        DrillStringWaveEnv(rpm_range=(50.0, 20.0))
 
 
 def test_config_is_frozen_and_validated():
