@@ -18,7 +18,14 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("drill_env.starts", "drill_env.plotting"),  # start states and figures of a trajectory
     ("drill_env.continuation",),
     ("drill_env.calibration", "drill_env.envs"),
-    ("drill_env.warmup", "drill_env.bench", "drill_env.cli", "drill_env.__main__", "drill_env"),  # the package's top
+    (
+        "drill_env.warmup",
+        "drill_env.bench",
+        "drill_env.cli",
+        "drill_env.cli_wave",
+        "drill_env.__main__",
+        "drill_env",
+    ),  # the package's top
     ("agents",),
     ("train",),
 )

@@ -52,6 +52,7 @@ __all__ = [
     "stiff_pi",
     "soft_torque",
     "z_torque",
+    "TOP_DRIVES",
     "StickSlipSummary",
     "summarize_run",
     "WellBatch",
@@ -524,6 +525,10 @@ def z_torque(well: Well, setpoint: float | None = None, highpass_time: float = 1
     """
     base = stiff_pi(well, setpoint)
     return base._replace(name="Z-Torque", kz=1.0 / well.sections[0].impedance, lowpass_time=highpass_time)
+
+
+TOP_DRIVES = {"stiff": stiff_pi, "soft-torque": soft_torque, "z-torque": z_torque}
+"""The industrial top-drive controllers by name, each tuned for a well by its published rule."""
 
 
 class StickSlipSummary(NamedTuple):

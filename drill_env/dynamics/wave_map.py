@@ -86,7 +86,7 @@ def wave_map(
     """Run every (rpm, value) point from rest under ``controller``; measure its last ``window`` seconds."""
     if axis not in MAP_AXES:
         raise ValueError(f"axis = {axis!r} is unknown: one of {sorted(MAP_AXES)}")
-    drives = {"stiff": wave.stiff_pi, "soft-torque": wave.soft_torque, "z-torque": wave.z_torque}
+    drives = wave.TOP_DRIVES
     if controller not in drives:
         raise ValueError(f"controller = {controller!r} is unknown: one of {sorted(drives)}")
     if not (0 < window < t_end):

@@ -54,7 +54,7 @@ __all__ = [
 
 WAVE_MODES = ("torque", "setpoint")
 WAVE_STARTS = ("stick-slip", "rotation", "random")
-WAVE_DRIVES = {"stiff": wave.stiff_pi, "soft-torque": wave.soft_torque, "z-torque": wave.z_torque}
+WAVE_DRIVES = wave.TOP_DRIVES
 """The industrial top-drive controllers a setpoint-mode env can run, by name."""
 WAVE_SPREADS = {
     "mismatch": {"friction": 0.2, "stiffness": 0.1, "mud_damping": 0.5},
@@ -252,8 +252,8 @@ _LEDGER = [WK.WT_ANGLE, WK.WT_BIT_ANGLE, WK.WT_BIT_STUCK, WK.WT_TORQUE_INT]
 """The top-drive state's running integrals a control step differences: angles, the bit's stuck time, torque."""
 
 
-def _hand_over(state: wave.WaveState, before: wave.TopDrive, after: wave.TopDrive) -> wave.WaveState:
-    """``state`` with the drive's own state set so that ``after`` starts with the torque ``before`` last gave.
+def _hand_over(state: wave.WaveState, after: wave.TopDrive) -> wave.WaveState:
+    """``state`` with the drive's own state set so that ``after`` starts with the torque the state's drive last gave.
 
     The stick-slip starts come from the stiff PI; another controller takes over bumplessly
     (its integral set to carry the same torque), with its torque low-pass at the pipe's torque.
@@ -264,7 +264,6 @@ def _hand_over(state: wave.WaveState, before: wave.TopDrive, after: wave.TopDriv
     top[WK.WT_LP] = st.torque()[0]
     error = after.setpoint - st.speed[0]
     top[WK.WT_INT] = (torque - after.feed_forward - after.kp * error) / after.ki if after.ki > 0 else 0.0
-    del before  # the stiff PI's gains are in the torque it last gave
     return st
 
 
@@ -404,7 +403,7 @@ class WaveStringBatch:
         if start == "rotation":
             state = wave.rotating_state(grid, speed, drive)
         else:
-            state = _hand_over(self._stick_slip_state(grid, speed, rng), wave.stiff_pi(plant, speed), drive)
+            state = _hand_over(self._stick_slip_state(grid, speed, rng), drive)
         self.batch.set_well(i, grid, drive, state)
         self.start_attractor[i] = "S1" if start == "rotation" else "S2"
         self.modes[i] = 1 if state.speed[-1] != 0 else 0
