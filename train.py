@@ -136,10 +136,10 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     # one env per evaluation episode, stepped together: SB3's evaluate_policy spreads the
     # episodes over the envs, and one batched policy call per step replaces eight
     n_eval_envs = max(1, min(args.eval_episodes, MAX_EVAL_ENVS))
-    # on the env's own episodes (EPISODE_KEYS shorten training episodes only), every start
-    from agents.evaluate import EPISODE_KEYS
+    # on the env's own episodes and reward (EPISODE_KEYS and REWARD_KEYS shape training only), every start
+    from agents.evaluate import EPISODE_KEYS, REWARD_KEYS
 
-    eval_kwargs = {k: v for k, v in env_kwargs.items() if k not in EPISODE_KEYS}
+    eval_kwargs = {k: v for k, v in env_kwargs.items() if k not in (*EPISODE_KEYS, *REWARD_KEYS)}
     # the benchmark's starts (the env's config says which: the lumped tier's level 3, the wave tier's stick-slip)
     import gymnasium as gym
 

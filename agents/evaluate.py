@@ -56,6 +56,9 @@ def surface_only_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -
 # episode length and success window of training episodes: a run trained on shorter episodes
 # (more starts from rest per step) is evaluated, and its best model chosen, on the env's own
 EPISODE_KEYS = ("episode_seconds", "success_tail_seconds")
+# the reward's weights: a run trained with weights of its own is evaluated, and its best model
+# chosen, on the env's reward, so that its return column compares with every other row's
+REWARD_KEYS = ("reward",)
 # env keywords that shape training only; a run's evaluation leaves them out
 TRAINING_ONLY = (
     "plant_spread",
@@ -64,10 +67,12 @@ TRAINING_ONLY = (
     "curriculum_region",
     "posterior_split",
     *EPISODE_KEYS,
+    *REWARD_KEYS,
 )
 
 __all__ = [
     "EPISODE_KEYS",
+    "REWARD_KEYS",
     "TRAINING_ONLY",
     "surface_only_kwargs",
     "evaluate",

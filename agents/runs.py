@@ -80,6 +80,10 @@ def read_run(folder: str | Path) -> RunRecord:
             label += " and drift" if env_kwargs.get("plant_spread") else ", trained with drift"
         if env_kwargs.get("episode_seconds"):
             label += f", {float(env_kwargs['episode_seconds']):g} s training episodes"
+        if env_kwargs.get("reward"):
+            label += ", trained on reward weights of its own"
+        if env_kwargs.get("mode") == "setpoint":  # the wave tier's advisory mode: the drive it sets
+            label += f", setpoint of {env_kwargs.get('drive', 'stiff')}"
     else:
         label = str(folder)
     normalized = bool(args) and bool(hp.get("normalize", True))  # train.py's default

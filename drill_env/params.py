@@ -51,6 +51,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import yaml
 
+import drill_env.bit_laws as bit_laws
+from drill_env.bit_laws import AGEING_LOG, AGEING_SATURATING, WOB_LAW_KNEE
 from drill_env.io import atomic_write_text, check_csv_has_rows
 
 __all__ = [
@@ -69,8 +71,6 @@ __all__ = [
 ]
 
 INF = math.inf
-WOB_LAW_KNEE = 0.05
-"""W / W_ref below which the WOB law is a quadratic through 0 (the kernels keep the same value, tested)."""
 
 
 def _num(
@@ -320,25 +320,18 @@ class ModelParams:
         Below ``WOB_LAW_KNEE W_ref`` a quadratic through 0 with the power's value and slope at
         the knee (the power's slope is infinite at 0 for ``alpha < 1``).
 
-        The kernels' own law (:func:`drill_env.dynamics.kernels.bit_load`); ``wob`` itself
-        for ``wob_exponent = 1``.
+        The kernels' own law (:func:`drill_env.bit_laws.load_of`); ``wob`` itself for
+        ``wob_exponent = 1``.
         """
-        if self.wob_exponent == 1.0:
-            return wob
-        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
-        x = abs(wob) / ref
-        g = x**alpha if x >= knee else knee ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / knee)
-        return math.copysign(ref * g, wob)
+        return float(bit_laws.load_of(wob, self.wob_exponent, self.wob_reference))
 
     def responding_wob(self, wob: float, torque: float) -> float:
         """The WOB the bit bears at setpoint ``wob`` with torque on bit ``torque``: ``max(W_set + gain T, 0)`` (N).
 
-        The kernels' own rule (:func:`drill_env.dynamics.kernels.responding_wob`); the
-        setpoint itself with ``wob_torque_gain = 0``.
+        The kernels' own rule (:func:`drill_env.bit_laws.responding_wob`); the setpoint
+        itself with ``wob_torque_gain = 0``.
         """
-        if self.wob_torque_gain == 0.0:
-            return wob
-        return max(wob + self.wob_torque_gain * torque, 0.0)
+        return float(bit_laws.responding_wob(wob, self.wob_torque_gain, torque))
 
     def wob_for_load(self, load: float) -> float:
         """The WOB (N) at which the friction sees the normal load ``load``: the inverse of :meth:`bit_load`."""
@@ -367,14 +360,11 @@ class ModelParams:
 
         ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-(lambda_b w)^delta)``, plus, for friction
         with memory, ``b ln(1 + D_c / (theta_c w))`` (steady sliding holds the contact age at
-        ``D_c / w``). The kernels' law (:func:`drill_env.dynamics.kernels.stribeck_decay`,
-        :func:`~drill_env.dynamics.kernels.steady_memory_torque`) written in plain Python, so
-        that the parameters need no physics; a test holds the two equal.
+        ``D_c / w``). The kernels' laws (:func:`drill_env.bit_laws.stribeck_decay`,
+        :func:`~drill_env.bit_laws.ageing_factor`) on the fields.
         """
-        s = self.lambda_b * speed
-        delta = self.stribeck_exponent
-        decay = math.exp(-s) if delta == 1.0 else math.exp(-(abs(s) ** delta))
-        return self.mu_cb + (self.mu_sb - self.mu_cb) * decay + self.steady_memory_coefficient(speed)
+        decay = bit_laws.stribeck_decay(self.lambda_b * speed, self.stribeck_exponent)
+        return float(self.mu_cb + (self.mu_sb - self.mu_cb) * decay + self.steady_memory_coefficient(speed))
 
     def bit_torque_at(self, mu: float, wob: float) -> float:
         """The bit's torque ``T = R_b mu load(W)`` at friction coefficient ``mu`` and WOB setpoint ``wob`` (N m).
@@ -404,14 +394,8 @@ class ModelParams:
         raise ValueError(f"bit torque at mu = {mu:g}, wob = {wob:g} N: Newton's method did not converge")
 
     def _load_slope(self, wob: float) -> float:
-        """``d bit_load / d W`` at ``wob``."""
-        if self.wob_exponent == 1.0:
-            return 1.0
-        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
-        x = abs(wob) / ref
-        if x >= knee:
-            return alpha * x ** (alpha - 1.0)
-        return knee ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / knee)
+        """``d bit_load / d W`` at ``wob`` (:func:`drill_env.bit_laws.load_slope`)."""
+        return float(bit_laws.load_slope(wob, self.wob_exponent, self.wob_reference))
 
     def steady_memory_coefficient(self, speed: float) -> float:
         """The memory's share of the steady friction coefficient at ``speed``: ``b ln(1 + D_c / (theta_c |w|))``.
@@ -426,15 +410,18 @@ class ModelParams:
         """The memory term's growth ``g(theta)`` at ``contact_age`` (s), multiplied by ``b`` in the coefficient.
 
         ``ln(1 + theta / theta_c)`` (``ageing_law='logarithmic'``) or ``1 - exp(-theta / theta_c)``
-        (``'saturating'``); an age below 0 counts as 0.
+        (``'saturating'``); an age below 0 counts as 0 (:func:`drill_env.bit_laws.ageing_factor`).
         """
-        x = max(contact_age, 0.0) / self.ageing_time
-        return -math.expm1(-x) if self.ageing_law == "saturating" else math.log1p(x)
+        return float(bit_laws.ageing_factor(contact_age, 1.0 / self.ageing_time, self.ageing_form))
 
     def ageing_slope(self, contact_age: float) -> float:
-        """Slope of :meth:`ageing_factor` in theta (1/s), at ``max(contact_age, 0)``."""
-        x = max(contact_age, 0.0) / self.ageing_time
-        return (math.exp(-x) if self.ageing_law == "saturating" else 1.0 / (1.0 + x)) / self.ageing_time
+        """Slope of :meth:`ageing_factor` in theta (1/s), at ``max(contact_age, 0)`` (the kernels' law)."""
+        return float(bit_laws.ageing_slope(contact_age, 1.0 / self.ageing_time, self.ageing_form))
+
+    @property
+    def ageing_form(self) -> int:
+        """The memory's growth as the kernels code it: ``AGEING_LOG`` or ``AGEING_SATURATING``."""
+        return AGEING_SATURATING if self.ageing_law == "saturating" else AGEING_LOG
 
     def static_friction_coefficient(self, contact_age: float = 0.0) -> float:
         """Break-away friction coefficient after the bit has been stuck for ``contact_age`` (s).

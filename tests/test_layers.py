@@ -13,6 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # ground floor
+    ("drill_env.bit_laws",),  # the bit's laws on plain numbers, which the parameters and the kernels both evaluate
     ("drill_env.params", "drill_env.well"),  # the parameters: the lumped model's and a well's
     ("drill_env.dynamics",),  # the physics kernels and the simulator
     ("drill_env.starts", "drill_env.plotting"),  # start states and figures of a trajectory
@@ -124,7 +125,7 @@ def test_the_checks_can_fail(tmp_path, monkeypatch):
     try:
         me.test_every_import_points_down()
     except AssertionError as exc:
-        assert "drill_env.params (layer 1) imports drill_env.dynamics (layer 2)" in str(exc)
+        assert "drill_env.params (layer 2) imports drill_env.dynamics (layer 3)" in str(exc)
     else:
         raise AssertionError("the upward import was not found")
     try:

@@ -143,7 +143,7 @@ def test_bad_posterior_files_get_one_line_naming_the_file(tmp_path):
 
 
 def test_the_parameters_need_no_physics_and_agree_with_it():
-    """The field voltage is a number solved once, and the friction law is the kernels' one, in plain Python."""
+    """The field voltage is a number solved once, and the parameters' friction law is the simulator's sliding torque."""
     import drill_env.params as P
     from drill_env.dynamics import equilibria
 
@@ -152,7 +152,9 @@ def test_the_parameters_need_no_physics_and_agree_with_it():
     for delta, ageing in ((1.0, 0.0), (1.5, 0.0), (2.0, 0.0), (1.0, 0.03)):
         q = preset("field").replace(stribeck_exponent=delta, contact_ageing=ageing)
         for w in (0.0, 0.3, 2.0, 9.0):
-            assert q.friction_coefficient(w) == pytest.approx(equilibria.friction_coefficient(q, w), rel=1e-14)
+            # the kernels' sliding torque over R_b W, plus the memory steady sliding holds
+            sliding = (K.slip_friction(w, pack(q), q.wob) + K.steady_memory_torque(w, pack(q), q.wob)) / (q.R_b * q.wob)
+            assert q.friction_coefficient(w) == pytest.approx(sliding, rel=1e-14)
             # the steady memory term is the kernels' own
             memory = K.steady_memory_torque(w, pack(q), q.wob) / (q.R_b * q.wob)
             assert memory == pytest.approx(

@@ -12,28 +12,15 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from drill_env.dynamics import kernels as K
 from drill_env.params import ModelParams
 
 __all__ = [
-    "friction_coefficient",
     "drive_torque_line",
     "constant_rotation_speeds",
     "constant_rotation_speed",
     "drive_command_for_rotation",
     "field_top_drive_voltage",
 ]
-
-
-def friction_coefficient(p: ModelParams, speed: float) -> float:
-    """Friction coefficient in steady sliding at forward speed ``w`` (rad/s).
-
-    The Stribeck factor is the simulator kernels' :func:`~drill_env.dynamics.kernels.stribeck_decay`,
-    so the law is written once; friction with memory adds ``b ln(1 + D_c / (theta_c w))``,
-    the contact age that steady sliding holds (``D_c / w``).
-    """
-    mu = p.mu_cb + (p.mu_sb - p.mu_cb) * K.stribeck_decay(p.lambda_b * speed, p.stribeck_exponent)
-    return float(mu + p.steady_memory_coefficient(speed))
 
 
 def drive_torque_line(p: ModelParams, command: float | None = None) -> tuple[float, float]:
@@ -63,7 +50,7 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        return u0 - c_total * w - p.bit_torque_at(friction_coefficient(p, w), p.wob)
+        return u0 - c_total * w - p.bit_torque_at(p.friction_coefficient(w), p.wob)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -90,7 +77,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        return u0 - c_total * w - p.bit_torque_at(friction_coefficient(p, w), wob)
+        return u0 - c_total * w - p.bit_torque_at(p.friction_coefficient(w), wob)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -116,7 +103,7 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     The inverse of :func:`constant_rotation_speed`: at constant rotation the table
     delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
     """
-    torque = (p.c_rt + p.c_rb) * speed + p.bit_torque_at(friction_coefficient(p, speed), wob)
+    torque = (p.c_rt + p.c_rb) * speed + p.bit_torque_at(p.friction_coefficient(speed), wob)
     if p.drive == "torque":
         return torque
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed

@@ -60,7 +60,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_AGE_RATE] = 1.0 / params.ageing_time
     head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
     head[K.P_WGAIN] = params.wob_torque_gain
-    head[K.P_AGE_FORM] = K.AGEING_SATURATING if params.ageing_law == "saturating" else K.AGEING_LOG
+    head[K.P_AGE_FORM] = params.ageing_form
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 

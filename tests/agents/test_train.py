@@ -60,6 +60,21 @@ def test_train_smoke_writes_a_zoo_style_run_and_resume_continues(tmp_path):
         shutil.copy(out / name, bare / name)
     with pytest.raises(ValueError, match="trained with normalize, but no vecnormalize.pkl"):
         evaluate("drill_env/DrillString-v0", "", 1, 0, policy_path=str(bare / "best_model.zip"))
+    # a run trained with reward weights of its own is evaluated on the env's reward: its return compares
+    reweighted = tmp_path / "reweighted"
+    shutil.copytree(out, reweighted)
+    config = yaml.safe_load((out / "config.yml").read_text())
+    hp = config["drill_env/DrillString-v0"]
+    hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), "reward": {"stick": 40.0, "bit_speed_tracking": 9.0}}
+    (reweighted / "config.yml").write_text(yaml.safe_dump(config))
+    from agents.runs import read_run
+
+    assert read_run(reweighted).env_kwargs["reward"]["stick"] == 40.0
+    own, other = (
+        evaluate("drill_env/DrillString-v0", "", 1, 0, policy_path=str(d / "best_model.zip"))["aggregate"]["return"]
+        for d in (out, reweighted)
+    )
+    assert other == own
 
 
 def test_sac_smoke(tmp_path):

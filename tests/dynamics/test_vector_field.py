@@ -166,9 +166,8 @@ def test_wob_law_needs_a_reference():
 @pytest.mark.parametrize("alpha", [0.27, 1.6])
 def test_wob_law_is_smooth_through_zero_wob(alpha):
     """Below 5 % of W_ref the load is a quadratic through 0 with the power's value and slope at the knee."""
-    from drill_env.params import WOB_LAW_KNEE
+    from drill_env.bit_laws import WOB_LAW_KNEE
 
-    assert K.WOB_LAW_KNEE == WOB_LAW_KNEE
     q = preset("field").replace(wob_exponent=alpha, wob_reference=2.0e4)
     p = pack(q)
     knee = WOB_LAW_KNEE * 2.0e4

@@ -38,6 +38,17 @@ transitions on hoisted constants), :mod:`.chain4` (the four-disk register path),
 
 from __future__ import annotations
 
+from drill_env.bit_laws import (  # noqa: F401
+    AGEING_LOG,
+    AGEING_SATURATING,
+    WOB_LAW_KNEE,
+    ageing_factor,
+    ageing_slope,
+    load_of,
+    load_slope,
+    responding_wob,
+    stribeck_decay,
+)
 from drill_env.dynamics.kernels.batch import (  # noqa: F401
     advance_batch,
     advance_batch4,
@@ -50,8 +61,6 @@ from drill_env.dynamics.kernels.batch import (  # noqa: F401
     simulate_recorded4,
 )
 from drill_env.dynamics.kernels.constants import (  # noqa: F401
-    AGEING_LOG,
-    AGEING_SATURATING,
     BAND_BWD,
     BAND_FWD,
     DRIVE_DC_MOTOR,
@@ -88,7 +97,6 @@ from drill_env.dynamics.kernels.constants import (  # noqa: F401
     SLIP_NEG,
     SLIP_POS,
     STICK,
-    WOB_LAW_KNEE,
 )
 from drill_env.dynamics.kernels.field import (  # noqa: F401
     FieldConstants,
@@ -110,18 +118,12 @@ from drill_env.dynamics.kernels.hybrid import (  # noqa: F401
     advance,
 )
 from drill_env.dynamics.kernels.laws import (  # noqa: F401
-    ageing_factor,
-    ageing_slope,
     bit_load,
     bit_wob,
     drive_voltage,
-    load_of,
-    load_slope,
     reaction_torque,
-    responding_wob,
     slip_friction,
     state_dim,
     static_torque,
     steady_memory_torque,
-    stribeck_decay,
 )

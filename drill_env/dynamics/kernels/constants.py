@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from drill_env.bit_laws import FAST_MATH
+
 # packed-parameter offsets (numba freezes globals at compile time: a change here recompiles only
 # after the package-wide staleness check, drill_env.warmup.clear_stale_cache)
 P_N = 0
@@ -32,8 +34,6 @@ P_CHAIN = 24  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1
-AGEING_LOG = 0  # Dieterich's: b ln(1 + theta / theta_c), without bound
-AGEING_SATURATING = 1  # b (1 - exp(-theta / theta_c)): the contact's strength levels off at mu_sb + b
 DRIVE_TORQUE = 0
 DRIVE_DC_MOTOR = 1
 
@@ -46,7 +46,5 @@ BAND_BWD = 4
 
 MAX_EVENTS_PER_STEP = 16
 
-WOB_LAW_KNEE = 0.05  # W / W_ref below which the WOB law is a quadratic through 0 (see bit_load)
-
-# IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible
-_FAST = {"contract", "arcp", "nsz", "reassoc"}
+# the bit's laws' constants and the fast-math subset live with the laws (drill_env.bit_laws)
+_FAST = FAST_MATH

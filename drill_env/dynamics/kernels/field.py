@@ -7,6 +7,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from drill_env.bit_laws import ageing_factor, ageing_slope, load_of, load_slope, responding_wob, stribeck_decay
 from drill_env.dynamics.kernels.constants import (
     _FAST,
     BAND_BWD,
@@ -43,18 +44,7 @@ from drill_env.dynamics.kernels.constants import (
     SLIP_POS,
     STICK,
 )
-from drill_env.dynamics.kernels.laws import (
-    ageing_factor,
-    ageing_slope,
-    bit_load,
-    bit_wob,
-    load_of,
-    load_slope,
-    reaction_torque,
-    responding_wob,
-    static_torque,
-    stribeck_decay,
-)
+from drill_env.dynamics.kernels.laws import bit_load, bit_wob, reaction_torque, static_torque
 
 # ---------------------------------------------------------------------------------------
 # Private cores of the hot path (the public kernels further down are thin wrappers).

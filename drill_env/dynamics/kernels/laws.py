@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from drill_env.bit_laws import AGEING_SATURATING, ageing_factor, load_of, responding_wob, stribeck_decay
 from drill_env.dynamics.kernels.constants import (
     _FAST,
-    AGEING_SATURATING,
     P_AGE_FORM,
     P_AGE_RATE,
     P_AGEING,
@@ -24,7 +24,6 @@ from drill_env.dynamics.kernels.constants import (
     P_WEXP,
     P_WGAIN,
     P_WREF,
-    WOB_LAW_KNEE,
 )
 
 
@@ -53,51 +52,12 @@ def bit_load(p: np.ndarray, wob: float) -> float:
     """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
 
     ``alpha = 1`` returns ``wob`` itself (the paper's torque, proportional to the WOB).
-    Below :data:`WOB_LAW_KNEE` times ``W_ref`` a quadratic through 0 takes over, matching
+    Below :data:`drill_env.bit_laws.WOB_LAW_KNEE` times ``W_ref`` a quadratic through 0 takes over, matching
     the power's value and slope at the knee: ``x^alpha`` has an infinite slope at 0 for
     ``alpha < 1``, which a continuation from zero WOB cannot step through. Odd in ``W``,
     so a step to a WOB just below 0 stays defined.
     """
     return load_of(wob, p[P_WEXP], p[P_WREF])
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def load_of(wob: float, alpha: float, ref: float) -> float:
-    """:func:`bit_load` on scalars: the WOB law's exponent ``alpha`` and reference ``ref`` given."""
-    if alpha == 1.0:
-        return wob
-    x = abs(wob) / ref
-    if x >= WOB_LAW_KNEE:
-        g = x**alpha
-    else:
-        k = WOB_LAW_KNEE
-        g = k ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / k)
-    return ref * g if wob >= 0.0 else -(ref * g)
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def load_slope(wob: float, alpha: float, ref: float) -> float:
-    """``d load_of / d wob``: the WOB law's slope at ``wob`` (1 for the proportional law)."""
-    if alpha == 1.0:
-        return 1.0
-    x = abs(wob) / ref
-    k = WOB_LAW_KNEE
-    if x >= k:
-        return alpha * x ** (alpha - 1.0)
-    return k ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / k)
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def responding_wob(wob: float, gain: float, torque: float) -> float:
-    """The WOB the bit bears when it answers the torque on bit: ``max(W_set + beta tau_r, 0)`` (N).
-
-    ``wob`` is the setpoint (the operator's, the env's action), ``gain`` the response
-    ``beta`` (N per N m) and ``torque`` the shaft's torque on the bit. ``beta = 0`` returns
-    the setpoint: the WOB is an input. The bit cannot pull, so the load stops at 0.
-    """
-    if gain == 0.0:
-        return wob
-    return max(wob + gain * torque, 0.0)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -124,18 +84,6 @@ def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def stribeck_decay(s: float, delta: float) -> float:
-    """Stribeck factor ``exp(-s^delta)`` of the scaled speed ``s = lambda_b w``.
-
-    ``delta = 1`` keeps the paper's ``exp(-s)`` (also for ``s < 0``); other exponents use
-    ``|s|``, which is even and smooth through 0 for ``delta >= 1``.
-    """
-    if delta == 1.0:
-        return np.exp(-s)
-    return np.exp(-(abs(s) ** delta))
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
     """Memory's share of the bit torque in steady sliding at ``speed`` (N m): ``R_b W_b b ln(1 + D_c / (theta_c |w|))``.
 
@@ -149,27 +97,6 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
     ratio = p[P_AGE_RATE] / (p[P_SLIP_RATE] * w)  # theta / theta_c at the steady age D_c / |w|
     g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
-    """Memory term of the friction coefficient (multiplied by ``b``) at contact age ``theta``.
-
-    ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``, or
-    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``. A contact age below 0 (a state
-    set by hand, or a step of a predictor) counts as 0.
-    """
-    if form == AGEING_SATURATING:
-        return -np.expm1(-max(theta, 0.0) * age_rate)
-    return np.log1p(max(theta, 0.0) * age_rate)
-
-
-@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
-def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
-    """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
-    if form == AGEING_SATURATING:
-        return age_rate * np.exp(-max(theta, 0.0) * age_rate)
-    return age_rate / (1.0 + max(theta, 0.0) * age_rate)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")

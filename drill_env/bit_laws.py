@@ -1,0 +1,115 @@
+"""The bit's laws on plain numbers, written once.
+
+Its load under the WOB, the WOB's response to the torque, the Stribeck decay and the
+contact's ageing. They are numba functions of floats, so the simulator's kernels inline them
+(:mod:`drill_env.dynamics.kernels.laws` reads their arguments off the packed parameters) and
+:class:`drill_env.params.ModelParams` calls them on its fields: the parameters, the equilibria,
+the continuation and the calibration all evaluate the same expressions as the simulator, and a
+new law is added here and nowhere else. No physics state lives here: every argument is a number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "WOB_LAW_KNEE",
+    "AGEING_LOG",
+    "AGEING_SATURATING",
+    "FAST_MATH",
+    "load_of",
+    "load_slope",
+    "responding_wob",
+    "stribeck_decay",
+    "ageing_factor",
+    "ageing_slope",
+]
+
+WOB_LAW_KNEE = 0.05
+"""``W / W_ref`` below which the WOB law is a quadratic through 0 (see :func:`load_of`)."""
+AGEING_LOG = 0
+"""The memory's growth with the contact's age after Dieterich: ``b ln(1 + theta / theta_c)``, without bound."""
+AGEING_SATURATING = 1
+"""The memory's growth that levels off: ``b (1 - exp(-theta / theta_c))``, the strength bounded by ``mu_sb + b``."""
+FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
+"""numba's IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible."""
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def load_of(wob: float, alpha: float, ref: float) -> float:
+    """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
+
+    ``alpha = 1`` returns ``wob`` itself (the paper's torque, proportional to the WOB).
+    Below :data:`WOB_LAW_KNEE` times ``W_ref`` a quadratic through 0 takes over, matching
+    the power's value and slope at the knee: ``x^alpha`` has an infinite slope at 0 for
+    ``alpha < 1``, which a continuation from zero WOB cannot step through. Odd in ``W``,
+    so a step to a WOB just below 0 stays defined.
+    """
+    if alpha == 1.0:
+        return wob
+    x = abs(wob) / ref
+    if x >= WOB_LAW_KNEE:
+        g = x**alpha
+    else:
+        k = WOB_LAW_KNEE
+        g = k ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / k)
+    return ref * g if wob >= 0.0 else -(ref * g)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def load_slope(wob: float, alpha: float, ref: float) -> float:
+    """``d load_of / d wob``: the WOB law's slope at ``wob`` (1 for the proportional law)."""
+    if alpha == 1.0:
+        return 1.0
+    x = abs(wob) / ref
+    k = WOB_LAW_KNEE
+    if x >= k:
+        return alpha * x ** (alpha - 1.0)
+    return k ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / k)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def responding_wob(wob: float, gain: float, torque: float) -> float:
+    """The WOB the bit bears when it answers the torque on bit: ``max(W_set + beta tau_r, 0)`` (N).
+
+    ``wob`` is the setpoint (the operator's, the env's action), ``gain`` the response
+    ``beta`` (N per N m) and ``torque`` the shaft's torque on the bit. ``beta = 0`` returns
+    the setpoint: the WOB is an input. The bit cannot pull, so the load stops at 0.
+    """
+    if gain == 0.0:
+        return wob
+    return max(wob + gain * torque, 0.0)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def stribeck_decay(s: float, delta: float) -> float:
+    """Stribeck factor ``exp(-s^delta)`` of the scaled speed ``s = lambda_b w``.
+
+    ``delta = 1`` keeps the paper's ``exp(-s)`` (also for ``s < 0``); other exponents use
+    ``|s|``, which is even and smooth through 0 for ``delta >= 1``.
+    """
+    if delta == 1.0:
+        return np.exp(-s)
+    return np.exp(-(abs(s) ** delta))
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
+    """Memory term of the friction coefficient (multiplied by ``b``) at contact age ``theta``.
+
+    ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``, or
+    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``; ``age_rate`` is ``1 / theta_c``.
+    A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
+    """
+    if form == AGEING_SATURATING:
+        return -np.expm1(-max(theta, 0.0) * age_rate)
+    return np.log1p(max(theta, 0.0) * age_rate)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
+    """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
+    if form == AGEING_SATURATING:
+        return age_rate * np.exp(-max(theta, 0.0) * age_rate)
+    return age_rate / (1.0 + max(theta, 0.0) * age_rate)
