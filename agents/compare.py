@@ -62,6 +62,9 @@ def compare(
     """
     from tqdm import tqdm
 
+    for run in runs:  # checked before the baselines' evaluation, not after it
+        if not (Path(run) / "best_model.zip").is_file():
+            raise ValueError(f"--runs {run!r}: no best_model.zip in it (train.py --out writes one)")
     kwargs = surface_only_kwargs(env_id, env_kwargs) if surface_only else dict(env_kwargs or {})
     probe_env = gym.make(env_id, **kwargs)
     probe = probe_env.unwrapped.cfg

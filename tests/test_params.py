@@ -164,3 +164,18 @@ def test_the_parameters_need_no_physics_and_agree_with_it():
             )
     with pytest.raises(AttributeError, match="import it from drill_env.dynamics.equilibria"):
         P.constant_rotation_speed  # noqa: B018
+
+
+def test_the_citation_file_names_this_version_and_the_papers_the_data_ask_for():
+    """CITATION.cff moves with the package's version and cites the record's paper with its DOI."""
+    from pathlib import Path
+
+    import yaml
+
+    import drill_env
+
+    cff = yaml.safe_load((Path(__file__).resolve().parents[1] / "CITATION.cff").read_text())
+    assert cff["cff-version"] == "1.2.0" and str(cff["version"]) == drill_env.__version__
+    dois = {r.get("doi") for r in cff["references"]}
+    assert "10.1016/j.petrol.2018.07.008" in dois  # drill_env/data/README.md: cite it wherever the data are used
+    assert any(r["title"].startswith("Numerical and experimental studies of stick-slip") for r in cff["references"])

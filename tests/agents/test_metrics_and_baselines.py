@@ -195,3 +195,16 @@ def test_evaluate_and_compare_take_model_overrides_with_set(tmp_path, capsys):
     assert compare.main(["--episodes", "1", "--set", "nonsense=1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown parameter 'nonsense' in --set" in err[0]
+
+
+def test_compare_checks_its_run_folders_before_any_evaluation(tmp_path, capsys, monkeypatch):
+    """A missing run folder is named as ``--runs`` before the baselines are evaluated, not after."""
+    from agents import compare
+
+    def no_evaluation(*args, **kwargs):
+        raise AssertionError("a baseline was evaluated before the run folders were checked")
+
+    monkeypatch.setattr(compare, "evaluate", no_evaluation)
+    assert compare.main(["--episodes", "1", "--runs", str(tmp_path / "missing")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--runs" in err[0] and "missing" in err[0] and "no best_model.zip" in err[0]
