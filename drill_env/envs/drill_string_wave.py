@@ -37,8 +37,9 @@ from gymnasium.vector.utils import batch_space
 from drill_env.dynamics import wave
 from drill_env.dynamics.kernels import wave as WK
 from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL, RewardWeights
-from drill_env.envs.reward import TERM_KEYS, reward_batch
+from drill_env.envs.reward import TERM_KEYS
 from drill_env.envs.vector import DrillStringVectorEnv
+from drill_env.envs.wave_step import wave_commands, wave_observe, wave_outcome, wave_readings
 from drill_env.well import Well, well
 
 __all__ = [
@@ -298,7 +299,6 @@ class WaveStringBatch:
         self._obs = np.zeros((self.n, len(self.names)), dtype=np.float32)
         self._obs_f64 = np.zeros((self.n, len(self.names)))
         self._noise_std = np.array([cfg.speed_noise_std, cfg.torque_noise_std, cfg.wob_noise_std])
-        self._reading = np.zeros((self.n, 3))
         self._table = np.zeros((self.n, len(OBS_SOURCES)))
         t_max = self.well.top_drive_torque_max
         low = {
@@ -339,6 +339,14 @@ class WaveStringBatch:
             ]
         )
         self._obs_source = np.array([OBS_SOURCES[k] for k in self.names])
+        # views and constants the compiled step reads (the batch's arrays are written in place)
+        self._drives, self._bits, self._tops = self.batch.drives(), self.batch.bits(), self.batch.tops()
+        self._lane_dt = self.batch.lane_values(self.batch.dt)
+        self._ledger = np.array(_LEDGER, dtype=np.int64)
+        self._all_active = np.ones(self.n, dtype=bool)
+        self._noise = np.zeros((self.n, 3))
+        self._wob_decay = math.exp(-cfg.control_period / cfg.wob_lag)
+        self._drifting = False  # whether any well has a drift scheduled (reset_index sets it)
 
     # -- drives and starts ----------------------------------------------------------------
     def _drive(self, w: Well, speed: float, torque: float) -> wave.TopDrive:
@@ -396,6 +404,7 @@ class WaveStringBatch:
         if drift is None and self.cfg.drift_probability > 0 and rng.uniform() < self.cfg.drift_probability:
             drift = draw_drift(rng, self.cfg.episode_seconds)
         self.drift[i] = dict(drift) if drift else None
+        self._drifting = any(d is not None for d in self.drift)
         # the references are the model's (the nominal well at this target), whatever the plant
         self.target_speed[i] = speed
         self.ref_torque[i] = float(wave.rotating_state(self.grid, speed).torque()[0])
@@ -429,46 +438,31 @@ class WaveStringBatch:
         d["applied"] = 1.0
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Advance every well (or the ``active`` ones) by one control period: rewards and per-well info arrays."""
+        """Advance every well (or the ``active`` ones) by one control period: rewards and per-well info arrays.
+
+        The arithmetic around the solver is compiled (:mod:`drill_env.envs.wave_step`); the
+        drift schedule, the sensors' noise and the MWD's queue are drawn here, per well.
+        """
         cfg = self.cfg
-        a = np.asarray(actions, dtype=np.float64).reshape(self.n, cfg.action_dim)
-        if not np.isfinite(a).all():
+        a_in = np.asarray(actions, dtype=np.float64).reshape(self.n, cfg.action_dim)
+        if not np.isfinite(a_in).all():
             raise ValueError("actions must be finite")
-        act = np.ones(self.n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
-        clipped = (np.abs(a) > 1.0).any(axis=1)
-        self.clipped += clipped & act
-        a = np.clip(a, -1.0, 1.0)
-        u = np.sign(a) * np.abs(a) ** cfg.action_exponent
-        for i in np.flatnonzero(act):
-            if self.drift[i] is not None:
-                self._apply_drift(i, self.steps[i] * cfg.control_period)
-        drives = self.batch.drives()
-        if cfg.mode == "setpoint":
-            command = self.target_speed * (1.0 + cfg.speed_span * u[:, 0])
-            drives[:, WK.WD_WSP] = np.where(act, command, drives[:, WK.WD_WSP])
-        else:
-            command = np.clip(self.ref_torque * (1.0 + cfg.torque_span * u[:, 0]), 0.0, self.well.top_drive_torque_max)
-            drives[:, WK.WD_TFF] = np.where(act, command, drives[:, WK.WD_TFF])
-        if cfg.on_bottom:
-            wob_cmd = np.clip(self.target_wob + cfg.wob_span * u[:, 1], 0.0, None)
-            decay = math.exp(-cfg.control_period / cfg.wob_lag)
-            lagged = wob_cmd + (self.wob - wob_cmd) * decay
-            rate = cfg.wob_rate_limit * cfg.control_period
-            self.wob = np.where(act, self.wob + np.clip(lagged - self.wob, -rate, rate), self.wob)
-            self.batch.bits()[:, WK.WB_WOB] = self.wob
-        dt_all = np.where(act, cfg.control_period, 0.0)
-        self._advance(dt_all)
-        now = self.batch.tops()[:, _LEDGER]
-        span = now - self._last
-        self._last = np.where(act[:, None], now, self._last)
-        period = cfg.control_period
-        top_speed, bit_speed = span[:, 0] / period, span[:, 1] / period
-        stick = np.clip(span[:, 2] / period, 0.0, 1.0)
-        torque = span[:, 3] / period
-        d = a - self.prev_action
-        rewards, terms = reward_batch(
-            self._weights, stick, self.wob, self.target_wob, bit_speed, self.target_speed, np.sum(d * d, axis=1), act
-        )
+        act = self._all_active if active is None else np.asarray(active, dtype=bool)
+        if self._drifting:
+            for i in np.flatnonzero(act):
+                if self.drift[i] is not None:
+                    self._apply_drift(i, self.steps[i] * cfg.control_period)
+        a, command, clipped = wave_commands(
+            a_in, act, self.clipped, cfg.action_exponent, cfg.mode == "setpoint", self.target_speed,
+            self.ref_torque, cfg.speed_span, cfg.torque_span, self.well.top_drive_torque_max, self._drives,
+            WK.WD_WSP if cfg.mode == "setpoint" else WK.WD_TFF, cfg.on_bottom, self.target_wob, cfg.wob_span,
+            self._wob_decay, cfg.wob_rate_limit * cfg.control_period, self.wob, self._bits, WK.WB_WOB,
+        )  # fmt: skip
+        self._advance(np.where(act, cfg.control_period, 0.0))
+        rewards, terms, top_speed, bit_speed, stick, torque, _ = wave_outcome(
+            self._tops, self._ledger, self._last, act, cfg.control_period, self._weights, self.wob,
+            self.target_wob, self.target_speed, a, self.prev_action,
+        )  # fmt: skip
         info = dict(zip(TERM_KEYS, terms.T.copy()))
         info["friction_scale"] = np.array(
             [dr["friction_scale"] if dr is not None and dr.get("applied") else 1.0 for dr in self.drift]
@@ -495,17 +489,15 @@ class WaveStringBatch:
 
     def _advance(self, durations: np.ndarray) -> None:
         """Each well by its own duration (0 keeps it still)."""
-        self.batch.run(np.round(durations / self.batch.lane_values(self.batch.dt)).astype(np.int64))
+        self.batch.run(np.round(durations / self._lane_dt).astype(np.int64))
 
     def _read(self, act: np.ndarray, top_speed: np.ndarray, torque: np.ndarray, bit_speed: np.ndarray) -> None:
         """Sensor readings with noise (each well's own generator) into the delay ring, and the MWD's sample queue."""
         cfg = self.cfg
-        reading = self._reading
-        reading[:, 0], reading[:, 1], reading[:, 2] = top_speed, torque, self.wob
+        noise = self._noise
         for i in np.flatnonzero(act):
-            reading[i] += self.rngs[i].standard_normal(3) * self._noise_std
-        self.history[act, :-1] = self.history[act, 1:]
-        self.history[act, -1] = reading[act]
+            noise[i] = self.rngs[i].standard_normal(3) * self._noise_std
+        wave_readings(self.history, act, top_speed, torque, self.wob, noise)
         if cfg.downhole:
             for i in np.flatnonzero(act):
                 t = self.steps[i] * cfg.control_period
@@ -516,14 +508,10 @@ class WaveStringBatch:
 
     def _observe(self) -> None:
         """Every observation from the oldest readings in the ring, the targets and the last action."""
-        table = self._table
-        table[:, 0:3] = self.history[:, 0]
-        table[:, 3] = self.target_speed
-        table[:, 4] = self.target_wob
-        table[:, 5 : 5 + self.prev_action.shape[1]] = self.prev_action
-        table[:, 7] = self.mwd
-        np.clip(table[:, self._obs_source], self.obs_low, self.obs_high, out=self._obs_f64)
-        self._obs[:] = self._obs_f64
+        wave_observe(
+            self.history, self.target_speed, self.target_wob, self.prev_action, self.mwd, self._table,
+            self._obs_source, self.obs_low, self.obs_high, self._obs_f64, self._obs,
+        )  # fmt: skip
 
     # -- what an evaluation asks of the engine (agents.rollout, agents.tiers) -------------
     def evaluation_starts(self, episodes: int, seed: int) -> list[dict[str, Any]]:

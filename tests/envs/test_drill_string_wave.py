@@ -132,3 +132,40 @@ def test_config_is_frozen_and_validated():
     cfg = WaveEnvConfig()
     assert cfg.action_dim == 1 and cfg.nominal_well().rpm == 40.0
     assert WaveEnvConfig(well_changes={"wob": 50e3}).action_dim == 2
+
+
+def test_the_compiled_step_counts_clips_limits_the_wob_rate_and_skips_inactive_wells():
+    """wave_commands: clipped actions counted per active well, torques inside [0, T_max], the WOB's rate limit."""
+    from drill_env.dynamics.kernels import wave as WK
+    from drill_env.envs.wave_step import wave_commands, wave_outcome
+
+    n = 3
+    actions = np.array([[2.0, 1.0], [-0.5, -3.0], [0.25, 0.0]])
+    active = np.array([True, True, False])
+    clipped = np.zeros(n)
+    drives, bits = np.zeros((n, WK.N_DRIVE)), np.zeros((n, WK.N_BIT))
+    wob = np.full(n, 1e5)
+    ref, t_max, rate = np.full(n, 1e4), 1.5e4, 500.0
+    a, command, rows = wave_commands(
+        actions, active, clipped, 1.0, False, np.full(n, 4.0), ref, 0.6, 1.0, t_max, drives, WK.WD_TFF,
+        True, np.full(n, 1e5), 2e4, 0.9, rate, wob, bits, WK.WB_WOB,
+    )  # fmt: skip
+    assert rows.tolist() == [True, True, False] and clipped.tolist() == [1.0, 1.0, 0.0]
+    assert np.abs(a).max() == 1.0 and command.tolist() == [t_max, 5e3, 1.25e4]
+    assert drives[:, WK.WD_TFF].tolist() == [t_max, 5e3, 0.0]  # the inactive well keeps its command
+    # the WOB moves toward its command by at most the rate per step, and not at all while inactive
+    assert wob[0] == 1e5 + rate and wob[1] == 1e5 - rate and wob[2] == 1e5
+    assert bits[:, WK.WB_WOB].tolist() == wob.tolist()
+    # the period's means are the ledger's differences over the period, the reward the shared law's
+    tops = np.zeros((n, WK.N_TOP))
+    ledger = np.array([WK.WT_ANGLE, WK.WT_BIT_ANGLE, WK.WT_BIT_STUCK, WK.WT_TORQUE_INT])
+    tops[:, ledger] = [[0.5, 0.4, 0.02, 1000.0]] * n
+    last = np.zeros((n, 4))
+    weights = np.array([-2.0, -2.0, -1.0, 1.0, -0.05, 1.0, 0.02, 0.05])
+    rewards, terms, top, bit, stick, torque, effort = wave_outcome(
+        tops, ledger, last, active, 0.1, weights, wob, np.full(n, 1e5), np.full(n, 4.0), a, np.zeros((n, 2))
+    )
+    assert top.tolist() == [5.0] * 3 and bit == pytest.approx([4.0] * 3) and stick == pytest.approx([0.2] * 3)
+    assert torque.tolist() == [1e4] * 3 and effort.tolist() == pytest.approx([2.0, 1.25, 0.0625])
+    assert last[2].tolist() == [0.0] * 4 and last[0].tolist() == [0.5, 0.4, 0.02, 1000.0]
+    assert rewards[2] == 0.0 and rewards[0] == pytest.approx(terms[0, :6].sum())
