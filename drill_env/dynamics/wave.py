@@ -205,7 +205,7 @@ class WaveState(NamedTuple):
     speed: np.ndarray
     """Each node's angular speed (rad/s)."""
     direction: np.ndarray
-    """Each node's sliding direction (int8; 0 stuck)."""
+    """Each node's sliding direction (int8; 0 stuck): its speed's sign, which the solver reads off the speed."""
     top: np.ndarray
     """The top drive's state (``WT_*``)."""
 
@@ -308,6 +308,11 @@ class TopDrive(NamedTuple):
         return row
 
 
+def _direction(speed: np.ndarray) -> np.ndarray:
+    """The nodes' sliding directions from their speeds (int8; 0 stuck)."""
+    return np.sign(speed).astype(np.int8)
+
+
 class WellRun(NamedTuple):
     """A well's run: surface and bit histories, the speed along depth, and the energy ledger."""
 
@@ -383,13 +388,11 @@ def simulate_well(
     stored0 = stored_energy(grid, st)
     col = lambda a: np.ascontiguousarray(a[:, None])  # noqa: E731 (one lane: a column)
     d_inv, u_inv, speed = col(st.d_inv), col(st.u_inv), col(st.speed)
-    direction = col(st.direction.astype(np.float64))
     top = st.top[None, :].copy()
     WK.wave_lanes(
         d_inv,
         u_inv,
         speed,
-        direction,
         col(grid.za),
         col(grid.zb),
         col(grid.static),
@@ -408,7 +411,7 @@ def simulate_well(
         every,
         profile[None],
     )
-    st = WaveState(d_inv[:, 0].copy(), u_inv[:, 0].copy(), speed[:, 0].copy(), direction[:, 0].astype(np.int8), top[0])
+    st = WaveState(d_inv[:, 0].copy(), u_inv[:, 0].copy(), speed[:, 0].copy(), _direction(speed[:, 0]), top[0])
     energy = energy[0]
     t0 = float(0.0 if state is None else state.top[WK.WT_TIME])
     keep = slice(None, None, prof_every // every) if n_prof else slice(0, 0)
@@ -635,7 +638,6 @@ class WellBatch:
         self.d_inv = nodes([s.d_inv for s in states])
         self.u_inv = nodes([s.u_inv for s in states])
         self.speed = nodes([s.speed for s in states])
-        self.direction = nodes([s.direction for s in states])
         self.za = nodes([g.za for g in grids])
         self.zb = nodes([g.zb for g in grids])
         self.static = nodes([g.static for g in grids])
@@ -673,7 +675,6 @@ class WellBatch:
             ("d_inv", state.d_inv),
             ("u_inv", state.u_inv),
             ("speed", state.speed),
-            ("direction", state.direction),
             ("za", grid.za),
             ("zb", grid.zb),
             ("static", grid.static),
@@ -706,7 +707,7 @@ class WellBatch:
             self.d_inv[g, :, lane].copy(),
             self.u_inv[g, :, lane].copy(),
             self.speed[g, :, lane].copy(),
-            self.direction[g, :, lane].astype(np.int8),
+            _direction(self.speed[g, :, lane]),
             self.top[g, lane].copy(),
         )
 
@@ -735,7 +736,7 @@ class WellBatch:
             # the arrays are written in place from here on: their views and the step counts are made once
             self._n_steps = np.zeros((self.groups, self.lanes), dtype=np.int64)
             args = (
-                self.d_inv, self.u_inv, self.speed, self.direction, self.za, self.zb, self.static, self.kinetic,
+                self.d_inv, self.u_inv, self.speed, self.za, self.zb, self.static, self.kinetic,
                 self.viscous, self.weakening_speed, self.weakening, self.drive, self.bit, self.bit_law, self.top,
                 self.energy, self.dt, self._n_steps,
             )  # fmt: skip
@@ -761,6 +762,6 @@ class WellBatch:
         out[:, WK.R_DRIVE_TORQUE] = top[:, WK.WT_TORQUE]
         out[:, WK.R_BIT_SPEED] = self._node(self.speed, -1)
         out[:, WK.R_BIT_TORQUE] = 0.5 * (self._node(self.d_inv, -2) + self._node(self.u_inv, -1))
-        stuck = (self.direction[:, 1:, :] == 0).mean(axis=1).reshape(-1)[: self.size]
+        stuck = (self.speed[:, 1:, :] == 0).mean(axis=1).reshape(-1)[: self.size]
         out[:, WK.R_STUCK_NODES] = stuck
         return out

@@ -214,7 +214,6 @@ def wave_lanes(
     d_inv: np.ndarray,
     u_inv: np.ndarray,
     w: np.ndarray,
-    sdir: np.ndarray,
     za: np.ndarray,
     zb: np.ndarray,
     fs: np.ndarray,
@@ -238,7 +237,9 @@ def wave_lanes(
     Node arrays are ``(n + 1, L)``, node ``j`` of lane ``l`` at ``[j, l]``, so that the inner
     loop over lanes runs in SIMD registers. ``d_inv[j]`` is the down-going invariant leaving
     node ``j`` (it reaches ``j + 1`` next step), ``u_inv[j]`` the up-going one; ``w`` the
-    nodes' speeds and ``sdir`` each node's sliding direction (+1, -1, or 0 stuck).
+    nodes' speeds. A node's sliding direction is its speed's sign, 0 stuck (a sliding node's
+    speed is never exactly 0: it slides on only while its speed keeps its sign, and breaks
+    loose only with a net torque beyond its static friction), so it is not stored.
     ``za[j]``/``zb[j]`` are the impedances above and below node ``j``; ``fs``, ``fk``, ``kv``
     its static and kinetic side-friction torques and viscous rate (its half cells'). Per
     lane: ``vw``, ``form`` (the weakening), ``drv`` (``WD_*``), ``bit`` (``WB_*``), ``p`` (the
@@ -255,7 +256,7 @@ def wave_lanes(
     tau0 = np.empty(n_lanes)
     stuck = np.empty(n_lanes)
     side = np.zeros(n_lanes)
-    loss = np.zeros((m, n_lanes))  # each node's side-friction loss this step, summed after the sweep
+    step_loss = np.empty(n_lanes)  # the side friction's loss of this step's sweep, per lane
     izs = np.empty((m, n_lanes))
     for j in range(m):
         for lane in range(n_lanes):
@@ -284,7 +285,11 @@ def wave_lanes(
             d_inv[0, lane] = uin + 2.0 * zb[0, lane] * w0
             top[lane, WT_ANGLE] += w0 * h
         # interior nodes: massless junctions with side friction, exact stick; written without
-        # branches (selects) so that the lanes share the vector registers
+        # branches (selects) so that the lanes share the vector registers. The loss is summed
+        # per lane inside the sweep: a separate pass over a (nodes, lanes) array of losses cost
+        # as much as the sweep itself at 8 lanes (strided reads, one dependency chain per lane)
+        for lane in range(n_lanes):
+            step_loss[lane] = 0.0
         for j in range(1, n):
             for lane in range(n_lanes):
                 act = uniform or step < n_steps[lane]
@@ -296,9 +301,9 @@ def wave_lanes(
                 a_ = za[j, lane]
                 b_ = zb[j, lane]
                 iz = izs[j, lane]
-                d = sdir[j, lane]
                 f_s = fs[j, lane]
                 wj_old = w[j, lane]
+                d = 1.0 if wj_old > 0.0 else (-1.0 if wj_old < 0.0 else 0.0)
                 if step_form:
                     level = f_s if abs(wj_old) < vw[lane] else fk[j, lane]
                 else:
@@ -308,19 +313,12 @@ def wave_lanes(
                 breaks = abs(net) > f_s  # a stuck node, or one whose slide would turn back, breaks loose
                 sg = 1.0 if net > 0.0 else -1.0
                 wj = slide if keeps else ((net - sg * f_s) * iz if breaks else 0.0)
-                dj = d if keeps else (sg if breaks else 0.0)
-                loss[j, lane] = (net - (a_ + b_) * wj) * wj if act else 0.0
-                sdir[j, lane] = dj if act else d
+                step_loss[lane] += (net - (a_ + b_) * wj) * wj if act else 0.0
                 w[j, lane] = wj if act else wj_old
                 d_inv[j, lane] = uin + 2.0 * b_ * wj if act else old_d
                 u_inv[j, lane] = din - 2.0 * a_ * wj if act else u_inv[j, lane]
-        # the sweep's losses: a reduction per lane (an accumulator inside the sweep would chain
-        # every node's update to the last one's through memory)
         for lane in range(n_lanes):
-            acc = 0.0
-            for j in range(1, n):
-                acc += loss[j, lane]
-            side[lane] += acc * dt[lane]
+            side[lane] += step_loss[lane] * dt[lane]
         # the bit (node n): D arriving from node n-1
         for lane in range(n_lanes):
             if step >= n_steps[lane]:
@@ -345,10 +343,7 @@ def wave_lanes(
             # what the pipe's torque and the bit's momentum give up is dissipated at the bit
             energy[lane, E_BIT] += (tau_b * wb - 0.5 * bit[lane, WB_J] * (wb * wb - wb_old * wb_old) / h) * h
             if wb == 0.0:
-                sdir[n, lane] = 0.0
                 top[lane, WT_BIT_STUCK] += h
-            else:
-                sdir[n, lane] = 1.0 if wb > 0 else -1.0
             w[n, lane] = wb
             u_inv[n, lane] = din - 2.0 * za[n, lane] * wb
             top[lane, WT_BIT_ANGLE] += wb * h
@@ -358,7 +353,7 @@ def wave_lanes(
                 if r < n_rec:
                     count = 0.0
                     for j in range(1, m):
-                        count += 1.0 if sdir[j, lane] == 0.0 else 0.0
+                        count += 1.0 if w[j, lane] == 0.0 else 0.0
                     stuck[lane] = count
                     rec[lane, r, R_TIME] = top[lane, WT_TIME]
                     rec[lane, r, R_TOP_SPEED] = w[0, lane]
@@ -379,7 +374,6 @@ def wave_batch(
     d_inv: np.ndarray,
     u_inv: np.ndarray,
     w: np.ndarray,
-    sdir: np.ndarray,
     za: np.ndarray,
     zb: np.ndarray,
     fs: np.ndarray,
@@ -404,7 +398,6 @@ def wave_batch(
             d_inv[g],
             u_inv[g],
             w[g],
-            sdir[g],
             za[g],
             zb[g],
             fs[g],
