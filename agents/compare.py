@@ -25,6 +25,7 @@ from agents.evaluate import (
 )
 from agents.runs import read_run
 from drill_env.cli_support import error_text
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text, interruptible, jsonable
 
 __all__ = ["compare", "summarise", "summary_table", "table", "variant_of", "main"]
@@ -64,7 +65,7 @@ def compare(
 
     for run in runs:  # checked before the baselines' evaluation, not after it
         if not (Path(run) / "best_model.zip").is_file():
-            raise ValueError(f"--runs {run!r}: no best_model.zip in it (train.py --out writes one)")
+            raise ParameterError("runs", f"{{name}} {run!r}: no best_model.zip in it (train.py --out writes one)")
     kwargs = surface_only_kwargs(env_id, env_kwargs) if surface_only else dict(env_kwargs or {})
     probe_env = gym.make(env_id, **kwargs)
     probe = probe_env.unwrapped.cfg

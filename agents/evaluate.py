@@ -137,7 +137,7 @@ def evaluate(
     if episodes < 1:
         raise ParameterError("episodes", f"{{name}} = {episodes} must be >= 1")
     if tier not in TIERS:
-        raise ValueError(f"--tier {tier!r} is unknown: allowed {', '.join(TIERS)}")
+        raise ParameterError("tier", f"{{name}} {tier!r} is unknown: allowed {', '.join(TIERS)}")
     record = read_run(Path(policy_path).parent) if policy_path else None
     wave = is_wave_task(env_id)
     if record is None and wave and policy_name in WAVE_BASELINES:

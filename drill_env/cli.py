@@ -623,7 +623,7 @@ def make_parser() -> argparse.ArgumentParser:
         "--continuation", action="store_true", help="also continue the calibrated model in WOB (H, BEB, GR-SL; ~2 min)"
     )
     cal.add_argument("--quiet", action="store_true", help="no progress lines")
-    cal.set_defaults(func=cmd_calibrate)
+    cal.set_defaults(func=cmd_calibrate, flags={"path": "--data"})
     val = sub.add_parser("validate", help="run a model config against a measured record, per 4 s window")
     val.add_argument("--model", required=True, help="model config (YAML), e.g. written by calibrate")
     val.add_argument("--data", required=True, help=data_help)
@@ -641,7 +641,7 @@ def make_parser() -> argparse.ArgumentParser:
     val.add_argument("--json", help="write the validation report (JSON)")
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")
     val.add_argument("--plot", help="write measured and predicted series and hysteresis loops (PNG)")
-    val.set_defaults(func=cmd_validate)
+    val.set_defaults(func=cmd_validate, flags={"path": "--data"})
     fr = sub.add_parser(
         "free-run", help="cross-validate the free-running rig's structures: fit on all blocks but one, predict it"
     )
@@ -679,7 +679,7 @@ def make_parser() -> argparse.ArgumentParser:
     fr.add_argument("--posterior-steps", type=int, default=300, help="steps of each walker (default 300; a third burn)")
     fr.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     fr.add_argument("--quiet", action="store_true", help="no progress lines")
-    fr.set_defaults(func=cmd_free_run)
+    fr.set_defaults(func=cmd_free_run, flags={"path": "--data"})
     comp = sub.add_parser("compile", help="compile and cache the numba kernels ahead of use (make setup runs it)")
     comp.add_argument("--jobs", type=int, default=2, help="worker processes, at most 2 (default 2)")
     comp.add_argument("--quiet", action="store_true", help="print nothing")

@@ -443,7 +443,7 @@ def write_samples(result: CalibrationResult, path: str | Path) -> None:
     """Write the posterior draws as CSV (one model field per column), atomically."""
     rows = result.samples_as_params()
     if not rows:
-        raise ValueError("no posterior draws to write (calibrate ran with --steps 0)")
+        raise ParameterError("steps", "no posterior draws to write: the calibration ran with {name} 0")
     write_sample_rows(rows, SAMPLE_FIELDS, path)
 
 

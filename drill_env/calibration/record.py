@@ -18,6 +18,7 @@ from typing import Mapping
 import numpy as np
 
 from drill_env.calibration.signals import STUCK_SPEED, onset_times, stuck_mask
+from drill_env.errors import ParameterError
 
 __all__ = [
     "CHANNELS",
@@ -25,6 +26,7 @@ __all__ = [
     "UNITS",
     "Record",
     "RecordError",
+    "RecordInputError",
     "load_record",
     "parse_mapping",
     "shipped_record_path",
@@ -61,6 +63,13 @@ SAMPLE_RATE_TOLERANCE = 0.01
 
 class RecordError(ValueError):
     """A record that cannot be used, with a message naming the channel and the problem."""
+
+
+class RecordInputError(RecordError, ParameterError):
+    """A bad input to reading a record (its path, ``columns``, ``units``), naming that parameter.
+
+    A command line prints it with the flag that set the parameter (``--data``, ``--units``).
+    """
 
 
 @dataclass(frozen=True)
@@ -127,21 +136,22 @@ def shipped_record_path(which: str = "short") -> Path:
 
 
 def parse_mapping(text: str | None, what: str) -> dict[str, str]:
-    """Parse ``--columns`` / ``--units`` text ``name=value,name=value`` into a dict.
+    """Parse ``columns`` / ``units`` text ``name=value,name=value`` into a dict.
 
-    Names must be channels (:data:`CHANNELS`), each at most once.
+    Names must be channels (:data:`CHANNELS`), each at most once; ``what`` names the
+    parameter (``columns`` or ``units``) in the errors.
     """
     out: dict[str, str] = {}
     if not text:
         return out
     for item in text.split(","):
         if "=" not in item:
-            raise RecordError(f"--{what} expects CHANNEL=VALUE[,CHANNEL=VALUE...], got {item!r}")
+            raise RecordInputError(what, f"{{name}} expects CHANNEL=VALUE[,CHANNEL=VALUE...], got {item!r}")
         name, value = (s.strip() for s in item.split("=", 1))
         if name not in CHANNELS:
-            raise RecordError(f"--{what}: unknown channel {name!r}; channels are {', '.join(CHANNELS)}")
+            raise RecordInputError(what, f"{{name}}: unknown channel {name!r}; channels are {', '.join(CHANNELS)}")
         if name in out:
-            raise RecordError(f"--{what}: channel {name!r} given twice")
+            raise RecordInputError(what, f"{{name}}: channel {name!r} given twice")
         out[name] = value
     return out
 
@@ -219,16 +229,18 @@ def check_units(rec: Record) -> None:
         ratio = bit_mean / top_mean
         for name, r in (("bit_speed", ratio), ("top_speed", 1.0 / ratio)):
             if abs(r / rpm - 1.0) < 0.3:
-                raise RecordError(
+                raise RecordInputError(
+                    "units",
                     f"{name}: mean {max(bit_mean, top_mean):.4g} is {r:.3g} times the other speed's: it looks "
-                    f"like rpm read as rad/s (ratio 9.55); pass --units {name}=rpm"
+                    f"like rpm read as rad/s (ratio 9.55); pass {{name}} {name}=rpm",
                 )
     for name in ("bit_speed", "top_speed"):
         p99 = float(np.percentile(np.abs(getattr(rec, name)), 99))
         if p99 > MAX_PLAUSIBLE_BIT_SPEED:
-            raise RecordError(
+            raise RecordInputError(
+                "units",
                 f"{name}: 99th percentile {p99:.4g} rad/s is above {MAX_PLAUSIBLE_BIT_SPEED:g} rad/s (955 rpm), "
-                f"implausible for a drill string: is the column in rpm? pass --units {name}=rpm"
+                f"implausible for a drill string: is the column in rpm? pass {{name}} {name}=rpm",
             )
 
 
@@ -250,7 +262,7 @@ def load_record(
     """
     path = Path(path)
     if not path.exists():
-        raise RecordError(f"--data {path}: no such file")
+        raise RecordInputError("path", f"{{name}} {path}: no such file")
     cols = {**DEFAULT_COLUMNS, **dict(columns or {})}
     unit_of = dict(units or {})
     for name, unit in unit_of.items():

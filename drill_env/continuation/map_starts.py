@@ -15,6 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text
 from drill_env.starts import SHIPPED_MAPS, MapStarts, load_map_starts, shipped_map_starts  # noqa: F401
 
@@ -42,7 +43,7 @@ def build_map_starts(
 
     plane = smap.plane
     if plane.x_model != "wob" or plane.y_model not in ("torque", "voltage"):
-        raise ValueError("map starts need a (wob, drive) map: --x wob and --y torque, voltage or table_rpm")
+        raise ParameterError("x/y", "map starts need a (wob, drive) map: {name} wob and torque, voltage or table_rpm")
     rng = np.random.default_rng(seed)
     out: dict[str, Any] = {}
     for key in regions:

@@ -124,10 +124,14 @@ def test_bad_record_gets_one_error_line_and_nothing_is_written(shipped, tmp_path
     assert not (tmp_path / "out").exists()
 
 
-def test_rpm_message_names_the_fix(shipped, tmp_path):
+def test_rpm_message_names_the_fix(shipped, tmp_path, capsys):
+    """In Python the fix names the parameter (``units``); on the command line, its flag."""
     path, _ = _bad_records(shipped, tmp_path)["rpm_as_rad_s"]
-    with pytest.raises(RecordError, match="--units bit_speed=rpm"):
+    with pytest.raises(RecordError, match="pass units bit_speed=rpm") as exc:
         load_record(path)
+    assert "--" not in str(exc.value)
+    assert main(["validate", "--model", "drill_env/data/rig-calibrated.yaml", "--data", str(path)]) == 2
+    assert "pass --units bit_speed=rpm" in capsys.readouterr().err
 
 
 def test_bad_column_and_unit_maps(shipped, tmp_path):
@@ -137,8 +141,10 @@ def test_bad_column_and_unit_maps(shipped, tmp_path):
         parse_mapping("t=a,t=b", "columns")
     with pytest.raises(RecordError, match="wob='lbf' is not allowed"):
         load_record(shipped_record_path(), units={"wob": "lbf"})
-    with pytest.raises(RecordError, match="no such file"):
+    with pytest.raises(RecordError, match="^path .*missing.csv: no such file"):
         load_record(tmp_path / "missing.csv")
+    with pytest.raises(RecordError, match="^columns: unknown channel"):
+        parse_mapping("speed=x", "columns")
 
 
 @pytest.mark.parametrize(("order", "cutoff"), [(4, 10.0), (4, 40.0), (3, 7.0)])
