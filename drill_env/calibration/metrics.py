@@ -305,6 +305,10 @@ BREAKAWAY_FILTER_HZ = 50.0
 40 ms, and the validation's 10 Hz filter would take 0.1-0.3 N m off its peak (a held stall keeps its level)."""
 
 
+APPROACH_S = 0.25
+"""How long before a stick :func:`breakaway` averages the WOB over: the slip that led into it (s)."""
+
+
 def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs: float) -> dict[str, Any] | None:
     """What the bit holds before it breaks away: regular sticks against the long ones.
 
@@ -317,7 +321,11 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     set against it: the torque it held over the one the line gives at its WOB, and the most
     any regular stick at that WOB or more held. A long stick that holds far more than
     regular sticks at the same WOB broke away at was held by something the WOB does not
-    explain: the contact's age, or a drive that stopped pushing. ``None`` without sticks.
+    explain: the contact's age, or a drive that stopped pushing. Each stick's **approach**
+    WOB, the mean over the :data:`APPROACH_S` before it began (the slip that led into it),
+    sets a long stick against the regular sticks' WOBs before it began, not while it was held:
+    a long stick that began at a WOB no regular stick began at is one a model fitted on the
+    regular sticks has to extrapolate to. ``None`` without sticks.
     """
     phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
     torque_lp = lowpass(np.asarray(torque, dtype=float), fs, BREAKAWAY_FILTER_HZ)
@@ -326,7 +334,9 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     for a, b in phases:
         span = span_slice(a, b, fs)
         j = span.start + int(np.argmax(torque_lp[span]))
-        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j])))
+        before = wob_lp[max(span.start - int(round(APPROACH_S * fs)), 0) : span.start]
+        approach = float(np.mean(before)) if len(before) else float(wob_lp[span.start])
+        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j]), approach))
     if not rows:
         return None
     arr = np.array(rows)
@@ -346,10 +356,11 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
             "wob_p5_N": float(np.percentile(regular[:, 3], 5)),
             "wob_p95_N": float(np.percentile(regular[:, 3], 95)),
             "duration_median_s": float(np.median(regular[:, 1])),
+            "approach_wob_max_N": float(np.max(regular[:, 4])),
             "wob_exponent": None if line is None else line[1],
             "r": _correlation(lw, lt),
         }
-    for a, dur, torque, wob in arr[arr[:, 1] >= LONG_STICK_S]:
+    for a, dur, torque, wob, approach in arr[arr[:, 1] >= LONG_STICK_S]:
         at_wob = regular[regular[:, 3] >= wob] if len(regular) else regular
         out["long"].append(
             {
@@ -360,6 +371,8 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
                 "line_torque_Nm": None if line is None else line[0] * wob ** line[1],
                 "regular_at_wob": len(at_wob),
                 "regular_at_wob_max_Nm": float(np.max(at_wob[:, 2])) if len(at_wob) else None,
+                "approach_wob_N": approach,
+                "regular_approached_at_or_above": int(np.sum(regular[:, 4] >= approach)) if len(regular) else 0,
             }
         )
     return out

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from drill_env.calibration.metrics import SWING_TARGET
+from drill_env.calibration.metrics import APPROACH_S, SWING_TARGET
 
 __all__ = ["validation_lines"]
 
@@ -143,6 +143,16 @@ def _add_breakaway(lines: list[str], side: str, ba: dict | None) -> None:
             f"  long stick {st['start_s']:.2f} s ({st['duration_s']:.2f} s) held {st['torque_Nm']:.2f} N m at "
             f"{st['wob_N']:.0f} N{line}{most}"
         )
+        if reg is not None:  # the WOB of the slip that led into it, against the regular sticks'
+            above = st["regular_approached_at_or_above"]
+            lines.append(
+                f"    it began at a WOB of {st['approach_wob_N']:.0f} N (mean of the {APPROACH_S:g} s before); "
+                + (
+                    f"no regular stick began that high (at most {reg['approach_wob_max_N']:.0f} N)"
+                    if above == 0
+                    else f"{above} regular sticks began at that WOB or more"
+                )
+            )
 
 
 def _add_wob_answer(lines: list[str], wob: dict) -> None:

@@ -125,6 +125,30 @@ def test_break_away_reads_the_regular_sticks_line_and_sets_a_long_stick_against_
     assert held["long"][0]["line_torque_Nm"] is None
 
 
+def test_break_away_sets_the_wob_a_long_stick_began_at_against_the_regular_sticks():
+    """The approach WOB is the slip's before the stick: a long stick begun above every regular one is named so."""
+    t = np.arange(20000) / FS
+    bit = np.full_like(t, 12.0)
+    torque = np.full_like(t, 1.5)
+    wob = np.full_like(t, 550.0)
+    for a in np.arange(0.5, 14.0, 0.5):  # regular sticks, each begun from a slip at 550-600 N
+        i0, i1 = int(a * FS), int((a + 0.05) * FS)
+        wob[i0 - 300 : i1] = 550.0 + 50.0 * (a % 1.0)
+        bit[i0:i1] = 0.1
+        torque[i0:i1] = np.linspace(2.0, 2.6, i1 - i0)
+    i0, i1 = int(16.0 * FS), int(17.0 * FS)  # the long stick, begun from a slip at 650 N
+    wob[i0 - 400 : i1] = 650.0
+    bit[i0:i1] = 0.05
+    torque[i0:i1] = 3.0
+    (long,) = breakaway(bit, torque, wob, FS)["long"]
+    assert long["approach_wob_N"] == pytest.approx(650.0, abs=1.0) and long["regular_approached_at_or_above"] == 0
+    reg = breakaway(bit, torque, wob, FS)["regular"]
+    assert reg["approach_wob_max_N"] == pytest.approx(575.0, abs=1.0)
+    # begun at the regular sticks' own WOB, it is counted among them
+    wob[i0 - 400 : i1] = 560.0
+    assert breakaway(bit, torque, wob, FS)["long"][0]["regular_approached_at_or_above"] > 0
+
+
 def test_the_long_records_long_stick_is_a_measured_stall_and_replay_cannot_tell_one():
     """Through the 36 s record's long stick the motor stood still too: the cleaned top speed averages near 0."""
     report, _, _ = validate(preset("rig-calibrated"), load_record(shipped_record_path("long")))
@@ -143,6 +167,9 @@ def test_the_long_records_long_stick_is_a_measured_stall_and_replay_cannot_tell_
     # the stall held a third more than regular sticks at its WOB or above broke away at
     (long,) = whole["breakaway"]["measured"]["long"]
     assert long["torque_Nm"] > 1.2 * long["regular_at_wob_max_Nm"] and long["regular_at_wob"] >= 5
+    # and it began from the record's heaviest slip: no regular stick began at its WOB (647 N, at most 611 N)
+    assert long["regular_approached_at_or_above"] == 0
+    assert long["approach_wob_N"] > 1.04 * whole["breakaway"]["measured"]["regular"]["approach_wob_max_N"]
 
 
 def test_closed_loop_validate_reports_the_top_swing_and_stalls_per_window(tmp_path, capsys):
