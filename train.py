@@ -4,6 +4,7 @@
     python train.py --algo sac --timesteps 200000 --seed 1 --out runs/sac-1
     python train.py --algo sac --library sbx --config configs/sac_sbx.yml   # SAC on JAX
     python train.py --resume runs/ppo                 # continue a run where it stopped
+    python train.py --seeds 0 1 2 3 4 --out runs/ppo  # five runs in turn: runs/ppo-0 .. runs/ppo-4
 
 The run folder holds, as the rl-zoo's do: ``model.zip`` (latest), ``best_model.zip``
 (best periodic evaluation), ``vecnormalize.pkl``, ``config.yml`` (the hyperparameters
@@ -21,6 +22,7 @@ policy then learns a correction added to that classical controller's action
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -274,8 +276,30 @@ def train(args: TrainArgs) -> Path:
     return run
 
 
-def parse_args(argv: list[str] | None = None) -> TrainArgs:
-    """Parse the command line into :class:`TrainArgs`."""
+def parse_runs(argv: list[str] | None = None) -> list[TrainArgs]:
+    """The runs a command line asks for: one, or one per ``--seeds`` entry (each its own folder)."""
+    seeds: list[int] = []
+    args = parse_args(argv, seeds)
+    if not seeds:
+        return [args]
+    if args.resume:
+        raise ValueError("--seeds trains new runs; --resume continues one: give one of them")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds {' '.join(map(str, seeds))}: a seed is given twice")
+    runs = []
+    for seed in seeds:
+        if args.out is None:
+            out = None  # runs/<algo>-<seed>
+        elif "{seed}" in args.out:
+            out = args.out.replace("{seed}", str(seed))
+        else:
+            out = f"{args.out}-{seed}"
+        runs.append(dataclasses.replace(args, seed=seed, out=out))
+    return runs
+
+
+def parse_args(argv: list[str] | None = None, seeds: list[int] | None = None) -> TrainArgs:
+    """Parse the command line into :class:`TrainArgs`; ``--seeds`` go into ``seeds`` (see :func:`parse_runs`)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     d = TrainArgs()
     parser.add_argument("--algo", default=d.algo, choices=ALGOS, help=f"algorithm (default {d.algo})")
@@ -289,6 +313,14 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     parser.add_argument("--config", default=d.config, help="zoo-style YAML (default configs/<algo>.yml)")
     parser.add_argument("--timesteps", type=int, default=d.timesteps, help="total env steps (default: the config's)")
     parser.add_argument("--seed", type=int, default=d.seed, help=f"seed of the envs and the model (default {d.seed})")
+    parser.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="SEED",
+        help="train one run per seed, in turn (--out gets -<seed> appended, or fills a {seed} in it)",
+    )
     parser.add_argument("--out", default=d.out, help="run folder (default runs/<algo>-<seed>)")
     parser.add_argument("--resume", default=d.resume, help="run folder to continue (up to --timesteps in total)")
     parser.add_argument(
@@ -313,6 +345,9 @@ def parse_args(argv: list[str] | None = None) -> TrainArgs:
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     ns = parser.parse_args(argv)
     values = vars(ns)
+    many = values.pop("seeds")  # parse_runs makes one TrainArgs per seed
+    if seeds is not None and many:
+        seeds.extend(many)
     if values.pop("no_progress_old"):
         print("train.py: --no-progress is deprecated; use --quiet", file=sys.stderr)
         values["progress"] = False
@@ -338,7 +373,8 @@ def saved_steps(run: Path) -> int | None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; bad input prints one line and exits 2."""
     try:
-        train(parse_args(argv))
+        for args in parse_runs(argv):
+            train(args)
     except ValueError as exc:
         print(f"train.py: error: {error_text(exc)}", file=sys.stderr)
         return 2

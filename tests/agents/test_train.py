@@ -263,3 +263,21 @@ def test_policy_kwargs_are_parsed_not_evaluated():
         for name, entry in yaml.safe_load(path.read_text()).items():
             if isinstance(entry, dict) and isinstance(entry.get("policy_kwargs"), str):
                 assert isinstance(parse_policy_kwargs(entry["policy_kwargs"], f"{path.name}: {name}"), dict)
+
+
+def test_seeds_make_one_run_per_seed_each_in_its_own_folder():
+    """`--seeds 0 1 2` names runs/<out>-0 .. -2 (or fills {seed}); a repeated seed and --resume are refused."""
+    from train import parse_runs
+
+    runs = parse_runs(["--seeds", "0", "1", "2", "--out", "runs/ppo-wave"])
+    assert [(r.seed, r.out) for r in runs] == [(0, "runs/ppo-wave-0"), (1, "runs/ppo-wave-1"), (2, "runs/ppo-wave-2")]
+    assert [r.out for r in parse_runs(["--seeds", "3", "4", "--out", "runs/s{seed}/ppo"])] == [
+        "runs/s3/ppo",
+        "runs/s4/ppo",
+    ]
+    assert [(r.seed, r.out) for r in parse_runs(["--seeds", "5"])] == [(5, None)]  # the default runs/<algo>-5
+    assert [(r.seed, r.out) for r in parse_runs(["--seed", "7"])] == [(7, None)]
+    with pytest.raises(ValueError, match="given twice"):
+        parse_runs(["--seeds", "1", "1"])
+    with pytest.raises(ValueError, match="--resume"):
+        parse_runs(["--seeds", "1", "2", "--resume", "runs/x"])
