@@ -44,6 +44,33 @@ from drill_env.io import INTERRUPTED, atomic_write_text
 
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 
+BEST_CONFIGS: dict[tuple[str, str, str], str] = {
+    ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo.yml",
+    ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
+    ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",
+    ("drill_env/DrillRig-v0", "ppo", "sb3"): "ppo_rig.yml",
+    ("drill_env/DrillRigCalibrated-v0", "ppo", "sb3"): "ppo_rig_residual.yml",
+    ("drill_env/DrillRigCalibrated-v0", "ppo_lstm", "sb3"): "ppo_lstm_rig.yml",
+    ("drill_env/DrillStringWave-v0", "ppo", "sb3"): "ppo_wave.yml",
+}
+"""The config a run takes without ``--config``: per (env, algorithm, library), the shipped entry
+docs/results.md names as the best; any other combination takes ``configs/<algo>.yml``."""
+
+
+def default_config(env: str, algo: str, library: str) -> tuple[str, str | None]:
+    """The config file a run takes without ``--config``, and a line saying why (or ``None``)."""
+    root = Path(__file__).parent / "configs"
+    name = BEST_CONFIGS.get((env, algo, library))
+    if name is not None:
+        return str(root / name), f"config configs/{name}: the best shipped entry for {env} and {algo} (docs/results.md)"
+    if (env, algo, "sbx") in BEST_CONFIGS and library == "sb3":
+        best = BEST_CONFIGS[(env, algo, "sbx")]
+        return str(root / f"{algo}.yml"), (
+            f"config configs/{algo}.yml on SB3; the results' {algo} is the JAX route: "
+            f"--library sbx (configs/{best}), pip install 'drill_env[sbx]'"
+        )
+    return str(root / f"{algo}.yml"), None
+
 
 @dataclass
 class TrainArgs:
@@ -52,7 +79,7 @@ class TrainArgs:
     algo: str = "ppo"  # ppo, sac, ppo_lstm, tqc or crossq (agents.algorithms)
     library: str = "sb3"  # sb3 (PyTorch) or sbx (JAX; the sbx extra)
     env: str = "drill_env/DrillString-v0"  # registered environment id
-    config: str | None = None  # zoo-style YAML; default configs/<algo>.yml
+    config: str | None = None  # zoo-style YAML; default the best shipped one (BEST_CONFIGS), else configs/<algo>.yml
     timesteps: int | None = None  # total env steps; default the config's n_timesteps
     seed: int = 0  # seeds the policy and the training envs
     out: str | None = None  # run folder; default runs/<algo>-<seed>
@@ -221,7 +248,11 @@ def train(args: TrainArgs) -> Path:
             raise ValueError(f"--resume {run}: no model.zip to continue from")
         saved = yaml.safe_load((run / "args.yml").read_text())
         args = TrainArgs(**{**saved, "resume": str(run), "timesteps": args.timesteps or saved.get("timesteps")})
-    config = args.config or str(Path(__file__).parent / "configs" / f"{args.algo}.yml")
+    config = args.config
+    if config is None:
+        config, why = default_config(args.env, args.algo, args.library)
+        if why and not args.resume:
+            print(f"train.py: {why}", file=sys.stderr)
     hp = load_hyperparams(config, args.env)
     total = int(args.timesteps or hp.get("n_timesteps", 200_000))
     if total < 1:
@@ -310,7 +341,11 @@ def parse_args(argv: list[str] | None = None, seeds: list[int] | None = None) ->
         help=f"sb3 (PyTorch) or sbx (JAX, pip install 'drill_env[sbx]'; default {d.library})",
     )
     parser.add_argument("--env", default=d.env, help=f"Gymnasium env id (default {d.env})")
-    parser.add_argument("--config", default=d.config, help="zoo-style YAML (default configs/<algo>.yml)")
+    parser.add_argument(
+        "--config",
+        default=d.config,
+        help="zoo-style YAML (default: the best shipped entry for the env and algorithm, else configs/<algo>.yml)",
+    )
     parser.add_argument("--timesteps", type=int, default=d.timesteps, help="total env steps (default: the config's)")
     parser.add_argument("--seed", type=int, default=d.seed, help=f"seed of the envs and the model (default {d.seed})")
     parser.add_argument(

@@ -281,3 +281,18 @@ def test_seeds_make_one_run_per_seed_each_in_its_own_folder():
         parse_runs(["--seeds", "1", "1"])
     with pytest.raises(ValueError, match="--resume"):
         parse_runs(["--seeds", "1", "2", "--resume", "runs/x"])
+
+
+def test_without_a_config_a_run_takes_the_best_shipped_entry_for_its_env():
+    """BEST_CONFIGS: every entry exists and holds its env; other pairs take configs/<algo>.yml; SAC on SB3 says so."""
+    from train import BEST_CONFIGS, default_config
+
+    for (env, algo, library), name in BEST_CONFIGS.items():
+        path = ROOT / "configs" / name
+        assert path.is_file() and env in yaml.safe_load(path.read_text()), name
+        got, why = default_config(env, algo, library)
+        assert Path(got).name == name and name in why
+    assert Path(default_config("drill_env/DrillRig-v0", "ppo", "sb3")[0]).name == "ppo_rig.yml"
+    got, why = default_config("drill_env/DrillString-v0", "sac", "sb3")
+    assert Path(got).name == "sac.yml" and "--library sbx" in why and "sac_sbx.yml" in why
+    assert default_config("drill_env/DrillRig-v0", "tqc", "sbx") == (str(ROOT / "configs" / "tqc.yml"), None)
