@@ -229,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         "--policy", help="trained model zip (vecnormalize.pkl and the run's env keywords beside it are used)"
     )
     group.add_argument(
-        "--controller", choices=sorted([*CONTROLLERS, *WAVE_BASELINES]), default=None, help="classical controller"
+        "--controller", choices=sorted({*CONTROLLERS, *WAVE_BASELINES}), default=None, help="classical controller"
     )
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes (default 10)")
     parser.add_argument("--seed", type=int, default=1000, help="seed of the first episode (default 1000)")
