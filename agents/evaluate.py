@@ -183,28 +183,45 @@ def evaluate(
 
 
 def plot_episode(result: dict[str, Any], path: str) -> None:
-    """Top and bottom speed, bottom angle, motor current, WOB and drive actions (Fig. 10 style)."""
+    """The first episode as the paper's Fig. 10 draws one, with the share of each step stuck.
+
+    Speeds, the stuck share, the bottom angle, the motor current, the WOB and the actions.
+    Panels of channels an env does not have (no motor on the wave tier, no WOB off bottom)
+    are left out.
+    """
     from drill_env.plotting import plt, save_figure
 
     tr = result["_first_trace"]
     t = np.arange(len(tr["top"])) * result["_dt"]
-    fig, ax = plt.subplots(5, 1, figsize=(10, 11), sharex=True, constrained_layout=True)
-    ax[0].plot(t, tr["top"], label="top")
-    ax[0].plot(t, tr["bit"], label="bottom (bit)")
-    ax[0].set_ylabel("speed (rad/s)")
-    ax[0].legend(loc="upper right")
-    ax[1].plot(t, tr["bit_angle"], color="tab:purple")
-    ax[1].set_ylabel("bottom angle (rad)")
-    ax[2].plot(t, tr["current"], color="tab:green")
-    ax[2].set_ylabel("motor current (A)")
-    ax[3].plot(t, tr["wob"] / 1e3, color="tab:brown", label="WOB at the bit")
-    ax[3].plot(t, tr["wob_target"] / 1e3, color="k", ls=":", label="target (as it was at each step)")
-    ax[3].set_ylabel("WOB (kN)")
-    ax[3].legend(loc="upper right")
-    ax[4].plot(t, tr["a0"], label="drive action")
-    ax[4].plot(t, tr["a1"], label="WOB action")
-    ax[4].set(ylabel="action", xlabel="time (s)", ylim=(-1.1, 1.1))
-    ax[4].legend(loc="upper right")
+    has_current = bool(np.any(tr["current"] != 0.0))
+    has_wob = bool(np.any(tr["wob"] != 0.0) or np.any(tr["wob_target"] != 0.0))
+    panels = ["speed", "stick", *(["angle", "current"] if has_current else []), *(["wob"] if has_wob else []), "action"]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.2 * len(panels)), sharex=True, constrained_layout=True)
+    ax = dict(zip(panels, axes))
+    ax["speed"].plot(t, tr["top"], label="top")
+    ax["speed"].plot(t, tr["bit"], label="bottom (bit)")
+    rpm = result["per_episode"][0].get("rpm") if result.get("per_episode") else None
+    if rpm:  # the wave tier's episodes draw their target speed
+        ax["speed"].axhline(float(rpm) * 2 * np.pi / 60, color="k", ls=":", label="bit speed target")
+    ax["speed"].set_ylabel("speed (rad/s)")
+    ax["speed"].legend(loc="upper right")
+    ax["stick"].fill_between(t, tr["stick"], step="pre", color="tab:red", alpha=0.6)
+    ax["stick"].set(ylabel="stuck share", ylim=(-0.05, 1.05))
+    if has_current:
+        ax["angle"].plot(t, tr["bit_angle"], color="tab:purple")
+        ax["angle"].set_ylabel("bottom angle (rad)")
+        ax["current"].plot(t, tr["current"], color="tab:green")
+        ax["current"].set_ylabel("motor current (A)")
+    if has_wob:
+        ax["wob"].plot(t, tr["wob"] / 1e3, color="tab:brown", label="WOB at the bit")
+        ax["wob"].plot(t, tr["wob_target"] / 1e3, color="k", ls=":", label="target (as it was at each step)")
+        ax["wob"].set_ylabel("WOB (kN)")
+        ax["wob"].legend(loc="upper right")
+    ax["action"].plot(t, tr["a0"], label="drive action")
+    if has_wob:
+        ax["action"].plot(t, tr["a1"], label="WOB action")
+    ax["action"].set(ylabel="action", xlabel="time (s)", ylim=(-1.1, 1.1))
+    ax["action"].legend(loc="upper right")
     fig.suptitle(f"{result['label']} on {result['env']} (episode 1)")
     save_figure(fig, path)
 
