@@ -230,7 +230,18 @@ def main(argv: list[str] | None = None) -> int:
         print("\nIQM [95 % stratified-bootstrap interval] over training seeds:\n")
         print(summary_table(summary))
     if args.json:
-        payload = {"tiers": args.tier, "episodes": args.episodes, "seed": args.seed, "rows": rows, "summary": summary}
+        import drill_env
+
+        shown = sys.argv[1:] if argv is None else argv
+        payload = {
+            "command": " ".join(["python -m agents.compare", *shown]),  # what made this file, and with what
+            "version": drill_env.__version__,
+            "tiers": args.tier,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "rows": rows,
+            "summary": summary,
+        }
         atomic_write_text(args.json, json.dumps(jsonable(payload), indent=2, allow_nan=False) + "\n")
     return 0
 

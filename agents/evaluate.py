@@ -222,7 +222,9 @@ def plot_episode(result: dict[str, Any], path: str) -> None:
         ax["action"].plot(t, tr["a1"], label="WOB action")
     ax["action"].set(ylabel="action", xlabel="time (s)", ylim=(-1.1, 1.1))
     ax["action"].legend(loc="upper right")
-    fig.suptitle(f"{result['label']} on {result['env']} (episode 1)")
+    import textwrap
+
+    fig.suptitle(textwrap.fill(f"{result['label']} on {result['env']} (episode 1)", 110), fontsize="medium")
     save_figure(fig, path)
 
 
