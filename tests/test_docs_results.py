@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -13,12 +15,17 @@ def _cells(row: str) -> str:
     return "|" + row.split("|", 2)[2]
 
 
-def test_the_wave_tiers_tables_are_the_compare_runs():
-    """docs/wave.md's summary and per-seed tables, and docs/results.md's row, from results/wave-compare.json."""
+WAVE_RESULTS = sorted((ROOT / "results").glob("wave-compare*.json"))
+
+
+@pytest.mark.parametrize("path", WAVE_RESULTS, ids=[p.stem for p in WAVE_RESULTS])
+def test_the_wave_tiers_tables_are_the_compare_runs(path):
+    """wave.md's summary and per-seed tables, and Well A's row in results.md, from results/wave-compare*.json."""
     from agents.compare import summary_table
 
-    result = json.loads((ROOT / "results" / "wave-compare.json").read_text())
+    result = json.loads(path.read_text())
     assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
+    assert result["command"].startswith("python -m agents.compare") and result["version"]
     wave, results = ((ROOT / "docs" / name).read_text() for name in ("wave.md", "results.md"))
     for row in summary_table(result["summary"]).splitlines()[2:]:
         assert _cells(row) in wave, row
@@ -35,4 +42,5 @@ def test_the_wave_tiers_tables_are_the_compare_runs():
         f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}] ({s['stick_iqm']:.4f})"
         for s in (by_tier[t] for t in result["tiers"])
     )
-    assert quoted in results
+    if path.stem == "wave-compare":  # Well A's, which results.md quotes
+        assert quoted in results
