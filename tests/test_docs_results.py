@@ -20,13 +20,13 @@ WAVE_RESULTS = sorted((ROOT / "results").glob("wave-compare*.json"))
 
 @pytest.mark.parametrize("path", WAVE_RESULTS, ids=[p.stem for p in WAVE_RESULTS])
 def test_the_wave_tiers_tables_are_the_compare_runs(path):
-    """wave.md's summary and per-seed tables, and Well A's row in results.md, from results/wave-compare*.json."""
+    """wave_control.md's summary and per-seed tables, and Well A's row in results.md, from the results files."""
     from agents.compare import summary_table
 
     result = json.loads(path.read_text())
     assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
     assert result["command"].startswith("python -m agents.compare") and result["version"]
-    wave, results = ((ROOT / "docs" / name).read_text() for name in ("wave.md", "results.md"))
+    wave, results = ((ROOT / "docs" / name).read_text() for name in ("wave_control.md", "results.md"))
     for row in summary_table(result["summary"]).splitlines()[2:]:
         assert _cells(row) in wave, row
     ppo = [s for s in result["summary"] if s["seeds"] == 5]
