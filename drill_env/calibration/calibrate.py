@@ -565,7 +565,7 @@ def validate(
         # the record's WOB against its own bit: whether it is an input or answers the bit
         "wob_answer": wob_answer(data.t, rec.wob, rec.bit_speed, rec.bit_torque, data.fs, window_s),
         # the record's drive: its torque-speed line and what its stalls hold against it
-        "drive_line": drive_line(data.t, rec.top_speed, rec.bit_torque, data.fs, rec.bit_speed),
+        "drive_line": drive_line(data.t, rec.top_speed, rec.bit_torque, data.fs, rec.bit_speed, window_s=window_s),
         # how far the free-running model is from a stall: the bit's friction it takes
         "stall_margin": stall_margin(params, data, wob) if mode == "closed-loop" else None,
     }

@@ -223,7 +223,9 @@ def wob_answer(
     """How a record's WOB moves with its bit: per window and over the whole record (raw rates; filtered here).
 
     Per window (cut as :func:`compare_windows` cuts them): the WOB's median and standard
-    deviation (N) and its correlation with the bit speed and with the torque on bit. Over
+    deviation (N), its correlation with the bit speed and with the torque on bit, and the
+    mean torque on bit while the bit slips (``None`` if it never does: the friction's level,
+    which a WOB-proportional law would scale with the WOB's median). Over
     the record, the same and the least-squares line ``W = a + b T`` of the WOB on the torque
     (SciPy's ``linregress``), with its ``r^2``: a WOB that is an input the rig holds is
     uncorrelated with the bit's motion; one that rises with the torque answers it, and a
@@ -234,11 +236,14 @@ def wob_answer(
     w, b, q = (lowpass(x, fs, STICK_FILTER_HZ) for x in (wob, bit_speed, torque))
 
     def measures(m: np.ndarray | slice) -> dict[str, Any]:
+        slipping = b[m] >= STUCK_SPEED
         return {
             "wob_median_N": float(np.median(w[m])),
             "wob_sd_N": float(np.std(w[m])),
             "r_bit_speed": _correlation(w[m], b[m]),
             "r_torque": _correlation(w[m], q[m]),
+            # the friction's level, sticks and stalls left out (a held stall would raise it)
+            "slip_torque_Nm": float(np.mean(q[m][slipping])) if slipping.any() else None,
         }
 
     windows = [{"t0": t0, "t1": t1, **measures(m)} for t0, t1, m in window_spans(t, fs, window_s)]
@@ -257,6 +262,7 @@ def drive_line(
     fs: float,
     bit_speed: np.ndarray | None = None,
     mask: np.ndarray | None = None,
+    window_s: float | None = None,
 ) -> dict[str, Any] | None:
     """The drive's torque-speed line read off a record by equation error (raw rates; filtered here).
 
@@ -269,7 +275,10 @@ def drive_line(
     torque each holds: a drive whose torque is limited below its line cannot hold more
     than ``u0`` at a standstill, so a stall that holds more says the line itself, not a
     limit under it, sets the ceiling. ``mask``: the samples the line may use (a fit's
-    blocks; the signals are filtered whole). ``None`` when the top never turns.
+    blocks; the signals are filtered whole). ``window_s`` adds each window's stall torque
+    with the record's damping and inertia held (``windows``; a window where the top never
+    turns gets ``None``): a drive whose voltage drifts would move it. ``None`` when the top
+    never turns.
     """
     w = lowpass(top_speed, fs, STICK_FILTER_HZ)
     q = lowpass(torque, fs, STICK_FILTER_HZ)
@@ -292,6 +301,15 @@ def drive_line(
         "r2": float(1.0 - np.var(resid) / np.var(q[turning])),
         "stalls": [],
     }
+    if window_s is not None:
+        at_rest = q + coef[1] * w + coef[2] * dw  # each sample's u0 on the record's line
+        out["windows"] = []
+        for t0, t1, m in window_spans(t, fs, window_s):
+            sel = turning.copy()
+            sel[~m] = False
+            out["windows"].append(
+                {"t0": t0, "t1": t1, "stall_torque_Nm": float(np.mean(at_rest[sel])) if sel.any() else None}
+            )
     if bit_speed is not None:
         b = lowpass(bit_speed, fs, STICK_FILTER_HZ)
         for a0, a1 in stall_phases(w, b, fs):

@@ -161,13 +161,27 @@ def _add_wob_answer(lines: list[str], wob: dict) -> None:
     def r(v: float | None) -> str:
         return "-" if v is None else f"{v:+.2f}"
 
+    def per_wob(w: dict) -> str:
+        slip = w.get("slip_torque_Nm")
+        if slip is None or w["wob_median_N"] <= 0:
+            return "-"
+        return f"{1000.0 * slip / w['wob_median_N']:.2f}"
+
     lines.append(
-        "the record's WOB (10 Hz low-passed): median, spread, correlation with the bit speed and with the torque"
+        "the record's WOB (10 Hz low-passed): median, spread, correlation with the bit speed and with the torque; "
+        "the torque on bit while the bit slips, and per kN of the WOB's median"
     )
-    lines.append(f"{'window':9s} {'median N':>9s} {'sd N':>6s} {'r(bit speed)':>13s} {'r(torque)':>10s}")
+    lines.append(
+        f"{'window':9s} {'median N':>9s} {'sd N':>6s} {'r(bit speed)':>13s} {'r(torque)':>10s} "
+        f"{'slip T N m':>11s} {'per kN':>7s}"
+    )
     rows = [(f"{w['t0']:4.0f}-{w['t1']:<4.0f}s", w) for w in wob["windows"]] + [("record", wob["record"])]
     for label, w in rows:
-        cells = f"{w['wob_median_N']:9.1f} {w['wob_sd_N']:6.1f} {r(w['r_bit_speed']):>13s} {r(w['r_torque']):>10s}"
+        slip = w.get("slip_torque_Nm")
+        cells = (
+            f"{w['wob_median_N']:9.1f} {w['wob_sd_N']:6.1f} {r(w['r_bit_speed']):>13s} {r(w['r_torque']):>10s} "
+            f"{'-' if slip is None else f'{slip:.3f}':>11s} {per_wob(w):>7s}"
+        )
         lines.append(f"{label:9s} {cells}")
     line = wob["record"]["on_torque"]
     if line:
@@ -187,6 +201,11 @@ def _add_drive_line(lines: list[str], line: dict | None) -> None:
         f"{line['damping_Nms_per_rad']:.4f} N m s/rad x w_top - {line['top_inertia_kgm2']:.3g} kg m^2 x dw_top/dt "
         f"(r^2 {line['r2']:.2f})"
     )
+    if line.get("windows"):
+        at_rest = " ".join(
+            "-" if w["stall_torque_Nm"] is None else f"{w['stall_torque_Nm']:.3f}" for w in line["windows"]
+        )
+        lines.append(f"  its stall torque per window, the damping and inertia held: {at_rest} N m")
     for st in line["stalls"]:
         side = "above" if st["over_line"] > 0 else "below"
         lines.append(

@@ -49,3 +49,29 @@ def test_the_shipped_record_stalls_above_its_drive_line(shipped_long):
     assert 3.4 < line["stall_torque_Nm"] < 3.9 and line["r2"] > 0.8
     assert len(line["stalls"]) == 1
     assert line["stalls"][0]["over_line"] > 0.05
+
+
+def test_each_windows_stall_torque_follows_a_drive_that_steps_between_windows():
+    fs = 1000.0
+    t, w, torque = _line_record(3.6, 0.17, 0.0025)
+    torque[t >= 4.0] += 0.2  # the voltage steps up at the second window: its line sits 0.2 N m higher
+    line = drive_line(t, w, torque, fs, window_s=4.0)
+    first, second = (win["stall_torque_Nm"] for win in line["windows"])
+    assert abs(first - 3.6) < 0.03 and abs(second - 3.8) < 0.03
+    assert [(win["t0"], win["t1"]) for win in line["windows"]] == [(0.0, 4.0), (4.0, 8.0)]
+    assert "windows" not in drive_line(t, w, torque, fs)  # only when asked
+
+
+def test_the_slip_torque_leaves_the_sticks_out():
+    from drill_env.calibration.metrics import wob_answer
+
+    fs = 1000.0
+    t = np.arange(8000) / fs
+    stuck = (t % 2.0) < 0.4  # a fifth of the time stuck, at 4 N m; slipping at 2 N m
+    bit = np.where(stuck, 0.0, 10.0)
+    torque = np.where(stuck, 4.0, 2.0)
+    wob = np.full_like(t, 600.0)
+    answer = wob_answer(t, wob, bit, torque, fs)
+    for win in answer["windows"] + [answer["record"]]:
+        assert abs(win["slip_torque_Nm"] - 2.0) < 0.1  # the mean of all would be 2.4
+    assert wob_answer(t, wob, np.zeros_like(t), torque, fs)["record"]["slip_torque_Nm"] is None
