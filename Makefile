@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install --quiet --upgrade pip
 	# torch first, pinned: the CPU build on this disk (a bare `torch` would pull CUDA)
 	$(BIN)/pip install --quiet -c constraints.txt torch==2.13.0
-	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev,sbx]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[dev,sbx,docs]'
 	# compile the numba kernels once, into the cache the first runs and the tests read
 	$(BIN)/python -m drill_env compile
 	touch $(STAMP)
@@ -29,8 +29,8 @@ demo: $(STAMP)
 		--json out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
 
 lint: $(STAMP)
-	$(BIN)/ruff check drill_env agents tests train.py
-	$(BIN)/ruff format --check drill_env agents tests train.py
+	$(BIN)/ruff check drill_env agents tests train.py docs
+	$(BIN)/ruff format --check drill_env agents tests train.py docs
 
 test: $(STAMP) lint
 	# a cache compiled from older sources is dropped and rebuilt (numba keys it on one file only)

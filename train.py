@@ -329,9 +329,9 @@ def parse_runs(argv: list[str] | None = None) -> list[TrainArgs]:
     return runs
 
 
-def parse_args(argv: list[str] | None = None, seeds: list[int] | None = None) -> TrainArgs:
-    """Parse the command line into :class:`TrainArgs`; ``--seeds`` go into ``seeds`` (see :func:`parse_runs`)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python train.py`` (the docs' command checks parse with it too)."""
+    parser = argparse.ArgumentParser(prog="python train.py", description=__doc__.splitlines()[0])
     d = TrainArgs()
     parser.add_argument("--algo", default=d.algo, choices=ALGOS, help=f"algorithm (default {d.algo})")
     parser.add_argument(
@@ -378,7 +378,12 @@ def parse_args(argv: list[str] | None = None, seeds: list[int] | None = None) ->
         "--no-progress", dest="no_progress_old", action="store_true", help="deprecated spelling of --quiet"
     )
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
-    ns = parser.parse_args(argv)
+    return parser
+
+
+def parse_args(argv: list[str] | None = None, seeds: list[int] | None = None) -> TrainArgs:
+    """Parse the command line into :class:`TrainArgs`; ``--seeds`` go into ``seeds`` (see :func:`parse_runs`)."""
+    ns = make_parser().parse_args(argv)
     values = vars(ns)
     many = values.pop("seeds")  # parse_runs makes one TrainArgs per seed
     if seeds is not None and many:

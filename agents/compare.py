@@ -182,8 +182,8 @@ def summary_table(summary: list[dict]) -> str:
 
 
 @interruptible("python -m agents.compare")
-def main(argv: list[str] | None = None) -> int:
-    """Command line."""
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m agents.compare`` (the docs' command checks parse with it too)."""
     from agents.tiers import TIERS
 
     parser = argparse.ArgumentParser(
@@ -209,7 +209,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", help="write the per-seed rows and the seed statistics as JSON")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="env keywords for every env")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line."""
+    from agents.tiers import TIERS
+
+    args = make_parser().parse_args(argv)
     try:
         for t in args.tier:
             if t not in TIERS:

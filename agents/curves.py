@@ -73,13 +73,18 @@ def plot_curves(runs: list[str], path: str) -> None:
     save_figure(fig, path)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Command line; bad input prints one line naming the problem and exits 2."""
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m agents.curves`` (the docs' command checks parse with it too)."""
     parser = argparse.ArgumentParser(prog="python -m agents.curves", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", nargs="+", required=True, help="run folders written by train.py")
     parser.add_argument("--plot", default="curves.png", help="PNG to write (default curves.png)")
     parser.add_argument("--out", dest="plot", action=DeprecatedFlag, new="--plot")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line; bad input prints one line naming the problem and exits 2."""
+    args = make_parser().parse_args(argv)
     try:
         plot_curves(args.runs, args.plot)
     except ValueError as exc:

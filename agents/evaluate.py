@@ -235,8 +235,8 @@ PICKLE_WARNING = (
 
 
 @interruptible("python -m agents.evaluate")
-def main(argv: list[str] | None = None) -> int:
-    """Command line; bad input prints one line naming the problem and exits 2."""
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m agents.evaluate`` (the docs' command checks parse with it too)."""
     parser = argparse.ArgumentParser(
         prog="python -m agents.evaluate",
         description=__doc__.splitlines()[0],
@@ -266,7 +266,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY:VALUE", help="extra env keywords")
     parser.add_argument("--json", help="write metrics as JSON")
     parser.add_argument("--plot", help="write the first episode's plot")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line; bad input prints one line naming the problem and exits 2."""
+    args = make_parser().parse_args(argv)
     try:
         env_kwargs = {**parse_env_kwargs(args.env_kwargs), **model_overrides(args.set)}
         if args.surface_only:

@@ -325,15 +325,20 @@ def write_best(spec: SweepSpec, rows: list[dict[str, Any]], path: Path) -> dict[
     return entry
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Command line; bad input prints one line and exits 2."""
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m agents.sweep`` (the docs' command checks parse with it too)."""
     parser = argparse.ArgumentParser(prog="python -m agents.sweep", description=__doc__.splitlines()[0])
     parser.add_argument("--config", required=True, help="sweep file (YAML), e.g. sweeps/sac.yml")
     parser.add_argument("--out", help="sweep folder: trials, Ray state, results (default sweeps/runs/<name>)")
     parser.add_argument("--address", help="join this Ray cluster (e.g. 'auto'); default: a local Ray instance")
     parser.add_argument("--json", help="also write the results table as JSON here")
     parser.add_argument("--quiet", action="store_true", help="no Ray progress output")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line; bad input prints one line and exits 2."""
+    args = make_parser().parse_args(argv)
     try:
         spec = load_sweep(args.config)
         out = Path(args.out or ROOT / "sweeps" / "runs" / spec.name)

@@ -2,7 +2,7 @@
 # stiffnesses and inertias +-10 %, dampings +-20 %, friction +-3 %, Stribeck decay +-10 %).
 # 64 envs x 64 steps keep the 4096-sample rollout of 16 x 256 but call the policy a
 # quarter as often, and 1024-sample minibatches halve the gradient steps: learn() runs
-# about twice as fast on 2 cores with the same success (docs/agents.md, docs/benchmarks.md).
+# about twice as fast on 2 cores with the same success (docs/agents_benchmark.md, docs/benchmarks.md).
 drill_env/DrillString-v0: &drill
   n_envs: 64
   n_timesteps: !!float 1e6

@@ -2,7 +2,7 @@
 # period late, as `agents.compare --surface-only` evaluates), the bit observer's estimates
 # (observer: true), a randomised plant and drift, rl-zoo format. 2M steps with the
 # learning rate decaying linearly to 0 (lin_3e-4): at 1M steps and a constant rate the
-# drift tier reached 83 % (docs/agents.md).
+# drift tier reached 83 % (docs/agents_surface.md).
 drill_env/DrillString-v0: &drill
   n_envs: 64
   n_timesteps: !!float 2e6

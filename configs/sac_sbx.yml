@@ -2,7 +2,7 @@
 # The JAX gradient step is several times faster than SB3's on a CPU, so the update
 # ratio can be 1/4 with 16 envs (4 gradient steps per vector step of 16 env steps);
 # the evaluation return levels off by 400k steps on some seeds and after 600k on others
-# (docs/agents.md).
+# (docs/agents_surface.md).
 drill_env/DrillString-v0: &drill
   n_envs: 16
   n_timesteps: !!float 1e6

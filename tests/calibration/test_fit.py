@@ -131,7 +131,7 @@ def test_shipped_record_in_sample_targets(shipped_fit):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="missed (docs/calibration.md): the lower torque band end, by 5-35 % in most windows, "
+    reason="missed (docs/calibration_results.md): the lower torque band end, by 5-35 % in most windows, "
     "and the stick fraction, by 0.01 in two",
 )
 def test_shipped_record_meets_every_in_sample_target_in_every_window(shipped_fit):
