@@ -207,11 +207,13 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
 
 def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> Any:
     """Evaluation (best model), checkpoints and the curriculum; frequencies in env steps."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from agents.curriculum import CurriculumCallback
+    from agents.eval_callback import DirectEvalCallback
 
-    eval_cb = EvalCallback(
+    # SB3's EvalCallback, its deterministic actions without building a distribution per step
+    eval_cb = DirectEvalCallback(
         eval_venv,
         best_model_save_path=str(run),
         log_path=str(run),

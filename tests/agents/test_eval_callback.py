@@ -1,0 +1,86 @@
+"""The training-time evaluation's direct actions are SB3's ``predict`` actions, bit for bit, and its evaluations too."""
+
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope="module")
+def ppo_on_the_field_string():
+    """A PPO model on DrillString-v0 with normalised observations, a few updates in (weights off their init)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    venv = VecNormalize(VecMonitor(make_sb3_vec_env("drill_env/DrillString-v0", num_envs=4)))
+    venv.seed(3)
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=64,
+        batch_size=128,
+        n_epochs=2,
+        seed=3,
+        device="cpu",
+        policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.5},
+    )
+    model.learn(512)
+    return model, venv
+
+
+def test_direct_actions_are_predicts_bit_for_bit(ppo_on_the_field_string):
+    from agents.eval_callback import _direct, mean_actions
+
+    model, venv = ppo_on_the_field_string
+    assert _direct(model.policy)
+    model.policy.set_training_mode(False)
+    rng = np.random.default_rng(0)
+    obs = venv.normalize_obs(np.stack([venv.reset()] * 3).reshape(-1, venv.observation_space.shape[0]))
+    # normalised observations are float64, as VecNormalize hands them over; far ones clip at the bounds
+    for batch in (obs, 5.0 * rng.standard_normal((16, obs.shape[1])), obs[:1]):
+        expected, _ = model.predict(batch, deterministic=True)
+        got = mean_actions(model.policy, batch)
+        assert got.dtype == expected.dtype and np.array_equal(got, expected)
+    import torch as th
+
+    bias = model.policy.action_net.bias
+    with th.no_grad():
+        bias += 3.0  # means beyond the bounds: both clip them
+    try:
+        expected, _ = model.predict(obs, deterministic=True)
+        got = mean_actions(model.policy, obs)
+        assert np.array_equal(got, expected) and np.all(got == 1.0)
+    finally:
+        with th.no_grad():
+            bias -= 3.0
+
+
+def test_the_evaluations_equal_sb3s_own_callback(ppo_on_the_field_string, tmp_path):
+    """The same episodes' returns and lengths through evaluate_policy with either predictor."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from agents.eval_callback import _MeanPredictor
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    model, _ = ppo_on_the_field_string
+    runs = []
+    for predictor in (model, _MeanPredictor(model)):
+        env = VecMonitor(make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2, episode_seconds=20.0))
+        env.seed(11)
+        runs.append(evaluate_policy(predictor, env, n_eval_episodes=2, deterministic=True, return_episode_rewards=True))
+    assert runs[0] == runs[1] and len(runs[0][0]) == 2
+
+
+def test_other_policies_keep_predict():
+    import gymnasium as gym
+    from sb3_contrib import RecurrentPPO
+    from stable_baselines3 import PPO, SAC
+
+    from agents.eval_callback import _direct
+
+    env = gym.make("Pendulum-v1")
+    assert not _direct(SAC("MlpPolicy", env, device="cpu").policy)  # squashed
+    assert not _direct(RecurrentPPO("MlpLstmPolicy", env, device="cpu", n_steps=8, batch_size=8).policy)
+    assert not _direct(PPO("MlpPolicy", env, use_sde=True, device="cpu", n_steps=8, batch_size=8).policy)
+    assert _direct(PPO("MlpPolicy", env, device="cpu", n_steps=8, batch_size=8).policy)
