@@ -292,7 +292,8 @@ def train(args: TrainArgs) -> Path:
             model.learn(
                 total_timesteps=remaining,
                 callback=callbacks,
-                progress_bar=args.progress,
+                # on a terminal only: in a log file each redraw would be one more line
+                progress_bar=args.progress and sys.stderr.isatty(),
                 reset_num_timesteps=not args.resume,
                 tb_log_name=args.algo,
             )
