@@ -44,3 +44,98 @@ def test_the_wave_tiers_tables_are_the_compare_runs(path):
     )
     if path.stem == "wave-compare":  # Well A's, which results.md quotes
         assert quoted in results
+
+
+RIG_RESULTS = [ROOT / "results" / f"rig-free-{name}.json" for name in ("residual", "ppo", "lstm")]
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+@pytest.mark.parametrize("path", RIG_RESULTS, ids=[p.stem for p in RIG_RESULTS])
+def test_the_free_running_rigs_tables_are_the_compare_runs(path):
+    """rig_free_run_control.md: every seed's row, the best classical row and the quoted IQM, from the results files."""
+    import re
+
+    from agents.compare import table
+
+    result = json.loads(path.read_text())
+    assert result["command"].startswith("python -m agents.compare") and result["version"]
+    assert result["episodes"] == 9 and result["tiers"] == ["window"]
+    page = (ROOT / "docs" / "rig_free_run_control.md").read_text()
+    flat = re.sub(r"\s+", " ", page)
+    rows = [r for r in result["rows"] if r["tier"] == "window"]
+    shown = [r for r in rows if r["run"] is not None or r["method"] == "lqr-observer"]
+    assert len(shown) == 6  # five seeds and the LQR
+    for row in table(shown).splitlines()[2:]:
+        assert _cells(row) in page, row
+    (policy,) = [s for s in result["summary"] if s["seeds"] == 5]
+    lo, hi = policy["success_ci"]
+    assert f"**{_pct(policy['success_iqm'])} [{_pct(lo)}, {_pct(hi)}]**" in flat
+    lo, hi = policy["stick_ci"]
+    assert f"**{policy['stick_iqm']:.4f} [{lo:.4f}, {hi:.4f}]**" in flat
+
+
+def test_the_readmes_results_paragraph_quotes_the_results_files():
+    """The README's figures for the free-running rig and the wave tier are the committed results'."""
+    import re
+
+    readme = re.sub(r"\s+", " ", (ROOT / "README.md").read_text())
+    residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())
+    (policy,) = [s for s in residual["summary"] if s["seeds"] == 5]
+    assert residual["episodes"] == 9 and policy["per_seed_success"] == [1.0] * 5
+    assert "succeeds in all 9 held-out episodes on each of 5 seeds" in readme
+    wave = json.loads((ROOT / "results" / "wave-compare.json").read_text())
+    window = {s["variant"]: s for s in wave["summary"] if s["tier"] == "window"}
+    ppo = next(s for s in window.values() if s["seeds"] == 5)
+    ztorque = next(s for v, s in window.items() if v.startswith("z-torque"))
+    assert f"(IQM {_pct(ppo['success_iqm'])} against {_pct(ztorque['success_iqm'])} from stick–slip starts)" in readme
+
+
+ROBUSTNESS_RIGS = ("rig-calibrated-memory", "rig-calibrated", "rig-calibrated-16s")
+
+
+def _robustness_row(label: str, policies: dict, lstm: dict) -> str:
+    """The robustness table's row from the compare files, up to its last (free-text) cell."""
+
+    def five(result: dict, residual: bool) -> dict:
+        (s,) = [s for s in result["summary"] if s["seeds"] == 5 and ("residual" in s["variant"]) == residual]
+        return s
+
+    def iqm(s: dict) -> str:
+        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
+
+    def baseline(name: str) -> str:
+        r = next(r for r in policies["rows"] if r["method"] == name)  # a baseline's row is the same in every file
+        return f"{r['success_rate']:.0%}, {r['stick_time_fraction']:.4f}"
+
+    res, ppo, rec = five(policies, True), five(policies, False), five(lstm, False)
+    stick = f"{res['stick_iqm']:.4f} [{res['stick_ci'][0]:.4f}, {res['stick_ci'][1]:.4f}]"
+    return (
+        f"| {label} | {iqm(res)} | {stick} | {iqm(ppo)}, {ppo['stick_iqm']:.4f} | {iqm(rec)}, {rec['stick_iqm']:.4f} "
+        f"| {baseline('lqr-observer')} | {baseline('oracle')} |"
+    )
+
+
+def test_the_robustness_table_is_the_compare_runs():
+    """rig_free_run_control.md: the same policies on every calibrated rig, and the per-seed figures it quotes."""
+    import re
+
+    page = (ROOT / "docs" / "rig_free_run_control.md").read_text()
+    flat = re.sub(r"\s+", " ", page)
+    load = lambda name: json.loads((ROOT / "results" / f"{name}.json").read_text())  # noqa: E731
+    residual, plain = load("rig-free-residual"), load("rig-free-ppo")
+    both = {**residual, "rows": residual["rows"] + plain["rows"], "summary": residual["summary"] + plain["summary"]}
+    assert _robustness_row("`rig-calibrated-free` (trained on)", both, load("rig-free-lstm")) in page
+    quoted = []
+    for m in ROBUSTNESS_RIGS:
+        policies, lstm = load(f"rig-free-on-{m}"), load(f"rig-free-lstm-on-{m}")
+        assert f"--env-kwargs model:{m} posterior:{m}" in policies["command"]
+        assert _robustness_row(f"`{m}`", policies, lstm) in page, m
+        (ppo,) = [s for s in policies["summary"] if s["seeds"] == 5 and "residual" not in s["variant"]]
+        quoted.append(" / ".join(f"{x * 100:.0f}" for x in ppo["per_seed_success"]) + " %")
+    assert (
+        f"per seed {quoted[0]} on the memory fit, {quoted[1]} on `rig-calibrated` and {quoted[2]} on the 16 s fit"
+        in flat
+    )
