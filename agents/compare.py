@@ -237,12 +237,13 @@ def main(argv: list[str] | None = None) -> int:
         print("\nIQM [95 % stratified-bootstrap interval] over training seeds:\n")
         print(summary_table(summary))
     if args.json:
-        import drill_env
+        from drill_env.io import provenance
 
         shown = sys.argv[1:] if argv is None else argv
+
+        # what made this file, and with what (the commit too, where the sources are a git checkout)
         payload = {
-            "command": " ".join(["python -m agents.compare", *shown]),  # what made this file, and with what
-            "version": drill_env.__version__,
+            **provenance(" ".join(["python -m agents.compare", *shown])),
             "tiers": args.tier,
             "episodes": args.episodes,
             "seed": args.seed,

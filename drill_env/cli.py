@@ -12,6 +12,7 @@ import argparse
 import importlib
 import io
 import json
+import shlex
 import sys
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -179,7 +180,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
             figures["rig_map"] = run_rig_map_bench()
     if args.json:
-        atomic_write_text(args.json, json.dumps(figures, indent=2) + "\n")
+        atomic_write_text(args.json, json.dumps(_with_provenance(figures, args), indent=2) + "\n")
     return 0
 
 
@@ -381,7 +382,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.samples:
         write_samples(result, args.samples)
     if args.json:
-        atomic_write_text(args.json, dumps(result.report))
+        atomic_write_text(args.json, dumps(_with_provenance(result.report, args)))
     if args.plot:
         from drill_env.calibration.plotting import plot_fit
 
@@ -430,7 +431,7 @@ def cmd_free_run(args: argparse.Namespace) -> int:
     if args.samples:
         write_sample_rows(outcome.sample_rows, list(outcome.sample_rows[0]), args.samples)
     if args.json:
-        atomic_write_text(args.json, dumps(out))
+        atomic_write_text(args.json, dumps(_with_provenance(out, args)))
     if args.save_model:
         save_yaml(
             outcome.model.replace(name=args.name),
@@ -460,7 +461,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     record = _read_record(args)
     report, data, predicted = validate(params, record, mode=args.mode, wob=args.wob)
     if args.json:
-        atomic_write_text(args.json, dumps(report))
+        atomic_write_text(args.json, dumps(_with_provenance(report, args)))
     if args.plot:
         from drill_env.calibration.plotting import plot_validation
 
@@ -484,6 +485,14 @@ def cmd_params(args: argparse.Namespace) -> int:
     for name, unit, rng, doc in field_table():
         print(f"{name:22s} {values[name]!s:>22s}  {unit:10s} {rng:26s} {doc}")
     return 0
+
+
+def _with_provenance(report: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
+    """``report`` with where it comes from first: the command line, the version, the commit."""
+    from drill_env.io import provenance
+
+    command = getattr(args, "command_line", f"python -m drill_env {args.command_name}")
+    return {"provenance": provenance(command), **report}
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -695,6 +704,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; bad input prints one clear line and exits with status 2, Ctrl-C one line and 130."""
     parser = make_parser()
     args = parser.parse_args(argv)
+    # what a result file records as the command that made it
+    args.command_line = "python -m drill_env " + shlex.join(sys.argv[1:] if argv is None else list(argv))
     try:
         return int(args.func(args))
     except ValueError as exc:

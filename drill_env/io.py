@@ -10,7 +10,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["INTERRUPTED", "atomic_write_text", "check_csv_has_rows", "interruptible", "jsonable"]
+__all__ = [
+    "INTERRUPTED",
+    "atomic_write_text",
+    "check_csv_has_rows",
+    "interruptible",
+    "jsonable",
+    "provenance",
+    "source_commit",
+]
 
 INTERRUPTED = 130
 """Exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it)."""
@@ -91,3 +99,43 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, np.integer):
         return int(obj)
     return obj
+
+
+def source_commit() -> str | None:
+    """The git commit the package runs from, ``+changes`` appended if its files differ from it; ``None`` outside git.
+
+    A wheel install has no repository around it, so its result files say ``None`` and
+    rely on the version.
+    """
+    import subprocess
+
+    root = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        # the package's and the agents' sources: a result measured with uncommitted code says so
+        top = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--show-toplevel"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", top, "status", "--porcelain", "--", "drill_env", "agents", "train.py", "configs"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head + ("+changes" if dirty else "") if head else None
+
+
+def provenance(command: str) -> dict[str, Any]:
+    """Where a result file comes from: the command that wrote it, the package's version and :func:`source_commit`."""
+    from drill_env import __version__
+
+    return {"command": command, "version": __version__, "commit": source_commit()}

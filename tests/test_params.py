@@ -179,3 +179,25 @@ def test_the_citation_file_names_this_version_and_the_papers_the_data_ask_for():
     dois = {r.get("doi") for r in cff["references"]}
     assert "10.1016/j.petrol.2018.07.008" in dois  # drill_env/data/README.md: cite it wherever the data are used
     assert any(r["title"].startswith("Numerical and experimental studies of stick-slip") for r in cff["references"])
+
+
+def test_the_source_commit_is_the_checkouts_or_none(tmp_path, monkeypatch):
+    """In a git checkout, HEAD (with ``+changes`` if the sources differ from it); outside one, None."""
+    import subprocess
+    from pathlib import Path
+
+    import drill_env.io as io
+
+    root = Path(io.__file__).resolve().parents[1]
+    head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    commit = io.source_commit()
+    if head.returncode == 0:
+        assert commit is not None and commit.split("+")[0] == head.stdout.strip()
+    else:
+        assert commit is None
+    monkeypatch.setattr(subprocess, "run", _no_git)  # no git on the machine
+    assert io.source_commit() is None
+
+
+def _no_git(*args, **kwargs):
+    raise FileNotFoundError("git")

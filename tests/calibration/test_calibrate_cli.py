@@ -88,6 +88,15 @@ def test_validate_reports_every_window(calibrated, excerpt, tmp_path, capsys, mo
     assert code == 0
     rep = json.loads(report.read_text())
     assert rep["mode"] == mode and len(rep["windows"]) == 2
+    # where the file comes from: the command as typed, the version, the commit (a git checkout here)
+    import drill_env
+
+    prov = rep["provenance"]
+    assert prov["command"] == f"python -m drill_env validate --model {calibrated['out']} --data {excerpt} " + (
+        f"--mode {mode} --json {report} --plot {plot}"
+    )
+    assert prov["version"] == drill_env.__version__
+    assert prov["commit"] is None or len(prov["commit"].split("+")[0]) == 40
     for w in rep["windows"]:
         assert {"t0", "t1", "measured", "predicted"} <= set(w)
         assert WINDOW_KEYS <= set(w["measured"]) and WINDOW_KEYS <= set(w["predicted"])
