@@ -139,3 +139,44 @@ def test_the_robustness_table_is_the_compare_runs():
         f"per seed {quoted[0]} on the memory fit, {quoted[1]} on `rig-calibrated` and {quoted[2]} on the 16 s fit"
         in flat
     )
+
+
+# validate's report lines a page quotes, by how they begin (its window table is quoted in part, so left out)
+REPORT_PREFIXES = (
+    "sticks of 0.5 s",
+    "stalls of 0.5 s",
+    "stall margin",
+    "closed loop (",
+    "break-away,",
+    "  long stick",
+    "    it began",
+    "the record's drive line",
+    "  its stall torque per window",
+    "  stall ",
+)
+VALIDATE_QUOTES = {
+    "free_run.md": ["validate-rig-calibrated-closed-loop"],
+    "free_run_results.md": ["validate-free-held", "validate-free-measured"],
+}
+
+
+@pytest.mark.parametrize("page", sorted(VALIDATE_QUOTES))
+def test_quoted_validate_output_is_the_results_files(page):
+    """Every report line the page quotes in a code block is a line of a committed validate report's text."""
+    from drill_env.calibration.validation_report import validation_lines
+
+    lines: set[str] = set()
+    for name in VALIDATE_QUOTES[page]:
+        report = json.loads((ROOT / "results" / f"{name}.json").read_text())
+        assert report["provenance"]["command"].startswith("python -m drill_env validate")
+        assert f"--json results/{name}.json" in report["provenance"]["command"]
+        lines |= set(validation_lines(report))
+    quoted, fence = [], None  # fence: the open block's language ("" for a plain one), None outside
+    for line in (ROOT / "docs" / page).read_text().splitlines():
+        if line.startswith("```"):
+            fence = line[3:].strip() if fence is None else None
+        elif fence == "" and line.startswith(REPORT_PREFIXES):
+            quoted.append(line)
+    assert len(quoted) >= 4
+    missing = [line for line in quoted if line not in lines]
+    assert not missing, "quoted lines no committed report prints:\n" + "\n".join(missing)
