@@ -25,8 +25,8 @@ from drill_env.lazy import lazy_attributes  # noqa: E402
 # every ``--help`` and every worker process pays it).
 register_envs()
 
-__version__ = "0.8.0"
-"""The package version (the one number; ``pyproject.toml`` reads it from here)."""
+# the package version: one number, written in drill_env/version.py (pyproject.toml reads it there)
+from drill_env.version import __version__  # noqa: E402
 
 _LAZY = {
     "ModelParams": "drill_env.params",

@@ -136,6 +136,6 @@ def source_commit() -> str | None:
 
 def provenance(command: str) -> dict[str, Any]:
     """Where a result file comes from: the command that wrote it, the package's version and :func:`source_commit`."""
-    from drill_env import __version__
+    from drill_env.version import __version__
 
     return {"command": command, "version": __version__, "commit": source_commit()}

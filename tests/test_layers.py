@@ -12,7 +12,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("drill_env.io", "drill_env.timing", "drill_env.cli_support", "drill_env.lazy", "drill_env.errors"),  # ground floor
+    (
+        "drill_env.io",
+        "drill_env.timing",
+        "drill_env.cli_support",
+        "drill_env.lazy",
+        "drill_env.errors",
+        "drill_env.version",
+    ),  # ground floor
     ("drill_env.bit_laws",),  # the bit's laws on plain numbers, which the parameters and the kernels both evaluate
     ("drill_env.params", "drill_env.well"),  # the parameters: the lumped model's and a well's
     ("drill_env.dynamics",),  # the physics kernels and the simulator
