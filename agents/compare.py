@@ -181,7 +181,6 @@ def summary_table(summary: list[dict]) -> str:
     return "\n".join([head, sep, *body])
 
 
-@interruptible("python -m agents.compare")
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m agents.compare`` (the docs' command checks parse with it too)."""
     from agents.tiers import TIERS
@@ -212,6 +211,7 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@interruptible("python -m agents.compare")
 def main(argv: list[str] | None = None) -> int:
     """Command line."""
     from agents.tiers import TIERS
@@ -240,7 +240,6 @@ def main(argv: list[str] | None = None) -> int:
         from drill_env.io import provenance
 
         shown = sys.argv[1:] if argv is None else argv
-
         # what made this file, and with what (the commit too, where the sources are a git checkout)
         payload = {
             **provenance(" ".join(["python -m agents.compare", *shown])),

@@ -234,7 +234,6 @@ PICKLE_WARNING = (
 )
 
 
-@interruptible("python -m agents.evaluate")
 def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m agents.evaluate`` (the docs' command checks parse with it too)."""
     parser = argparse.ArgumentParser(
@@ -269,6 +268,7 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@interruptible("python -m agents.evaluate")
 def main(argv: list[str] | None = None) -> int:
     """Command line; bad input prints one line naming the problem and exits 2."""
     args = make_parser().parse_args(argv)

@@ -111,17 +111,14 @@ def source_commit() -> str | None:
 
     root = Path(__file__).resolve().parent
     try:
-        head = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        # the package's and the agents' sources: a result measured with uncommitted code says so
-        top = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "--show-toplevel"],
+        head, top = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD", "--show-toplevel"],
             capture_output=True,
             text=True,
             timeout=10,
             check=True,
-        ).stdout.strip()
+        ).stdout.splitlines()
+        # the package's and the agents' sources: a result measured with uncommitted code says so
         dirty = subprocess.run(
             ["git", "-C", top, "status", "--porcelain", "--", "drill_env", "agents", "train.py", "configs"],
             capture_output=True,
@@ -129,9 +126,9 @@ def source_commit() -> str | None:
             timeout=10,
             check=True,
         ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
+    except (OSError, subprocess.SubprocessError, ValueError):  # no git, no repository, or not two lines
         return None
-    return head + ("+changes" if dirty else "") if head else None
+    return head + ("+changes" if dirty else "")
 
 
 def provenance(command: str) -> dict[str, Any]:

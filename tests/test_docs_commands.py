@@ -51,7 +51,8 @@ def _blocks(page: Path) -> list[tuple[int, str]]:
     return out
 
 
-def _run_block(body: str) -> list[list[str]]:
+@functools.cache
+def _run_block(body: str) -> tuple[list[str], ...]:
     """The commands a block would run, each as its argv, in order (bash expands them; nothing runs)."""
     done = subprocess.run(
         ["/bin/bash", "--noprofile", "--norc", "-c", PROLOGUE + body],
@@ -61,7 +62,7 @@ def _run_block(body: str) -> list[list[str]]:
         cwd=ROOT,
     )
     assert done.returncode == 0, f"bash refused the block: {done.stderr.strip()}"
-    return [line.split(SEP) for line in done.stdout.splitlines() if line]
+    return tuple(line.split(SEP) for line in done.stdout.splitlines() if line)
 
 
 ALL = [(page, line, body) for page in PAGES for line, body in _blocks(page)]
@@ -85,11 +86,17 @@ def _check_shipped_paths(argv: list[str]) -> None:
                 assert (ROOT / part).exists(), f"{part} is not in the repository"
 
 
-def _train_runs(args: list[str]):
+@functools.cache
+def _train():
+    """``train.py`` as a module (a script at the repository's root)."""
     sys.path.insert(0, str(ROOT))
     import train
 
-    return train.parse_runs(args)
+    return train
+
+
+def _train_runs(args: list[str]):
+    return _train().parse_runs(args)
 
 
 def _targets() -> set[str]:
@@ -117,9 +124,7 @@ def _written_runs(on_page: Path | None = None) -> dict[str, int]:
     """
     from agents.zoo import load_hyperparams
 
-    sys.path.insert(0, str(ROOT))
-    import train
-
+    train = _train()
     out: dict[str, int] = {} if on_page else {"runs/ppo-default": 1_000_000}  # make train: configs/ppo.yml
     for page, _line, argv in _commands():
         if argv[:2] != ["python", "train.py"] or (on_page is not None and page != on_page):
