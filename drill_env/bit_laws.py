@@ -1,10 +1,11 @@
 """The bit's laws on plain numbers, written once.
 
-Its load under the WOB, the WOB's response to the torque, the Stribeck decay and the
-contact's ageing. They are numba functions of floats, so the simulator's kernels inline them
+Its load under the WOB, the WOB's response to the torque, the Stribeck decay, the
+contact's ageing, the break-away torque and the shaft's torque on the bit. They are numba
+functions of floats, so the simulator's kernels inline them
 (:mod:`drill_env.dynamics.kernels.laws` reads their arguments off the packed parameters) and
-:class:`drill_env.params.ModelParams` calls them on its fields: the parameters, the equilibria,
-the continuation and the calibration all evaluate the same expressions as the simulator, and a
+:mod:`drill_env.dynamics.bit` calls them on a parameter set's fields: the equilibria, the
+continuation and the calibration all evaluate the same expressions as the simulator, and a
 new law is added here and nowhere else. No physics state lives here: every argument is a number.
 """
 
@@ -23,7 +24,10 @@ __all__ = [
     "responding_wob",
     "stribeck_decay",
     "ageing_factor",
+    "ageing_growth",
     "ageing_slope",
+    "shaft_torque",
+    "static_torque_of",
 ]
 
 WOB_LAW_KNEE = 0.05
@@ -102,9 +106,15 @@ def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
     :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``; ``age_rate`` is ``1 / theta_c``.
     A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
     """
+    return ageing_growth(max(theta, 0.0) * age_rate, form)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def ageing_growth(ratio: float, form: float = 0.0) -> float:
+    """The memory's growth at ``ratio = theta / theta_c``: ``ln(1 + ratio)`` or ``1 - exp(-ratio)`` (``form``)."""
     if form == AGEING_SATURATING:
-        return -np.expm1(-max(theta, 0.0) * age_rate)
-    return np.log1p(max(theta, 0.0) * age_rate)
+        return -np.expm1(-ratio)
+    return np.log1p(ratio)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
@@ -113,3 +123,24 @@ def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
     if form == AGEING_SATURATING:
         return age_rate * np.exp(-max(theta, 0.0) * age_rate)
     return age_rate / (1.0 + max(theta, 0.0) * age_rate)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def shaft_torque(twist: float, collar_speed: float, bit_speed: float, k_b: float, c_b: float, c_rb: float) -> float:
+    """Torque the string applies to the bit, all but bit-rock friction (N m): the torque on bit.
+
+    ``tau_r = -k_b x_b + c_b (y_r - y_b) - c_rb y_b``, with ``x_b`` the collar-to-bit twist,
+    ``y_r`` the collar's speed and ``y_b`` the bit's; with the bit at rest the paper's
+    ``T_ST = c_b y_r - k_b x_b``.
+    """
+    return -k_b * twist + c_b * (collar_speed - bit_speed) - c_rb * bit_speed
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def static_torque_of(load_torque: float, mu_s: float, ageing: float, age_factor: float) -> float:
+    """Break-away torque ``R_b W_b (mu_sb + b g(theta))`` from ``load_torque = R_b W_b`` (N m).
+
+    ``ageing`` is the memory's ``b`` and ``age_factor`` its growth :func:`ageing_factor` at the
+    contact's age; ``mu_s`` the fresh contact's coefficient.
+    """
+    return load_torque * mu_s + load_torque * ageing * age_factor

@@ -51,8 +51,6 @@ from typing import Any, NamedTuple
 import numpy as np
 import yaml
 
-import drill_env.bit_laws as bit_laws
-from drill_env.bit_laws import AGEING_LOG, AGEING_SATURATING, WOB_LAW_KNEE
 from drill_env.io import atomic_write_text, check_csv_has_rows
 
 __all__ = [
@@ -313,122 +311,6 @@ class ModelParams:
                 ks.append(stiffness[i])
                 cs.append(damping[i])
         return Chain(tuple(bodies), tuple(masses), tuple(ks), tuple(cs))
-
-    def bit_load(self, wob: float) -> float:
-        """Normal load the bit-rock friction sees at WOB ``wob`` (N): ``W_ref (W / W_ref)^alpha``.
-
-        Below ``WOB_LAW_KNEE W_ref`` a quadratic through 0 with the power's value and slope at
-        the knee (the power's slope is infinite at 0 for ``alpha < 1``).
-
-        The kernels' own law (:func:`drill_env.bit_laws.load_of`); ``wob`` itself for
-        ``wob_exponent = 1``.
-        """
-        return float(bit_laws.load_of(wob, self.wob_exponent, self.wob_reference))
-
-    def responding_wob(self, wob: float, torque: float) -> float:
-        """The WOB the bit bears at setpoint ``wob`` with torque on bit ``torque``: ``max(W_set + gain T, 0)`` (N).
-
-        The kernels' own rule (:func:`drill_env.bit_laws.responding_wob`); the setpoint
-        itself with ``wob_torque_gain = 0``.
-        """
-        return float(bit_laws.responding_wob(wob, self.wob_torque_gain, torque))
-
-    def wob_for_load(self, load: float) -> float:
-        """The WOB (N) at which the friction sees the normal load ``load``: the inverse of :meth:`bit_load`."""
-        if self.wob_exponent == 1.0:
-            return load
-        ref, alpha, knee = self.wob_reference, self.wob_exponent, WOB_LAW_KNEE
-        y = abs(load) / ref
-        if y >= knee**alpha:
-            x = y ** (1.0 / alpha)
-        else:  # the quadratic below the knee: b x^2 + a x = y, the root in [0, knee]
-            a, b = knee ** (alpha - 1.0) * (2.0 - alpha), knee ** (alpha - 2.0) * (alpha - 1.0)
-            x = y / a if b == 0.0 else (-a + math.sqrt(a * a + 4.0 * b * y)) / (2.0 * b)
-        return math.copysign(ref * x, load)
-
-    @property
-    def breakaway_torque(self) -> float:
-        """Static bit torque ``T_0 = mu_sb R_b W_b`` at the nominal WOB (N m).
-
-        With a WOB that answers the bit, the torque at which a fresh contact breaks away:
-        the one that bears the WOB it raises (:meth:`bit_torque_at`).
-        """
-        return self.bit_torque_at(self.mu_sb, self.wob)
-
-    def friction_coefficient(self, speed: float) -> float:
-        """Friction coefficient of the bit in steady sliding at forward speed ``w`` (rad/s).
-
-        ``mu_b(w) = mu_cb + (mu_sb - mu_cb) exp(-(lambda_b w)^delta)``, plus, for friction
-        with memory, ``b ln(1 + D_c / (theta_c w))`` (steady sliding holds the contact age at
-        ``D_c / w``). The kernels' laws (:func:`drill_env.bit_laws.stribeck_decay`,
-        :func:`~drill_env.bit_laws.ageing_factor`) on the fields.
-        """
-        decay = bit_laws.stribeck_decay(self.lambda_b * speed, self.stribeck_exponent)
-        return float(self.mu_cb + (self.mu_sb - self.mu_cb) * decay + self.steady_memory_coefficient(speed))
-
-    def bit_torque_at(self, mu: float, wob: float) -> float:
-        """The bit's torque ``T = R_b mu load(W)`` at friction coefficient ``mu`` and WOB setpoint ``wob`` (N m).
-
-        With a WOB that answers the bit (``wob_torque_gain``) the load depends on the torque
-        itself, ``W = max(W_set + gain T, 0)``: Newton's method on ``T - R_b mu load(W(T))``
-        from the setpoint's torque. Raises ``ValueError`` where no torque balances (the
-        load grows faster than the torque: ``R_b mu gain load' >= 1``, the bit locks).
-        """
-        torque = self.R_b * mu * self.bit_load(wob)
-        gain = self.wob_torque_gain
-        if gain == 0.0 or mu == 0.0:
-            return torque
-        for _ in range(100):
-            w = self.responding_wob(wob, torque)
-            slope = 0.0 if w <= 0.0 else self.R_b * mu * gain * self._load_slope(w)
-            g = torque - self.R_b * mu * self.bit_load(w)
-            if slope >= 1.0:
-                raise ValueError(
-                    f"wob_torque_gain = {gain:g} N/(N m): at WOB {w:.4g} N the load answers the torque faster "
-                    f"than the torque grows (R_b mu gain dload/dW = {slope:.3g} >= 1); no torque balances"
-                )
-            step = g / (1.0 - slope)
-            torque -= step
-            if abs(step) <= 1e-13 * max(1.0, abs(torque)):
-                return torque
-        raise ValueError(f"bit torque at mu = {mu:g}, wob = {wob:g} N: Newton's method did not converge")
-
-    def _load_slope(self, wob: float) -> float:
-        """``d bit_load / d W`` at ``wob`` (:func:`drill_env.bit_laws.load_slope`)."""
-        return float(bit_laws.load_slope(wob, self.wob_exponent, self.wob_reference))
-
-    def steady_memory_coefficient(self, speed: float) -> float:
-        """The memory's share of the steady friction coefficient at ``speed``: ``b ln(1 + D_c / (theta_c |w|))``.
-
-        Steady sliding holds the contact age at ``D_c / |w|``; 0 for a memoryless law.
-        """
-        if self.contact_ageing == 0.0:
-            return 0.0
-        return self.contact_ageing * self.ageing_factor(self.memory_slip / max(abs(speed), 1e-300))
-
-    def ageing_factor(self, contact_age: float) -> float:
-        """The memory term's growth ``g(theta)`` at ``contact_age`` (s), multiplied by ``b`` in the coefficient.
-
-        ``ln(1 + theta / theta_c)`` (``ageing_law='logarithmic'``) or ``1 - exp(-theta / theta_c)``
-        (``'saturating'``); an age below 0 counts as 0 (:func:`drill_env.bit_laws.ageing_factor`).
-        """
-        return float(bit_laws.ageing_factor(contact_age, 1.0 / self.ageing_time, self.ageing_form))
-
-    def ageing_slope(self, contact_age: float) -> float:
-        """Slope of :meth:`ageing_factor` in theta (1/s), at ``max(contact_age, 0)`` (the kernels' law)."""
-        return float(bit_laws.ageing_slope(contact_age, 1.0 / self.ageing_time, self.ageing_form))
-
-    @property
-    def ageing_form(self) -> int:
-        """The memory's growth as the kernels code it: ``AGEING_LOG`` or ``AGEING_SATURATING``."""
-        return AGEING_SATURATING if self.ageing_law == "saturating" else AGEING_LOG
-
-    def static_friction_coefficient(self, contact_age: float = 0.0) -> float:
-        """Break-away friction coefficient after the bit has been stuck for ``contact_age`` (s).
-
-        ``mu_sb + b ln(1 + theta / theta_c)``: ``mu_sb`` for a fresh contact or a memoryless law.
-        """
-        return self.mu_sb + self.contact_ageing * self.ageing_factor(contact_age)
 
     @property
     def memory(self) -> bool:

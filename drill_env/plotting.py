@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from drill_env.dynamics import bit  # noqa: E402
 from drill_env.dynamics import kernels as K  # noqa: E402
 from drill_env.dynamics.model import Trajectory  # noqa: E402
 
@@ -54,7 +55,9 @@ def plot_trajectory(traj: Trajectory, path: str | os.PathLike[str], title: str |
     tb = traj.bit_torque
     ax_tb.plot(t, tb, color="tab:red", lw=1.0)
     q = traj.params
-    ax_tb.axhline(q.replace(wob=float(traj.ctrl[1])).breakaway_torque, color="k", ls=":", lw=0.8, label="break-away T0")
+    ax_tb.axhline(
+        bit.breakaway_torque(q.replace(wob=float(traj.ctrl[1]))), color="k", ls=":", lw=0.8, label="break-away T0"
+    )
     ax_tb.set(xlabel="time (s)", ylabel="torque on bit T_b (N m)", title="bit-rock torque")
     ax_tb.legend(loc="lower right", fontsize=8)
     for ax in (ax_w, ax_tb):

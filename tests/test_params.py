@@ -2,6 +2,7 @@ import math
 
 import pytest
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed, field_top_drive_voltage
 from drill_env.dynamics.model import pack
@@ -154,11 +155,12 @@ def test_the_parameters_need_no_physics_and_agree_with_it():
         for w in (0.0, 0.3, 2.0, 9.0):
             # the kernels' sliding torque over R_b W, plus the memory steady sliding holds
             sliding = (K.slip_friction(w, pack(q), q.wob) + K.steady_memory_torque(w, pack(q), q.wob)) / (q.R_b * q.wob)
-            assert q.friction_coefficient(w) == pytest.approx(sliding, rel=1e-14)
+            assert bit.friction_coefficient(q, w) == pytest.approx(sliding, rel=1e-14)
             # the steady memory term is the kernels' own
             memory = K.steady_memory_torque(w, pack(q), q.wob) / (q.R_b * q.wob)
             assert memory == pytest.approx(
-                q.friction_coefficient(w) - preset("field").replace(stribeck_exponent=delta).friction_coefficient(w),
+                bit.friction_coefficient(q, w)
+                - bit.friction_coefficient(preset("field").replace(stribeck_exponent=delta), w),
                 rel=1e-12,
                 abs=1e-15,
             )

@@ -51,6 +51,7 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
     The top assembly turns at the top speed and the bit at its speed; every connection
     carries the measured torque, and the armature current delivers it.
     """
+    from drill_env.dynamics import bit
     from drill_env.dynamics.model import StateIndex
 
     n = params.n_disks
@@ -65,7 +66,7 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
     load = bit_torque + params.c_rb * w
     for connection, k in enumerate(params.chain().stiffness[:-1], start=1):  # the top's own, carrying the load
         z[index.twist(connection)] = -load / k
-    z[index.bit_twist] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
+    z[index.bit_twist] = bit.twist_for_reaction(params, bit_torque, top_speed, w)
     z[index.current] = (load + params.c_rt * top_speed) / (params.gear_ratio * params.torque_constant)
     return z
 
@@ -90,7 +91,8 @@ def closed_loop_run(
     simulator's batch kernel. Returns ``top_speed``, ``bit_speed`` and ``bit_torque`` (the
     shaft's torque on the bit) of shape (B, n).
     """
-    from drill_env.dynamics.model import StateIndex, batch_kernel, controls, pack, sampled_batch_kernel
+    from drill_env.dynamics import bit
+    from drill_env.dynamics.model import StateIndex, controls, sample_batch, simulate_batch
 
     q0 = params_list[0]
     h = min(q.time_step for q in params_list)  # one step for the batch: the smallest any string needs
@@ -102,8 +104,6 @@ def closed_loop_run(
     states = np.zeros((n_b, dim))
     if start is not None:
         states = np.stack([closed_loop_initial_state(q, *start) for q in params_list])
-    modes = np.full(n_b, -1, dtype=np.int64)
-    packed = np.stack([pack(q) for q in params_list])
     n = int(round(duration / sample_period))
     wob = np.asarray(wob, dtype=float)
     if wob.ndim == 2:
@@ -115,25 +115,18 @@ def closed_loop_run(
         wobs = np.broadcast_to(wob, (n_b,))
         series = np.repeat(wobs[:, None], n, axis=1)  # a constant row per string
     ctrls = np.stack([controls(q, wob=float(w)) for q, w in zip(params_list, wobs)])
-    stats = np.zeros((n_b, 3))
-    kernel = batch_kernel(n_b, q0.n_disks)
     settle = int(round(CLOSED_LOOP_SETTLE_S / h))
-    kernel(states, modes, packed, ctrls, h, settle, stats)
+    states, modes, _ = simulate_batch(params_list, states, settle * h, ctrls=ctrls, time_step=h)
     index = StateIndex(q0.n_disks)
     # table speed, collar speed, shaft twist and bit speed before each sample's steps; the
     # top's speed is the collar's body, the shaft's upper end (the table's too where the top
     # assembly is rigid; the far side of a compliant motor-table coupling where it is not)
-    cols = np.array([index.table_speed, index.collar_speed, index.bit_twist, index.bit_speed], dtype=np.int64)
-    samples = np.empty((n_b, n, 4))
-    sampled_batch_kernel(q0.n_disks)(states, modes, packed, ctrls, h, per, stats, cols, samples, series)
-    # the shaft's torque on the bit (kernels.reaction_torque), for all strings at once
-    k_b = np.array([q.k_b for q in params_list])[:, None]
-    c_b = np.array([q.c_b for q in params_list])[:, None]
-    c_rb = np.array([q.c_rb for q in params_list])[:, None]
-    top = samples[:, :, 1]
-    bit = samples[:, :, 3]
-    tq = -k_b * samples[:, :, 2] + c_b * (samples[:, :, 1] - samples[:, :, 3]) - c_rb * samples[:, :, 3]
-    return {"top_speed": top, "bit_speed": bit, "bit_torque": tq}
+    cols = (index.table_speed, index.collar_speed, index.bit_twist, index.bit_speed)
+    samples = sample_batch(params_list, states, modes, ctrls, series, per, h, cols)
+    top, bit_speed = samples[:, :, 1], samples[:, :, 3]
+    # the shaft's torque on the bit, string by string
+    tq = np.stack([bit.reaction_torque(q, s[:, 2], s[:, 1], s[:, 3]) for q, s in zip(params_list, samples)])
+    return {"top_speed": top, "bit_speed": bit_speed, "bit_torque": tq}
 
 
 CLOSED_LOOP_WOB = ("measured", "median", "setpoint", "held")

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass  # noqa: E402
+from drill_env.dynamics import bit
 from drill_env.plotting import save_figure  # noqa: E402
 
 if TYPE_CHECKING:
@@ -72,7 +73,7 @@ def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
     slip = data.bit_speed > 1.0
     r_b = result.params.R_b
     q = result.params
-    load = data.wob if q.wob_exponent == 1.0 else np.array([q.bit_load(float(w)) for w in data.wob])
+    load = data.wob if q.wob_exponent == 1.0 else np.array([bit.bit_load(q, float(w)) for w in data.wob])
     ax.plot(
         data.bit_speed[slip][::7],
         (data.bit_torque / (r_b * load))[slip][::7],
@@ -83,7 +84,7 @@ def plot_fit(result: CalibrationResult, path: str | os.PathLike[str]) -> None:
     w = np.linspace(0.0, max(1.0, float(data.bit_speed.max())), 200)
     for i, (name, f) in enumerate(result.fits.items()):
         q = f.params
-        mu = [q.friction_coefficient(x) for x in w]
+        mu = [bit.friction_coefficient(q, x) for x in w]
         ax.plot(
             w,
             mu,

@@ -26,6 +26,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from drill_env.bit_laws import shaft_torque, static_torque_of
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, pack
 from drill_env.params import ModelParams
@@ -110,8 +112,8 @@ def _rk4_driven(
 @njit(cache=True, error_model="numpy", inline="always")
 def _margin(yr: float, x: float, yb: float, theta: float, c: K.FieldConstants, mu_s: float, ageing: float) -> float:
     """Break-away margin ``static_torque - reaction_torque`` (the kernels' expressions, on scalars)."""
-    tau_s = c.rbw * mu_s + c.rbw * ageing * K.ageing_factor(theta, c.age_rate, c.age_form)
-    return tau_s - (-c.kb * x + c.cb * (yr - yb) - c.crb * yb)
+    tau_s = static_torque_of(c.rbw, mu_s, ageing, K.ageing_factor(theta, c.age_rate, c.age_form))
+    return tau_s - shaft_torque(x, yr, yb, c.kb, c.cb, c.crb)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -170,7 +172,7 @@ def replay_string(
         yb_k = z[_IB]
         bit_speed_out[k] = yb_k
         mode_out[k] = mode
-        torque_out[k] = -c0.kb * z[_IB - 1] + c0.cb * (z[_IB - 2] - yb_k) - c0.crb * yb_k
+        torque_out[k] = shaft_torque(z[_IB - 1], z[_IB - 2], yb_k, c0.kb, c0.cb, c0.crb)
         if k == n_samples - 1:
             break
         y_k = top_speed[k]
@@ -283,8 +285,7 @@ def bit_side_rate(params: ModelParams) -> float:
     adds to the damping rate (in either sign).
     """
     q = params
-    slope = q.R_b * q.bit_load(q.wob) * (q.mu_sb - q.mu_cb) * q.lambda_b * q.stribeck_exponent
-    return (q.c_b + q.c_rb + slope) / q.J_b + math.sqrt(q.k_b / q.J_b)
+    return (q.c_b + q.c_rb + bit.steepest_friction_slope(q)) / q.J_b + math.sqrt(q.k_b / q.J_b)
 
 
 def replay_initial_state(
@@ -299,7 +300,7 @@ def replay_initial_state(
     z[0] = top_speed
     w = bit_speed if bit_speed > 0.05 else 0.0
     z[2] = w
-    z[1] = (params.c_b * (top_speed - w) - params.c_rb * w - bit_torque) / params.k_b
+    z[1] = bit.twist_for_reaction(params, bit_torque, top_speed, w)
     if params.memory and w > 0:
         z[StateIndex(2).contact_age] = params.memory_slip / w  # the age steady sliding holds
     return z, (K.SLIP if w > 0 else K.STICK)

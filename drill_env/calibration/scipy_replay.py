@@ -20,6 +20,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from drill_env.dynamics import bit
 from drill_env.params import ModelParams
 
 __all__ = ["scipy_replay"]
@@ -42,7 +43,7 @@ def scipy_replay(
 
     def weight(s: float) -> float:
         # the normal load the law sees at the WOB of that instant (the WOB itself when proportional)
-        return q.bit_load(float(np.interp(s, t, wob)))
+        return bit.bit_load(q, float(np.interp(s, t, wob)))
 
     def memory(age: float) -> float:
         if not q.memory:

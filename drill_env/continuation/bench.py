@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.continuation.diagram import compute_diagram
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_batch
@@ -46,7 +47,7 @@ def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_s
     n = len(wobs)
     s1 = (stats[:n, 1] == 0) & (modes[:n] != K.STICK)
     s2 = stats[n:, 1] > 0
-    s3 = np.array([q.torque < q.breakaway_torque for q in plist])  # resting string stays stuck
+    s3 = np.array([q.torque < bit.breakaway_torque(q) for q in plist])  # resting string stays stuck
     inside = s1 & s2 & s3
     if not inside.any():
         return {"window": None, "n_wob": n, "simulations": 2 * n}

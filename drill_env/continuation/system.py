@@ -15,6 +15,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, pack
 from drill_env.params import ModelParams
@@ -192,7 +193,7 @@ class ContinuationSystem:
         the boundaries the continuation draws are a fresh contact's.
         """
         q = self.at(value)
-        return q.breakaway_torque
+        return bit.breakaway_torque(q)
 
     def breakaway_ratio(self, x: np.ndarray, value: float) -> tuple[float, np.ndarray]:
         """Break-away torque at reduced state ``x`` over a fresh contact's, and its gradient in ``x``.
@@ -208,19 +209,19 @@ class ContinuationSystem:
             return 1.0, g
         q = self.at(value)
         theta = float(x[ia])
-        mu = q.static_friction_coefficient(theta)
-        dmu = q.contact_ageing * q.ageing_slope(theta) if theta > 0.0 else 0.0  # a negative age counts as 0
+        mu = bit.static_friction_coefficient(q, theta)
+        dmu = q.contact_ageing * bit.ageing_slope(q, theta) if theta > 0.0 else 0.0  # a negative age counts as 0
         if q.wob_torque_gain == 0.0:
             ratio = mu / q.mu_sb
             g[ia] = dmu / q.mu_sb
             return ratio, g
         # a WOB that answers the torque: the aged threshold bears the WOB it raises itself,
         # T = R_b mu load(W_set + gain T), so dT/dmu = R_b load / (1 - R_b mu gain load')
-        fresh = q.breakaway_torque
-        aged = q.bit_torque_at(mu, q.wob)
-        w = q.responding_wob(q.wob, aged)
-        slope = q.R_b * mu * q.wob_torque_gain * q._load_slope(w) if w > 0.0 else 0.0
-        g[ia] = q.R_b * q.bit_load(w) * dmu / (1.0 - slope) / fresh
+        fresh = bit.breakaway_torque(q)
+        aged = bit.bit_torque_at(q, mu, q.wob)
+        w = bit.responding_wob(q, q.wob, aged)
+        slope = q.R_b * mu * q.wob_torque_gain * bit.load_slope(q, w) if w > 0.0 else 0.0
+        g[ia] = q.R_b * bit.bit_load(q, w) * dmu / (1.0 - slope) / fresh
         return aged / fresh, g
 
 

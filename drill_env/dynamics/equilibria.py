@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+from drill_env.dynamics import bit
 from drill_env.params import ModelParams
 
 __all__ = [
@@ -50,7 +51,7 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        return u0 - c_total * w - p.bit_torque_at(p.friction_coefficient(w), p.wob)
+        return u0 - c_total * w - bit.bit_torque_at(p, bit.friction_coefficient(p, w), p.wob)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -77,7 +78,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        return u0 - c_total * w - p.bit_torque_at(p.friction_coefficient(w), wob)
+        return u0 - c_total * w - bit.bit_torque_at(p, bit.friction_coefficient(p, w), wob)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -103,7 +104,7 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     The inverse of :func:`constant_rotation_speed`: at constant rotation the table
     delivers ``(c_rt + c_rb) w + T_SL(w)``; the DC motor needs ``V = R i + K_e N w`` for it.
     """
-    torque = (p.c_rt + p.c_rb) * speed + p.bit_torque_at(p.friction_coefficient(speed), wob)
+    torque = (p.c_rt + p.c_rb) * speed + bit.bit_torque_at(p, bit.friction_coefficient(p, speed), wob)
     if p.drive == "torque":
         return torque
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed

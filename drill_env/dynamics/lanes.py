@@ -359,7 +359,7 @@ def _switches(
             acc[2] = 0.0
             mode, _ = K.advance(
                 zl, M[lane], 0.0, h, one, params[b], ctrls[b], 4, work, acc,
-                no_t, no_i, no_i, no_s, zero, zero, no_t, no_s, no_i, no_t, 1,
+                K.SwitchLog(no_t, no_i, no_i, no_s), zero, zero, K.StepRecord(no_t, no_s, no_i, no_t), 1,
             )  # fmt: skip
             # _step charged h if the lane started stuck: the scalar kernel's own figure instead
             W[_RSTUCK * LANES + lane] += acc[0] - h * (1.0 - W[_RS * LANES + lane])

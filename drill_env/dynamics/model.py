@@ -12,8 +12,10 @@ from typing import Sequence
 
 import numpy as np
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.lanes import advance_batch4_lanes
+from drill_env.dynamics.state import StateIndex
 from drill_env.params import ModelParams
 
 __all__ = [
@@ -60,7 +62,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_AGE_RATE] = 1.0 / params.ageing_time
     head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
     head[K.P_WGAIN] = params.wob_torque_gain
-    head[K.P_AGE_FORM] = params.ageing_form
+    head[K.P_AGE_FORM] = bit.ageing_form(params)
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
@@ -70,80 +72,6 @@ def controls(params: ModelParams, wob: float | None = None, command: float | Non
         [params.drive_command if command is None else command, params.wob if wob is None else wob],
         dtype=np.float64,
     )
-
-
-@dataclass(frozen=True)
-class StateIndex:
-    """Where each physical quantity sits in the state vector of an ``n_disks`` chain."""
-
-    n_disks: int
-
-    @property
-    def dim(self) -> int:
-        """State dimension ``2 N + 2``."""
-        return 2 * self.n_disks + 2
-
-    def speed(self, disk: int) -> int:
-        """Index of the angular speed of ``disk`` (0 = table, -1 = bit)."""
-        return 2 * (disk % self.n_disks)
-
-    def twist(self, connection: int) -> int:
-        """Index of the twist of ``connection`` (1 = table to first pipe disk, -1 = collar to bit)."""
-        c = connection % self.n_disks if connection < 0 else connection
-        if c < 0 or not 1 <= c <= self.n_disks - 1:
-            raise ValueError(f"connection must be in 1..{self.n_disks - 1} or negative, got {connection}")
-        return 2 * c - 1
-
-    @property
-    def table_speed(self) -> int:
-        """Index of the table speed."""
-        return 0
-
-    @property
-    def bit_speed(self) -> int:
-        """Index of the bit speed."""
-        return 2 * self.n_disks - 2
-
-    @property
-    def collar_speed(self) -> int:
-        """Index of the collar speed."""
-        return 2 * self.n_disks - 4
-
-    @property
-    def bit_twist(self) -> int:
-        """Index of the collar-to-bit twist x_b."""
-        return 2 * self.n_disks - 3
-
-    @property
-    def current(self) -> int:
-        """Index of the armature current."""
-        return 2 * self.n_disks - 1
-
-    @property
-    def table_angle(self) -> int:
-        """Index of the table angle."""
-        return 2 * self.n_disks
-
-    @property
-    def contact_age(self) -> int:
-        """Index of the bit-rock contact's age (s), the friction's memory."""
-        return 2 * self.n_disks + 1
-
-    def complete(self, z: np.ndarray) -> np.ndarray:
-        """A state of this layout from ``z``; a state saved before the contact age (``2 N + 1`` long) gets age 0."""
-        z = np.asarray(z, dtype=np.float64)
-        if z.shape[-1] == self.dim - 1:
-            pad = np.zeros((*z.shape[:-1], 1))
-            return np.concatenate([z, pad], axis=-1)
-        return z
-
-    def twists(self) -> slice:
-        """Slice of all twists (use with step 2)."""
-        return slice(1, 2 * self.n_disks - 2, 2)
-
-    def speeds(self) -> slice:
-        """Slice of all disk speeds (use with step 2)."""
-        return slice(0, 2 * self.n_disks - 1, 2)
 
 
 def initial_state(params: ModelParams) -> np.ndarray:
@@ -169,7 +97,7 @@ def equilibrium_state(params: ModelParams, speed: float, wob: float | None = Non
         if params.contact_ageing > 0.0 and speed != 0.0:
             t_sl += np.copysign(K.steady_memory_torque(speed, p, wob), speed)
     else:  # the WOB answers the torque: the torque that bears its own WOB
-        t_sl = float(np.copysign(params.bit_torque_at(params.friction_coefficient(abs(speed)), wob), speed))
+        t_sl = float(np.copysign(bit.bit_torque_at(params, bit.friction_coefficient(params, abs(speed)), wob), speed))
     if params.contact_ageing > 0.0 and speed != 0.0:
         # steady sliding holds the contact age at D_c / |w|, and the friction with it
         z[idx.contact_age] = params.memory_slip / abs(speed)
@@ -253,7 +181,7 @@ class Trajectory:
         p = pack(self.params)
         wob = self.wob
         # the memory's share of the torque at each sample's contact age (0 without memory)
-        load = self.params.R_b * np.array([self.params.bit_load(float(w)) for w in wob])
+        load = self.params.R_b * np.array([bit.bit_load(self.params, float(w)) for w in wob])
         age = self.states[:, self.index.contact_age]
         memory = load * p[K.P_AGEING] * np.array([K.ageing_factor(a, p[K.P_AGE_RATE], p[K.P_AGE_FORM]) for a in age])
         static = self.params.mu_sb * load + memory
@@ -399,3 +327,33 @@ def simulate_batch(
     stats = np.zeros((n_b, 3))
     batch_kernel(n_b, plist[0].n_disks, lanes)(states, modes, packed, ctrls, h, n_steps, stats)
     return states, modes, stats
+
+
+def sample_batch(
+    params: Sequence[ModelParams],
+    states: np.ndarray,
+    modes: np.ndarray,
+    ctrls: np.ndarray,
+    wob_series: np.ndarray,
+    steps_per_sample: int,
+    time_step: float,
+    columns: Sequence[int],
+) -> np.ndarray:
+    """Advance a batch sample by sample, with a WOB series, and return chosen state entries before each sample.
+
+    ``wob_series (B, n)`` sets each string's WOB for each sample's ``steps_per_sample``
+    steps of ``time_step`` (a measured WOB replayed into a free run; a constant WOB is a
+    constant row); ``states``, ``modes`` and ``ctrls`` advance in place. Returns the
+    ``columns`` (:class:`StateIndex` entries) of each string before each sample's steps,
+    shape ``(B, n, len(columns))``: the numbers a loop of :func:`simulate_batch` calls of one
+    sample each would give, in one compiled call.
+    """
+    plist = list(params)
+    packed = np.stack([pack(q) for q in plist])
+    cols = np.asarray(columns, dtype=np.int64)
+    series = np.ascontiguousarray(wob_series, dtype=np.float64)
+    samples = np.empty((len(plist), series.shape[1], len(cols)))
+    stats = np.zeros((len(plist), 3))
+    sampled_batch_kernel(plist[0].n_disks)(states, modes, packed, ctrls, time_step, steps_per_sample, stats, cols,
+                                           samples, series)  # fmt: skip
+    return samples

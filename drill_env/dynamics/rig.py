@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.analysis import summarize
 from drill_env.dynamics.model import Trajectory, simulate
@@ -47,7 +48,7 @@ class RigTest:
 
 def rig_wob(params: ModelParams, level: int) -> float:
     """WOB (N) that gives friction level ``level``'s break-away torque."""
-    return params.wob_for_load(RIG_FRICTION_LEVELS[level] / (params.mu_sb * params.R_b))
+    return bit.wob_for_load(params, RIG_FRICTION_LEVELS[level] / (params.mu_sb * params.R_b))
 
 
 def _run(params: ModelParams, wob: float, volts: float) -> Trajectory:
@@ -55,7 +56,7 @@ def _run(params: ModelParams, wob: float, volts: float) -> Trajectory:
 
 
 def _voltage_guess(params: ModelParams, wob: float, speed: float) -> float:
-    kinetic = params.R_b * params.bit_load(wob) * params.friction_coefficient(speed)
+    kinetic = params.R_b * bit.bit_load(params, wob) * bit.friction_coefficient(params, speed)
     load = kinetic + (params.c_rt + params.c_rb) * speed
     return params.gear_ratio * params.emf_constant * speed + params.armature_resistance * load / (
         params.gear_ratio * params.torque_constant

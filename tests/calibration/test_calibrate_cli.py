@@ -9,6 +9,7 @@ import pytest
 from drill_env.calibration.calibrate import validate
 from drill_env.calibration.record import load_record, shipped_record_path
 from drill_env.cli import main
+from drill_env.dynamics import bit
 from drill_env.params import load_yaml, preset, read_samples
 
 WINDOW_KEYS = {"stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95"}
@@ -138,7 +139,7 @@ def test_the_fit_with_memory_ships_with_its_posterior_and_runs_in_the_envs():
     q = preset("rig-calibrated-memory")
     assert q.name == "rig-calibrated-memory" and q.memory and q.wob_exponent < 1.0
     # a stick ages the contact: after a second stuck, the bit holds markedly more than a fresh contact
-    assert q.static_friction_coefficient(1.0) > 1.2 * q.mu_sb
+    assert bit.static_friction_coefficient(q, 1.0) > 1.2 * q.mu_sb
     env = gym.make(
         "drill_env/DrillRigCalibrated-v0",
         model="rig-calibrated-memory",

@@ -25,6 +25,7 @@ from drill_env.calibration.replay_fit import (
     select_law,
     wob_spread,
 )
+from drill_env.dynamics import bit
 from drill_env.params import preset
 
 
@@ -248,7 +249,7 @@ def test_block_cross_validation_picks_friction_with_memory_when_the_data_have_it
     # stick), lies in its 90 % band
     b, age, mus = (post.draws[:, post.names.index(n)] for n in ("contact_ageing", "ageing_time", "mu_sb"))
     lo, hi = np.percentile(mus + b * np.log1p(0.1 / age), [5, 95])
-    assert lo <= truth.static_friction_coefficient(0.1) <= hi
+    assert lo <= bit.static_friction_coefficient(truth, 0.1) <= hi
     # and the memory is pinned: its 90 % interval excludes a memoryless law by far
     assert summary["contact_ageing"]["q05"] > 0.5 * MEMORY["contact_ageing"], summary["contact_ageing"]
 

@@ -8,6 +8,7 @@ from drill_env.calibration.closed_loop import _window_measures_of, closed_loop_r
 from drill_env.calibration.fit_data import prepare
 from drill_env.calibration.record import Record
 from drill_env.calibration.rig_model import with_top_assembly
+from drill_env.dynamics import bit
 from drill_env.params import preset
 
 
@@ -128,7 +129,7 @@ def test_the_stall_margin_finds_the_friction_at_which_the_free_run_stalls(shippe
     assert 15.9 <= a <= 16.7 and b - a >= 0.5 and first["released"][0]
     u0 = q.gear_ratio * q.torque_constant * q.voltage / q.armature_resistance
     w_min = float(np.min(whole_record_wob(q, data, "measured")))
-    locked = [r for r in margin["runs"] if q.R_b * q.bit_load(w_min) * q.mu_sb * r["scale"] > u0]
+    locked = [r for r in margin["runs"] if q.R_b * bit.bit_load(q, w_min) * q.mu_sb * r["scale"] > u0]
     assert locked, "the scales reach a friction that out-holds the motor"
     for r in locked:
         assert r["stalls"] and not r["released"][0]

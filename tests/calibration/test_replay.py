@@ -6,6 +6,7 @@ import pytest
 from drill_env.calibration.record import load_record
 from drill_env.calibration.replay import replay
 from drill_env.calibration.scipy_replay import scipy_replay
+from drill_env.dynamics import bit
 from drill_env.params import preset
 
 DT = 1e-3
@@ -29,7 +30,7 @@ def test_replay_matches_solve_ivp_with_events(model, wob):
     t = np.arange(0.0, 3.0, DT)
     top = 8.0 + 5.0 * np.sin(2 * np.pi * 2.6 * t)
     wobs = wob * (1.0 + 0.05 * np.sin(2 * np.pi * 2.6 * t + 1.0))  # the WOB swings with the cycle too
-    start = (8.0, q.R_b * wobs[0] * q.friction_coefficient(8.0))
+    start = (8.0, q.R_b * wobs[0] * bit.friction_coefficient(q, 8.0))
     ref = scipy_replay(q, t, top, wobs, start)
     res = replay(q, top, wobs, DT, start)
     stuck = ref == 0.0
@@ -85,7 +86,9 @@ def test_a_stuck_bit_never_holds_more_than_its_break_away_torque():
     q = apply_values(law_template(rig_template(), law, data.wob), law, values)
     pred = predict_replay(q, data)
     age = len(data.t) * data.dt
-    bound = q.R_b * q.bit_load(float(np.max(data.wob))) * (q.mu_sb + q.contact_ageing * np.log1p(age / q.ageing_time))
+    bound = (
+        q.R_b * bit.bit_load(q, float(np.max(data.wob))) * (q.mu_sb + q.contact_ageing * np.log1p(age / q.ageing_time))
+    )
     assert bound < 6.0
     assert np.max(np.abs(pred["bit_torque"])) <= bound
     stuck = pred["bit_speed"] == 0.0

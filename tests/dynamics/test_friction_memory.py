@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack, simulate
 from drill_env.dynamics.scipy_reference import simulate_reference
@@ -42,7 +43,9 @@ def test_a_stick_ages_the_contact_by_its_duration_and_breaks_at_the_aged_torque(
         aged = leave.state[IDX.contact_age] - enter.state[IDX.contact_age]
         assert aged == pytest.approx(leave.t - enter.t, rel=1e-9)
         torque = K.reaction_torque(leave.state, pack(q))
-        assert torque == pytest.approx(load * q.static_friction_coefficient(leave.state[IDX.contact_age]), rel=1e-7)
+        assert torque == pytest.approx(
+            load * bit.static_friction_coefficient(q, leave.state[IDX.contact_age]), rel=1e-7
+        )
         assert torque > load * q.mu_sb * (1 + 1e-3)  # more than a fresh contact holds
 
 
@@ -203,7 +206,7 @@ def test_the_stability_map_of_the_memory_rig_knows_its_stall_as_permanent_sticki
     q = preset("rig-calibrated-memory")
     wob, volts = 900.0, 5.25
     stall = q.gear_ratio * q.torque_constant * volts / q.armature_resistance
-    assert q.R_b * q.bit_load(wob) * q.mu_sb < stall  # a fresh contact cannot hold it
+    assert q.R_b * bit.bit_load(q, wob) * q.mu_sb < stall  # a fresh contact cannot hold it
     out = tmp_path / "map.json"
     box = ["--x", "wob", "--from", "800", "--to", "1000", "--y", "voltage", "--from2", "5.0", "--to2", "5.5"]
     assert (

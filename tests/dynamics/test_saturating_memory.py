@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, pack, simulate
 from drill_env.dynamics.scipy_reference import simulate_reference
@@ -46,8 +47,8 @@ def test_the_aged_break_away_is_the_saturating_law_and_never_more_than_mu_s_plus
         assert load * q.mu_sb < torque < load * (q.mu_sb + q.contact_ageing)
     # the same contact age under the logarithmic law holds more (ln(1 + x) > 1 - exp(-x))
     log = q.replace(ageing_law="logarithmic")
-    assert log.static_friction_coefficient(2.0) > q.static_friction_coefficient(2.0)
-    assert q.static_friction_coefficient(1e6) == pytest.approx(q.mu_sb + q.contact_ageing, rel=1e-12)
+    assert bit.static_friction_coefficient(log, 2.0) > bit.static_friction_coefficient(q, 2.0)
+    assert bit.static_friction_coefficient(q, 1e6) == pytest.approx(q.mu_sb + q.contact_ageing, rel=1e-12)
 
 
 @pytest.mark.parametrize("mode", [K.STICK, K.SLIP])
@@ -70,4 +71,4 @@ def test_steady_sliding_memory_is_b_times_the_saturating_factor_at_the_steady_ag
         theta = q.memory_slip / w
         by_hand = q.R_b * q.wob * q.contact_ageing * (1.0 - math.exp(-theta / q.ageing_time))
         assert K.steady_memory_torque(w, pack(q), q.wob) == pytest.approx(by_hand, rel=1e-12)
-        assert q.steady_memory_coefficient(w) * q.R_b * q.wob == pytest.approx(by_hand, rel=1e-12)
+        assert bit.steady_memory_coefficient(q, w) * q.R_b * q.wob == pytest.approx(by_hand, rel=1e-12)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack
@@ -143,7 +144,7 @@ def test_wob_law_scales_the_bit_torque_by_a_power_of_the_wob(alpha):
     load = w_ref * (wob / w_ref) ** alpha
     mu = q.mu_cb + (q.mu_sb - q.mu_cb) * math.exp(-q.lambda_b * w)
     assert K.slip_friction(w, pack(q), wob) == pytest.approx(q.R_b * load * mu, rel=1e-13)
-    assert q.bit_load(wob) == pytest.approx(load, rel=1e-13) and q.wob_for_load(load) == pytest.approx(wob)
+    assert bit.bit_load(q, wob) == pytest.approx(load, rel=1e-13) and bit.wob_for_load(q, load) == pytest.approx(wob)
     # the stuck bit breaks away when the reaction torque reaches mu_s R_b W_ref (W/W_ref)^alpha
     idx = StateIndex(q.n_disks)
     z = np.zeros(idx.dim)
@@ -153,7 +154,7 @@ def test_wob_law_scales_the_bit_torque_by_a_power_of_the_wob(alpha):
     assert K.consistent_mode(z, -1, pack(q), np.array([0.0, wob])) == K.SLIP
     # at the reference WOB the law is the proportional one, and alpha = 1 ignores the reference
     assert K.slip_friction(w, pack(q), w_ref) == pytest.approx(K.slip_friction(w, pack(preset("field")), w_ref))
-    assert preset("field").replace(wob_reference=123.0).bit_load(wob) == wob
+    assert bit.bit_load(preset("field").replace(wob_reference=123.0), wob) == wob
 
 
 def test_wob_law_needs_a_reference():
@@ -181,5 +182,5 @@ def test_wob_law_is_smooth_through_zero_wob(alpha):
     assert K.bit_load(p, knee) == pytest.approx(2.0e4 * WOB_LAW_KNEE**alpha, rel=1e-12)
     assert K.bit_load(p, 0.0) == 0.0 and K.bit_load(p, -100.0) == -K.bit_load(p, 100.0)
     for w in (10.0, 500.0, 3.0e4):  # the inverse, on both sides of the knee
-        assert q.wob_for_load(q.bit_load(w)) == pytest.approx(w, rel=1e-10)
-        assert q.bit_load(w) == pytest.approx(K.bit_load(p, w), rel=1e-12)
+        assert bit.wob_for_load(q, bit.bit_load(q, w)) == pytest.approx(w, rel=1e-10)
+        assert bit.bit_load(q, w) == pytest.approx(K.bit_load(p, w), rel=1e-12)

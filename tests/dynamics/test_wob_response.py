@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.equilibria import constant_rotation_speed
 from drill_env.dynamics.model import StateIndex, controls, pack, simulate
@@ -82,10 +83,10 @@ def test_constant_rotation_balances_the_torque_that_bears_its_own_wob(answering)
     peak = grid[int(np.argmax([residual(s) for s in grid]))]
     assert w == pytest.approx(brentq(residual, peak, grid[-1]), rel=1e-9)
     r0 = q.R_b * q.mu_sb
-    assert q.breakaway_torque == pytest.approx(r0 * q.wob / (1.0 - r0 * q.wob_torque_gain), rel=1e-12)
+    assert bit.breakaway_torque(q) == pytest.approx(r0 * q.wob / (1.0 - r0 * q.wob_torque_gain), rel=1e-12)
 
 
 def test_a_wob_that_outgrows_the_torque_is_refused():
     q = preset("field").replace(wob_torque_gain=20.0)  # R_b mu_s gain = 2.4 > 1: the bit locks
     with pytest.raises(ValueError, match="wob_torque_gain"):
-        _ = q.breakaway_torque
+        _ = bit.breakaway_torque(q)

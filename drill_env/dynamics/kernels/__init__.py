@@ -115,6 +115,8 @@ from drill_env.dynamics.kernels.flows import (  # noqa: F401
     flow_with_sensitivity,
 )
 from drill_env.dynamics.kernels.hybrid import (  # noqa: F401
+    StepRecord,
+    SwitchLog,
     advance,
 )
 from drill_env.dynamics.kernels.laws import (  # noqa: F401

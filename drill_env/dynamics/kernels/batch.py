@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from drill_env.dynamics.kernels.constants import _FAST, P_N
 from drill_env.dynamics.kernels.field import consistent_mode
-from drill_env.dynamics.kernels.hybrid import advance
+from drill_env.dynamics.kernels.hybrid import StepRecord, SwitchLog, advance
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -70,16 +70,10 @@ def _simulate_recorded(
         n_disks,
         work,
         acc,
-        ev_t,
-        ev_from,
-        ev_to,
-        ev_state,
+        SwitchLog(ev_t, ev_from, ev_to, ev_state),
         np.int64(0),
         record_every,
-        ts,
-        states,
-        modes,
-        stuck,
+        StepRecord(ts, states, modes, stuck),
         1,
     )
     return ts, states, modes, stuck, ev_t, ev_from, ev_to, n_ev, ev_state
@@ -163,16 +157,10 @@ def advance_string(
         n_disks,
         work,
         acc,
-        no_t,
-        no_i,
-        no_i,
-        no_s,
+        SwitchLog(no_t, no_i, no_i, no_s),
         zero,
         zero,
-        no_t,
-        no_s,
-        no_i,
-        no_t,
+        StepRecord(no_t, no_s, no_i, no_t),
         free_steps,
     )
     modes[b] = mode

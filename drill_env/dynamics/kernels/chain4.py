@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from drill_env.bit_laws import shaft_torque, stribeck_decay
 from drill_env.dynamics.kernels.constants import _FAST, SLIP, STICK
 from drill_env.dynamics.kernels.field import FieldConstants
 
@@ -24,7 +25,7 @@ def _field_chain4(
     compiled into every RK4 stage). A real call with scalars only (no reference counts):
     LLVM inlines it into each stage, and numba types it once.
     """
-    e = np.exp(-(c.lam * t6)) if mode == SLIP else 0.0
+    e = stribeck_decay(c.lam * t6, 1.0) if mode == SLIP else 0.0
     f1 = k1 * t1 + c1 * (t2 - t0)
     f2 = k2 * t3 + c2 * (t4 - t2)
     f3 = k3 * t5 + c3 * (t6 - t4)
@@ -148,7 +149,7 @@ def _free_steps_chain4(
             z0, z1, z2, z3, z4, z5, z6, z7, z8, z9, mode, h, c, k1, k2, k3, c1, c2, c3, jp, jr
         )
         # :func:`_guard_values` for the paper's law without memory: one guard
-        g0_new = c.tau_s - (-c.kb * o5 + c.cb * (o4 - o6) - c.crb * o6) if stuck else o6
+        g0_new = c.tau_s - shaft_torque(o5, o4, o6, c.kb, c.cb, c.crb) if stuck else o6
         if g0_old >= 0.0 and g0_new < 0.0:
             break
         z0, z1, z2, z3, z4, z5, z6, z7, z8, z9 = o0, o1, o2, o3, o4, o5, o6, o7, o8, o9

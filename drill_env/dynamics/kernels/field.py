@@ -7,7 +7,15 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from drill_env.bit_laws import ageing_factor, ageing_slope, load_of, load_slope, responding_wob, stribeck_decay
+from drill_env.bit_laws import (
+    ageing_factor,
+    ageing_slope,
+    load_of,
+    load_slope,
+    responding_wob,
+    shaft_torque,
+    stribeck_decay,
+)
 from drill_env.dynamics.kernels.constants import (
     _FAST,
     BAND_BWD,
@@ -309,8 +317,7 @@ def _guard_values(z: np.ndarray, mode: int, c: FieldConstants) -> tuple[int, flo
     ib = c.ib
     yb = z[ib]
     theta = z[ib + 3]
-    # reaction_torque: -k_b x_b + c_b (y_r - y_b) - c_rb y_b
-    tau_r = -c.kb * z[ib - 1] + c.cb * (z[ib - 2] - yb) - c.crb * yb
+    tau_r = shaft_torque(z[ib - 1], z[ib - 2], yb, c.kb, c.cb, c.crb)
     if c.wresp:  # the break-away's load is the WOB as it answers the torque
         rbw = c.rb * load_of(responding_wob(c.wset, c.wgain, tau_r), c.walpha, c.wref)
         tau_s = rbw * c.mus

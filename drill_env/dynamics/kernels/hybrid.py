@@ -2,12 +2,40 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from drill_env.dynamics.kernels.chain4 import _free_steps_n
 from drill_env.dynamics.kernels.constants import _FAST, MAX_EVENTS_PER_STEP, STICK
 from drill_env.dynamics.kernels.field import _guard_values, _rk4, field_constants, transition
+
+
+class SwitchLog(NamedTuple):
+    """Where :func:`advance` writes the switches it locates: room for ``len(t)`` of them."""
+
+    t: np.ndarray
+    """Time of each switch (s)."""
+    from_mode: np.ndarray
+    """Mode before it (int8)."""
+    to_mode: np.ndarray
+    """Mode after it (int8)."""
+    state: np.ndarray
+    """State at it, shape ``(room, dim)``."""
+
+
+class StepRecord(NamedTuple):
+    """Where :func:`advance` writes the state every ``record_every`` steps (row 0 is the caller's)."""
+
+    t: np.ndarray
+    """Time of each record (s)."""
+    state: np.ndarray
+    """State at it, shape ``(records, dim)``."""
+    mode: np.ndarray
+    """Mode at it (int8)."""
+    stuck: np.ndarray
+    """Time stuck since the previous record (s)."""
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST)
@@ -22,16 +50,10 @@ def advance(
     n: int,
     work: np.ndarray,
     acc: np.ndarray,
-    ev_t: np.ndarray,
-    ev_from: np.ndarray,
-    ev_to: np.ndarray,
-    ev_state: np.ndarray,
+    switches: SwitchLog,
     n_ev: int,
     record_every: int,
-    rec_t: np.ndarray,
-    rec_state: np.ndarray,
-    rec_mode: np.ndarray,
-    rec_stuck: np.ndarray,
+    record: StepRecord,
     free_steps: int,
 ) -> tuple[int, int]:
     """Advance ``z`` (in place) by ``n_steps`` steps of ``h`` from time ``t``, locating switches.
@@ -41,11 +63,11 @@ def advance(
     new mode: switches never wait for a step boundary.
 
     * ``acc[0] += time stuck``, ``acc[1] += stick entries``, ``acc[2] += switches``.
-    * Switches are appended to ``ev_*`` from index ``n_ev`` while room remains; the
-      returned count goes on past the room, so callers can tell.
+    * Switches are appended to ``switches`` (:class:`SwitchLog`) from index ``n_ev`` while
+      room remains; the returned count goes on past the room, so callers can tell.
     * When ``record_every > 0`` the state after every ``record_every``-th step goes to
-      ``rec_*[1 + step // record_every]`` (``rec_stuck`` gets the stuck time since the
-      previous record).
+      row ``1 + step // record_every`` of ``record`` (:class:`StepRecord`, whose ``stuck``
+      gets the stuck time since the previous record).
     * ``work`` is scratch of shape ``(k, dim)`` with ``k >= 6`` (callers pass 9).
 
     ``n == int(p[P_N])`` is the chain length. Passed as the literal 4 (from the ``...4``
@@ -64,6 +86,9 @@ def advance(
     inlined into it and written so that none is left (see the note above
     :class:`FieldConstants`).
     """
+    # the groups' arrays bound once, as the loop below reads them
+    ev_t, ev_from, ev_to, ev_state = switches
+    rec_t, rec_state, rec_mode, rec_stuck = record
     out = work[0]
     ks = work[1:5]
     tmp = work[5]

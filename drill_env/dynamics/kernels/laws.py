@@ -5,7 +5,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from drill_env.bit_laws import AGEING_SATURATING, ageing_factor, load_of, responding_wob, stribeck_decay
+from drill_env.bit_laws import (
+    AGEING_SATURATING,
+    ageing_factor,
+    load_of,
+    responding_wob,
+    shaft_torque,
+    static_torque_of,
+    stribeck_decay,
+)
 from drill_env.dynamics.kernels.constants import (
     _FAST,
     P_AGE_FORM,
@@ -43,8 +51,7 @@ def reaction_torque(z: np.ndarray, p: np.ndarray) -> float:
     n = int(p[P_N])
     kb = p[P_CHAIN + n + n - 2]
     cb = p[P_CHAIN + n + (n - 1) + n - 2]
-    yb = z[2 * n - 2]
-    return -kb * z[2 * n - 3] + cb * (z[2 * n - 4] - yb) - p[P_CRB] * yb
+    return shaft_torque(z[2 * n - 3], z[2 * n - 4], z[2 * n - 2], kb, cb, p[P_CRB])
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -95,6 +102,8 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
         return 0.0
     w = max(abs(speed), 1e-300)
     ratio = p[P_AGE_RATE] / (p[P_SLIP_RATE] * w)  # theta / theta_c at the steady age D_c / |w|
+    # bit_laws.ageing_growth written out: inlined through it, LLVM folds this select
+    # otherwise and the continuation with memory moves in its last bits (measured)
     g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
 
@@ -105,7 +114,7 @@ def static_torque(z: np.ndarray, p: np.ndarray, wob: float) -> float:
     n = int(p[P_N])
     theta = z[2 * n + 1]
     load = p[P_RB] * bit_load(p, bit_wob(z, p, wob))
-    return load * p[P_MUS] + load * p[P_AGEING] * ageing_factor(theta, p[P_AGE_RATE], p[P_AGE_FORM])
+    return static_torque_of(load, p[P_MUS], p[P_AGEING], ageing_factor(theta, p[P_AGE_RATE], p[P_AGE_FORM]))
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
