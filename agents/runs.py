@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,6 +50,17 @@ class RunRecord:
     residual_scale: float = 0.5  # and the scale of the policy's output
 
 
+def _net_arch(policy_kwargs: Any, folder: Path) -> list[int] | dict[str, Any] | None:
+    """The network shape in a config's ``policy_kwargs``: a mapping, or the zoo's string as train.py parses it."""
+    if not policy_kwargs:
+        return None
+    if isinstance(policy_kwargs, str):
+        from agents.zoo import parse_policy_kwargs
+
+        policy_kwargs = parse_policy_kwargs(policy_kwargs, where=f"{folder / 'config.yml'}: policy_kwargs")
+    return policy_kwargs.get("net_arch")
+
+
 def read_run(folder: str | Path) -> RunRecord:
     """The :class:`RunRecord` of a run folder written by ``train.py``."""
     folder = Path(folder)
@@ -63,10 +73,8 @@ def read_run(folder: str | Path) -> RunRecord:
     hp = next(iter(load("config.yml").values()), None) or {}  # one entry: the run's env id
     env_kwargs = {**(hp.get("env_kwargs") or {}), **(args.get("env_kwargs") or {})}
     if args:
-        arch = re.search(r"net_arch\s*=\s*(\[[^\]]*\])", str(hp.get("policy_kwargs", "")))
-        label = (
-            f"{str(args.get('algo', '?')).upper()}{f' {arch.group(1)}' if arch else ''} seed {args.get('seed', '?')}"
-        )
+        arch = _net_arch(hp.get("policy_kwargs"), folder)
+        label = f"{str(args.get('algo', '?')).upper()}{f' {arch}' if arch else ''} seed {args.get('seed', '?')}"
         steps = args.get("timesteps") or hp.get("n_timesteps")
         if steps:
             label += f" ({float(steps) / 1e6:g}M steps)" if steps >= 1e6 else f" ({float(steps) / 1e3:g}k steps)"
