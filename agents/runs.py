@@ -17,7 +17,9 @@ def load_policy(path: str, algo_name: str | None, library: str = "sb3") -> Any:
 
     p = Path(path)
     if not p.exists():
-        raise ValueError(f"--policy {path!r} not found")
+        from drill_env.errors import ParameterError
+
+        raise ParameterError.about("policy", f"{path!r} not found")
     if algo_name is None:  # a model without its run folder: guess from the path
         algo_name = "sac" if "sac" in p.as_posix().lower() else "ppo"
     algo = algorithm_class(algo_name, library)

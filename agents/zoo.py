@@ -79,15 +79,17 @@ def parse_policy_kwargs(text: str, where: str = "policy_kwargs") -> dict[str, An
 
 
 def read_yaml_mapping(path: str, what: str) -> dict[str, Any]:
-    """The YAML mapping in ``path`` (``--config``), with one-line errors naming the file."""
+    """The YAML mapping in ``path`` (parameter ``config``), with one-line errors naming the file."""
+    from drill_env.errors import ParameterError
+
     if not Path(path).is_file():
-        raise ValueError(f"--config {path}: no such file ({what})")
+        raise ParameterError.about("config", f"{path}: no such file ({what})")
     try:
         data = yaml.safe_load(Path(path).read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ValueError(f"--config {path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        raise ParameterError.about("config", f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(data, dict):
-        raise ValueError(f"--config {path}: expected a mapping, not a {type(data).__name__}")
+        raise ParameterError.about("config", f"{path}: expected a mapping, not a {type(data).__name__}")
     return data
 
 

@@ -200,17 +200,7 @@ def cmd_continuation(args: argparse.Namespace) -> int:
         from drill_env.continuation.plotting import plot_diagram
 
         plot_diagram(diagram, args.plot)
-    print(f"{'label':6s} {args.param:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after")
-    for s in diagram.special_points:
-        period = f"{s.period_s:11.4f}" if s.period_s is not None else f"{'-':>11s}"
-        print(f"{s.label:6s} {s.value:14.6g} {s.mean_bit_speed:15.5f} {period}  {s.stable_before}/{s.stable_after}")
-    w = diagram.multistable_window
-    print(f"multistable window: {w['min']:.6g} .. {w['max']:.6g}" if w else "multistable window: none")
-    for b in diagram.branches:
-        print(f"branch {b.kind}: {len(b.points)} points, stopped: {b.stop_reason}")
-    for warning in diagram.warnings:
-        print(f"warning: {warning}")
-    print(f"computed in {diagram.timings_s['total']:.1f} s")
+    print("\n".join(diagram.summary_lines()))
     return 0
 
 
@@ -278,31 +268,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
 
         save_map_starts(build_map_starts(smap, seed=args.seed, progress=say), args.starts)
         print(f"wrote {args.starts}")
-    print(f"{'curve':6s} {'points':>6s}  ends")
-    for c in smap.curves:
-        print(f"{c.label:6s} {len(c.points):6d}  {' / '.join(c.stop_reasons)}")
-    for s in smap.specials:
-        who = s.get("curve") or "+".join(s.get("curves", []))
-        print(f"{s['label']:8s} on {who:9s} at {args.x} = {s['x']:.6g}, {args.y} = {s['y']:.6g}")
-    for r in smap.regions:
-        print(f"region {r['attractors']:9s} {100 * r['area_fraction']:6.2f} % of the box  ({r['name']})")
-    for lc in smap.line_check:
-        print(
-            f"{lc['label']:6s} crosses {args.y} = {lc['y']:.6g} at {args.x} = {lc['curve_x']:.10g}"
-            f" (one-parameter diagram {lc['diagram_x']:.10g}, difference {lc['difference']:.1e})"
-        )
-    if smap.grid:
-        g = smap.grid
-        print(
-            f"grid check {g['n']}x{g['n']}: {100 * g['agreement']:.2f} % of cells agree; "
-            f"{g['disagreements']} disagree, {g['disagreements_near_curve']} of them within one cell of a curve "
-            f"({g['seconds']:.1f} s)"
-        )
-    if smap.probability:
-        print(f"posterior map: {smap.probability['draws']} draws, {len(smap.probability['failures'])} failed")
-    for w in smap.warnings:
-        print(f"warning: {w}")
-    print(f"map computed in {smap.timings_s['total']:.1f} s")
+    print("\n".join(smap.summary_lines()))
     return 0
 
 

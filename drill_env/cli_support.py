@@ -1,14 +1,14 @@
-"""Helpers both command lines use (``drill-env`` and the ``agents`` modules), below either of them."""
+"""The one argument-parsing module: helpers every command line uses (``drill-env``, ``train.py``, ``agents``)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from typing import Any, Callable
 
 from drill_env.errors import ParameterError
 
-__all__ = ["DeprecatedFlag", "error_text", "split_assignment"]
+__all__ = ["DeprecatedFlag", "error_text", "parse_assignments", "split_assignment"]
 
 
 def error_text(exc: Exception, aliases: dict[str, str] | None = None) -> str:
@@ -31,6 +31,24 @@ def split_assignment(item: str, flag: str, sep: str = "=", example: str = "", la
         form = f"{label}{sep}VALUE" + (f" ({example})" if example else "")
         raise ValueError(f"{flag} expects {form}, got {item!r}")
     return name.strip(), value.strip()
+
+
+def parse_assignments(
+    items: list[str] | None,
+    known: Any,
+    coerce: Callable[[str, str], Any],
+    example: str,
+    what: str = "parameter",
+    flag: str = "--set",
+) -> dict[str, Any]:
+    """``NAME=VALUE`` strings of ``flag`` as ``{name: coerce(name, text)}``, each name one of ``known``."""
+    out: dict[str, Any] = {}
+    for item in items or []:
+        name, text = split_assignment(item, flag, example=example)
+        if name not in known:
+            raise ValueError(f"unknown {what} {name!r} in {flag}; known: {', '.join(sorted(known))}")
+        out[name] = coerce(name, text)
+    return out
 
 
 class DeprecatedFlag(argparse.Action):

@@ -23,6 +23,11 @@ class ParameterError(ValueError):
         self.template = template
         super().__init__(template.format(name=" and ".join(parameter.split("/"))))
 
+    @classmethod
+    def about(cls, parameter: str, text: str) -> ParameterError:
+        """``"{name} " + text``: a message that starts with the parameter's name (``text`` taken literally)."""
+        return cls(parameter, "{name} " + text.replace("{", "{{").replace("}", "}}"))
+
     def for_flag(self, aliases: dict[str, str] | None = None) -> str:
         """The message with each parameter named by its flag: ``aliases[name]``, else ``--name`` with dashes."""
         aliases = aliases or {}

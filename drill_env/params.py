@@ -538,23 +538,10 @@ def _coerce(name: str, text: Any) -> Any:
     return int(value) if kind is int and value.is_integer() else value
 
 
-def parse_assignments(
-    items: list[str] | None, known: Any, coerce: Any, example: str, what: str = "parameter"
-) -> dict[str, Any]:
-    """``NAME=VALUE`` strings (``--set``) as ``{name: coerce(name, text)}``, each name one of ``known``."""
-    from drill_env.cli_support import split_assignment
-
-    out: dict[str, Any] = {}
-    for item in items or []:
-        name, text = split_assignment(item, "--set", example=example)
-        if name not in known:
-            raise ValueError(f"unknown {what} {name!r} in --set; known: {', '.join(sorted(known))}")
-        out[name] = coerce(name, text)
-    return out
-
-
 def parse_overrides(items: list[str] | None) -> dict[str, Any]:
     """Parse ``NAME=VALUE`` strings (``--set``) into typed field values."""
+    from drill_env.cli_support import parse_assignments
+
     return parse_assignments(items, _FIELD_NAMES, _coerce, example="wob=600")
 
 

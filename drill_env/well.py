@@ -37,7 +37,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from drill_env.params import _num, _range_text, _validate_field, parse_assignments
+from drill_env.cli_support import parse_assignments
+from drill_env.params import _num, _range_text, _validate_field
 
 __all__ = [
     "PipeSection",

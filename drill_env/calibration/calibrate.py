@@ -24,13 +24,9 @@ import numpy as np
 from drill_env.calibration.closed_loop import (
     check_closed_loop_wob,
     closed_loop_window_ok,
-    closed_loop_windows,
     fit_closed_loop,
-    whole_record_run,
-    whole_record_wob,
 )
 from drill_env.calibration.fit_data import FitData, prepare, record_blocks
-from drill_env.calibration.free_run import stall_margin
 from drill_env.calibration.laws import DEFAULT_LAWS, LAWS, apply_values, check_hold
 from drill_env.calibration.metrics import (
     CLOSED_LOOP_TARGETS,
@@ -51,13 +47,13 @@ from drill_env.calibration.metrics import (
     wob_answer,
 )
 from drill_env.calibration.posterior import Posterior, sample_posterior
+from drill_env.calibration.prediction import MODES, predict_record
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
 from drill_env.calibration.replay_fit import (
     WOB_SPREAD_MIN,
     ReplayFit,
     fit_replay,
     heldout_cost,
-    predict_replay,
     replay_windows,
     select_law,
     wob_spread,
@@ -482,31 +478,26 @@ def validate(
     record line carry the top-speed swing's error against
     :data:`~drill_env.calibration.metrics.SWING_TARGET`.
     """
-    if mode not in ("replay", "closed-loop"):
+    if mode not in MODES:
         raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
     check_closed_loop_wob(wob)
     data = prepare(record)
+    # every run of the model, in one call; what follows compares, from the prediction alone
+    prediction = predict_record(params, data, mode=mode, wob=wob, window_s=window_s)
+    predicted = prediction.signals
     measured = {"bit_speed": data.record.bit_speed, "bit_torque": data.record.bit_torque}
-    if mode == "replay":
-        predicted = predict_replay(params, data)
-    else:
-        predicted = whole_record_run(params, data, wob)
+    if mode == "closed-loop":
         measured["top_speed"] = data.record.top_speed
     windows = compare_windows(data.t, measured, predicted, data.fs, window_s=window_s)
-    if mode == "closed-loop":
-        windows = _free_run_window_report(params, data, windows, wob)
+    if prediction.window_runs is not None:
+        windows = _free_run_window_report(data, windows, prediction.window_runs)
     lp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in measured.items()}
     rec = data.record
     lp_wob = lowpass(rec.wob, data.fs, STICK_FILTER_HZ)
     lpp = {k: lowpass(v, data.fs, STICK_FILTER_HZ) for k, v in predicted.items() if k in measured}
     # the WOB the model's bit bore: the record's in a replay; in closed loop the command it
     # was fed (the record's, its slow part or its median) plus the model's own response
-    if mode == "closed-loop":
-        wob_model = np.maximum(
-            whole_record_wob(params, data, wob) + params.wob_torque_gain * predicted["bit_torque"], 0
-        )
-    else:
-        wob_model = rec.wob
+    wob_model = prediction.wob_seen
     wob_seen = lowpass(wob_model, data.fs, STICK_FILTER_HZ)
     whole_m = window_measures(lp["bit_speed"], lp["bit_torque"], data.fs, lp.get("top_speed"))
     whole_p = window_measures(lpp["bit_speed"], lpp["bit_torque"], data.fs, lpp.get("top_speed"))
@@ -567,7 +558,7 @@ def validate(
         # the record's drive: its torque-speed line and what its stalls hold against it
         "drive_line": drive_line(data.t, rec.top_speed, rec.bit_torque, data.fs, rec.bit_speed, window_s=window_s),
         # how far the free-running model is from a stall: the bit's friction it takes
-        "stall_margin": stall_margin(params, data, wob) if mode == "closed-loop" else None,
+        "stall_margin": prediction.stall_margin,
     }
     return jsonable(report), data, predicted
 
@@ -579,17 +570,15 @@ def _held_load(torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float, span: list[
 
 
 def _free_run_window_report(
-    params: ModelParams, data: FitData, windows: list[dict[str, Any]], wob: str
+    data: FitData, windows: list[dict[str, Any]], runs: list[dict[str, np.ndarray]]
 ) -> list[dict[str, Any]]:
-    """Each window predicted by a free run of its own (:func:`~drill_env.calibration.closed_loop.closed_loop_windows`).
+    """Each window against the free run of its own in ``runs`` (:attr:`Prediction.window_runs`).
 
     The measured side is the one ``windows`` already holds; ``errors`` add the top-speed
     swing (:data:`~drill_env.calibration.metrics.CLOSED_LOOP_TARGETS`); ``closed_loop_ok``
     says whether the run meets the closed-loop targets there (stick fraction within 0.05,
     period within 10 %).
     """
-    spans = [(w["t0"], w["t1"]) for w in windows]
-    runs = closed_loop_windows([params], data, spans, wob)[0]
     rel = data.t - data.t[0]
     out = []
     for w, run in zip(windows, runs):

@@ -330,11 +330,27 @@ def closed_loop_window_ok(measured: dict[str, Any], predicted: dict[str, Any]) -
 
 def whole_record_run(params: ModelParams, data: FitData, wob: str = "measured") -> dict[str, np.ndarray]:
     """One free run over the whole record (raw rates, shape ``(n,)``), at its measured WOB or its median."""
+    return _run_fed(params, data, whole_record_wob(params, data, wob))
+
+
+def free_run_with_wob(
+    params: ModelParams, data: FitData, wob: str = "measured"
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """:func:`whole_record_run` and the WOB the model's bit bore in it: the command fed plus its response.
+
+    ``max(W + gain T, 0)`` per sample, with ``W`` from :func:`whole_record_wob` and ``T`` the
+    run's torque on bit (the command itself for a WOB that does not answer the bit).
+    """
+    fed = whole_record_wob(params, data, wob)
+    run = _run_fed(params, data, fed)
+    return run, np.maximum(fed + params.wob_torque_gain * run["bit_torque"], 0)
+
+
+def _run_fed(params: ModelParams, data: FitData, fed: np.ndarray) -> dict[str, np.ndarray]:
     n = len(data.t)
     # a median's row is constant: the same run as that WOB held
-    fed = whole_record_wob(params, data, wob)[None, :]
     start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
-    run = closed_loop_run([params], n * data.dt, fed, data.dt, start)
+    run = closed_loop_run([params], n * data.dt, fed[None, :], data.dt, start)
     return {k: v[0][:n] for k, v in run.items()}
 
 

@@ -139,6 +139,21 @@ class Diagram:
         """Branches of ``kind``."""
         return [b for b in self.branches if b.kind == kind]
 
+    def summary_lines(self) -> list[str]:
+        """The report ``python -m drill_env continuation`` prints: special points, window, branches, warnings."""
+        lines = [f"{'label':6s} {self.parameter:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after"]
+        for s in self.special_points:
+            period = f"{s.period_s:11.4f}" if s.period_s is not None else f"{'-':>11s}"
+            lines.append(
+                f"{s.label:6s} {s.value:14.6g} {s.mean_bit_speed:15.5f} {period}  {s.stable_before}/{s.stable_after}"
+            )
+        w = self.multistable_window
+        lines.append(f"multistable window: {w['min']:.6g} .. {w['max']:.6g}" if w else "multistable window: none")
+        lines += [f"branch {b.kind}: {len(b.points)} points, stopped: {b.stop_reason}" for b in self.branches]
+        lines += [f"warning: {warning}" for warning in self.warnings]
+        lines.append(f"computed in {self.timings_s['total']:.1f} s")
+        return lines
+
     def to_json(self) -> dict[str, Any]:
         """The JSON document written by ``--out``."""
         return {

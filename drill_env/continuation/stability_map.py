@@ -192,6 +192,37 @@ class StabilityMap:
                 return r["attractors"]
         return "none"
 
+    def summary_lines(self) -> list[str]:
+        """The report ``python -m drill_env stability-map`` prints: curves, points, regions, checks, warnings."""
+        x, y = self.plane.x, self.plane.y
+        lines = [f"{'curve':6s} {'points':>6s}  ends"]
+        lines += [f"{c.label:6s} {len(c.points):6d}  {' / '.join(c.stop_reasons)}" for c in self.curves]
+        for s in self.specials:
+            who = s.get("curve") or "+".join(s.get("curves", []))
+            lines.append(f"{s['label']:8s} on {who:9s} at {x} = {s['x']:.6g}, {y} = {s['y']:.6g}")
+        lines += [
+            f"region {r['attractors']:9s} {100 * r['area_fraction']:6.2f} % of the box  ({r['name']})"
+            for r in self.regions
+        ]
+        lines += [
+            f"{lc['label']:6s} crosses {y} = {lc['y']:.6g} at {x} = {lc['curve_x']:.10g}"
+            f" (one-parameter diagram {lc['diagram_x']:.10g}, difference {lc['difference']:.1e})"
+            for lc in self.line_check
+        ]
+        if self.grid:
+            g = self.grid
+            lines.append(
+                f"grid check {g['n']}x{g['n']}: {100 * g['agreement']:.2f} % of cells agree; "
+                f"{g['disagreements']} disagree, {g['disagreements_near_curve']} of them within one cell of a curve "
+                f"({g['seconds']:.1f} s)"
+            )
+        if self.probability:
+            p = self.probability
+            lines.append(f"posterior map: {p['draws']} draws, {len(p['failures'])} failed")
+        lines += [f"warning: {w}" for w in self.warnings]
+        lines.append(f"map computed in {self.timings_s['total']:.1f} s")
+        return lines
+
     def to_json(self) -> dict[str, Any]:
         """The ``map.json`` document."""
         p = self.plane

@@ -56,42 +56,31 @@ from drill_env.dynamics.kernels.laws import bit_load, bit_wob, reaction_torque, 
 
 # ---------------------------------------------------------------------------------------
 # Private cores of the hot path (the public kernels further down are thin wrappers).
+# The rules they keep, and why:
 #
-# Why they look the way they do (measured with perf on the 4-disk ``field`` preset):
+# * No reference counting in the step loop. Every array argument of an ``inline="always"``
+#   helper becomes a fresh IR variable with an ``NRT_incref``/``NRT_decref`` pair, which
+#   numba prunes only within one basic block or a simple diamond; in ``advance_batch`` all
+#   threads would also hit the same counters. So inside these cores arrays are read or
+#   written outside branches only, branches work on scalars, and the mode stays a runtime
+#   branch on scalars (dispatching to specialised inlined copies breaks the rule). Check:
+#   ``perf`` shows no ``lock incq/decq`` samples (NRT_incref/decref) in a run.
+# * Packed-parameter loads and ``int(p[P_N])`` are hoisted into :class:`FieldConstants`, a
+#   named tuple of scalars (registers): LLVM must assume that stores to ``dz`` may alias
+#   ``p``, so loads inside the field would be repeated.
+# * :func:`advance` calls the step loop with a literal ``n = 4`` for the paper's string, so
+#   numba compiles a copy with every index constant and the disk loops unrolled; that also
+#   keeps LLVM from vectorising the length-``d`` RK4 loops, whose loads of ``k1..k4`` right
+#   after scalar stores cannot be store-forwarded.
+# * ``exp`` (a libm call; every xmm register is caller-saved) is evaluated at the top of
+#   the field, before the chain's values are live, so none is spilled.
+# * The guards are returned as scalars, and a step's end guards are the next step's start.
 #
-# * Reference counting dominated the step loop (~60 % of the time, 270 -> 110 ns/step
-#   once gone). Every array argument of an ``inline="always"`` helper becomes a fresh IR
-#   variable: an ``NRT_incref`` where it is bound and an ``NRT_decref`` after its last use.
-#   Numba's refcount pruning removes such a pair only within one basic block or a simple
-#   diamond; when the helper touches an array inside a branch (``if mode == ...:
-#   g[0] = ...``, ``if drive: ... p[...]``) the decrefs land in several branches and the
-#   pair stays: dozens of atomic ``lock inc/dec`` per RK4 step. In ``advance_batch`` all
-#   threads also hit the same counters (``params[b]`` etc. share the parent's meminfo),
-#   so that cache line bounced between the cores and the batch hardly scaled.
-#   Rule kept below: inside these cores arrays are read or written outside branches
-#   only, and branches work on scalars. Dispatching to differently specialised inlined
-#   copies (``if mode == STICK: _rk4(z, STICK, ...)``) breaks the rule and doubled the
-#   step time again, so the mode stays a (well predicted) runtime branch on scalars.
-#   Check: ``perf`` shows no ``lock incq/decq`` samples (NRT_incref/decref) in a run.
-# * Packed-parameter loads and ``int(p[P_N])`` are hoisted into :class:`FieldConstants`, a named
-#   tuple of scalars (registers, no refcount). LLVM must assume that stores to ``dz`` may
-#   alias ``p``, so loading parameters inside the field meant reloading them.
-# * The chain length: :func:`advance` calls the step loop with a literal ``n = 4`` for
-#   the paper's string, so numba compiles a copy where every index is a constant and the
-#   loops over the disks and over the state (``d = 2 n + 1``) unroll. Besides saving the
-#   index arithmetic, this keeps LLVM from vectorising the length-``d`` RK4 loops: there
-#   the 4-wide loads of ``k1..k4``, written a moment earlier by scalar stores, cannot be
-#   store-forwarded and each stalls (the hottest instructions in the profile before).
-# * ``exp`` is a libm call and all xmm registers are caller-saved: it is evaluated at the
-#   top of the field, before the chain's values are live, which avoids spilling them.
-# * The guards are returned as scalars instead of going through a scratch array, and the
-#   step loop reuses the guards at the end of a step as those at the start of the next.
-#
-# The expressions are the old ones; the constants only pre-evaluate the leftmost factors
-# of the same left-to-right products (``R_b W_b``, ``mu_s R_b W_b``, ``gear K_t``,
-# ``K_e gear``, ``mu_s - mu_c``). The ``reassoc``/``contract`` fast-math flags (unchanged)
-# let LLVM re-associate and fuse differently depending on the surrounding code, so
-# results can differ from the previous build in the last bits (about one ulp per step).
+# The constants pre-evaluate the leftmost factors of the same left-to-right products
+# (``R_b W_b``, ``mu_s R_b W_b``, ``gear K_t``, ``K_e gear``, ``mu_s - mu_c``). The
+# ``reassoc``/``contract`` fast-math flags let LLVM re-associate and fuse depending on the
+# surrounding code, so a change of the code around an expression can move results in the
+# last bits (about one ulp per step).
 
 FieldConstants = namedtuple(
     "FieldConstants",
