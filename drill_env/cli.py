@@ -424,6 +424,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
     if not Path(args.model).exists():
         raise ValueError(f"--model {args.model}: no such file")
     params = load_yaml(args.model)
+    overrides = parse_overrides(args.set)
+    if overrides:  # a changed model: its name says so in the report
+        label = overrides.pop("name", f"{params.name} with {', '.join(args.set)}")
+        params = params.replace(**overrides, name=label)
     record = _read_record(args)
     report, data, predicted = validate(params, record, mode=args.mode, wob=args.wob)
     if args.json:
@@ -612,6 +616,13 @@ def make_parser() -> argparse.ArgumentParser:
         help="closed loop: feed the record's WOB in sample by sample (default), hold each window's median, "
         "feed the setpoint it implies (its slow part, as an env commands it; the rule free-run fits with), or hold "
         "the whole record's median in every window",
+    )
+    val.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one field of the model (repeatable), e.g. to see how far a changed friction moves it",
     )
     val.add_argument("--json", help="write the validation report (JSON)")
     val.add_argument("--report", dest="json", action=DeprecatedFlag, new="--json")

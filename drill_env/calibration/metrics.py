@@ -89,7 +89,12 @@ def window_measures(
     }
     if top_speed_lp is not None:
         lo, hi = np.percentile(top_speed_lp, [5, 95])
-        out.update(top_speed_p5=float(lo), top_speed_p95=float(hi), top_speed_swing=float(hi - lo))
+        out.update(
+            top_speed_p5=float(lo),
+            top_speed_p95=float(hi),
+            top_speed_swing=float(hi - lo),
+            top_speed_mean=float(np.mean(top_speed_lp)),
+        )
         stalls = stall_phases(top_speed_lp, bit_speed_lp, fs)
         lengths = [b - a for a, b in stalls]
         # counted in samples (the phases' ends are sample indices over fs): no float drift in the share

@@ -18,9 +18,10 @@ def validation_lines(report: dict[str, Any]) -> list[str]:
     lines: list[str] = []
     closed = report["mode"] == "closed-loop"
     keys = ("stick_fraction", "period_s", "bit_speed_p99", "tob_p5", "tob_p95")
-    # a free run's top speed is its own: its swing is compared too (a replay's is the record's)
-    keys += ("top_speed_swing",) if closed else ()
-    heads = {"top_speed_swing": "top swing"}
+    # a free run's top speed is its own: its swing is compared too (a replay's is the record's),
+    # and its mean beside it (no target: the drive's operating point at the record's voltage)
+    keys += ("top_speed_swing", "top_speed_mean") if closed else ()
+    heads = {"top_speed_swing": "top swing", "top_speed_mean": "top mean"}
     sticks = ("n_sticks", "longest_stick_s")
     lines.append(
         f"{'window':9s} "
@@ -34,7 +35,7 @@ def validation_lines(report: dict[str, Any]) -> list[str]:
         cells = []
         for k in keys:
             m, p = w["measured"][k], w["predicted"][k]
-            mark = "" if w["errors"][k]["ok"] else "*"
+            mark = "" if w["errors"].get(k, {"ok": True})["ok"] else "*"
             cells.append(f"{_fmt(m):>9s}/{_fmt(p):<9s}{mark:>2s}")
         nr = w.get("bit_speed_nrmse")
         extra = [f"{_fmt(w['measured'][k]):>7s}/{_fmt(w['predicted'][k]):<8s}" for k in sticks]
