@@ -180,3 +180,38 @@ def test_quoted_validate_output_is_the_results_files(page):
     assert len(quoted) >= 4
     missing = [line for line in quoted if line not in lines]
     assert not missing, "quoted lines no committed report prints:\n" + "\n".join(missing)
+
+
+def _origin(result: dict) -> dict:
+    """The provenance of a result file: its ``provenance`` block, or (agents.compare's older form) its top level."""
+    return result.get("provenance") or {k: result.get(k) for k in ("command", "version", "commit")}
+
+
+ALL_RESULTS = sorted((ROOT / "results").glob("*.json"))
+
+
+@pytest.mark.parametrize("path", ALL_RESULTS, ids=[p.stem for p in ALL_RESULTS])
+def test_every_result_file_says_what_made_it_and_is_of_this_version(path):
+    """A result file names its command and was made by this version; a commit it names is in the history, clean.
+
+    A release that changes results bumps the version, so every file it leaves unregenerated fails here;
+    ``python docs/results_age.py`` lists the commits that touched the measured code since each file's own.
+    """
+    import subprocess
+
+    from drill_env.version import __version__
+
+    origin = _origin(json.loads(path.read_text()))
+    assert origin["command"] and origin["command"].startswith("python "), origin
+    assert origin["version"] == __version__, f"{path.name}: made by {origin['version']}, the package is {__version__}"
+    commit = origin.get("commit")
+    if commit is None:
+        return
+    assert not commit.endswith("+changes"), f"{path.name}: made from sources with uncommitted changes ({commit})"
+    shallow = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "--is-shallow-repository"], capture_output=True, text=True
+    )
+    if shallow.returncode != 0 or shallow.stdout.strip() != "false":
+        return  # not a checkout, or one without the whole history: nothing to look the commit up in
+    git = subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{commit}^{{commit}}"], capture_output=True)
+    assert git.returncode == 0, f"{path.name}: its commit {commit} is not in this history"
