@@ -215,3 +215,28 @@ def test_every_result_file_says_what_made_it_and_is_of_this_version(path):
         return  # not a checkout, or one without the whole history: nothing to look the commit up in
     git = subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{commit}^{{commit}}"], capture_output=True)
     assert git.returncode == 0, f"{path.name}: its commit {commit} is not in this history"
+
+
+def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
+    """agents_benchmark.md's plain-PPO and baseline rows (summary and every tier) and results.md's PPO row."""
+    from agents.compare import summary_table, table
+
+    result = json.loads((ROOT / "results" / "field-ppo.json").read_text())
+    assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
+    page = (ROOT / "docs" / "agents_benchmark.md").read_text()
+    full = page[: page.index("Surface only:")]
+    for row in summary_table(result["summary"]).splitlines()[2:]:
+        assert row in full, row
+    for tier in result["tiers"]:
+        section = page.split(f"### tier: {tier}")[1].split("###")[0]
+        for row in table([r for r in result["rows"] if r["tier"] == tier]).splitlines()[2:]:
+            assert row in section, (tier, row)
+    by = {(s["tier"], s["variant"]): s for s in result["summary"]}
+    ppo = next(v for (t, v), s in by.items() if s["seeds"] == 5)
+
+    def iqm(tier: str) -> str:
+        s = by[(tier, ppo)]
+        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
+
+    cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', ppo)]['stick_iqm']:.4f} |"
+    assert f"| PPO (`ppo`) | {cells}" in (ROOT / "docs" / "results.md").read_text()
