@@ -240,3 +240,40 @@ def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
 
     cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', ppo)]['stick_iqm']:.4f} |"
     assert f"| PPO (`ppo`) | {cells}" in (ROOT / "docs" / "results.md").read_text()
+
+
+def offpolicy_seed_rows(result: dict) -> list[str]:
+    """agents_surface.md's TQC/CrossQ rows: algorithm, seed, success on each tier, stick time on the window."""
+    import re
+
+    by_run: dict[str, dict[str, dict]] = {}
+    for r in result["rows"]:
+        if r["run"] is not None:
+            by_run.setdefault(r["method"], {})[r["tier"]] = r
+    rows = []
+    for method, tiers in by_run.items():
+        algo = "CrossQ" if method.startswith("CROSSQ") else "TQC" if method.startswith("TQC") else method
+        seed = re.search(r"seed (\d+)", method).group(1)
+        cells = " | ".join(f"{tiers[t]['success_rate']:.0%}" for t in result["tiers"])
+        rows.append(f"| {algo} | {seed} | {cells} | {tiers['window']['stick_time_fraction']:.4f} |")
+    return rows
+
+
+def test_the_off_policy_seed_rows_are_the_compare_run():
+    """agents_surface.md's TQC and CrossQ table, every seed run, from results/field-offpolicy.json."""
+    result = json.loads((ROOT / "results" / "field-offpolicy.json").read_text())
+    assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
+    page = (ROOT / "docs" / "agents_surface.md").read_text()
+    rows = offpolicy_seed_rows(result)
+    assert rows
+    for row in rows:
+        assert row in page, row
+    by = {(s["tier"], s["variant"]): s for s in result["summary"]}
+    crossq = next(v for (t, v), s in by.items() if v.startswith("CROSSQ"))
+
+    def iqm(tier: str) -> str:
+        s = by[(tier, crossq)]
+        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
+
+    cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', crossq)]['stick_iqm']:.4f} |"
+    assert cells in (ROOT / "docs" / "results.md").read_text()
