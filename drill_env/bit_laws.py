@@ -24,7 +24,6 @@ __all__ = [
     "responding_wob",
     "stribeck_decay",
     "ageing_factor",
-    "ageing_growth",
     "ageing_slope",
     "shaft_torque",
     "static_torque_of",
@@ -106,15 +105,9 @@ def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
     :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``; ``age_rate`` is ``1 / theta_c``.
     A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
     """
-    return ageing_growth(max(theta, 0.0) * age_rate, form)
-
-
-@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
-def ageing_growth(ratio: float, form: float = 0.0) -> float:
-    """The memory's growth at ``ratio = theta / theta_c``: ``ln(1 + ratio)`` or ``1 - exp(-ratio)`` (``form``)."""
     if form == AGEING_SATURATING:
-        return -np.expm1(-ratio)
-    return np.log1p(ratio)
+        return -np.expm1(-max(theta, 0.0) * age_rate)
+    return np.log1p(max(theta, 0.0) * age_rate)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")

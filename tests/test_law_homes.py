@@ -39,7 +39,7 @@ STANDING_APART = {
     "drill_env/calibration/scipy_replay.py": "the replay's independent reference for the tests, written again",
     "drill_env/calibration/replay_fit.py": "the replay fit's NumPy law for curve_fit: NumPy's SIMD exp differs from "
     "libm's in the last bit, so the kernels' form would move the calibrated presets",
-    "drill_env/dynamics/kernels/laws.py": "steady_memory_torque's growth written out: through bit_laws.ageing_growth "
+    "drill_env/dynamics/kernels/laws.py": "steady_memory_torque's growth written out: through a shared helper "
     "LLVM folds it otherwise and the continuation with memory moves in its last bits",
 }
 """Files that may write a law again, and why (each must still match, or it leaves this list)."""

@@ -47,7 +47,7 @@ from drill_env.calibration.metrics import (
     wob_answer,
 )
 from drill_env.calibration.posterior import Posterior, sample_posterior
-from drill_env.calibration.prediction import MODES, predict_record
+from drill_env.calibration.prediction import check_mode, predict_record
 from drill_env.calibration.record import SHIPPED_RECORDS, Record
 from drill_env.calibration.replay_fit import (
     WOB_SPREAD_MIN,
@@ -478,8 +478,7 @@ def validate(
     record line carry the top-speed swing's error against
     :data:`~drill_env.calibration.metrics.SWING_TARGET`.
     """
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
+    check_mode(mode)  # before the record is prepared: bad input costs nothing
     check_closed_loop_wob(wob)
     data = prepare(record)
     # every run of the model, in one call; what follows compares, from the prediction alone

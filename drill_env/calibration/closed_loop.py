@@ -71,6 +71,11 @@ def closed_loop_initial_state(params: ModelParams, top_speed: float, bit_speed: 
     return z
 
 
+def record_start(data: FitData) -> tuple[float, float, float]:
+    """The record's first (top speed, bit speed, torque on bit): the state a free run over it starts from."""
+    return float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0])
+
+
 def closed_loop_run(
     params_list: list[ModelParams],
     duration: float,
@@ -191,7 +196,7 @@ def closed_loop_windows(
 
     series = np.vstack([wob_rows(q.wob_torque_gain) for q in params_list])
     runs = [q for q in params_list for _ in spans]
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    start = record_start(data)
     run = closed_loop_run(runs, length * data.dt, series, data.dt, start)
     lp = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in run.items()}
     out = []
@@ -349,7 +354,7 @@ def free_run_with_wob(
 def _run_fed(params: ModelParams, data: FitData, fed: np.ndarray) -> dict[str, np.ndarray]:
     n = len(data.t)
     # a median's row is constant: the same run as that WOB held
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    start = record_start(data)
     run = closed_loop_run([params], n * data.dt, fed[None, :], data.dt, start)
     return {k: v[0][:n] for k, v in run.items()}
 

@@ -30,6 +30,7 @@ from drill_env.calibration.closed_loop import (
     ClosedLoopFit,
     closed_loop_run,
     fit_closed_loop,
+    record_start,
     whole_record_wob,
 )
 from drill_env.calibration.fit_data import FitData, record_blocks, record_windows
@@ -355,7 +356,7 @@ def stall_margin(
         params.replace(mu_sb=params.mu_sb * k, mu_cb=params.mu_cb * k, contact_ageing=params.contact_ageing * k)
         for k in scales
     ]
-    start = (float(data.top_speed[0]), float(data.bit_speed[0]), float(data.bit_torque[0]))
+    start = record_start(data)
     run = closed_loop_run(qs, n * data.dt, np.repeat(fed[None, :], len(qs), axis=0), data.dt, start)
     duration = n * data.dt
     rows = []

@@ -19,10 +19,16 @@ from drill_env.calibration.free_run import stall_margin
 from drill_env.calibration.replay_fit import predict_replay
 from drill_env.params import ModelParams
 
-__all__ = ["MODES", "Prediction", "predict_record"]
+__all__ = ["MODES", "Prediction", "check_mode", "predict_record"]
 
 MODES = ("replay", "closed-loop")
 """How a validation runs the model: driven by the record's top speed, or on its own at its voltage."""
+
+
+def check_mode(mode: str) -> None:
+    """Refuse a ``mode`` that is not one of :data:`MODES`, naming the allowed ones."""
+    if mode not in MODES:
+        raise ValueError(f"mode = {mode!r} is not allowed: {' or '.join(repr(m) for m in MODES)}")
 
 
 @dataclass
@@ -52,8 +58,7 @@ def predict_record(
     ``window_s`` gets its own run from the record's state there, and ``margin`` adds the
     stall margin (a batch of whole-record runs with the bit's friction scaled).
     """
-    if mode not in MODES:
-        raise ValueError(f"mode = {mode!r} is not allowed: 'replay' or 'closed-loop'")
+    check_mode(mode)
     if mode == "replay":
         return Prediction(predict_replay(params, data), data.record.wob)
     signals, wob_seen = free_run_with_wob(params, data, wob)

@@ -102,8 +102,10 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
         return 0.0
     w = max(abs(speed), 1e-300)
     ratio = p[P_AGE_RATE] / (p[P_SLIP_RATE] * w)  # theta / theta_c at the steady age D_c / |w|
-    # bit_laws.ageing_growth written out: inlined through it, LLVM folds this select
-    # otherwise and the continuation with memory moves in its last bits (measured)
+    # bit_laws.ageing_factor's growth at the steady age, written out: computed through it
+    # (theta = 1 / (slip rate |w|)) the ratio rounds otherwise, and routed through a shared
+    # helper LLVM folds this select otherwise; either moves the continuation with memory
+    # in its last bits (measured)
     g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
 
