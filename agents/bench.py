@@ -3,7 +3,8 @@
 ``python -m drill_env bench --suite training`` prints one row per setting, measured in one
 run: the previous config (16 envs x 256 steps, 512-sample minibatches) against the shipped
 ``configs/ppo.yml`` (64 x 64, 1024), the shipped config under each split of the cores
-between torch (the gradient steps) and numba (the batched env step), and every shipped rig
+between torch (the gradient steps) and numba (the batched env step), the shipped config
+on Stable Baselines Jax (sbx's PPO, the same hyperparameters), and every shipped rig
 entry (:data:`RIG_ROWS`: full sensors, surface only, the residual policy) with the time one
 training seed of it takes. Then SAC with
 ``configs/sac_sbx.yml``'s hyperparameters on both libraries, PyTorch (SB3) and JAX (sbx):
@@ -47,17 +48,20 @@ def learn_rate(
     env_kwargs: dict[str, Any] | None = None,
     frame_stack: int = 1,
     residual: tuple[str, float] | None = None,
+    library: str = "sb3",
 ) -> float:
     """Env-steps/s of ``PPO.learn(steps)`` with the default network, after one warm-up rollout.
 
     The run is PPO exactly as ``train.py`` builds it (``VecMonitor``, ``VecNormalize``,
     ten epochs), without the periodic evaluation, so the figure is the training loop's own.
     ``residual = (controller, scale)`` wraps the env as a residual policy's (agents.residual).
+    ``library`` is ``"sb3"`` (PyTorch) or ``"sbx"`` (JAX, whose first rollout also compiles
+    the update).
     """
-    from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     import drill_env  # noqa: F401  (registration)
+    from agents.algorithms import algorithm_class
     from drill_env.envs.sb3 import make_sb3_vec_env
 
     torch.set_num_threads(torch_threads)
@@ -72,7 +76,8 @@ def learn_rate(
     if frame_stack > 1:
         venv = VecFrameStack(venv, frame_stack)  # stacked after normalising, as train.py does
     venv.seed(0)
-    model = PPO(
+    device = {"device": "cpu"} if library == "sb3" else {}  # sbx runs on JAX's own device
+    model = algorithm_class("ppo", library)(
         "MlpPolicy",
         venv,
         n_steps=n_steps,
@@ -80,7 +85,7 @@ def learn_rate(
         n_epochs=10,
         policy_kwargs={"net_arch": [64, 64], "log_std_init": -0.5},
         seed=0,
-        device="cpu",
+        **device,
     )
     rollout = n_envs * n_steps
     model.learn(rollout)  # first rollout and update: torch's and numba's first calls
@@ -155,6 +160,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         torch.set_num_threads(1)
         numba.set_num_threads(1)
         configure_threads(1)  # XLA's pool, before sbx imports JAX
+        sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
         sac_steps = 4_096 if quick else 32_768
         sac = {lib: sac_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
     finally:
@@ -171,9 +177,16 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
             f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
             f"| {rate / old:.2f}x{mark} |"
         )
+    print(
+        f"| configs/ppo.yml on sbx (JAX), 64 envs x 64 steps, minibatch 1024 | 1 (XLA) | 1 | {sbx_ppo:,.0f} "
+        f"| {sbx_ppo / old:.2f}x |"
+    )
     for (config, env_id), (rate, _) in rigs.items():
         print(f"| {env_id}, configs/{config} | 1 | 1 | {rate:,.0f} | {rate / old:.2f}x |")
-    print(f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s (target: make train <= 150 s)")
+    print(
+        f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s on SB3, {1e6 / sbx_ppo:.0f} s on sbx "
+        f"(sbx / SB3 at one thread each: {sbx_ppo / splits[(1, 1)]:.2f}x; target: make train's training <= 45 s)"
+    )
     for (config, env_id), (rate, total) in rigs.items():
         seconds = total / rate
         print(f"{env_id}: one seed of configs/{config}, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
@@ -196,6 +209,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
+        "sbx_ppo_steps_per_s": sbx_ppo,
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
         "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},
     }

@@ -285,19 +285,27 @@ def _check_outputs(*paths: str | None) -> None:
             raise ValueError(f"{p} is a directory; give a file name")
 
 
-def _parse_hold(text: str | None) -> dict[str, float]:
-    """``--hold NAME=VALUE[,NAME=VALUE]`` as a dict of floats (the names and ranges are checked by the fit)."""
+def _parse_hold(texts: list[str] | str | None) -> dict[str, float]:
+    """Every ``--hold NAME=VALUE[,NAME=VALUE]`` given, as one dict of floats (names and ranges: the fit checks them).
+
+    The flag may be repeated (``--hold J_b=1e-4 --hold ageing_time=0.2``); a field held twice
+    is refused, so no value given is silently dropped.
+    """
     from drill_env.cli_support import split_assignment
 
     out: dict[str, float] = {}
-    for item in (text or "").split(","):
-        if not item.strip():
-            continue
-        name, value = split_assignment(item.strip(), "--hold", example="J_b=3.1e-4")
-        try:
-            out[name] = float(value)
-        except ValueError:
-            raise ValueError(f"--hold {name}={value!r}: the value must be a number (J_b=3.1e-4)") from None
+    for text in [texts] if isinstance(texts, str) else texts or []:
+        for item in text.split(","):
+            if not item.strip():
+                continue
+            name, value = split_assignment(item.strip(), "--hold", example="J_b=3.1e-4")
+            try:
+                number = float(value)
+            except ValueError:
+                raise ValueError(f"--hold {name}={value!r}: the value must be a number (J_b=3.1e-4)") from None
+            if name in out:
+                raise ValueError(f"--hold {name} is given twice ({out[name]:g} and {number:g}); hold each field once")
+            out[name] = number
     return out
 
 
@@ -588,8 +596,9 @@ def make_parser() -> argparse.ArgumentParser:
     cal.add_argument("--no-cv", action="store_true", help="skip the cross-validation (then BIC selects the law)")
     cal.add_argument(
         "--hold",
-        help="replay fields kept at given values, not fitted, e.g. J_b=3.1e-4 (comma-separated NAME=VALUE; a "
-        "value known from elsewhere, or a field the replay trades for another)",
+        action="append",
+        help="replay fields kept at given values, not fitted, e.g. J_b=3.1e-4 (comma-separated NAME=VALUE, or the "
+        "flag repeated; a value known from elsewhere, or a field the replay trades for another)",
     )
     cal.add_argument("--no-closed-loop", action="store_true", help="skip the closed-loop drive fit")
     cal.add_argument(

@@ -129,6 +129,8 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     assert "| previous config, 16 envs x 256 steps, minibatch 512 |" in res.stdout
     # SAC on both libraries, side by side in the same run
     assert set(training["sac_steps_per_s"]) == {"sb3", "sbx"} and "| sbx (JAX) |" in res.stdout
+    # PPO's shipped config on sbx beside SB3's
+    assert training["sbx_ppo_steps_per_s"] > 0 and "| configs/ppo.yml on sbx (JAX)" in res.stdout
 
 
 def test_old_flag_names_still_work_for_one_version_with_a_notice(tmp_path, capsys):

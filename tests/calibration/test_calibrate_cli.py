@@ -257,6 +257,7 @@ def test_closed_loop_sticks_on_the_records_wob_swings():
         (["--hold", "J_b=stiff"], "--hold J_b='stiff': the value must be a number (J_b=3.1e-4)"),
         (["--hold", "J_b=1"], "hold: J_b = 1 is outside its allowed range 1e-05 to 0.1 kg m^2"),
         (["--hold", "memory_slip=0.1"], "hold: 'memory_slip' is not a field the exponential law fits"),
+        (["--hold", "J_b=1e-4", "--hold", "J_b=2e-4"], "--hold J_b is given twice (0.0001 and 0.0002)"),
     ],
 )
 def test_bad_posterior_sizes_name_the_flag_and_its_range(excerpt, tmp_path, capsys, args, message):
@@ -355,6 +356,15 @@ def test_free_run_without_folds_samples_a_posterior_the_env_reads(calibrated, ex
     env = gym.make("drill_env/DrillRigCalibrated-v0", model=str(out), posterior=str(samples), posterior_split="all")
     obs, _ = env.reset(seed=0)
     assert np.all(np.isfinite(obs))
+
+
+def test_every_hold_given_is_kept_whether_repeated_or_comma_separated():
+    """A repeated ``--hold`` adds its fields: an earlier one is not dropped for the last (argparse's default)."""
+    from drill_env.cli import _parse_hold, make_parser
+
+    args = make_parser().parse_args(["calibrate", "--data", "x.csv", "--hold", "J_b=1e-4", "--hold", "k_b=2,c_b=0.1"])
+    assert _parse_hold(args.hold) == {"J_b": 1e-4, "k_b": 2.0, "c_b": 0.1}
+    assert _parse_hold("J_b=1e-4,k_b=2") == {"J_b": 1e-4, "k_b": 2.0} and _parse_hold(None) == {}
 
 
 def test_a_held_field_is_kept_reported_and_written_in_the_header(excerpt, tmp_path):
