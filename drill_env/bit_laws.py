@@ -18,6 +18,7 @@ __all__ = [
     "WOB_LAW_KNEE",
     "AGEING_LOG",
     "AGEING_SATURATING",
+    "AGEING_DELAYED",
     "FAST_MATH",
     "load_of",
     "load_slope",
@@ -35,6 +36,10 @@ AGEING_LOG = 0
 """The memory's growth with the contact's age after Dieterich: ``b ln(1 + theta / theta_c)``, without bound."""
 AGEING_SATURATING = 1
 """The memory's growth that levels off: ``b (1 - exp(-theta / theta_c))``, the strength bounded by ``mu_sb + b``."""
+AGEING_DELAYED = 2
+"""The memory's growth with an onset: ``b (1 - exp(-(theta / theta_c)^2))``. Flat at first (a contact younger
+than a fraction of ``theta_c`` has hardly strengthened), steepest about ``theta_c / sqrt 2``, bounded by ``mu_sb + b``:
+a short stick breaks away at about ``mu_sb``, a long one (a stall) holds up to ``mu_sb + b``."""
 FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
 """numba's IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible."""
 
@@ -101,12 +106,16 @@ def stribeck_decay(s: float, delta: float) -> float:
 def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
     """Memory term of the friction coefficient (multiplied by ``b``) at contact age ``theta``.
 
-    ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``, or
-    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``; ``age_rate`` is ``1 / theta_c``.
-    A contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
+    ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``,
+    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)`` or :data:`AGEING_DELAYED`
+    ``1 - exp(-(theta / theta_c)^2)``; ``age_rate`` is ``1 / theta_c``. A contact age below 0
+    (a state set by hand, or a step of a predictor) counts as 0.
     """
     if form == AGEING_SATURATING:
         return -np.expm1(-max(theta, 0.0) * age_rate)
+    if form == AGEING_DELAYED:
+        r = max(theta, 0.0) * age_rate
+        return -np.expm1(-r * r)
     return np.log1p(max(theta, 0.0) * age_rate)
 
 
@@ -115,6 +124,9 @@ def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
     """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
     if form == AGEING_SATURATING:
         return age_rate * np.exp(-max(theta, 0.0) * age_rate)
+    if form == AGEING_DELAYED:
+        r = max(theta, 0.0) * age_rate
+        return 2.0 * r * age_rate * np.exp(-r * r)
     return age_rate / (1.0 + max(theta, 0.0) * age_rate)
 
 

@@ -185,14 +185,18 @@ class ModelParams:
         lo_open=False,
     )
     ageing_time: float = _num(
-        0.05, "s", "contact age theta_c at which the memory term reaches b ln 2 (saturating: b (1 - 1/e))", hi=1.0e4
+        0.05,
+        "s",
+        "contact age theta_c at which the memory term reaches b ln 2 (saturating, delayed: b (1 - 1/e))",
+        hi=1.0e4,
     )
     ageing_law: str = _choice(
         "logarithmic",
         "how the memory grows with the contact's age: 'logarithmic' (Dieterich's, b ln(1 + theta / theta_c), "
-        "without bound) or 'saturating' (b (1 - exp(-theta / theta_c)): the contact's strength levels off at "
-        "mu_sb + b within a few theta_c)",
-        ("logarithmic", "saturating"),
+        "without bound), 'saturating' (b (1 - exp(-theta / theta_c)): the contact's strength levels off at "
+        "mu_sb + b within a few theta_c) or 'delayed' (b (1 - exp(-(theta / theta_c)^2)): hardly any gain in a "
+        "contact younger than a fraction of theta_c, then levelling off at mu_sb + b)",
+        ("logarithmic", "saturating", "delayed"),
     )
     memory_slip: float = _num(
         0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3

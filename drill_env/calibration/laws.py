@@ -150,6 +150,14 @@ LAWS: dict[str, dict[str, Any]] = {
         "ageing": "saturating",
         "doc": "the generalised exponent, the WOB law and a memory that saturates together",
     },
+    "generalised-wob-delayed": {
+        "delta": None,
+        "wob": True,
+        "memory": True,
+        "ageing": "delayed",
+        "doc": "the generalised exponent, the WOB law and a memory with an onset: + b (1 - exp(-(theta / "
+        "theta_c)^2)), a contact that hardly strengthens in a short stick and holds up to mu_s + b in a long one",
+    },
 }
 """The bit-rock laws compared; each is the kernels' law with its Stribeck exponent fixed or fitted, the
 torque on bit proportional to the WOB or a fitted power of it (``W_ref``: the record's median WOB), and

@@ -49,6 +49,8 @@ def scipy_replay(
         if not q.memory:
             return 0.0
         x = max(age, 0.0) / q.ageing_time  # written out here, not the params' or the kernels'
+        if q.ageing_law == "delayed":
+            return q.contact_ageing * (1.0 - math.exp(-x * x))
         return q.contact_ageing * (1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x))
 
     def law(w: float, s: float, age: float) -> float:

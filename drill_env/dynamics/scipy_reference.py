@@ -27,6 +27,8 @@ __all__ = ["ReferenceRun", "simulate_reference", "settled_period", "slip_field",
 def _aged(q: ModelParams, theta: float) -> float:
     """The memory's growth with the contact's age, written out here (not the kernels' or the params')."""
     x = max(theta, 0.0) / q.ageing_time
+    if q.ageing_law == "delayed":
+        return 1.0 - math.exp(-x * x)
     return 1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x)
 
 

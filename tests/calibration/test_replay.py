@@ -19,10 +19,11 @@ DT = 1e-3
         ("rig-calibrated", 700.0),
         ("rig-calibrated-memory", 620.0),
         ("rig-calibrated:saturating", 620.0),
+        ("rig-calibrated:delayed", 620.0),
     ],
 )
 def test_replay_matches_solve_ivp_with_events(model, wob):
-    """The kernel's replay (a WOB law, and friction with memory, logarithmic or saturating) against SciPy."""
+    """The kernel's replay (a WOB law, and friction with memory, logarithmic, saturating or delayed) against SciPy."""
     name, _, law = model.partition(":")
     q = preset(name)
     if law:  # a memory that levels off at b = 0.05 within a few 20 ms of contact

@@ -1,4 +1,4 @@
-"""A memory that saturates (ageing_law='saturating'): against SciPy, hand-derived bounds and finite differences."""
+"""Memories that level off (ageing_law 'saturating', 'delayed') against SciPy, bounds by hand, finite differences."""
 
 import math
 
@@ -16,11 +16,21 @@ from tests.dynamics.finite_differences import field_jacobian
 SATURATING = {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5, "ageing_law": "saturating"}
 FIELD = preset("field").replace(**SATURATING)
 IDX = StateIndex(4)
+GROWTH = {  # each law's growth with the contact's age x = theta / theta_c, by hand
+    "saturating": lambda x: 1.0 - math.exp(-x),
+    "delayed": lambda x: 1.0 - math.exp(-x * x),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(GROWTH))
+def law(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def run():
-    return simulate(FIELD, 150.0, time_step=0.01)
+def run(law):
+    q = FIELD.replace(ageing_law=law)
+    return q, simulate(q, 150.0, time_step=0.01)
 
 
 def _sticks(traj):
@@ -29,31 +39,48 @@ def _sticks(traj):
 
 
 def test_switches_and_contact_age_match_scipy(run):
-    ref = simulate_reference(FIELD, 150.0, rtol=1e-11, atol=1e-11)
-    assert [e.kind for e in run.events] == ref.event_kind and len(ref.event_t) > 20
-    np.testing.assert_allclose([e.t for e in run.events], ref.event_t, rtol=1e-5)
-    assert run.states[-1, IDX.contact_age] == pytest.approx(ref.final_state[7], rel=1e-5)
+    q, traj = run
+    ref = simulate_reference(q, 150.0, rtol=1e-11, atol=1e-11)
+    assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 20
+    np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-5)
+    assert traj.states[-1, IDX.contact_age] == pytest.approx(ref.final_state[7], rel=1e-5)
 
 
-def test_the_aged_break_away_is_the_saturating_law_and_never_more_than_mu_s_plus_b(run):
-    q, load = FIELD, FIELD.R_b * FIELD.wob
-    found = _sticks(run)
+def test_the_aged_break_away_is_the_law_and_never_more_than_mu_s_plus_b(run, law):
+    (q, traj), load = run, FIELD.R_b * FIELD.wob
+    found = _sticks(traj)
     assert len(found) > 5
     for _, leave in found:
         theta = leave.state[IDX.contact_age]
         torque = K.reaction_torque(leave.state, pack(q))
-        by_hand = load * (q.mu_sb + q.contact_ageing * (1.0 - math.exp(-theta / q.ageing_time)))
+        by_hand = load * (q.mu_sb + q.contact_ageing * GROWTH[law](theta / q.ageing_time))
         assert torque == pytest.approx(by_hand, rel=1e-7)
         assert load * q.mu_sb < torque < load * (q.mu_sb + q.contact_ageing)
-    # the same contact age under the logarithmic law holds more (ln(1 + x) > 1 - exp(-x))
+    # the same contact age under the logarithmic law holds more (ln(1 + x) > 1 - exp(-x) >= 1 - exp(-x^2) for x <= 1)
     log = q.replace(ageing_law="logarithmic")
-    assert bit.static_friction_coefficient(log, 2.0) > bit.static_friction_coefficient(q, 2.0)
+    assert bit.static_friction_coefficient(log, 0.4) > bit.static_friction_coefficient(q, 0.4)
     assert bit.static_friction_coefficient(q, 1e6) == pytest.approx(q.mu_sb + q.contact_ageing, rel=1e-12)
 
 
+def test_the_delayed_memory_hardly_grows_in_a_short_stick_and_catches_up_in_a_long_one():
+    """At a tenth of theta_c the delayed law holds a tenth of the saturating one's gain; both level off at b."""
+    sat, delayed = FIELD, FIELD.replace(ageing_law="delayed")
+    short, long = 0.1 * FIELD.ageing_time, 5.0 * FIELD.ageing_time
+    assert bit.ageing_factor(delayed, short) == pytest.approx(1.0 - math.exp(-0.01), rel=1e-12)
+    assert bit.ageing_factor(delayed, short) < 0.11 * bit.ageing_factor(sat, short)
+    assert bit.ageing_factor(delayed, long) > bit.ageing_factor(sat, long) > 0.99
+    # its slope is 0 at a fresh contact and the derivative of the factor elsewhere
+    assert bit.ageing_slope(delayed, 0.0) == 0.0
+    h = 1e-6
+    for theta in (0.1, 0.35, 1.2):
+        fd = (bit.ageing_factor(delayed, theta + h) - bit.ageing_factor(delayed, theta - h)) / (2 * h)
+        assert bit.ageing_slope(delayed, theta) == pytest.approx(fd, rel=1e-6)
+
+
 @pytest.mark.parametrize("mode", [K.STICK, K.SLIP])
-def test_jacobian_matches_finite_differences(mode):
-    q = FIELD.replace(wob_exponent=0.7, wob_reference=2.5e4, wob_torque_gain=0.5)
+@pytest.mark.parametrize("ageing_law", sorted(GROWTH))
+def test_jacobian_matches_finite_differences(mode, ageing_law):
+    q = FIELD.replace(wob_exponent=0.7, wob_reference=2.5e4, wob_torque_gain=0.5, ageing_law=ageing_law)
     p, ctrl = pack(q), controls(q)
     rng = np.random.default_rng(5)
     z = rng.normal(size=IDX.dim) * 0.1
@@ -65,10 +92,11 @@ def test_jacobian_matches_finite_differences(mode):
     np.testing.assert_allclose(jac, field_jacobian(z, mode, p, ctrl), rtol=1e-5, atol=1e-6)
 
 
-def test_steady_sliding_memory_is_b_times_the_saturating_factor_at_the_steady_age():
-    q = FIELD
+@pytest.mark.parametrize("ageing_law", sorted(GROWTH))
+def test_steady_sliding_memory_is_b_times_the_factor_at_the_steady_age(ageing_law):
+    q = FIELD.replace(ageing_law=ageing_law)
     for w in (0.3, 2.0, 10.0):
         theta = q.memory_slip / w
-        by_hand = q.R_b * q.wob * q.contact_ageing * (1.0 - math.exp(-theta / q.ageing_time))
+        by_hand = q.R_b * q.wob * q.contact_ageing * GROWTH[ageing_law](theta / q.ageing_time)
         assert K.steady_memory_torque(w, pack(q), q.wob) == pytest.approx(by_hand, rel=1e-12)
         assert bit.steady_memory_coefficient(q, w) * q.R_b * q.wob == pytest.approx(by_hand, rel=1e-12)

@@ -39,6 +39,7 @@ transitions on hoisted constants), :mod:`.chain4` (the four-disk register path),
 from __future__ import annotations
 
 from drill_env.bit_laws import (  # noqa: F401
+    AGEING_DELAYED,
     AGEING_LOG,
     AGEING_SATURATING,
     WOB_LAW_KNEE,

@@ -115,7 +115,7 @@ FieldConstants = namedtuple(
         "rbwa",  # R_b * W_b * b: torque per unit of the ageing factor
         "age_rate",  # 1 / theta_c
         "slip_rate",  # 1 / D_c
-        "age_form",  # AGEING_LOG or AGEING_SATURATING
+        "age_form",  # AGEING_LOG, AGEING_SATURATING or AGEING_DELAYED
         "wresp",  # True when the WOB answers the torque on bit (wob_torque_gain != 0)
         "wset",  # WOB setpoint (N), ctrl[1]
         "wgain",  # beta: N of WOB per N m of torque on bit

@@ -6,6 +6,7 @@ import numpy as np
 from numba import njit
 
 from drill_env.bit_laws import (
+    AGEING_DELAYED,
     AGEING_SATURATING,
     ageing_factor,
     load_of,
@@ -92,7 +93,7 @@ def slip_friction(speed: float, p: np.ndarray, wob: float) -> float:
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
 def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
-    """Memory's share of the bit torque in steady sliding at ``speed`` (N m): ``R_b W_b b ln(1 + D_c / (theta_c |w|))``.
+    """Memory's bit torque in steady sliding at ``speed`` (N m): ``R_b W_b b g(D_c / |w|)`` (g: its growth).
 
     Steady sliding holds the contact age at ``D_c / |w|``; 0 without memory. Diverges
     (slowly) as the speed goes to 0, where steady sliding ends.
@@ -107,6 +108,8 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
     # helper LLVM folds this select otherwise; either moves the continuation with memory
     # in its last bits (measured)
     g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
+    if p[P_AGE_FORM] == AGEING_DELAYED:  # after the two-way select, which stays as it was compiled
+        g = -np.expm1(-ratio * ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
 
 
