@@ -46,6 +46,7 @@ MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at
 
 BEST_CONFIGS: dict[tuple[str, str, str], str] = {
     ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo.yml",
+    ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_sbx.yml",
     ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
     ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",
     ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_sbx.yml",  # the only entries of these two (agents.md)
