@@ -19,9 +19,11 @@ $(STAMP): pyproject.toml constraints.txt
 setup: $(STAMP)
 
 # The main job: train the default agent (PPO on DrillString-v0), then compare it with
-# every classical baseline on the same fixed evaluation episodes.
+# every classical baseline on the same fixed evaluation episodes. LIBRARY=sbx trains on
+# JAX instead of PyTorch (docs/agents_benchmark.md, "PPO on JAX": faster, drift tier lower).
+LIBRARY ?= sb3
 train: $(STAMP)
-	$(BIN)/python train.py --algo ppo --seed 0 --out runs/ppo-default
+	$(BIN)/python train.py --algo ppo --library $(LIBRARY) --seed 0 --out runs/ppo-default
 	$(BIN)/python -m agents.compare --runs runs/ppo-default --episodes 20 --json runs/ppo-default/compare.json
 
 demo: $(STAMP)

@@ -277,3 +277,43 @@ def test_the_off_policy_seed_rows_are_the_compare_run():
 
     cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', crossq)]['stick_iqm']:.4f} |"
     assert cells in (ROOT / "docs" / "results.md").read_text()
+
+
+def test_the_jax_ppo_tables_are_the_compare_runs():
+    """agents_benchmark.md's PPO-on-JAX section: both initialisations' summaries and seeds, and SB3's quoted IQMs."""
+    import re
+
+    from agents.compare import summary_table
+
+    page = (ROOT / "docs" / "agents_benchmark.md").read_text()
+    section = page[page.index("## PPO on JAX") :]
+
+    def iqm(result: dict, tier: str) -> str:
+        s = next(s for s in result["summary"] if s["seeds"] == 5 and s["tier"] == tier)
+        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
+
+    quoted = []
+    for name in ("field-ppo-sbx", "field-ppo-sbx-plain-init", "field-ppo"):
+        result = json.loads((ROOT / "results" / f"{name}.json").read_text())
+        assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
+        quoted.append(" / ".join(iqm(result, t) for t in result["tiers"]))
+        if name == "field-ppo":
+            continue
+        assert all("(sbx)" in r["method"] for r in result["rows"] if r["run"] is not None)  # JAX runs, each
+        row = summary_table([s for s in result["summary"] if s["seeds"] == 5]).splitlines()[2]
+        assert _cells(row) in section, name
+        by_run: dict[str, dict[str, dict]] = {}
+        for r in result["rows"]:
+            if r["run"] is not None:
+                by_run.setdefault(r["method"], {})[r["tier"]] = r
+        assert len(by_run) == 5
+        for method, tiers in by_run.items():
+            seed = re.search(r"seed (\d+)", method).group(1)
+            cells = " | ".join(f"{tiers[t]['success_rate']:.0%}" for t in result["tiers"])
+            assert f"| {seed} | {cells} | {tiers['window']['stick_time_fraction']:.4f} |" in section, (name, seed)
+    flat = " ".join(section.split())
+    assert f"{quoted[0]} on JAX, {quoted[2]} on SB3" in flat
+    jax = json.loads((ROOT / "results" / "field-ppo-sbx.json").read_text())
+    stick = next(s for s in jax["summary"] if s["seeds"] == 5 and s["tier"] == "mismatch")["stick_iqm"]
+    row = "| PPO on JAX (`ppo_sbx`, `--library sbx`; [agents_benchmark.md](agents_benchmark.md)) | "
+    assert row + " | ".join(quoted[0].split(" / ")) + f" | {stick:.4f} |" in (ROOT / "docs" / "results.md").read_text()
