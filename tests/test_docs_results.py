@@ -317,3 +317,8 @@ def test_the_jax_ppo_tables_are_the_compare_runs():
     stick = next(s for s in jax["summary"] if s["seeds"] == 5 and s["tier"] == "mismatch")["stick_iqm"]
     row = "| PPO on JAX (`ppo_sbx`, `--library sbx`; [agents_benchmark.md](agents_benchmark.md)) | "
     assert row + " | ".join(quoted[0].split(" / ")) + f" | {stick:.4f} |" in (ROOT / "docs" / "results.md").read_text()
+    # the speed, from the bench run's file
+    bench = json.loads((ROOT / "results" / "bench-training.json").read_text())["training"]
+    sb3, sbx = bench["shipped_config_steps_per_s"]["torch1_numba1"], bench["sbx_ppo_steps_per_s"]
+    assert f"ran {sbx:,.0f} env-steps/s on sbx against {sb3:,.0f} on SB3" in flat
+    assert f"{sbx / sb3:.2f} times, {1e6 / sbx:.0f} s against {1e6 / sb3:.0f} s for 1M steps" in flat
