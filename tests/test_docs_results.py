@@ -154,7 +154,11 @@ REPORT_PREFIXES = (
     "  its stall torque per window",
     "  stall ",
 )
+WHOLE_TABLES = {"calibration_results.md"}
+"""Pages whose closed-loop validate reports (a block that opens with the window table's header) are quoted
+whole: every line of such a block is checked, and no other block of the page."""
 VALIDATE_QUOTES = {
+    "calibration_results.md": ["validate-rig-calibrated-closed-loop"],
     "free_run.md": ["validate-rig-calibrated-closed-loop"],
     "free_run_results.md": ["validate-free-held", "validate-free-measured"],
 }
@@ -171,12 +175,17 @@ def test_quoted_validate_output_is_the_results_files(page):
         assert report["provenance"]["command"].startswith("python -m drill_env validate")
         assert f"--json results/{name}.json" in report["provenance"]["command"]
         lines |= set(validation_lines(report))
-    quoted, fence = [], None  # fence: the open block's language ("" for a plain one), None outside
+    quoted, fence, block = [], None, []  # fence: the open block's language ("" for a plain one), None outside
     for line in (ROOT / "docs" / page).read_text().splitlines():
         if line.startswith("```"):
-            fence = line[3:].strip() if fence is None else None
-        elif fence == "" and line.startswith(REPORT_PREFIXES):
-            quoted.append(line)
+            fence, block = (line[3:].strip(), []) if fence is None else (None, [])
+        elif fence == "":
+            block.append(line)
+            if page in WHOLE_TABLES:  # its closed-loop reports only, whole: the page quotes calibrate's too
+                if block[0].startswith("window") and "closed-loop targets" in block[0]:
+                    quoted.append(line)
+            elif line.startswith(REPORT_PREFIXES):
+                quoted.append(line)
     assert len(quoted) >= 4
     missing = [line for line in quoted if line not in lines]
     assert not missing, "quoted lines no committed report prints:\n" + "\n".join(missing)
@@ -322,3 +331,12 @@ def test_the_jax_ppo_tables_are_the_compare_runs():
     sb3, sbx = bench["shipped_config_steps_per_s"]["torch1_numba1"], bench["sbx_ppo_steps_per_s"]
     assert f"ran {sbx:,.0f} env-steps/s on sbx against {sb3:,.0f} on SB3" in flat
     assert f"{sbx / sb3:.2f} times, {1e6 / sbx:.0f} s against {1e6 / sb3:.0f} s for 1M steps" in flat
+
+
+def test_the_jax_speed_up_quoted_is_the_bench_files():
+    """agents.md and agents_surface.md quote SAC's gradient-step ratio (sbx / SB3) of results/bench-training.json."""
+    sac = json.loads((ROOT / "results" / "bench-training.json").read_text())["training"]["sac_steps_per_s"]
+    ratio = f"{sac['sbx']['gradient'] / sac['sb3']['gradient']:.2f}"
+    for page in ("agents.md", "agents_surface.md"):
+        flat = " ".join((ROOT / "docs" / page).read_text().split())
+        assert f"ran {ratio} times as fast as" in flat or f"ran it {ratio} times as fast as" in flat, page
