@@ -160,7 +160,12 @@ whole: every line of such a block is checked, and no other block of the page."""
 VALIDATE_QUOTES = {
     "calibration_results.md": ["validate-rig-calibrated-closed-loop"],
     "free_run.md": ["validate-rig-calibrated-closed-loop"],
-    "free_run_results.md": ["validate-free-held", "validate-free-measured"],
+    "free_run_results.md": [
+        "validate-free-held",
+        "validate-free-measured",
+        "validate-free-delayed-held",
+        "validate-free-delayed-measured",
+    ],
 }
 
 
