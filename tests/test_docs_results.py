@@ -291,6 +291,14 @@ def test_the_off_policy_seed_rows_are_the_compare_run():
 
     cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', crossq)]['stick_iqm']:.4f} |"
     assert cells in (ROOT / "docs" / "results.md").read_text()
+    tqc = next(v for (t, v), s in by.items() if v.startswith("TQC"))
+    seeds = by[("window", tqc)]["seeds"]
+    s = {t: by[(t, tqc)] for t in result["tiers"]}
+    cells = " | ".join(
+        f"{s[t]['success_iqm']:.0%} [{s[t]['success_ci'][0]:.0%}, {s[t]['success_ci'][1]:.0%}]" for t in result["tiers"]
+    )
+    row = f"| TQC on JAX (`tqc_sbx`, `--algo tqc --library sbx`; seeds 0–{seeds - 1}) | {cells} | "
+    assert row + f"{s['mismatch']['stick_iqm']:.4f} |" in (ROOT / "docs" / "results.md").read_text()
 
 
 def test_the_jax_ppo_tables_are_the_compare_runs():
