@@ -654,10 +654,10 @@ def make_parser() -> argparse.ArgumentParser:
     )
     fr.add_argument(
         "--wob",
-        choices=("setpoint", "held"),
+        choices=("setpoint", "held", "measured"),
         default="setpoint",
-        help="the WOB the free runs are fed: the setpoint the record implies (default), or the whole record's "
-        "median in every window",
+        help="the WOB the free runs are fed: the setpoint the record implies (default), the whole record's "
+        "median in every window, or the record's WOB sample by sample (its swings at the cycle's pace too)",
     )
     fr.add_argument(
         "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"

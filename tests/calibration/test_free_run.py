@@ -255,3 +255,24 @@ def test_the_free_run_posterior_brackets_the_drive_that_ran_the_record(free_reco
     # the fit's cost is the posterior's mode: no draw costs much less than the fit
     costs = fit.objective.cost(post.u_draws)
     assert costs.min() > fit.cost - 0.05
+
+
+def test_a_free_run_can_be_fitted_fed_the_records_own_wob(free_record):
+    """``wob="measured"`` reaches the fit: its windows are the model's runs fed the record's WOB sample by sample."""
+    from drill_env.calibration.closed_loop import closed_loop_windows
+    from drill_env.calibration.fit_data import record_windows
+    from drill_env.cli import make_parser
+
+    q, data = free_record
+    out = FR.closed_loop_cv(q, data, ("drive",), folds=0, wob="measured", candidates=8, refine=1)
+    assert out["wob"] == "measured"
+    fitted = out["structures"]["drive"]["params"]
+    spans = record_windows(data)
+    runs = {mode: closed_loop_windows([fitted], data, spans, mode)[0] for mode in ("measured", "held")}
+    fit = out["structures"]["drive"]["in_sample"]["windows"]
+    for mode, expect in (("measured", True), ("held", False)):
+        got = [_window_measures_of(run, data.fs)[k] for run in runs[mode] for k in ("top_speed_mean", "bit_speed_p99")]
+        want = [w["predicted"][k] for w in fit for k in ("top_speed_mean", "bit_speed_p99")]
+        assert (got == pytest.approx(want, rel=1e-12)) is expect, mode
+    args = make_parser().parse_args(["free-run", "--model", "m.yaml", "--data", "d.csv", "--wob", "measured"])
+    assert args.wob == "measured"
