@@ -36,7 +36,7 @@ import numpy as np
 import yaml
 
 import drill_env  # noqa: F401  (registers the ids)
-from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm
+from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm, device_kwargs
 from agents.threads import configure_threads
 from agents.zoo import linear_schedule, load_hyperparams, parse_policy_kwargs
 from drill_env.cli_support import error_text
@@ -190,8 +190,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
         # stacked after normalising, as the rl-zoo does: the statistics are per reading
         venv, eval_venv = VecFrameStack(venv, frame_stack), VecFrameStack(eval_venv, frame_stack)
     algo = algorithm_class(args.algo, args.library)
-    # sbx's models run on JAX's own device and take no `device`
-    device = {"device": "cpu"} if args.library == "sb3" else {}
+    device = device_kwargs(args.library)
     if args.resume:
         model = algo.load(run / "model.zip", env=venv, tensorboard_log=str(run / "tb"), **device)
     else:

@@ -20,7 +20,7 @@ from typing import Any
 
 from drill_env.errors import ParameterError
 
-__all__ = ["ALGOS", "LIBRARIES", "algorithm_class", "check_algorithm"]
+__all__ = ["ALGOS", "LIBRARIES", "algorithm_class", "check_algorithm", "device_kwargs"]
 
 LIBRARIES = ("sb3", "sbx")
 """Libraries an algorithm can come from (see the module docstring)."""
@@ -52,6 +52,11 @@ def check_algorithm(algo: str, library: str = "sb3") -> None:
     if (algo, library) not in _CLASSES:
         offered = ", ".join(a for a, lib in _CLASSES if lib == library)
         raise ParameterError("algo", f"{{name}} {algo} is not in the {library} library: allowed there {offered}")
+
+
+def device_kwargs(library: str) -> dict[str, str]:
+    """The device keyword a model of ``library`` takes: SB3's the CPU; sbx's run on JAX's own device, with none."""
+    return {"device": "cpu"} if library == "sb3" else {}
 
 
 def algorithm_class(algo: str, library: str = "sb3") -> Any:

@@ -61,7 +61,7 @@ def learn_rate(
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     import drill_env  # noqa: F401  (registration)
-    from agents.algorithms import algorithm_class
+    from agents.algorithms import algorithm_class, device_kwargs
     from drill_env.envs.sb3 import make_sb3_vec_env
 
     torch.set_num_threads(torch_threads)
@@ -76,7 +76,7 @@ def learn_rate(
     if frame_stack > 1:
         venv = VecFrameStack(venv, frame_stack)  # stacked after normalising, as train.py does
     venv.seed(0)
-    device = {"device": "cpu"} if library == "sb3" else {}  # sbx runs on JAX's own device
+    device = device_kwargs(library)
     model = algorithm_class("ppo", library)(
         "MlpPolicy",
         venv,
@@ -105,7 +105,7 @@ def sac_rate(library: str, steps: int) -> tuple[float, float]:
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     import drill_env  # noqa: F401  (registration)
-    from agents.algorithms import algorithm_class
+    from agents.algorithms import algorithm_class, device_kwargs
     from agents.zoo import load_hyperparams, parse_policy_kwargs
     from drill_env.envs.sb3 import make_sb3_vec_env
 
@@ -115,7 +115,7 @@ def sac_rate(library: str, steps: int) -> tuple[float, float]:
     venv.seed(0)
     keys = ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps")
     kwargs = {k: hp[k] for k in keys}
-    device = {"device": "cpu"} if library == "sb3" else {}
+    device = device_kwargs(library)
     model = algorithm_class("sac", library)(
         "MlpPolicy",
         venv,

@@ -111,23 +111,23 @@ def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
     ``1 - exp(-(theta / theta_c)^2)``; ``age_rate`` is ``1 / theta_c``. A contact age below 0
     (a state set by hand, or a step of a predictor) counts as 0.
     """
+    r = max(theta, 0.0) * age_rate
     if form == AGEING_SATURATING:
-        return -np.expm1(-max(theta, 0.0) * age_rate)
+        return -np.expm1(-r)
     if form == AGEING_DELAYED:
-        r = max(theta, 0.0) * age_rate
         return -np.expm1(-r * r)
-    return np.log1p(max(theta, 0.0) * age_rate)
+    return np.log1p(r)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
 def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
     """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
+    r = max(theta, 0.0) * age_rate
     if form == AGEING_SATURATING:
-        return age_rate * np.exp(-max(theta, 0.0) * age_rate)
+        return age_rate * np.exp(-r)
     if form == AGEING_DELAYED:
-        r = max(theta, 0.0) * age_rate
         return 2.0 * r * age_rate * np.exp(-r * r)
-    return age_rate / (1.0 + max(theta, 0.0) * age_rate)
+    return age_rate / (1.0 + r)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")

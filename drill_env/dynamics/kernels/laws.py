@@ -107,9 +107,13 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
     # (theta = 1 / (slip rate |w|)) the ratio rounds otherwise, and routed through a shared
     # helper LLVM folds this select otherwise; either moves the continuation with memory
     # in its last bits (measured)
-    g = -np.expm1(-ratio) if p[P_AGE_FORM] == AGEING_SATURATING else np.log1p(ratio)
-    if p[P_AGE_FORM] == AGEING_DELAYED:  # after the two-way select, which stays as it was compiled
+    form = p[P_AGE_FORM]
+    if form == AGEING_SATURATING:
+        g = -np.expm1(-ratio)
+    elif form == AGEING_DELAYED:
         g = -np.expm1(-ratio * ratio)
+    else:
+        g = np.log1p(ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
 
 
