@@ -229,6 +229,14 @@ class ModelParams:
     voltage_max: float = _num(1000.0, "V", "armature voltage saturation of the drive")
     armature_resistance: float = _num(1.0, "ohm", "armature resistance R")
     armature_inductance: float = _num(0.05, "H", "armature inductance L")
+    current_limit: float = _num(
+        0.0,
+        "A",
+        "the drive amplifier's current limit i_max for drive='dc_motor': its current loop lowers the armature "
+        "voltage so that the current never exceeds i_max, which flattens the torque-speed line at N K_t i_max "
+        "near stall; 0 is no limit",
+        lo_open=False,
+    )
     torque_constant: float = _num(5.0, "N m/A", "motor torque constant K_t (motor shaft)")
     emf_constant: float = _num(5.0, "V s/rad", "motor back-EMF constant K_e (motor shaft)")
     gear_ratio: float = _num(1.0, "-", "motor speed / table speed")
@@ -250,6 +258,11 @@ class ModelParams:
             raise ValueError(
                 f"mu_cb = {self.mu_cb:g} must not exceed mu_sb = {self.mu_sb:g}: allowed range is "
                 f"0 <= mu_cb <= mu_sb (kinetic friction cannot exceed static friction)"
+            )
+        if self.current_limit > 0.0 and self.drive != "dc_motor":
+            raise ValueError(
+                f"current_limit = {self.current_limit:g} A needs drive='dc_motor' (a torque drive has no current): "
+                "allowed 0 with drive='torque'"
             )
         if self.drive == "dc_motor" and abs(self.voltage) > self.voltage_max:
             raise ValueError(
@@ -325,6 +338,13 @@ class ModelParams:
     def motor_damping(self) -> float:
         """Back-EMF damping ``c_m = K_t K_e N^2 / R`` seen at the table (N m s/rad)."""
         return self.torque_constant * self.emf_constant * self.gear_ratio**2 / self.armature_resistance
+
+    @property
+    def torque_limit(self) -> float:
+        """The table torque the drive's current limit allows, ``N K_t i_max`` (N m); ``inf`` without a limit."""
+        if self.current_limit > 0.0:
+            return self.gear_ratio * self.torque_constant * self.current_limit
+        return INF
 
     @property
     def drive_command(self) -> float:

@@ -26,6 +26,7 @@ from drill_env.params import ModelParams
 
 __all__ = [
     "CLOSED_LOOP_PARAMETERS",
+    "DRIVE_LIMIT",
     "CLOSED_LOOP_SETTLE_S",
     "CLOSED_LOOP_WOB",
     "ClosedLoopFit",
@@ -235,6 +236,17 @@ CLOSED_LOOP_PARAMETERS: tuple[FreeParameter, ...] = (
 """Parameters the closed-loop fit sets: the table inertia and the drive's softness. The bit
 side keeps the replay's values, so one parameter set serves both ways of running the model."""
 
+DRIVE_LIMIT = FreeParameter(
+    "limit_share",
+    0.5,
+    1.05,
+    "linear",
+    "-",
+    "the drive's current limit over its stall current V / R (at 1 or more: no limit, the line to stall)",
+)
+"""The drive-limit structure's field: the current limit as a share of the line's stall current, so the
+limit's torque is that share of the line's stall torque ``u0`` (a share of 1 or more builds no limit)."""
+
 CLOSED_LOOP_VOLTAGE = 6.0
 """Armature voltage (V) assigned to the record's run.
 
@@ -436,7 +448,10 @@ class ClosedLoopObjective:
         gear = bit_side.gear_ratio
         k_motor = CLOSED_LOOP_VOLTAGE * cm / (gear * u0)
         coupling = {k: v[k] for k in TOP_COUPLING_NAMES if k in v}
-        others = {k: x for k, x in v.items() if k not in ("J_top", "motor_damping", *TOP_COUPLING_NAMES)}
+        share = v.get(DRIVE_LIMIT.name, 1.0)
+        others = {
+            k: x for k, x in v.items() if k not in ("J_top", "motor_damping", DRIVE_LIMIT.name, *TOP_COUPLING_NAMES)
+        }
         gain = others.get("wob_torque_gain", bit_side.wob_torque_gain)
         # the nominal WOB: the record's, or the setpoint it implies for a WOB that answers the bit
         nominal = self._median_wob if gain == 0.0 else float(np.median(self._wob_seen - gain * self._torque_seen))
@@ -446,6 +461,8 @@ class ClosedLoopObjective:
                 torque_constant=k_motor,
                 emf_constant=k_motor,
                 armature_resistance=(gear * k_motor) ** 2 / cm,
+                # the limit as a share of the stall current V / R, whose torque is u0
+                current_limit=share * CLOSED_LOOP_VOLTAGE * cm / (gear * k_motor) ** 2 if share < 1.0 else 0.0,
                 wob=max(nominal, 0.0),
                 **others,
             )

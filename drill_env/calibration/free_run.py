@@ -27,6 +27,7 @@ import numpy as np
 
 from drill_env.calibration.closed_loop import (
     CLOSED_LOOP_PARAMETERS,
+    DRIVE_LIMIT,
     ClosedLoopFit,
     closed_loop_run,
     fit_closed_loop,
@@ -43,6 +44,7 @@ from drill_env.params import ModelParams
 
 __all__ = [
     "STALL_SCALES",
+    "record_stalls",
     "STATISTICS_PER_WINDOW",
     "STRUCTURES",
     "Structure",
@@ -108,6 +110,17 @@ STRUCTURES: dict[str, Structure] = {
             "as drive+bit, and a compliant motor-table coupling",
         ),
         Structure(
+            "drive+limit",
+            (DRIVE_LIMIT.name,),
+            "the replay fit's bit side, and the DC drive with a current limit (its torque flat at a share of the "
+            "line's stall torque near stall; identifiable only from a record whose top stops)",
+        ),
+        Structure(
+            "drive+bit+limit",
+            ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", DRIVE_LIMIT.name),
+            "as drive+bit, and the drive's current limit",
+        ),
+        Structure(
             "drive+bit+wob",
             ("k_b", "c_b", "mu_sb", "mu_cb", "lambda_b", "wob_torque_gain"),
             "as drive+bit, and a WOB that answers the torque on bit (W = W_set + gain T, the setpoint from the "
@@ -126,7 +139,7 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
     its prior). A law with memory adds its three fields, a WOB law its exponent.
     """
     fields = list(structure.fields)
-    if set(fields) - {"wob_torque_gain", *TOP_COUPLING_NAMES}:  # one that moves the bit side moves all its law
+    if set(fields) - {"wob_torque_gain", DRIVE_LIMIT.name, *TOP_COUPLING_NAMES}:  # the bit side moves all its law
         if bit_side.contact_ageing > 0:
             fields += list(MEMORY_PARAMETERS)
         if bit_side.wob_exponent != 1.0:
@@ -139,6 +152,9 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
     for name in fields:
         if name in coupling:  # not a model field: the top assembly's shape, over its own prior
             out.append(coupling[name])
+            continue
+        if name == DRIVE_LIMIT.name:  # not a model field: the limit over the line's stall current
+            out.append(DRIVE_LIMIT)
             continue
         value = float(getattr(bit_side, name))
         base = prior.get(name)
@@ -161,6 +177,13 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
         unit = base.unit if base is not None else "-"
         out.append(FreeParameter(name, lo, hi, "log", unit, doc))
     return tuple(out)
+
+
+def record_stalls(data: FitData, min_s: float = STALL_MIN_S) -> list[list[float]]:
+    """The record's stalls: top and bit both at rest (their 10 Hz low-passed speeds) for ``min_s`` or more."""
+    top = lowpass(data.record.top_speed, data.fs, STICK_FILTER_HZ)
+    bit = lowpass(data.record.bit_speed, data.fs, STICK_FILTER_HZ)
+    return stall_phases(top, bit, data.fs, min_s=min_s)
 
 
 def _fold_windows(data: FitData, blocks: list[tuple[float, float]]) -> list[list[int]]:
@@ -240,22 +263,48 @@ def closed_loop_cv(
         seen = np.zeros(len(data.t), dtype=bool)
         for j in windows:
             seen |= (data.t >= spans[j][0] - 1e-9) & (data.t < spans[j][1] - 1e-9)
-        line = drive_line(data.t, data.record.top_speed, data.record.bit_torque, data.fs, mask=seen)
+        line = drive_line(
+            data.t, data.record.top_speed, data.record.bit_torque, data.fs, bit_speed=data.record.bit_speed, mask=seen
+        )
         if line is None or line["damping_Nms_per_rad"] <= 0 or line["top_inertia_kgm2"] <= 0:
             return {}
-        return {"J_top": line["top_inertia_kgm2"], "motor_damping": line["damping_Nms_per_rad"]}
+        out = {"J_top": line["top_inertia_kgm2"], "motor_damping": line["damping_Nms_per_rad"]}
+        # a limited drive holds its limit's torque in a stall: the fitted windows' stalls, read
+        # against the line's stall torque, give the limit's share (1, no limit, when one holds more)
+        held = [
+            st["torque_Nm"] for st in line["stalls"] if seen[min(int(round(st["start_s"] * data.fs)), len(seen) - 1)]
+        ]
+        if held and line["stall_torque_Nm"] > 0:
+            out[DRIVE_LIMIT.name] = float(np.clip(max(held) / line["stall_torque_Nm"], DRIVE_LIMIT.lo, 1.0))
+        return out
 
     held = _fold_windows(data, blocks)
     response = wob_torque_gain(data.record.wob, data.record.bit_torque, data.fs)
     all_windows = list(range(len(spans)))
-    out: dict[str, Any] = {"blocks_s": [list(b) for b in blocks], "wob": wob, "structures": {}}
+    out: dict[str, Any] = {"blocks_s": [list(b) for b in blocks], "wob": wob, "structures": {}, "notes": []}
+    # a drive's current limit shows only where the drive is pushed to stall: without a stall
+    # in the record nothing identifies it, so those structures fit the rest on the line
+    limit_identifiable = bool(record_stalls(data))
+    limited = [n for n in structures if DRIVE_LIMIT.name in STRUCTURES[n].fields]
+    if limited and not limit_identifiable:
+        note = (
+            f"the record has no stall (its top never stops with the bit for {STALL_MIN_S:g} s): the drive's "
+            f"current limit cannot be identified; {', '.join(limited)} fitted without it, on the drive's line to stall"
+        )
+        out["notes"].append(note)
+        if progress:
+            progress(note)
     for name in structures:
         params = structure_parameters(STRUCTURES[name], bit_side)
+        if not limit_identifiable:
+            params = tuple(p for p in params if p.name != DRIVE_LIMIT.name)
         start = {
             p.name: float(getattr(bit_side, p.name))
             for p in params
             if hasattr(bit_side, p.name) and (p.transform != "log" or getattr(bit_side, p.name) > 0)
         }
+        if any(p.name == DRIVE_LIMIT.name for p in params):
+            start[DRIVE_LIMIT.name] = 1.0  # the start is the line to stall: no limit
         if "wob_torque_gain" in start and response is not None and response["gain_N_per_Nm"] > 0:
             start["wob_torque_gain"] = response["gain_N_per_Nm"]  # the record's own, by regression
         entry: dict[str, Any] = {"doc": STRUCTURES[name].doc, "parameters": [p.name for p in params], "folds": []}
@@ -266,6 +315,9 @@ def closed_loop_cv(
             params: tuple[FreeParameter, ...] = params,
             start: dict[str, float] = start,
         ) -> ClosedLoopFit:
+            line_start = drive_start(windows)
+            if not any(p.name == DRIVE_LIMIT.name for p in params):
+                line_start.pop(DRIVE_LIMIT.name, None)
             return fit_closed_loop(
                 bit_side,
                 data,
@@ -275,7 +327,7 @@ def closed_loop_cv(
                 refine=refine,
                 fit_windows=windows,
                 statistics="window",
-                start={**start, **drive_start(windows)},
+                start={**start, **line_start},
                 generations=generations if len(params) > 2 else 0,
                 prior_weight=PRIOR_WEIGHT,
                 prior_scale=DRIVE_LINE_SPREAD,
@@ -408,6 +460,7 @@ def report_lines(report: dict[str, Any]) -> list[str]:
             f"{name:12s} {heldout}in sample {ins['met']} of {len(ins['windows'])}; "
             f"k {ins['k']}, AIC {ins['aic']:.1f}, BIC {ins['bic']:.1f}"
         )
+    lines += [f"note: {n}" for n in report.get("notes", [])]
     lines.append(f"selected by {report.get('selected_by', 'held-out windows met')}: {report['selected']}")
     lines.append("(measured/predicted; targets: stick fraction within 0.05 and period within 10 %)")
     return lines

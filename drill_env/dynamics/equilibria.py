@@ -16,6 +16,7 @@ from drill_env.dynamics import bit
 from drill_env.params import ModelParams
 
 __all__ = [
+    "drive_torque_at",
     "drive_torque_line",
     "constant_rotation_speeds",
     "constant_rotation_speed",
@@ -38,6 +39,21 @@ def drive_torque_line(p: ModelParams, command: float | None = None) -> tuple[flo
     return command, 0.0
 
 
+def drive_torque_at(p: ModelParams, speed: float, command: float | None = None) -> float:
+    """The drive's table torque at constant speed ``speed``: the line, within a current limit's ``+- N K_t i_max``.
+
+    :func:`drive_torque_line`'s ``u0 - c_drive w``; with ``current_limit`` the amplifier
+    holds the current at the limit wherever the line would draw more, so the torque-speed
+    curve is flat at :attr:`~drill_env.params.ModelParams.torque_limit` near stall.
+    """
+    u0, c_drive = drive_torque_line(p, command)
+    line = u0 - c_drive * speed
+    if p.current_limit > 0.0:
+        limit = p.torque_limit
+        return min(max(line, -limit), limit)
+    return line
+
+
 def constant_rotation_speeds(p: ModelParams) -> list[float]:
     """Every constant-rotation speed > 0 at the nominal WOB and command: all roots, slowest first.
 
@@ -51,7 +67,11 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        return u0 - c_total * w - bit.bit_torque_at(p, bit.friction_coefficient(p, w), p.wob)
+        if p.current_limit > 0.0:  # the drive's curve, flat at its limit near stall
+            drive = drive_torque_at(p, w) - (p.c_rt + p.c_rb) * w
+        else:
+            drive = u0 - c_total * w
+        return drive - bit.bit_torque_at(p, bit.friction_coefficient(p, w), p.wob)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -68,7 +88,8 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     """Fastest constant-rotation equilibrium speed (rad/s) of the whole string.
 
     Solves ``u(w) = (c_rt + c_rb) w + T_SL(w)``, where ``u`` is the constant table torque
-    or, for the DC motor at armature voltage ``V``, ``u(w) = N K_t (V - K_e N w) / R``.
+    or, for the DC motor at armature voltage ``V``, ``u(w) = N K_t (V - K_e N w) / R``
+    (within its current limit's torque, :func:`drive_torque_at`).
     There may be up to three roots (the fold of equilibria); this is the upper one.
     Raises ``ValueError`` when the drive cannot sustain rotation.
     """
@@ -78,7 +99,11 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        return u0 - c_total * w - bit.bit_torque_at(p, bit.friction_coefficient(p, w), wob)
+        if p.current_limit > 0.0:  # the drive's curve, flat at its limit near stall
+            drive = drive_torque_at(p, w, command) - (p.c_rt + p.c_rb) * w
+        else:
+            drive = u0 - c_total * w
+        return drive - bit.bit_torque_at(p, bit.friction_coefficient(p, w), wob)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):
@@ -107,6 +132,12 @@ def drive_command_for_rotation(p: ModelParams, wob: float, speed: float) -> floa
     torque = (p.c_rt + p.c_rb) * speed + bit.bit_torque_at(p, bit.friction_coefficient(p, speed), wob)
     if p.drive == "torque":
         return torque
+    if abs(torque) > p.torque_limit:
+        raise ValueError(
+            f"speed = {speed:g} rad/s at wob = {wob:g} N needs {torque:.4g} N m from the drive, above its current "
+            f"limit's {p.torque_limit:.4g} N m (current_limit = {p.current_limit:g} A): allowed a speed and WOB "
+            "whose torque is within the limit"
+        )
     return p.armature_resistance * torque / (p.gear_ratio * p.torque_constant) + p.emf_constant * p.gear_ratio * speed
 
 

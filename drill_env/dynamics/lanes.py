@@ -151,7 +151,8 @@ def exp_lanes(x: float) -> float:
 def lanes_eligible(params: np.ndarray, b0: int) -> bool:
     """True when strings ``b0 .. b0 + LANES - 1`` are ones the lanes can step.
 
-    Four disks, the paper's bit law with the exponential Stribeck factor, no memory, the WOB an input.
+    Four disks, the paper's bit law with the exponential Stribeck factor, no memory, the WOB an input, no
+    current limit.
     """
     ok = True
     for lane in range(LANES):
@@ -159,6 +160,8 @@ def lanes_eligible(params: np.ndarray, b0: int) -> bool:
         if int(p[K.P_N]) != _N or int(p[K.P_LAW]) != K.LAW_PAPER or p[K.P_DELTA] != 1.0 or p[K.P_AGEING] != 0.0:
             ok = False
         if p[K.P_WGAIN] != 0.0:  # the lanes hold the friction's load constant over a step
+            ok = False
+        if p[K.P_ILIM] > 0.0:  # the lanes' drive has no current limit
             ok = False
     return ok
 

@@ -63,6 +63,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_SLIP_RATE] = 1.0 / params.memory_slip
     head[K.P_WGAIN] = params.wob_torque_gain
     head[K.P_AGE_FORM] = bit.ageing_form(params)
+    head[K.P_ILIM] = params.armature_resistance * params.current_limit
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 

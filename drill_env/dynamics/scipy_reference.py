@@ -3,7 +3,9 @@
 Written straight from the equations of MODEL.md section 2 (``f_SL``, ``f_ST`` and the
 switching rules), sharing no code with the numba kernels. ``solve_ivp`` integrates one
 mode at a time and stops at the located switch (``events`` with a direction), where the
-state is projected and integration restarts in the other mode. Torque drive only.
+state is projected and integration restarts in the other mode. The torque drive, or the DC
+motor with its armature current as the last state (and a current limit's kink located as an
+event too, so that every integration segment is smooth).
 
 State: ``z = (y_t, x_p, y_p, x_r, y_r, x_b, y_b)``, and for friction with memory
 (``contact_ageing > 0``) the contact age ``theta`` after them: the bit's friction
@@ -99,18 +101,45 @@ def simulate_reference(
     atol: float = 1e-11,
     method: str = "DOP853",
 ) -> ReferenceRun:
-    """Integrate the four-disk torque-driven model from rest for ``t_end`` seconds.
+    """Integrate the four-disk model from rest for ``t_end`` seconds.
 
-    With memory the state carries the contact age (8 entries) and the bit breaks away when
+    The drive is ``q.drive``'s: a constant table torque, or the DC motor (its armature
+    current the last state entry; with ``current_limit`` the amplifier applies the voltage
+    whose steady current is the limit, the kink an event). With memory the state carries
+    the contact age (entry 8) and the bit breaks away when
     the reaction torque reaches ``R_b W (mu_sb + b ln(1 + theta / theta_c))``. With
     ``wob_torque_gain`` the bit bears ``W = max(W_set + gain tau_r, 0)``, ``tau_r`` the
     shaft's torque on it.
     """
-    if q.n_pipe != 1 or q.drive != "torque" or q.bit_law != "paper":
-        raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, drive='torque', bit_law='paper'")
+    if q.n_pipe != 1 or q.bit_law != "paper":
+        raise ValueError("the SciPy reference covers the paper's model: n_pipe=1, bit_law='paper'")
     wob = q.wob if wob is None else wob
-    u = q.torque
     memory = q.contact_ageing > 0.0
+    dc = q.drive == "dc_motor"
+    n_chain = 8 if memory else 7
+    volts = min(max(q.voltage, -q.voltage_max), q.voltage_max)
+    gkt = q.gear_ratio * q.torque_constant
+
+    def armature_voltage(z: np.ndarray) -> float:
+        # a current limit: the amplifier applies the voltage whose steady current is i_max
+        emf = q.emf_constant * q.gear_ratio * z[0]
+        if q.current_limit > 0.0:
+            drop = q.armature_resistance * q.current_limit
+            return min(max(volts, emf - drop), emf + drop)
+        return volts
+
+    def with_drive(field):  # noqa: ANN001, ANN202 - wraps the chain's field factory with the drive
+        if not dc:
+            return field(q.torque)
+
+        def f(t: float, z: np.ndarray) -> list[float]:
+            i = z[n_chain]
+            di = (armature_voltage(z) - q.armature_resistance * i - q.emf_constant * q.gear_ratio * z[0]) / (
+                q.armature_inductance
+            )
+            return [*field(gkt * i)(t, z[:n_chain]), di]
+
+        return f
 
     def break_torque(z: np.ndarray) -> float:
         # the stuck bit's WOB: the setpoint plus gain x the torque the shaft holds it with
@@ -119,7 +148,16 @@ def simulate_reference(
         aged = q.contact_ageing * _aged(q, z[7]) if memory else 0.0
         return load * (q.mu_sb + aged)
 
-    f_sl, f_st = slip_field(q, wob, u), stick_field(q, u)
+    f_sl = with_drive(lambda u: slip_field(q, wob, u))
+    f_st = with_drive(lambda u: stick_field(q, u))
+
+    def limit_kink(_t: float, z: np.ndarray) -> float:
+        # where the current limit takes over or lets go (forward): V - K_e N w = R i_max
+        emf = q.emf_constant * q.gear_ratio * z[0]
+        return volts - emf - q.armature_resistance * q.current_limit
+
+    limit_kink.terminal = True  # type: ignore[attr-defined]
+    kinks = [limit_kink] if dc and q.current_limit > 0.0 else []
 
     def to_stick(_t: float, z: np.ndarray) -> float:
         return z[6]
@@ -133,7 +171,7 @@ def simulate_reference(
     to_slip.terminal = True  # type: ignore[attr-defined]
     to_slip.direction = 1  # type: ignore[attr-defined]
 
-    z = np.zeros(8 if memory else 7)
+    z = np.zeros(n_chain + (1 if dc else 0))
     t = 0.0
     stuck = True
     times: list[float] = []
@@ -147,9 +185,13 @@ def simulate_reference(
             method=method,
             rtol=rtol,
             atol=atol,
-            events=to_slip if stuck else to_stick,
+            events=[to_slip if stuck else to_stick, *kinks],
         )
         n_rhs += sol.nfev
+        if sol.status == 1 and not len(sol.t_events[0]):  # the drive's kink: restart on its other side
+            t = float(sol.t_events[1][0])
+            z = np.array(sol.y_events[1][0], dtype=float)
+            continue
         if sol.status == 1 and len(sol.t_events[0]):
             t = float(sol.t_events[0][0])
             z = np.array(sol.y_events[0][0], dtype=float)

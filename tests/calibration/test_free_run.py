@@ -276,3 +276,61 @@ def test_a_free_run_can_be_fitted_fed_the_records_own_wob(free_record):
         assert (got == pytest.approx(want, rel=1e-12)) is expect, mode
     args = make_parser().parse_args(["free-run", "--model", "m.yaml", "--data", "d.csv", "--wob", "measured"])
     assert args.wob == "measured"
+
+
+def _stalling_record(current_share: float = 0.0, friction: float = 1.0):
+    """16 s of the free-running preset (its WOB law made proportional): 590 N, raised to 640 N for 1.5 s twice.
+
+    ``current_share`` limits the drive's current to that share of its stall current ``V / R``
+    (0: no limit); ``friction`` scales the bit's friction. Either way the string stalls for
+    1.1-1.4 s in each raised spell (at 5 and 13 s) and sticks and slips between them.
+    """
+    q = preset("rig-calibrated-free").replace(wob_exponent=1.0)
+    q = q.replace(mu_sb=q.mu_sb * friction, mu_cb=q.mu_cb * friction, contact_ageing=q.contact_ageing * friction)
+    truth = q.replace(current_limit=current_share * q.voltage / q.armature_resistance)
+    n = 16000
+    t = np.arange(n) * 1e-3
+    spells = sum(0.5 * (np.tanh((t - a) / 0.1) - np.tanh((t - a - 1.5) / 0.1)) for a in (5.0, 13.0))
+    wob = 590.0 + 50.0 * spells
+    run = closed_loop_run([truth], n * 1e-3, wob[None, :], 1e-3, start=(8.0, 8.0, 2.2))
+    rec = Record(t, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], wob, source="stalling")
+    return q, prepare(rec)
+
+
+def test_a_current_limited_drive_is_selected_its_limit_recovered_and_its_stalls_come_back():
+    q, data = _stalling_record(current_share=0.86)
+    stalls = FR.record_stalls(data)
+    assert len(stalls) == 2 and all(b - a > 1.0 for a, b in stalls)  # one in each raised spell
+    # the bit side is the truth's: only the drive's structure is in question
+    out = FR.closed_loop_cv(q, data, ("drive", "drive+limit"), folds=2, candidates=12, refine=1, generations=3)
+    limited, line = out["structures"]["drive+limit"], out["structures"]["drive"]
+    assert out["selected"] == "drive+limit", (limited["heldout_met"], line["heldout_met"])
+    assert np.expm1(limited["heldout_cost"]) < np.expm1(line["heldout_cost"])
+    assert 0.81 < limited["in_sample"]["values"]["limit_share"] < 0.91
+    # each stall of a second or more comes back as a stall of about its length, in sample and held out
+    # (predicted 1.0-1.2 s against 1.3-1.6 s)
+    for windows in (limited["in_sample"]["windows"], [w for f in limited["folds"] for w in f["windows"]]):
+        for w in windows:
+            if w["measured"]["longest_stick_s"] >= 1.0:
+                assert w["predicted"]["longest_stick_s"] >= 0.9, w
+    assert out["notes"] == []
+
+
+def test_a_record_stalled_by_its_friction_keeps_the_linear_drive():
+    # no limit in the truth: the stalls come from a bit that out-holds the drive's line at high WOB
+    q, data = _stalling_record(friction=1.14)
+    assert len(FR.record_stalls(data)) == 2
+    # the whole-record fits alone, by BIC: a limit that does not act costs a parameter
+    out = FR.closed_loop_cv(q, data, ("drive", "drive+limit"), folds=0, candidates=16, refine=1, generations=4)
+    share = out["structures"]["drive+limit"]["in_sample"]["values"]["limit_share"]
+    assert out["selected"] == "drive" or share >= 0.97, (out["selected"], share)
+
+
+def test_without_a_stall_the_limit_is_not_identified_and_the_rest_is_fitted(free_record):
+    q, data = free_record
+    assert FR.record_stalls(data) == []
+    out = FR.closed_loop_cv(q, data, ("drive+limit",), folds=0, candidates=8, refine=1)
+    assert len(out["notes"]) == 1 and "cannot be identified" in out["notes"][0]
+    entry = out["structures"]["drive+limit"]
+    assert entry["parameters"] == ["J_top", "motor_damping"] and entry["params"].current_limit == 0.0
+    assert any(line.startswith("note: the record has no stall") for line in FR.report_lines(out))

@@ -30,7 +30,8 @@ P_AGE_RATE = 20  # 1 / theta_c (1/s)
 P_SLIP_RATE = 21  # 1 / D_c (1/rad)
 P_WGAIN = 22  # WOB's response to the torque on bit beta (N per N m; 0: the WOB is the command's)
 P_AGE_FORM = 23  # the memory's growth with the contact's age: AGEING_LOG or AGEING_SATURATING
-P_CHAIN = 24  # 1/J of each disk, then stiffnesses, then dampings
+P_ILIM = 24  # R i_max: the armature voltage drop at the drive's current limit (V; 0: no limit)
+P_CHAIN = 25  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1

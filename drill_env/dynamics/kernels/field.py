@@ -32,6 +32,7 @@ from drill_env.dynamics.kernels.constants import (
     P_DRIVE,
     P_DV,
     P_GEAR,
+    P_ILIM,
     P_KE,
     P_KT,
     P_LA,
@@ -52,7 +53,7 @@ from drill_env.dynamics.kernels.constants import (
     SLIP_POS,
     STICK,
 )
-from drill_env.dynamics.kernels.laws import bit_load, bit_wob, reaction_torque, static_torque
+from drill_env.dynamics.kernels.laws import bit_load, bit_wob, drive_voltage, reaction_torque, static_torque
 
 # ---------------------------------------------------------------------------------------
 # Private cores of the hot path (the public kernels further down are thin wrappers).
@@ -124,6 +125,8 @@ FieldConstants = namedtuple(
         "rb",  # R_b
         "mus",  # mu_s
         "ageing",  # b
+        "climit",  # True when the drive's current is limited (current_limit > 0)
+        "rilim",  # R i_max: the voltage drop at the current limit
     ],
 )
 
@@ -178,7 +181,22 @@ def field_constants(p: np.ndarray, ctrl: np.ndarray, n: int) -> FieldConstants:
         p[P_RB],
         p[P_MUS],
         p[P_AGEING],
+        p[P_ILIM] > 0.0,
+        p[P_ILIM],
     )
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
+def limited_voltage(vsat: float, rilim: float, back_emf: float) -> float:
+    """The armature voltage a current-limited amplifier applies: ``vsat`` within ``back_emf +- R i_max``.
+
+    The amplifier's current loop lowers the voltage to the one whose steady current is the
+    limit at this speed, ``K_e N w + R i_max`` (and raises it to ``K_e N w - R i_max`` in
+    reverse); the current then relaxes to the limit with the armature's ``L / R``. The field
+    stays continuous (a kink where the limit takes over): no event is needed for its
+    switching, and the saltation matrix across the kink is the identity.
+    """
+    return min(max(vsat, back_emf - rilim), back_emf + rilim)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
@@ -230,7 +248,10 @@ def hoisted_field(z: np.ndarray, mode: int, p: np.ndarray, c: FieldConstants, dz
     current = z[2 * n - 1]
     if c.dc:
         u = c.gkt * current
-        di = (c.vsat - c.ra * current - c.keg * y0) * c.la
+        if c.climit:
+            di = (limited_voltage(c.vsat, c.rilim, c.keg * y0) - c.ra * current - c.keg * y0) * c.la
+        else:
+            di = (c.vsat - c.ra * current - c.keg * y0) * c.la
     else:
         u = c.u0
         di = 0.0
@@ -399,7 +420,13 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         gear = p[P_GEAR]
         jac[0, 2 * n - 1] = gear * p[P_KT] * p[j0]
         jac[2 * n - 1, 2 * n - 1] = -p[P_RA] * p[P_LA]
-        jac[2 * n - 1, 0] = -p[P_KE] * gear * p[P_LA]
+        back_emf = p[P_KE] * gear * z[0]
+        vsat = drive_voltage(p, ctrl[0])
+        if p[P_ILIM] > 0.0 and limited_voltage(vsat, p[P_ILIM], back_emf) != vsat:
+            # the current loop holds the voltage at back EMF + R i_max: the speed's term cancels
+            jac[2 * n - 1, 0] = 0.0
+        else:
+            jac[2 * n - 1, 0] = -p[P_KE] * gear * p[P_LA]
     if mode != STICK:
         jb_inv = p[j0 + n - 1]
         jac[2 * n - 2, 2 * n - 2] -= p[P_CRB] * jb_inv

@@ -104,8 +104,8 @@ def advance(
     # for RK4 below (each inlined copy is compiled code to pay for at the first call)
     fresh = True
     n_g, g0_old, g1_old = 0, 0.0, 0.0
-    # the laws _free_steps_chain4 takes: the paper's, memoryless, the WOB an input
-    free_law = c.paper and not c.mem and c.delta == 1.0 and not c.wresp
+    # the laws _free_steps_chain4 takes: the paper's, memoryless, the WOB an input, no current limit
+    free_law = c.paper and not c.mem and c.delta == 1.0 and not c.wresp and not c.climit
     step = 0
     while step < n_steps:
         # the four-disk chain takes the steps without a switch in registers (with their
