@@ -23,7 +23,7 @@ import torch
 
 from agents.threads import configure_threads
 
-__all__ = ["learn_rate", "run_training_bench"]
+__all__ = ["learn_rate", "run_training_bench", "training_report_lines"]
 
 ENV_ID = "drill_env/DrillString-v0"
 OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
@@ -167,49 +167,90 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
     best = max(splits, key=splits.get)
-    print(f"PPO learn() on {ENV_ID}, {steps:,} env steps per row, {cores} cores, no periodic evaluation")
-    print("| setting | torch threads | numba threads | env-steps/s | ratio |")
-    print("|---|---|---|---|---|")
-    print(f"| previous config, 16 envs x 256 steps, minibatch 512 | {cores} | {cores} | {old:,.0f} | 1.00x |")
-    for (t, n), rate in splits.items():
-        mark = " (fastest)" if (t, n) == best else ""
-        print(
-            f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
-            f"| {rate / old:.2f}x{mark} |"
-        )
-    print(
-        f"| configs/ppo.yml on sbx (JAX), 64 envs x 64 steps, minibatch 1024 | 1 (XLA) | 1 | {sbx_ppo:,.0f} "
-        f"| {sbx_ppo / old:.2f}x |"
-    )
-    for (config, env_id), (rate, _) in rigs.items():
-        print(f"| {env_id}, configs/{config} | 1 | 1 | {rate:,.0f} | {rate / old:.2f}x |")
-    print(
-        f"\n1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s on SB3, {1e6 / sbx_ppo:.0f} s on sbx "
-        f"(sbx / SB3 at one thread each: {sbx_ppo / splits[(1, 1)]:.2f}x; target: make train's training <= 45 s)"
-    )
-    for (config, env_id), (rate, total) in rigs.items():
-        seconds = total / rate
-        print(f"{env_id}: one seed of configs/{config}, {total:,} steps of learn(): {seconds:.0f} s (target 300 s)")
-    import yaml
-
-    hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
-    budget = float(hp["n_timesteps"])
-    print(
-        f"\nSAC learn() on {ENV_ID}, configs/sac_sbx.yml settings ({hp['n_envs']} envs, {hp['gradient_steps']} "
-        f"gradient steps per vector step, {hp['policy_kwargs']}), {sac_steps:,} env steps per row, one thread"
-    )
-    print("| library | env-steps/s | gradient steps/s | ratio | one seed of the config |")
-    print("|---|---|---|---|---|")
-    for lib, (env_rate, grad_rate) in sac.items():
-        print(
-            f"| {'SB3 (PyTorch)' if lib == 'sb3' else 'sbx (JAX)'} | {env_rate:,.0f} | {grad_rate:,.0f} | "
-            f"{env_rate / sac['sb3'][0]:.2f}x | {budget / env_rate / 60:.1f} min (target 15 min) |"
-        )
-    return {
+    figures = {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "sbx_ppo_steps_per_s": sbx_ppo,
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
         "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},
+        "cores": cores,
+        "steps_per_row": steps,
+        "sac_steps_per_row": sac_steps,
     }
+    print("\n".join(training_report_lines(figures)))
+    return figures
+
+
+def training_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The training tables as markdown, from :func:`run_training_bench`'s figures (``bench --json``'s ``training``).
+
+    What ``bench --suite training`` prints, and what the docs' generated training table is
+    (``docs/gen_tables.py``), so the two cannot differ. Each rig entry's one-seed time is its
+    config's ``n_timesteps`` over its rate. Figures written before they recorded their cores
+    and row lengths read as 2 cores, 131,072 PPO and 32,768 SAC steps a row.
+    """
+    import yaml
+
+    from agents.zoo import load_hyperparams
+
+    cores = int(figures.get("cores", 2))
+    old = figures["previous_config_steps_per_s"]
+    splits = {
+        (int(k[5 : k.index("_")]), int(k[k.index("numba") + 5 :])): r
+        for k, r in figures["shipped_config_steps_per_s"].items()
+    }
+    best = (figures["fastest_split"]["torch_threads"], figures["fastest_split"]["numba_threads"])
+    sbx_ppo = figures["sbx_ppo_steps_per_s"]
+    lines = [
+        f"PPO learn() on {ENV_ID}, {int(figures.get('steps_per_row', 131_072)):,} env steps per row, {cores} cores, "
+        "no periodic evaluation",
+        "",
+        "| setting | torch threads | numba threads | env-steps/s | ratio |",
+        "|---|---|---|---|---|",
+        f"| previous config, 16 envs x 256 steps, minibatch 512 | {cores} | {cores} | {old:,.0f} | 1.00x |",
+    ]
+    for (t, n), rate in splits.items():
+        mark = " (fastest)" if (t, n) == best else ""
+        lines.append(
+            f"| configs/ppo.yml, 64 envs x 64 steps, minibatch 1024 | {t} | {n} | {rate:,.0f} "
+            f"| {rate / old:.2f}x{mark} |"
+        )
+    lines.append(
+        f"| configs/ppo.yml on sbx (JAX), 64 envs x 64 steps, minibatch 1024 | 1 (XLA) | 1 | {sbx_ppo:,.0f} "
+        f"| {sbx_ppo / old:.2f}x |"
+    )
+    rigs = []
+    for config, env_id in RIG_ROWS:
+        rate = figures["rig_steps_per_s"].get(f"{env_id} {config}")
+        if rate is not None:
+            total = int(float(load_hyperparams(str(CONFIGS / config), env_id)["n_timesteps"]))
+            rigs.append((config, env_id, rate, total))
+            lines.append(f"| {env_id}, configs/{config} | 1 | 1 | {rate:,.0f} | {rate / old:.2f}x |")
+    lines += [
+        "",
+        f"* 1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s on SB3, {1e6 / sbx_ppo:.0f} s on sbx "
+        f"(sbx / SB3 at one thread each: {sbx_ppo / splits[(1, 1)]:.2f}x; target: make train's training <= 45 s)",
+    ]
+    for config, env_id, rate, total in rigs:
+        lines.append(
+            f"* {env_id}: one seed of configs/{config}, {total:,} steps of learn(): {total / rate:.0f} s (target 300 s)"
+        )
+    hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
+    budget = float(hp["n_timesteps"])
+    sac = figures["sac_steps_per_s"]
+    lines += [
+        "",
+        f"SAC learn() on {ENV_ID}, configs/sac_sbx.yml settings ({hp['n_envs']} envs, {hp['gradient_steps']} "
+        f"gradient steps per vector step, {hp['policy_kwargs']}), {int(figures.get('sac_steps_per_row', 32_768)):,} "
+        "env steps per row, one thread",
+        "",
+        "| library | env-steps/s | gradient steps/s | ratio | one seed of the config |",
+        "|---|---|---|---|---|",
+    ]
+    for lib, rates in sac.items():
+        lines.append(
+            f"| {'SB3 (PyTorch)' if lib == 'sb3' else 'sbx (JAX)'} | {rates['env']:,.0f} | {rates['gradient']:,.0f} | "
+            f"{rates['env'] / sac['sb3']['env']:.2f}x | {budget / rates['env'] / 60:.1f} min (target 15 min) |"
+        )
+    return lines

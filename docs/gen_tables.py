@@ -1,0 +1,127 @@
+"""Write the docs' generated tables from the committed result files; ``--check`` lists the blocks that differ.
+
+Run from anywhere (``python docs/gen_tables.py``). A generated block in a page of docs/ or
+the README is marked
+
+    <!-- generated: NAME from results/FILE.json -->
+    ...
+    <!-- /generated -->
+
+and everything between the markers is rewritten from that result file by the generator
+``NAME`` (:data:`GENERATORS`), in the format the command that made the file prints where it
+prints one. The test command runs ``--check``: a table edited by hand, or a result file
+rerun without regenerating its tables, fails it. Pages are written whole through a
+temporary file, so an interrupted run leaves every page as it was.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCK = re.compile(
+    r"(?P<open>(?P<indent>[ ]*)<!-- generated: (?P<name>[\w-]+) from (?P<file>results/[\w.-]+\.json) -->\n)"
+    r"(?P<body>.*?)(?P<close>[ ]*<!-- /generated -->)",
+    re.S,
+)
+"""A generated block; a block indented (inside a list item) has its lines indented alike."""
+
+
+def bench_training(result: dict[str, Any]) -> list[str]:
+    """``bench --suite training``'s tables (:func:`agents.bench.training_report_lines`)."""
+    sys.path.insert(0, str(ROOT))
+    from agents.bench import training_report_lines
+
+    return training_report_lines(result["training"])
+
+
+def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
+    """Every trained run of an ``agents.compare`` file: algorithm, seed, success on each tier, stick time (window)."""
+    by_run: dict[str, dict[str, dict[str, Any]]] = {}
+    for r in result["rows"]:
+        if r["run"] is not None:
+            by_run.setdefault(r["method"], {})[r["tier"]] = r
+    tiers = result["tiers"]
+    lines = [
+        "| algorithm | seed | " + " | ".join(tiers) + " | stick time (window) |",
+        "|---|---|" + "---|" * len(tiers) + "---|",
+    ]
+    for method, rows in by_run.items():
+        algo = "CrossQ" if method.startswith("CROSSQ") else "TQC" if method.startswith("TQC") else method.split()[0]
+        seed = re.search(r"seed (\d+)", method)
+        cells = " | ".join(f"{rows[t]['success_rate']:.0%}" for t in tiers)
+        lines.append(
+            f"| {algo} | {seed.group(1) if seed else '-'} | {cells} | {rows['window']['stick_time_fraction']:.4f} |"
+        )
+    return lines
+
+
+GENERATORS: dict[str, Callable[[dict[str, Any]], list[str]]] = {
+    "bench-training": bench_training,
+    "offpolicy-seeds": offpolicy_seeds,
+}
+"""Each generator: a result file's JSON to the block's lines."""
+
+
+def pages() -> list[Path]:
+    """The pages that may hold generated blocks: the README and every page of docs/."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def regenerate(text: str, where: str = "page") -> tuple[str, list[str]]:
+    """``text`` with every generated block rewritten, and the names of the blocks that changed."""
+    changed: list[str] = []
+
+    def write(m: re.Match[str]) -> str:
+        name, file = m["name"], m["file"]
+        if name not in GENERATORS:
+            raise ValueError(f"{where}: generated block {name!r} is not known: one of {', '.join(GENERATORS)}")
+        path = ROOT / file
+        if not path.is_file():
+            raise ValueError(f"{where}: generated block {name!r} reads {file}, which does not exist")
+        lines = GENERATORS[name](json.loads(path.read_text()))
+        body = "".join((m["indent"] + line if line else "") + "\n" for line in lines)
+        if body != m["body"]:
+            changed.append(f"{where}: {name} from {file}")
+        return m["open"] + body + m["close"]
+
+    return BLOCK.sub(write, text), changed
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Rewrite every page's generated blocks (or, with ``--check``, list the ones that differ and return 1)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="change nothing; exit 1 if a block differs from its result")
+    args = ap.parse_args(argv)
+    stale: list[str] = []
+    for page in pages():
+        text = page.read_text()
+        new, changed = regenerate(text, str(page.relative_to(ROOT)))
+        stale += changed
+        if changed and not args.check:
+            _write_atomic(page, new)
+    for line in stale:
+        print(("differs: " if args.check else "rewrote: ") + line)
+    return 1 if args.check and stale else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

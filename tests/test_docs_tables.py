@@ -1,0 +1,57 @@
+"""The docs' generated tables: each is its result file's, as docs/gen_tables.py writes it."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("gen_tables", ROOT / "docs" / "gen_tables.py")
+gen_tables = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(gen_tables)
+
+
+def test_every_generated_block_is_its_result_file(capsys):
+    # a hand edit of a generated table, or a result rerun without regenerating, fails here:
+    # run `python docs/gen_tables.py` to write the tables from the result files
+    assert gen_tables.main(["--check"]) == 0, capsys.readouterr().out
+
+
+def test_every_generator_writes_a_block_somewhere():
+    used = {m["name"] for page in gen_tables.pages() for m in gen_tables.BLOCK.finditer(page.read_text())}
+    assert used == set(gen_tables.GENERATORS)
+
+
+def test_a_changed_number_is_caught_and_rewritten():
+    page = (ROOT / "docs" / "agents_surface.md").read_text()
+    block = next(gen_tables.BLOCK.finditer(page))
+    edited = page.replace(block["body"], block["body"].replace("100%", "99%", 1))
+    assert edited != page
+    rewritten, changed = gen_tables.regenerate(edited, "agents_surface.md")
+    assert changed == ["agents_surface.md: offpolicy-seeds from results/field-offpolicy.json"]
+    assert rewritten == page
+
+
+def test_the_training_table_is_what_bench_prints():
+    from agents.bench import training_report_lines
+
+    figures = json.loads((ROOT / "results" / "bench-training.json").read_text())["training"]
+    lines = training_report_lines(figures)
+    rate = figures["sbx_ppo_steps_per_s"]
+    assert any(f"| 1 (XLA) | 1 | {rate:,.0f} |" in line for line in lines)
+    assert f"{figures['sac_steps_per_s']['sbx']['env'] / figures['sac_steps_per_s']['sb3']['env']:.2f}x" in "\n".join(
+        lines
+    )
+
+
+@pytest.mark.parametrize(
+    ("marker", "message"),
+    [
+        ("<!-- generated: nosuch from results/bench-training.json -->", "'nosuch' is not known"),
+        ("<!-- generated: bench-training from results/missing.json -->", "results/missing.json, which does not exist"),
+    ],
+)
+def test_bad_blocks_are_refused_by_name(marker, message):
+    with pytest.raises(ValueError, match=message):
+        gen_tables.regenerate(f"{marker}\n<!-- /generated -->\n", "page.md")
