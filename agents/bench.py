@@ -95,12 +95,16 @@ def learn_rate(
     return total / (time.perf_counter() - t0)
 
 
-def sac_rate(library: str, steps: int) -> tuple[float, float]:
-    """(env steps/s, gradient steps/s) of SAC's ``learn(steps)`` with ``configs/sac_sbx.yml``'s settings.
+OFFPOLICY_ROWS = (("tqc", CONFIGS / "tqc_sbx.yml"), ("crossq", CONFIGS / "crossq_sbx.yml"))
+"""The other shipped off-policy routes the training bench times on sbx: the algorithm and its config."""
+
+
+def sac_rate(library: str, steps: int, algo: str = "sac", config: Path = SAC_CONFIG) -> tuple[float, float]:
+    """(env steps/s, gradient steps/s) of ``algo``'s ``learn(steps)`` with ``config``'s settings (SAC's by default).
 
     The same hyperparameters, network and env on either library, one thread each, after a
     warm-up that fills the buffer past ``learning_starts`` and compiles JAX's update; no
-    periodic evaluation.
+    periodic evaluation. ``algo`` is ``sac``, or ``tqc`` or ``crossq`` on sbx.
     """
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -109,19 +113,19 @@ def sac_rate(library: str, steps: int) -> tuple[float, float]:
     from agents.zoo import load_hyperparams, parse_policy_kwargs
     from drill_env.envs.sb3 import make_sb3_vec_env
 
-    hp = load_hyperparams(str(SAC_CONFIG), ENV_ID)
+    hp = load_hyperparams(str(config), ENV_ID)
     n_envs, gradient_steps = int(hp["n_envs"]), int(hp["gradient_steps"])
     venv = VecNormalize(VecMonitor(make_sb3_vec_env(ENV_ID, num_envs=n_envs)), gamma=float(hp["gamma"]))
     venv.seed(0)
     keys = ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps")
-    kwargs = {k: hp[k] for k in keys}
+    kwargs = {k: hp[k] for k in keys if k in hp}
     device = device_kwargs(library)
-    model = algorithm_class("sac", library)(
+    model = algorithm_class(algo, library)(
         "MlpPolicy",
         venv,
         buffer_size=steps + 4096,
         learning_starts=1024,
-        policy_kwargs=parse_policy_kwargs(hp["policy_kwargs"], str(SAC_CONFIG)),
+        policy_kwargs=parse_policy_kwargs(hp["policy_kwargs"], str(config)),
         seed=0,
         **device,
         **kwargs,
@@ -163,12 +167,16 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
         sac_steps = 4_096 if quick else 32_768
         sac = {lib: sac_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
+        # quick (smoke) runs time CrossQ only: each JAX algorithm compiles its own update
+        routes = [r for r in OFFPOLICY_ROWS if r[0] == "crossq"] if quick else OFFPOLICY_ROWS
+        others = {algo: sac_rate("sbx", sac_steps, algo, config) for algo, config in routes}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
     best = max(splits, key=splits.get)
     figures = {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
+        "offpolicy_sbx_steps_per_s": {algo: {"env": e, "gradient": g} for algo, (e, g) in others.items()},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "sbx_ppo_steps_per_s": sbx_ppo,
@@ -241,16 +249,23 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
     sac = figures["sac_steps_per_s"]
     lines += [
         "",
-        f"SAC learn() on {ENV_ID}, configs/sac_sbx.yml settings ({hp['n_envs']} envs, {hp['gradient_steps']} "
-        f"gradient steps per vector step, {hp['policy_kwargs']}), {int(figures.get('sac_steps_per_row', 32_768)):,} "
-        "env steps per row, one thread",
+        f"Off-policy learn() on {ENV_ID}: SAC with configs/sac_sbx.yml's settings ({hp['n_envs']} envs, "
+        f"{hp['gradient_steps']} gradient steps per vector step, {hp['policy_kwargs']}) on both libraries, TQC and "
+        f"CrossQ with their configs on sbx; {int(figures.get('sac_steps_per_row', 32_768)):,} env steps per row, "
+        "one thread",
         "",
         "| library | env-steps/s | gradient steps/s | ratio | one seed of the config |",
         "|---|---|---|---|---|",
     ]
-    for lib, rates in sac.items():
+    rows = [("SB3 (PyTorch)" if lib == "sb3" else "sbx (JAX)", rates, budget) for lib, rates in sac.items()]
+    for algo, config in OFFPOLICY_ROWS:  # figures written before these rows hold SAC's only
+        rates = figures.get("offpolicy_sbx_steps_per_s", {}).get(algo)
+        if rates is not None:
+            length = float(yaml.safe_load(config.read_text())[ENV_ID]["n_timesteps"])
+            rows.append((f"{'TQC' if algo == 'tqc' else 'CrossQ'}, sbx (JAX), configs/{config.name}", rates, length))
+    for label, rates, length in rows:
         lines.append(
-            f"| {'SB3 (PyTorch)' if lib == 'sb3' else 'sbx (JAX)'} | {rates['env']:,.0f} | {rates['gradient']:,.0f} | "
-            f"{rates['env'] / sac['sb3']['env']:.2f}x | {budget / rates['env'] / 60:.1f} min (target 15 min) |"
+            f"| {label} | {rates['env']:,.0f} | {rates['gradient']:,.0f} | "
+            f"{rates['env'] / sac['sb3']['env']:.2f}x | {length / rates['env'] / 60:.1f} min (target 15 min) |"
         )
     return lines
