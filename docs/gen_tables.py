@@ -27,11 +27,13 @@ from typing import Any, Callable
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = re.compile(
-    r"(?P<open>(?P<indent>[ ]*)<!-- generated: (?P<name>[\w-]+) from (?P<file>results/[\w.-]+\.json) -->\n)"
+    r"(?P<open>(?P<indent>[ ]*)<!-- generated: (?P<name>[\w-]+) from "
+    r"(?P<file>results/[\w.-]+\.json(?:, results/[\w.-]+\.json)*) -->\n)"
     r"(?P<body>.*?)(?P<close>[ ]*<!-- /generated -->)",
     re.S,
 )
-"""A generated block; a block indented (inside a list item) has its lines indented alike."""
+"""A generated block, from one result file or several (comma-separated); a block indented (inside a
+list item) has its lines indented alike."""
 
 
 def bench_training(result: dict[str, Any]) -> list[str]:
@@ -63,11 +65,37 @@ def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
     return lines
 
 
-GENERATORS: dict[str, Callable[[dict[str, Any]], list[str]]] = {
+def free_run_cv(*results: dict[str, Any]) -> list[str]:
+    """``free-run``'s cross-validations side by side: one row per structure and file, as its summary lines say.
+
+    Each row names the structure, the replay fit it started from (``--model``) and the WOB
+    it was fed; held-out windows met per fold (in the order of the file's blocks) and in
+    all, the mean held-out ``log(1 + cost)``, the in-sample windows met, AIC and BIC.
+    """
+    lines = [
+        "| structure | from | WOB | held-out met (per fold) | held-out | mean log(1 + cost) | in sample | AIC | BIC |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for result in results:
+        command = result["provenance"]["command"].split()
+        start = Path(command[command.index("--model") + 1]).name if "--model" in command else "-"
+        for name, e in result["structures"].items():
+            per_fold = " / ".join(str(f["met"]) for f in e["folds"])
+            ins = e["in_sample"]
+            lines.append(
+                f"| `{name}` | `{start}` | {result['wob']} | {per_fold} | {e['heldout_met']} of {e['heldout_windows']} "
+                f"| {e['heldout_cost']:.3f} | {ins['met']} of {len(ins['windows'])} "
+                f"| {ins['aic']:.1f} | {ins['bic']:.1f} |"
+            )
+    return lines
+
+
+GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
     "offpolicy-seeds": offpolicy_seeds,
+    "free-run-cv": free_run_cv,
 }
-"""Each generator: a result file's JSON to the block's lines."""
+"""Each generator: the block's result files' JSON, in the marker's order, to the block's lines."""
 
 
 def pages() -> list[Path]:
@@ -83,10 +111,13 @@ def regenerate(text: str, where: str = "page") -> tuple[str, list[str]]:
         name, file = m["name"], m["file"]
         if name not in GENERATORS:
             raise ValueError(f"{where}: generated block {name!r} is not known: one of {', '.join(GENERATORS)}")
-        path = ROOT / file
-        if not path.is_file():
-            raise ValueError(f"{where}: generated block {name!r} reads {file}, which does not exist")
-        lines = GENERATORS[name](json.loads(path.read_text()))
+        results = []
+        for one in file.split(", "):
+            path = ROOT / one
+            if not path.is_file():
+                raise ValueError(f"{where}: generated block {name!r} reads {one}, which does not exist")
+            results.append(json.loads(path.read_text()))
+        lines = GENERATORS[name](*results)
         body = "".join((m["indent"] + line if line else "") + "\n" for line in lines)
         if body != m["body"]:
             changed.append(f"{where}: {name} from {file}")
