@@ -74,6 +74,7 @@ nav:
       - The rig with friction with memory: calibration_memory.md
       - The rig fitted on 16 s: calibration_16s.md
       - The free-running rig's structures: free_run_results.md
+      - "The free-running rig: toward the stall": free_run_stall.md
       - Training benchmarks: benchmarks_training.md
       - Tier benchmarks: benchmarks_tiers.md
   - Changelog: changelog.md

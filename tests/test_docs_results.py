@@ -166,6 +166,13 @@ VALIDATE_QUOTES = {
         "validate-free-delayed-held",
         "validate-free-delayed-measured",
     ],
+    "free_run_stall.md": [
+        "validate-free-limit-held",
+        "validate-free-limit-measured",
+        "validate-free-delayed-fitted-measured-measured",
+        "validate-free-delayed-fitted-measured-held",
+        "validate-free-delayed-fitted-measured-limit",
+    ],
 }
 
 
