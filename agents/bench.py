@@ -167,9 +167,8 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
         sac_steps = 4_096 if quick else 32_768
         sac = {lib: sac_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
-        # quick (smoke) runs time CrossQ only: each JAX algorithm compiles its own update
-        routes = [r for r in OFFPOLICY_ROWS if r[0] == "crossq"] if quick else OFFPOLICY_ROWS
-        others = {algo: sac_rate("sbx", sac_steps, algo, config) for algo, config in routes}
+        # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
+        others = {} if quick else {algo: sac_rate("sbx", sac_steps, algo, config) for algo, config in OFFPOLICY_ROWS}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])

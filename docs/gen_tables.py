@@ -80,12 +80,15 @@ def free_run_cv(*results: dict[str, Any]) -> list[str]:
         command = result["provenance"]["command"].split()
         start = Path(command[command.index("--model") + 1]).name if "--model" in command else "-"
         for name, e in result["structures"].items():
-            per_fold = " / ".join(str(f["met"]) for f in e["folds"])
             ins = e["in_sample"]
+            if e["folds"]:
+                per_fold = " / ".join(str(f["met"]) for f in e["folds"])
+                heldout = f"{e['heldout_met']} of {e['heldout_windows']} | {e['heldout_cost']:.3f}"
+            else:  # the whole-record fit alone (--folds 0)
+                per_fold, heldout = "– (whole record only)", "– | –"
             lines.append(
-                f"| `{name}` | `{start}` | {result['wob']} | {per_fold} | {e['heldout_met']} of {e['heldout_windows']} "
-                f"| {e['heldout_cost']:.3f} | {ins['met']} of {len(ins['windows'])} "
-                f"| {ins['aic']:.1f} | {ins['bic']:.1f} |"
+                f"| `{name}` | `{start}` | {result['wob']} | {per_fold} | {heldout} "
+                f"| {ins['met']} of {len(ins['windows'])} | {ins['aic']:.1f} | {ins['bic']:.1f} |"
             )
     return lines
 

@@ -129,9 +129,7 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     assert "| previous config, 16 envs x 256 steps, minibatch 512 |" in res.stdout
     # SAC on both libraries, side by side in the same run
     assert set(training["sac_steps_per_s"]) == {"sb3", "sbx"} and "| sbx (JAX) |" in res.stdout
-    # and CrossQ on sbx (quick: TQC's row is the full run's), its one-seed time from its config's length
-    assert set(training["offpolicy_sbx_steps_per_s"]) == {"crossq"}
-    assert "| CrossQ, sbx (JAX), configs/crossq_sbx.yml |" in res.stdout
+    assert training["offpolicy_sbx_steps_per_s"] == {}  # quick: TQC's and CrossQ's rows are the full run's
     # PPO's shipped config on sbx beside SB3's
     assert training["sbx_ppo_steps_per_s"] > 0 and "| configs/ppo.yml on sbx (JAX)" in res.stdout
 

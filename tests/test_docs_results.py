@@ -172,6 +172,7 @@ VALIDATE_QUOTES = {
         "validate-free-delayed-fitted-measured-measured",
         "validate-free-delayed-fitted-measured-held",
         "validate-free-delayed-fitted-measured-limit",
+        "validate-free-delayed-limit-measured",
     ],
 }
 

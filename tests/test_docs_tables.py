@@ -45,6 +45,23 @@ def test_the_training_table_is_what_bench_prints():
     )
 
 
+def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
+    from agents.bench import training_report_lines
+
+    figures = json.loads((ROOT / "results" / "bench-training.json").read_text())["training"]
+    figures["offpolicy_sbx_steps_per_s"] = {
+        "tqc": {"env": 500.0, "gradient": 125.0},
+        "crossq": {"env": 1000.0, "gradient": 250.0},
+    }
+    text = "\n".join(training_report_lines(figures))
+    sb3 = figures["sac_steps_per_s"]["sb3"]["env"]
+    # both configs train 1M steps: 2000 s and 1000 s
+    assert (
+        f"| TQC, sbx (JAX), configs/tqc_sbx.yml | 500 | 125 | {500.0 / sb3:.2f}x | 33.3 min (target 15 min) |" in text
+    )
+    assert f"| CrossQ, sbx (JAX), configs/crossq_sbx.yml | 1,000 | 250 | {1000.0 / sb3:.2f}x | 16.7 min" in text
+
+
 @pytest.mark.parametrize(
     ("marker", "message"),
     [
