@@ -95,11 +95,18 @@ def learn_rate(
     return total / (time.perf_counter() - t0)
 
 
-OFFPOLICY_ROWS = (("tqc", CONFIGS / "tqc_sbx.yml"), ("crossq", CONFIGS / "crossq_sbx.yml"))
-"""The other shipped off-policy routes the training bench times on sbx: the algorithm and its config."""
+OFFPOLICY_ROWS = (("tqc", "TQC", CONFIGS / "tqc_sbx.yml"), ("crossq", "CrossQ", CONFIGS / "crossq_sbx.yml"))
+"""The other shipped off-policy routes the training bench times on sbx: the algorithm, its name and its config."""
 
 
-def sac_rate(library: str, steps: int, algo: str = "sac", config: Path = SAC_CONFIG) -> tuple[float, float]:
+def _training_length(config: Path, env_id: str = ENV_ID) -> float:
+    """The env steps one seed of ``config``'s entry for ``env_id`` trains (its ``n_timesteps``)."""
+    from agents.zoo import load_hyperparams
+
+    return float(load_hyperparams(str(config), env_id)["n_timesteps"])
+
+
+def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path = SAC_CONFIG) -> tuple[float, float]:
     """(env steps/s, gradient steps/s) of ``algo``'s ``learn(steps)`` with ``config``'s settings (SAC's by default).
 
     The same hyperparameters, network and env on either library, one thread each, after a
@@ -166,9 +173,9 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         configure_threads(1)  # XLA's pool, before sbx imports JAX
         sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
         sac_steps = 4_096 if quick else 32_768
-        sac = {lib: sac_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
+        sac = {lib: offpolicy_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
         # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
-        others = {} if quick else {algo: sac_rate("sbx", sac_steps, algo, config) for algo, config in OFFPOLICY_ROWS}
+        others = {} if quick else {algo: offpolicy_rate("sbx", sac_steps, algo, cfg) for algo, _, cfg in OFFPOLICY_ROWS}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -198,8 +205,6 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
     and row lengths read as 2 cores, 131,072 PPO and 32,768 SAC steps a row.
     """
     import yaml
-
-    from agents.zoo import load_hyperparams
 
     cores = int(figures.get("cores", 2))
     old = figures["previous_config_steps_per_s"]
@@ -231,7 +236,7 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
     for config, env_id in RIG_ROWS:
         rate = figures["rig_steps_per_s"].get(f"{env_id} {config}")
         if rate is not None:
-            total = int(float(load_hyperparams(str(CONFIGS / config), env_id)["n_timesteps"]))
+            total = int(_training_length(CONFIGS / config, env_id))
             rigs.append((config, env_id, rate, total))
             lines.append(f"| {env_id}, configs/{config} | 1 | 1 | {rate:,.0f} | {rate / old:.2f}x |")
     lines += [
@@ -244,7 +249,6 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
             f"* {env_id}: one seed of configs/{config}, {total:,} steps of learn(): {total / rate:.0f} s (target 300 s)"
         )
     hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
-    budget = float(hp["n_timesteps"])
     sac = figures["sac_steps_per_s"]
     lines += [
         "",
@@ -256,12 +260,12 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
         "| library | env-steps/s | gradient steps/s | ratio | one seed of the config |",
         "|---|---|---|---|---|",
     ]
+    budget = _training_length(SAC_CONFIG)
     rows = [("SB3 (PyTorch)" if lib == "sb3" else "sbx (JAX)", rates, budget) for lib, rates in sac.items()]
-    for algo, config in OFFPOLICY_ROWS:  # figures written before these rows hold SAC's only
+    for algo, name, config in OFFPOLICY_ROWS:  # figures written before these rows hold SAC's only
         rates = figures.get("offpolicy_sbx_steps_per_s", {}).get(algo)
         if rates is not None:
-            length = float(yaml.safe_load(config.read_text())[ENV_ID]["n_timesteps"])
-            rows.append((f"{'TQC' if algo == 'tqc' else 'CrossQ'}, sbx (JAX), configs/{config.name}", rates, length))
+            rows.append((f"{name}, sbx (JAX), configs/{config.name}", rates, _training_length(config)))
     for label, rates, length in rows:
         lines.append(
             f"| {label} | {rates['env']:,.0f} | {rates['gradient']:,.0f} | "

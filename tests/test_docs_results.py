@@ -264,32 +264,16 @@ def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
     assert f"| PPO (`ppo`) | {cells}" in (ROOT / "docs" / "results.md").read_text()
 
 
-def offpolicy_seed_rows(result: dict) -> list[str]:
-    """agents_surface.md's TQC/CrossQ rows: algorithm, seed, success on each tier, stick time on the window."""
-    import re
-
-    by_run: dict[str, dict[str, dict]] = {}
-    for r in result["rows"]:
-        if r["run"] is not None:
-            by_run.setdefault(r["method"], {})[r["tier"]] = r
-    rows = []
-    for method, tiers in by_run.items():
-        algo = "CrossQ" if method.startswith("CROSSQ") else "TQC" if method.startswith("TQC") else method
-        seed = re.search(r"seed (\d+)", method).group(1)
-        cells = " | ".join(f"{tiers[t]['success_rate']:.0%}" for t in result["tiers"])
-        rows.append(f"| {algo} | {seed} | {cells} | {tiers['window']['stick_time_fraction']:.4f} |")
-    return rows
-
-
 def test_the_off_policy_seed_rows_are_the_compare_run():
-    """agents_surface.md's TQC and CrossQ table, every seed run, from results/field-offpolicy.json."""
+    """agents_surface.md's TQC and CrossQ table, every seed run, from results/field-offpolicy.json.
+
+    The seed rows are a generated block of that file (docs/gen_tables.py's ``offpolicy-seeds``,
+    checked against it by tests/test_docs_tables.py); results.md's summary rows are checked here.
+    """
     result = json.loads((ROOT / "results" / "field-offpolicy.json").read_text())
     assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
     page = (ROOT / "docs" / "agents_surface.md").read_text()
-    rows = offpolicy_seed_rows(result)
-    assert rows
-    for row in rows:
-        assert row in page, row
+    assert "<!-- generated: offpolicy-seeds from results/field-offpolicy.json -->" in page
     by = {(s["tier"], s["variant"]): s for s in result["summary"]}
     crossq = next(v for (t, v), s in by.items() if v.startswith("CROSSQ"))
 

@@ -179,11 +179,16 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
     return tuple(out)
 
 
+def _stalls_of(top_speed: np.ndarray, bit_speed: np.ndarray, fs: float, min_s: float) -> list[list[float]]:
+    """Stalls of raw speeds: top and bit both at rest (10 Hz low-passed) for ``min_s`` or more."""
+    top = lowpass(top_speed, fs, STICK_FILTER_HZ)
+    bit = lowpass(bit_speed, fs, STICK_FILTER_HZ)
+    return stall_phases(top, bit, fs, min_s=min_s)
+
+
 def record_stalls(data: FitData, min_s: float = STALL_MIN_S) -> list[list[float]]:
     """The record's stalls: top and bit both at rest (their 10 Hz low-passed speeds) for ``min_s`` or more."""
-    top = lowpass(data.record.top_speed, data.fs, STICK_FILTER_HZ)
-    bit = lowpass(data.record.bit_speed, data.fs, STICK_FILTER_HZ)
-    return stall_phases(top, bit, data.fs, min_s=min_s)
+    return _stalls_of(data.record.top_speed, data.record.bit_speed, data.fs, min_s)
 
 
 def _fold_windows(data: FitData, blocks: list[tuple[float, float]]) -> list[list[int]]:
@@ -257,14 +262,16 @@ def closed_loop_cv(
     blocks = record_blocks(data, folds) if folds else []
     spans = record_windows(data)
 
-    def drive_start(windows: list[int]) -> dict[str, float]:
+    def drive_start(windows: list[int], limit: bool) -> dict[str, float]:
         # the drive's line read off the fitted windows by equation error: the window
         # statistics hardly see the top inertia, the line's inertia term does
         seen = np.zeros(len(data.t), dtype=bool)
         for j in windows:
             seen |= (data.t >= spans[j][0] - 1e-9) & (data.t < spans[j][1] - 1e-9)
+        # the record's stalls (what a limit's start reads) only for a structure with a limit
+        rec = data.record
         line = drive_line(
-            data.t, data.record.top_speed, data.record.bit_torque, data.fs, bit_speed=data.record.bit_speed, mask=seen
+            data.t, rec.top_speed, rec.bit_torque, data.fs, bit_speed=rec.bit_speed if limit else None, mask=seen
         )
         if line is None or line["damping_Nms_per_rad"] <= 0 or line["top_inertia_kgm2"] <= 0:
             return {}
@@ -303,7 +310,8 @@ def closed_loop_cv(
             for p in params
             if hasattr(bit_side, p.name) and (p.transform != "log" or getattr(bit_side, p.name) > 0)
         }
-        if any(p.name == DRIVE_LIMIT.name for p in params):
+        fits_limit = any(p.name == DRIVE_LIMIT.name for p in params)
+        if fits_limit:
             start[DRIVE_LIMIT.name] = 1.0  # the start is the line to stall: no limit
         if "wob_torque_gain" in start and response is not None and response["gain_N_per_Nm"] > 0:
             start["wob_torque_gain"] = response["gain_N_per_Nm"]  # the record's own, by regression
@@ -314,10 +322,8 @@ def closed_loop_cv(
             rng_seed: int,
             params: tuple[FreeParameter, ...] = params,
             start: dict[str, float] = start,
+            fits_limit: bool = fits_limit,
         ) -> ClosedLoopFit:
-            line_start = drive_start(windows)
-            if not any(p.name == DRIVE_LIMIT.name for p in params):
-                line_start.pop(DRIVE_LIMIT.name, None)
             return fit_closed_loop(
                 bit_side,
                 data,
@@ -327,7 +333,7 @@ def closed_loop_cv(
                 refine=refine,
                 fit_windows=windows,
                 statistics="window",
-                start={**start, **line_start},
+                start={**start, **drive_start(windows, fits_limit)},
                 generations=generations if len(params) > 2 else 0,
                 prior_weight=PRIOR_WEIGHT,
                 prior_scale=DRIVE_LINE_SPREAD,
@@ -413,9 +419,7 @@ def stall_margin(
     duration = n * data.dt
     rows = []
     for i, k in enumerate(scales):
-        top = lowpass(run["top_speed"][i][:n], data.fs, STICK_FILTER_HZ)
-        bit = lowpass(run["bit_speed"][i][:n], data.fs, STICK_FILTER_HZ)
-        stalls = stall_phases(top, bit, data.fs, min_s=min_s)
+        stalls = _stalls_of(run["top_speed"][i][:n], run["bit_speed"][i][:n], data.fs, min_s)
         rows.append(
             {
                 "scale": k,

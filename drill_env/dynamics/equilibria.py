@@ -54,6 +54,19 @@ def drive_torque_at(p: ModelParams, speed: float, command: float | None = None) 
     return line
 
 
+def _net_drive(p: ModelParams, w: float, u0: float, c_total: float, command: float | None = None) -> float:
+    """The drive's torque at constant speed ``w`` less the table's and bit's viscous losses.
+
+    ``u0`` and ``c_total`` are :func:`drive_torque_line`'s stall torque and its damping plus
+    ``c_rt + c_rb``; without a current limit the line is ``u0 - c_total w`` as one product
+    (the equilibria as they were computed, bit for bit), with one the curve of
+    :func:`drive_torque_at`.
+    """
+    if p.current_limit > 0.0:
+        return drive_torque_at(p, w, command) - (p.c_rt + p.c_rb) * w
+    return u0 - c_total * w
+
+
 def constant_rotation_speeds(p: ModelParams) -> list[float]:
     """Every constant-rotation speed > 0 at the nominal WOB and command: all roots, slowest first.
 
@@ -67,11 +80,7 @@ def constant_rotation_speeds(p: ModelParams) -> list[float]:
         return []
 
     def balance(w: float) -> float:
-        if p.current_limit > 0.0:  # the drive's curve, flat at its limit near stall
-            drive = drive_torque_at(p, w) - (p.c_rt + p.c_rb) * w
-        else:
-            drive = u0 - c_total * w
-        return drive - bit.bit_torque_at(p, bit.friction_coefficient(p, w), p.wob)
+        return _net_drive(p, w, u0, c_total) - bit.bit_torque_at(p, bit.friction_coefficient(p, w), p.wob)
 
     grid = np.linspace(top * 1e-9, top, 2001)
     vals = np.array([balance(w) for w in grid])
@@ -99,11 +108,7 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     c_total = p.c_rt + p.c_rb + c_drive
 
     def residual(w: float) -> float:
-        if p.current_limit > 0.0:  # the drive's curve, flat at its limit near stall
-            drive = drive_torque_at(p, w, command) - (p.c_rt + p.c_rb) * w
-        else:
-            drive = u0 - c_total * w
-        return drive - bit.bit_torque_at(p, bit.friction_coefficient(p, w), wob)
+        return _net_drive(p, w, u0, c_total, command) - bit.bit_torque_at(p, bit.friction_coefficient(p, w), wob)
 
     hi = max(u0 / c_total, 0.0)
     if hi <= 0.0 or residual(0.0) < 0.0 and all(residual(hi * k / 400) < 0.0 for k in range(401)):

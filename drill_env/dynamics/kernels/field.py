@@ -420,13 +420,12 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         gear = p[P_GEAR]
         jac[0, 2 * n - 1] = gear * p[P_KT] * p[j0]
         jac[2 * n - 1, 2 * n - 1] = -p[P_RA] * p[P_LA]
-        back_emf = p[P_KE] * gear * z[0]
-        vsat = drive_voltage(p, ctrl[0])
-        if p[P_ILIM] > 0.0 and limited_voltage(vsat, p[P_ILIM], back_emf) != vsat:
-            # the current loop holds the voltage at back EMF + R i_max: the speed's term cancels
-            jac[2 * n - 1, 0] = 0.0
-        else:
-            jac[2 * n - 1, 0] = -p[P_KE] * gear * p[P_LA]
+        jac[2 * n - 1, 0] = -p[P_KE] * gear * p[P_LA]
+        if p[P_ILIM] > 0.0:
+            vsat = drive_voltage(p, ctrl[0])
+            if limited_voltage(vsat, p[P_ILIM], p[P_KE] * gear * z[0]) != vsat:
+                # the current loop holds the voltage at back EMF + R i_max: the speed's term cancels
+                jac[2 * n - 1, 0] = 0.0
     if mode != STICK:
         jb_inv = p[j0 + n - 1]
         jac[2 * n - 2, 2 * n - 2] -= p[P_CRB] * jb_inv
