@@ -22,6 +22,7 @@ import os
 import re
 import sys
 import tempfile
+from functools import partial
 from pathlib import Path
 from typing import Any, Callable
 
@@ -93,12 +94,91 @@ def free_run_cv(*results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _compare_parts(results: tuple[dict[str, Any], ...]) -> tuple[list[str], list[dict], list[dict], set[str]]:
+    """Several ``agents.compare`` files as one: their tiers, rows and summary, and the baselines' variant names.
+
+    The baselines appear once, from the first file; the trained runs of every file follow in the
+    files' order. A baseline that differs between two files (other episodes, another version)
+    stops the table: its row could be either file's.
+    """
+    tiers = list(dict.fromkeys(t for r in results for t in r["tiers"]))
+    baselines = {r["variant"] for res in results for r in res["rows"] if r["run"] is None}
+    first: dict[tuple[str, str], dict] = {}
+    rows: list[dict] = []
+    summary: list[dict] = []
+    for res in results:
+        for r in res["rows"]:
+            if r["run"] is None:
+                key = (r["tier"], r["method"])
+                if key in first:
+                    if first[key] != r:
+                        raise ValueError(f"baseline {r['method']!r} ({r['tier']}) differs between the files")
+                    continue
+                first[key] = r
+            rows.append(r)
+        seen = {(s["tier"], s["variant"]) for s in summary}
+        summary += [s for s in res["summary"] if (s["tier"], s["variant"]) not in seen]
+    # agents.compare lists the baselines before the runs; so does the merged table
+    rows = [r for r in rows if r["run"] is None] + [r for r in rows if r["run"] is not None]
+    summary = [s for s in summary if s["variant"] in baselines] + [s for s in summary if s["variant"] not in baselines]
+    return tiers, rows, summary, baselines
+
+
+def _best_baselines(rows: list[dict], baselines: set[str], tier: str) -> set[str]:
+    """The baselines with the tier's highest success rate (every one of them, where several share it)."""
+    scores = {r["variant"]: r["success_rate"] for r in rows if r["tier"] == tier and r["variant"] in baselines}
+    top = max(scores.values(), default=None)
+    return {v for v, s in scores.items() if s == top}
+
+
+def compare_table(*results: dict[str, Any], best: bool = False) -> list[str]:
+    """``agents.compare``'s table of each tier (:func:`agents.compare.table`), from one file or several.
+
+    Every row, as the command prints it; with ``best``, the trained runs beside only the
+    baselines with the tier's best success. A file of several tiers gets the command's
+    ``### tier:`` heading before each tier's table.
+    """
+    sys.path.insert(0, str(ROOT))
+    from agents.compare import table
+
+    tiers, rows, _, baselines = _compare_parts(results)
+    lines: list[str] = []
+    for tier in tiers:
+        keep = _best_baselines(rows, baselines, tier) if best else baselines
+        shown = [r for r in rows if r["tier"] == tier and (r["variant"] in keep or r["run"] is not None)]
+        if len(tiers) > 1:
+            lines += [*([""] if lines else []), f"### tier: {tier}", ""]
+        lines += table(shown).splitlines()
+    return lines
+
+
+def compare_summary(*results: dict[str, Any], best: bool = False) -> list[str]:
+    """``agents.compare``'s seed statistics (:func:`agents.compare.summary_table`), from one file or several.
+
+    One row per variant: IQM [95 % interval] of success and stick time on every tier; a
+    baseline's row is its one run. With ``best``, every trained variant beside only the
+    baselines with the best success on some tier.
+    """
+    sys.path.insert(0, str(ROOT))
+    from agents.compare import summary_table
+
+    tiers, rows, summary, baselines = _compare_parts(results)
+    keep = set().union(*(_best_baselines(rows, baselines, t) for t in tiers)) if best else baselines
+    return summary_table([s for s in summary if s["variant"] in keep or s["variant"] not in baselines]).splitlines()
+
+
 GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
     "offpolicy-seeds": offpolicy_seeds,
     "free-run-cv": free_run_cv,
+    "compare-table": compare_table,
+    "compare-table-best": partial(compare_table, best=True),
+    "compare-summary": compare_summary,
+    "compare-summary-best": partial(compare_summary, best=True),
 }
-"""Each generator: the block's result files' JSON, in the marker's order, to the block's lines."""
+"""Each generator: the block's result files' JSON, in the marker's order, to the block's lines. The
+``compare-*`` names are one layout each of ``agents.compare``'s two tables: ``-table`` its per-tier
+rows, ``-summary`` its seed statistics; ``-best`` keeps of the baselines only the best on success."""
 
 
 def pages() -> list[Path]:

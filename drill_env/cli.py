@@ -2,8 +2,8 @@
 
 Commands: ``simulate`` (one run, summary JSON, Fig.-3-style plot, CSV), ``continuation``
 (bifurcation diagram JSON and plot), ``calibrate`` and ``validate`` (the rig model against a
-measured record), ``bench`` (benchmark tables), ``params`` (the parameter table with units
-and ranges).
+measured record), ``rig-tests`` (the paper's rig tests on the model), ``bench`` (benchmark
+tables), ``params`` (the parameter table with units and ranges).
 """
 
 from __future__ import annotations
@@ -448,6 +448,17 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_rig_tests(args: argparse.Namespace) -> int:
+    """Run the paper's twelve rig tests on the rig model and print them as a table (``--json``: the figures)."""
+    from drill_env.dynamics.rig import rig_test_figures, rig_test_lines, run_rig_tests
+
+    figures = rig_test_figures(run_rig_tests())
+    if args.json:
+        atomic_write_text(args.json, json.dumps(_with_provenance({"tests": figures}, args), indent=2) + "\n")
+    print("\n".join(rig_test_lines(figures)))
+    return 0
+
+
 def cmd_compile(args: argparse.Namespace) -> int:
     """Compile and cache every numba kernel (``make setup`` runs this once)."""
     from drill_env.warmup import compile_kernels
@@ -675,6 +686,9 @@ def make_parser() -> argparse.ArgumentParser:
     fr.add_argument("--walkers", type=int, default=24, help="emcee walkers (default 24)")
     fr.add_argument("--quiet", action="store_true", help="no progress lines")
     fr.set_defaults(func=cmd_free_run, flags={"path": "--data"})
+    rig = sub.add_parser("rig-tests", help="the paper's twelve lab-rig tests run on the rig model (docs/rig.md)")
+    rig.add_argument("--json", help="write each test's voltage and measures as JSON")
+    rig.set_defaults(func=cmd_rig_tests)
     comp = sub.add_parser("compile", help="compile and cache the numba kernels ahead of use (make setup runs it)")
     comp.add_argument("--jobs", type=int, default=2, help="worker processes, at most 2 (default 2)")
     comp.add_argument("--quiet", action="store_true", help="print nothing")

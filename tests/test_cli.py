@@ -146,7 +146,8 @@ def test_every_command_is_listed_with_one_line_of_help(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     for command in (
-        "simulate", "bench", "continuation", "stability-map", "attractors", "calibrate", "validate", "compile", "params"
+        "simulate", "bench", "continuation", "stability-map", "attractors", "calibrate", "validate", "rig-tests",
+        "compile", "params",
     ):  # fmt: skip
         assert f"    {command} " in text
 

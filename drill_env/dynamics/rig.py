@@ -21,7 +21,7 @@ from drill_env.dynamics.analysis import summarize
 from drill_env.dynamics.model import Trajectory, simulate
 from drill_env.params import RIG_FRICTION_LEVELS, RIG_TESTS, ModelParams, preset
 
-__all__ = ["RigTest", "rig_wob", "run_rig_test", "run_rig_tests"]
+__all__ = ["RigTest", "rig_test_figures", "rig_test_lines", "rig_wob", "run_rig_test", "run_rig_tests"]
 
 T_END = 60.0
 T_SETTLE = 20.0
@@ -122,3 +122,48 @@ def run_rig_test(shaft: int, level: int, speed: float, params: ModelParams | Non
 def run_rig_tests() -> list[RigTest]:
     """All twelve tests of the paper, in its order."""
     return [run_rig_test(shaft, level, speed) for shaft, level, speed in RIG_TESTS]
+
+
+def rig_test_figures(tests: list[RigTest]) -> list[dict[str, Any]]:
+    """The tests' settings and measures as JSON-friendly dicts, in their order (what ``rig-tests --json`` writes)."""
+    return [
+        {
+            "shaft": r.shaft,
+            "level": r.level,
+            "breakaway_torque": RIG_FRICTION_LEVELS[r.level],
+            "target_speed": r.target_speed,
+            "voltage": r.voltage,
+            "sticks": r.sticks,
+            "stick_fraction": r.summary["stick_fraction"],
+            "stick_duration_s": r.summary.get("stick_duration_s"),
+            "period_s": r.summary.get("period_s"),
+            "mean_table_speed": r.summary["mean_table_speed"],
+            "peak_bit_speed_after_stick": r.peak_bit_speed_after_stick,
+            "current_stuck": r.current_stuck,
+            "current_slipping": r.current_slipping,
+        }
+        for r in tests
+    ]
+
+
+def rig_test_lines(figures: list[dict[str, Any]]) -> list[str]:
+    """The tests as a markdown table, one row each (``rig-tests`` prints it; docs/rig.md holds it)."""
+
+    def num(x: float | None, fmt: str) -> str:
+        # a measure that does not apply (no stick phase, hence no period or burst) is a dash
+        return "-" if x is None else format(x, fmt)
+
+    lines = [
+        "| shaft | level | T0 (N m) | motor speed (rad/s) | voltage (V) | sticks | stick fraction | stick phase (s) "
+        "| period (s) | burst after stick (rad/s) | current stuck / slipping (A) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for f in figures:
+        lines.append(
+            f"| {f['shaft']} | {f['level']} | {f['breakaway_torque']:.2f} | {f['target_speed']:.1f} "
+            f"| {f['voltage']:.2f} | {'yes' if f['sticks'] else 'no'} | {f['stick_fraction']:.3f} "
+            f"| {num(f['stick_duration_s'], '.3f')} | {num(f['period_s'], '.3f')} "
+            f"| {num(f['peak_bit_speed_after_stick'], '.2f')} "
+            f"| {num(f['current_stuck'], '.2f')} / {num(f['current_slipping'], '.2f')} |"
+        )
+    return lines

@@ -71,3 +71,14 @@ def test_trend6_motor_current_is_higher_while_stuck(tests):
     assert len(sticking) == 10
     for r in sticking:
         assert r.current_stuck > r.current_slipping
+
+
+def test_the_table_prints_every_test_and_dashes_where_a_measure_does_not_apply(tests):
+    from drill_env.dynamics.rig import rig_test_figures, rig_test_lines
+
+    figures = rig_test_figures(list(tests.values()))
+    lines = rig_test_lines(figures)
+    assert len(lines) == 2 + 12 and all(line.count("|") == 12 for line in lines)
+    # shaft 2 at level 1 slides: no stick phase, period, burst or current while stuck
+    slides = next(line for line in lines if line.startswith("| 2 | 1 | 2.31 | 2.7 |"))
+    assert "| no | 0.000 | - | - | - | - / " in slides
