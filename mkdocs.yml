@@ -68,7 +68,6 @@ nav:
       - "The benchmark: surface sensors, recurrent and off-policy learners": agents_surface.md
       - Control on the calibrated rig: rig.md
       - Control on the free-running rig: rig_free_run_control.md
-      - Control on the earlier rigs: rig_earlier.md
       - Control on the wave tier: wave_control.md
       - The rig fitted on the 36 s record: calibration_results.md
       - The rig with friction with memory: calibration_memory.md

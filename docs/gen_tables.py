@@ -45,6 +45,14 @@ def bench_training(result: dict[str, Any]) -> list[str]:
     return training_report_lines(result["training"])
 
 
+def rig_tests(result: dict[str, Any]) -> list[str]:
+    """``rig-tests``' table of the paper's twelve rig tests on the model (``rig_test_lines``)."""
+    sys.path.insert(0, str(ROOT))
+    from drill_env.dynamics.rig import rig_test_lines
+
+    return rig_test_lines(result["tests"])
+
+
 def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
     """Every trained run of an ``agents.compare`` file: algorithm, seed, success on each tier, stick time (window)."""
     by_run: dict[str, dict[str, dict[str, Any]]] = {}
@@ -171,6 +179,7 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
     "offpolicy-seeds": offpolicy_seeds,
     "free-run-cv": free_run_cv,
+    "rig-tests": rig_tests,
     "compare-table": compare_table,
     "compare-table-best": partial(compare_table, best=True),
     "compare-summary": compare_summary,

@@ -20,7 +20,10 @@ WAVE_RESULTS = sorted((ROOT / "results").glob("wave-compare*.json"))
 
 @pytest.mark.parametrize("path", WAVE_RESULTS, ids=[p.stem for p in WAVE_RESULTS])
 def test_the_wave_tiers_tables_are_the_compare_runs(path):
-    """wave_control.md's summary and per-seed tables, and Well A's row in results.md, from the results files."""
+    """wave_control.md's summary and per-seed tables, and the figures results.md quotes, from the results files.
+
+    results.md's Well A table is a generated block of results/wave-compare.json (docs/gen_tables.py).
+    """
     from agents.compare import summary_table
 
     result = json.loads(path.read_text())
@@ -38,12 +41,17 @@ def test_the_wave_tiers_tables_are_the_compare_runs(path):
             for t in result["tiers"]
         )
         assert f"| {seed} | {cells} |" in wave, seed
-    quoted = " | ".join(
-        f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}] ({s['stick_iqm']:.4f})"
-        for s in (by_tier[t] for t in result["tiers"])
-    )
-    if path.stem == "wave-compare":  # Well A's, which results.md quotes
-        assert quoted in results
+    flat = " ".join(results.split())
+    ztorque = {s["tier"]: s for s in result["summary"] if s["variant"] == "z-torque"}
+    if path.stem == "wave-compare":  # Well A's worst seed, below Z-Torque on every tier
+        worst = min(range(5), key=lambda i: by_tier["window"]["per_seed_success"][i])
+        cells = " / ".join(f"{by_tier[t]['per_seed_success'][worst] * 100:.0f}" for t in result["tiers"])
+        assert all(by_tier[t]["per_seed_success"][worst] < ztorque[t]["success_iqm"] for t in result["tiers"])
+        assert f"The worst seed ({worst}) is below Z-Torque on every tier ({cells} %)" in flat
+    else:  # Well C, where the same config does not beat Z-Torque
+        ppo_c = " / ".join(f"{by_tier[t]['success_iqm'] * 100:.0f}" for t in result["tiers"])
+        z_c = " / ".join(f"{ztorque[t]['success_iqm'] * 100:.0f}" for t in result["tiers"])
+        assert f"({ppo_c} % against {z_c} %)" in flat
 
 
 RIG_RESULTS = [ROOT / "results" / f"rig-free-{name}.json" for name in ("residual", "ppo", "lstm")]
@@ -55,21 +63,18 @@ def _pct(x: float) -> str:
 
 @pytest.mark.parametrize("path", RIG_RESULTS, ids=[p.stem for p in RIG_RESULTS])
 def test_the_free_running_rigs_tables_are_the_compare_runs(path):
-    """rig_free_run_control.md: every seed's row, the best classical row and the quoted IQM, from the results files."""
-    import re
+    """rig_free_run_control.md: the IQMs it quotes in bold, from the results files.
 
-    from agents.compare import table
+    The tables themselves are generated blocks of the same files (docs/gen_tables.py's ``compare-table*``).
+    """
+    import re
 
     result = json.loads(path.read_text())
     assert result["command"].startswith("python -m agents.compare") and result["version"]
     assert result["episodes"] == 9 and result["tiers"] == ["window"]
     page = (ROOT / "docs" / "rig_free_run_control.md").read_text()
     flat = re.sub(r"\s+", " ", page)
-    rows = [r for r in result["rows"] if r["tier"] == "window"]
-    shown = [r for r in rows if r["run"] is not None or r["method"] == "lqr-observer"]
-    assert len(shown) == 6  # five seeds and the LQR
-    for row in table(shown).splitlines()[2:]:
-        assert _cells(row) in page, row
+    assert "<!-- generated: compare-table" in page and f"from results/{path.name} -->" in page
     (policy,) = [s for s in result["summary"] if s["seeds"] == 5]
     lo, hi = policy["success_ci"]
     assert f"**{_pct(policy['success_iqm'])} [{_pct(lo)}, {_pct(hi)}]**" in flat
@@ -82,6 +87,9 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     import re
 
     readme = re.sub(r"\s+", " ", (ROOT / "README.md").read_text())
+    field = json.loads((ROOT / "results" / "field-ppo.json").read_text())
+    (ppo,) = [s for s in field["summary"] if s["seeds"] == 5 and s["tier"] == "window"]
+    assert f"PPO succeeds with an interquartile mean of {_pct(ppo['success_iqm'])} over 5 seeds" in readme
     residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())
     (policy,) = [s for s in residual["summary"] if s["seeds"] == 5]
     assert residual["episodes"] == 9 and policy["per_seed_success"] == [1.0] * 5
@@ -97,7 +105,7 @@ ROBUSTNESS_RIGS = ("rig-calibrated-memory", "rig-calibrated", "rig-calibrated-16
 
 
 def _robustness_row(label: str, policies: dict, lstm: dict) -> str:
-    """The robustness table's row from the compare files, up to its last (free-text) cell."""
+    """The robustness table's row from the compare files, the best other classical controller last."""
 
     def five(result: dict, residual: bool) -> dict:
         (s,) = [s for s in result["summary"] if s["seeds"] == 5 and ("residual" in s["variant"]) == residual]
@@ -110,11 +118,20 @@ def _robustness_row(label: str, policies: dict, lstm: dict) -> str:
         r = next(r for r in policies["rows"] if r["method"] == name)  # a baseline's row is the same in every file
         return f"{r['success_rate']:.0%}, {r['stick_time_fraction']:.4f}"
 
+    # the best of the other classical controllers: every one with the top success, and their stick times
+    others = {  # by name: ``policies`` may join two files, each with the baselines
+        r["method"]: r for r in policies["rows"] if r["run"] is None and r["method"] not in ("lqr-observer", "oracle")
+    }.values()
+    top = max(r["success_rate"] for r in others)
+    best = [r for r in others if r["success_rate"] == top]
+    other = f"{', '.join(r['method'] for r in best)} {top:.0%}, " + " / ".join(
+        f"{r['stick_time_fraction']:.4f}" for r in best
+    )
     res, ppo, rec = five(policies, True), five(policies, False), five(lstm, False)
     stick = f"{res['stick_iqm']:.4f} [{res['stick_ci'][0]:.4f}, {res['stick_ci'][1]:.4f}]"
     return (
         f"| {label} | {iqm(res)} | {stick} | {iqm(ppo)}, {ppo['stick_iqm']:.4f} | {iqm(rec)}, {rec['stick_iqm']:.4f} "
-        f"| {baseline('lqr-observer')} | {baseline('oracle')} |"
+        f"| {baseline('lqr-observer')} | {baseline('oracle')} | {other} |"
     )
 
 
@@ -240,7 +257,7 @@ def test_every_result_file_says_what_made_it_and_is_of_this_version(path):
 
 
 def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
-    """agents_benchmark.md's plain-PPO and baseline rows (summary and every tier) and results.md's PPO row."""
+    """agents_benchmark.md's plain-PPO and baseline rows (summary and every tier); results.md's is a generated block."""
     from agents.compare import summary_table, table
 
     result = json.loads((ROOT / "results" / "field-ppo.json").read_text())
@@ -253,44 +270,6 @@ def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
         section = page.split(f"### tier: {tier}")[1].split("###")[0]
         for row in table([r for r in result["rows"] if r["tier"] == tier]).splitlines()[2:]:
             assert row in section, (tier, row)
-    by = {(s["tier"], s["variant"]): s for s in result["summary"]}
-    ppo = next(v for (t, v), s in by.items() if s["seeds"] == 5)
-
-    def iqm(tier: str) -> str:
-        s = by[(tier, ppo)]
-        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
-
-    cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', ppo)]['stick_iqm']:.4f} |"
-    assert f"| PPO (`ppo`) | {cells}" in (ROOT / "docs" / "results.md").read_text()
-
-
-def test_the_off_policy_seed_rows_are_the_compare_run():
-    """agents_surface.md's TQC and CrossQ table, every seed run, from results/field-offpolicy.json.
-
-    The seed rows are a generated block of that file (docs/gen_tables.py's ``offpolicy-seeds``,
-    checked against it by tests/test_docs_tables.py); results.md's summary rows are checked here.
-    """
-    result = json.loads((ROOT / "results" / "field-offpolicy.json").read_text())
-    assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
-    page = (ROOT / "docs" / "agents_surface.md").read_text()
-    assert "<!-- generated: offpolicy-seeds from results/field-offpolicy.json -->" in page
-    by = {(s["tier"], s["variant"]): s for s in result["summary"]}
-    crossq = next(v for (t, v), s in by.items() if v.startswith("CROSSQ"))
-
-    def iqm(tier: str) -> str:
-        s = by[(tier, crossq)]
-        return f"{s['success_iqm']:.0%} [{s['success_ci'][0]:.0%}, {s['success_ci'][1]:.0%}]"
-
-    cells = " | ".join(iqm(t) for t in result["tiers"]) + f" | {by[('mismatch', crossq)]['stick_iqm']:.4f} |"
-    assert cells in (ROOT / "docs" / "results.md").read_text()
-    tqc = next(v for (t, v), s in by.items() if v.startswith("TQC"))
-    seeds = by[("window", tqc)]["seeds"]
-    s = {t: by[(t, tqc)] for t in result["tiers"]}
-    cells = " | ".join(
-        f"{s[t]['success_iqm']:.0%} [{s[t]['success_ci'][0]:.0%}, {s[t]['success_ci'][1]:.0%}]" for t in result["tiers"]
-    )
-    row = f"| TQC on JAX (`tqc_sbx`, `--algo tqc --library sbx`; seeds 0–{seeds - 1}) | {cells} | "
-    assert row + f"{s['mismatch']['stick_iqm']:.4f} |" in (ROOT / "docs" / "results.md").read_text()
 
 
 def test_the_jax_ppo_tables_are_the_compare_runs():
@@ -327,10 +306,6 @@ def test_the_jax_ppo_tables_are_the_compare_runs():
             assert f"| {seed} | {cells} | {tiers['window']['stick_time_fraction']:.4f} |" in section, (name, seed)
     flat = " ".join(section.split())
     assert f"{quoted[0]} on JAX, {quoted[2]} on SB3" in flat
-    jax = json.loads((ROOT / "results" / "field-ppo-sbx.json").read_text())
-    stick = next(s for s in jax["summary"] if s["seeds"] == 5 and s["tier"] == "mismatch")["stick_iqm"]
-    row = "| PPO on JAX (`ppo_sbx`, `--library sbx`; [agents_benchmark.md](agents_benchmark.md)) | "
-    assert row + " | ".join(quoted[0].split(" / ")) + f" | {stick:.4f} |" in (ROOT / "docs" / "results.md").read_text()
     # the speed, from the bench run's file
     bench = json.loads((ROOT / "results" / "bench-training.json").read_text())["training"]
     sb3, sbx = bench["shipped_config_steps_per_s"]["torch1_numba1"], bench["sbx_ppo_steps_per_s"]
@@ -345,3 +320,144 @@ def test_the_jax_speed_up_quoted_is_the_bench_files():
     for page in ("agents.md", "agents_surface.md"):
         flat = " ".join((ROOT / "docs" / page).read_text().split())
         assert f"ran {ratio} times as fast as" in flat or f"ran it {ratio} times as fast as" in flat, page
+
+
+def _load(name: str) -> dict:
+    return json.loads((ROOT / "results" / f"{name}.json").read_text())
+
+
+def _flat(page: str) -> str:
+    """A page's text with its line breaks and runs of spaces as one space (a sentence may wrap anywhere)."""
+    return " ".join((ROOT / page).read_text().split())
+
+
+def _row(result: dict, method: str) -> dict:
+    return next(r for r in result["rows"] if r["method"] == method)
+
+
+def _runs(result: dict, residual: bool | None = None) -> list[dict]:
+    """A compare file's trained runs (only the residual ones, or only the others, where ``residual`` says)."""
+    runs = [r for r in result["rows"] if r["run"] is not None]
+    return runs if residual is None else [r for r in runs if ("residual" in r["method"]) == residual]
+
+
+def _speed_loops(result: dict) -> list[dict]:
+    """The classical rows other than the LQR with an observer and the oracle."""
+    return [r for r in result["rows"] if r["run"] is None and r["method"] not in ("lqr-observer", "oracle")]
+
+
+WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 9: "nine"}
+
+
+def test_the_results_pages_rig_sentences_are_the_compare_runs():
+    """results.md: the free-running rig's sentences, and the paper rig rows' baseline cells, from the compare files."""
+    flat = _flat("docs/results.md")
+    ppo, lstm = _load("rig-free-ppo"), _load("rig-free-lstm")
+    lqr = _row(ppo, "lqr-observer")["stick_time_fraction"]
+    sticks = [r["stick_time_fraction"] for r in _runs(ppo)]
+    worst = min(r["success_rate"] for r in _runs(ppo))
+    assert min(sticks) > lqr
+    assert (
+        f"plain PPO's worst seed holds {_pct(worst)} and every seed sticks longer than the LQR "
+        f"({min(sticks):.4f}–{max(sticks):.4f} against {lqr:.4f})" in flat
+    )
+    (rec,) = [s for s in lstm["summary"] if s["seeds"] == 5]
+    (plain,) = [s for s in ppo["summary"] if s["seeds"] == 5]
+    assert rec["per_seed_success"] == [1.0] * 5 and rec["stick_iqm"] < plain["stick_iqm"]
+    assert f"sticking less than plain PPO (IQM {rec['stick_iqm']:.4f})" in flat
+    for m in ROBUSTNESS_RIGS:
+        assert all(r["success_rate"] == 1.0 for r in _runs(_load(f"rig-free-on-{m}"), residual=True)), m
+    assert "hold every episode on the three other calibrated rigs too" in flat
+    for name, label in (
+        ("rig-baselines", "(paper's rig, `ppo_rig`)"),
+        ("rig-baselines-surface", "`DrillRig-v0`, surface sensors"),
+    ):
+        result = _load(name)
+        assert result["episodes"] == 9 and "--env drill_env/DrillRig-v0" in result["command"]
+        top = max(_speed_loops(result), key=lambda r: r["success_rate"])
+        cells = (
+            f"| {_row(result, 'oracle')['success_rate']:.0%} | {_row(result, 'lqr-observer')['success_rate']:.0%} "
+            f"| {top['success_rate']:.0%} ({top['method']}) |"
+        )
+        row = next(line for line in (ROOT / "docs" / "results.md").read_text().splitlines() if label in line)
+        assert row.endswith(cells), (name, row)
+
+
+def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
+    """rig.md: the LQR's and the oracle's figures its sentences quote, and the surface entry's training time."""
+    import re
+
+    from agents.bench import training_report_lines
+
+    flat = _flat("docs/rig.md")
+    full, surface = _load("rig-baselines"), _load("rig-baselines-surface")
+    lqr, lqr_s = _row(full, "lqr-observer"), _row(surface, "lqr-observer")
+    assert (
+        f"succeeds in {_pct(lqr['success_rate'])} on `DrillRig-v0` ({_pct(lqr_s['success_rate'])} with surface" in flat
+    )
+    oracle = _row(full, "oracle")["stick_time_fraction"]
+    assert (
+        f"best classical controller ({lqr['stick_time_fraction']:.4f}) and even less than the oracle ({oracle:.4f})"
+        in flat
+    )
+    oracle_s = _row(surface, "oracle")["stick_time_fraction"]
+    assert (
+        f"LQR with an observer ({lqr_s['stick_time_fraction']:.4f}) and less than the full-state oracle "
+        f"({oracle_s:.4f})" in flat
+    )
+    lines = training_report_lines(_load("bench-training")["training"])
+    (line,) = [x for x in lines if "configs/ppo_rig_surface.yml" in x and "steps of learn()" in x]
+    took, target = re.search(r": (\d+ s) \(target (\d+ s)\)", line).groups()
+    assert f"times a seed's `learn()` at {took} (target {target}," in flat
+
+
+def test_rig_free_run_controls_sentences_are_the_compare_runs():
+    """rig_free_run_control.md: the per-seed and per-rig figures its sentences quote, from the compare files."""
+    flat = _flat("docs/rig_free_run_control.md")
+    ppo, lstm, residual = _load("rig-free-ppo"), _load("rig-free-lstm"), _load("rig-free-residual")
+    success = [r["success_rate"] for r in _runs(ppo)]
+    (short,) = [i for i, x in enumerate(success) if x < 1]
+    assert (
+        f"{WORDS[success.count(1.0)]} seeds of five hold every episode, seed {short} "
+        f"{WORDS[round(success[short] * 9)]} of nine" in flat
+    )
+    others = [r["ssi_mean"] for r in lstm["rows"] if r["run"] is None] + [
+        r["ssi_mean"] for r in _runs(ppo) + _runs(residual)
+    ]
+    below = sum(r["ssi_mean"] < min(others) for r in _runs(lstm))
+    assert f"{WORDS[below].capitalize()} of the five seeds have a lower SSI than any other controller" in flat
+    on = {m: (_load(f"rig-free-on-{m}"), _load(f"rig-free-lstm-on-{m}")) for m in ROBUSTNESS_RIGS}
+
+    def rec(m: str) -> dict:
+        (s,) = [s for s in on[m][1]["summary"] if s["seeds"] == 5]
+        return s
+
+    def lqr(result: dict) -> float:
+        return _row(result, "lqr-observer")["stick_time_fraction"]
+
+    near = ("rig-calibrated-memory", "rig-calibrated")
+    lo, hi = sorted(rec(m)["success_iqm"] for m in near)
+    assert f"they succeed in {lo * 100:.0f}–{_pct(hi)} of the memory fit's and `rig-calibrated`'s episodes" in flat
+    lo, hi = sorted(rec(m)["stick_iqm"] / lqr(on[m][0]) for m in near)
+    assert f"they stick {lo:.1f}–{hi:.1f} times as long as the LQR there" in flat
+    sixteen = on["rig-calibrated-16s"][0]
+    assert rec("rig-calibrated-16s")["success_iqm"] == max(r["success_rate"] for r in _speed_loops(sixteen))
+    assert f"on the 16 s fit they fall to {_pct(rec('rig-calibrated-16s')['success_iqm'])}, the best classical" in flat
+    every = [residual] + [on[m][0] for m in ROBUSTNESS_RIGS]
+    cells = [r for result in every for r in _runs(result, residual=True)]
+    assert len(cells) == 20 and all(r["success_rate"] == 1.0 for r in cells)
+    longest = max(r["stick_time_fraction"] / lqr(result) for result in every for r in _runs(result, residual=True))
+    memory = on["rig-calibrated-memory"][0]
+    (res_memory,) = [s for s in memory["summary"] if s["seeds"] == 5 and "residual" in s["variant"]]
+    assert (
+        f"sticks about as long as the LQR on the same rig, {(longest - 1) * 100:.0f} % longer at most "
+        f"({res_memory['stick_iqm']:.4f} against {lqr(memory):.4f} on the memory fit)" in flat
+    )
+    ratios = [r["stick_time_fraction"] / lqr(on[m][0]) for m in ROBUSTNESS_RIGS for r in _runs(on[m][0], False)]
+    assert f"sticking {min(ratios):.0f}–{max(ratios):.0f} times as long as the LQR" in flat
+    assert all(_row(memory, m)["success_rate"] == 1.0 for m in ("soft-torque", "d-oskil"))
+    assert max(r["success_rate"] for r in _speed_loops(residual)) == 1 / 9
+    assert (
+        "soft-torque and d-oskil hold the memory fit, where on `rig-calibrated-free` no speed loop holds more than "
+        "one episode in nine" in flat
+    )

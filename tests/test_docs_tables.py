@@ -72,3 +72,27 @@ def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
 def test_bad_blocks_are_refused_by_name(marker, message):
     with pytest.raises(ValueError, match=message):
         gen_tables.regenerate(f"{marker}\n<!-- /generated -->\n", "page.md")
+
+
+def _compare_file(name: str) -> dict:
+    return json.loads((ROOT / "results" / f"{name}.json").read_text())
+
+
+def test_the_compare_layouts_keep_the_best_baselines_and_every_run():
+    ppo = _compare_file("rig-free-ppo")
+    lines = gen_tables.compare_table(ppo, best=True)
+    # the LQR and the oracle share the best success: both stay, beside the five seeds
+    assert [line.split(" | ")[0] for line in lines[2:4]] == ["| lqr-observer", "| oracle"] and len(lines) == 2 + 7
+    assert len(gen_tables.compare_table(ppo)) == 2 + 9 + 5
+    field = gen_tables.compare_summary(_compare_file("field-ppo"), _compare_file("field-offpolicy"), best=True)
+    # soft-torque is best on mismatch and drift, steer on window; then PPO, CrossQ, TQC
+    assert [line.split(" | ")[0] for line in field[2:]] == ["| soft-torque", "| steer", "| PPO [64, 64] (1M steps)",
+                                                           "| CROSSQ (sbx) [64, 64] (1M steps)",
+                                                           "| TQC (sbx) [64, 64] (1M steps)"]  # fmt: skip
+
+
+def test_a_baseline_that_differs_between_files_is_refused():
+    ppo, lstm = _compare_file("rig-free-ppo"), _compare_file("rig-free-lstm")
+    lstm["rows"][0] = {**lstm["rows"][0], "success_rate": 0.5}
+    with pytest.raises(ValueError, match="baseline 'constant' .* differs between the files"):
+        gen_tables.compare_summary(ppo, lstm)
