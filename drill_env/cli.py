@@ -195,7 +195,7 @@ def cmd_continuation(args: argparse.Namespace) -> int:
         params, args.param, args.from_, args.to, progress=None if args.quiet else lambda m: print(f"  {m}", flush=True)
     )
     if args.json:
-        diagram.save(args.json)
+        diagram.save(args.json, provenance=_provenance_of(args))
     if args.plot:
         from drill_env.continuation.plotting import plot_diagram
 
@@ -260,7 +260,7 @@ def cmd_stability_map(args: argparse.Namespace) -> int:
             known={params: smap},
         )
     if args.json:
-        smap.save(args.json)
+        smap.save(args.json, provenance=_provenance_of(args))
     if args.plot:
         smap.plot(args.plot)
     if args.starts:
@@ -465,12 +465,16 @@ def cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
-def _with_provenance(report: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
-    """``report`` with where it comes from first: the command line, the version, the commit."""
+def _provenance_of(args: argparse.Namespace) -> dict[str, Any]:
+    """Where a result file of this command comes from: the command line, the version, the commit."""
     from drill_env.io import provenance
 
-    command = getattr(args, "command_line", f"python -m drill_env {args.command_name}")
-    return {"provenance": provenance(command), **report}
+    return provenance(getattr(args, "command_line", f"python -m drill_env {args.command_name}"))
+
+
+def _with_provenance(report: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
+    """``report`` with where it comes from first (:func:`_provenance_of`)."""
+    return {"provenance": _provenance_of(args), **report}
 
 
 def make_parser() -> argparse.ArgumentParser:

@@ -66,7 +66,11 @@ def simulate_well(args: argparse.Namespace) -> int:
         "energy_residual": run.energy_residual(),
     }
     if args.json:
-        atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
+        from drill_env.io import provenance
+
+        # where the file comes from first, as every command's result file says it
+        origin = provenance(getattr(args, "command_line", "python -m drill_env simulate"))
+        atomic_write_text(args.json, json.dumps({"provenance": origin, **out}, indent=2) + "\n")
     if args.csv:
         cols = {
             "t_s": run.t,

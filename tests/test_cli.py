@@ -299,6 +299,7 @@ def test_simulate_well_and_wave_map_commands(tmp_path, capsys):
     assert main(["simulate", "--well", "well-a", "--set", "rpm=40", "--t-end", "20", "--json", str(out)]) == 0
     d = _json.loads(out.read_text())
     assert d["well"] == "well-a" and d["cells"] == 250 and 0 <= d["stick_fraction"] <= 1
+    assert d["provenance"]["command"].startswith("python -m drill_env simulate --well well-a --set rpm=40")
     m = tmp_path / "m.json"
     assert (
         main(["wave-map", "--rpm", "40,80", "--values", "1.0", "--t-end", "60", "--window", "20", "--json", str(m)])

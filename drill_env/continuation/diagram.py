@@ -169,9 +169,10 @@ class Diagram:
             "warnings": self.warnings,
         }
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the JSON document atomically."""
-        atomic_write_text(path, json.dumps(self.to_json(), indent=1) + "\n")
+    def save(self, path: str | os.PathLike[str], provenance: dict[str, Any] | None = None) -> None:
+        """Write the JSON document atomically, with ``provenance`` (what made it) first when given."""
+        doc = self.to_json() if provenance is None else {"provenance": provenance, **self.to_json()}
+        atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
 
 
 def load_diagram(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -243,9 +243,10 @@ class StabilityMap:
             "warnings": self.warnings,
         }
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write ``map.json`` atomically."""
-        atomic_write_text(path, json.dumps(self.to_json(), indent=1, default=_json_default) + "\n")
+    def save(self, path: str | os.PathLike[str], provenance: dict[str, Any] | None = None) -> None:
+        """Write ``map.json`` atomically, with ``provenance`` (what made it) first when given."""
+        doc = self.to_json() if provenance is None else {"provenance": provenance, **self.to_json()}
+        atomic_write_text(path, json.dumps(doc, indent=1, default=_json_default) + "\n")
 
     def plot(self, path: str | os.PathLike[str], overlay_grid: bool = True) -> None:
         """Regions filled and labelled, curves, special points, operating point (and grid)."""

@@ -186,6 +186,9 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys, monkeypatch, field_diagram
         == 0
     )
     doc = json.loads(out.read_text())
+    # what made the file comes first: the command line as typed, the version, the commit
+    assert next(iter(doc)) == "provenance"
+    assert doc["provenance"]["command"].startswith("python -m drill_env continuation --preset field --from 0")
     assert doc["parameter"] == "wob"
     labels = {s["label"] for s in doc["special_points"]}
     assert labels == {"H", "F1", "BEB", "F2", "GR-SL"}

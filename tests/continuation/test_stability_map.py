@@ -58,6 +58,7 @@ def reference_jacobian(q, wob, torque, w):
 def test_the_map_has_all_five_curves_across_the_box_and_a_json_schema(field_map):
     doc, d = field_map
     assert doc["format"] == "drill_env.stability_map"
+    assert doc["provenance"]["command"].startswith("python -m drill_env stability-map --preset field")
     assert doc["x"]["name"] == "wob" and doc["y"]["name"] == "torque"
     assert doc["operating_point"] == [30000.0, 3200.0]
     assert sorted(c["label"] for c in doc["curves"]) == ["BEB", "F1", "F2", "GR-SL", "H"]
