@@ -51,7 +51,7 @@ from drill_env.errors import ParameterError
 from drill_env.io import atomic_write_text
 from drill_env.params import ModelParams
 
-__all__ = ["SpecialPoint", "DiagramBranch", "Diagram", "compute_diagram", "load_diagram"]
+__all__ = ["SpecialPoint", "DiagramBranch", "Diagram", "compute_diagram", "diagram_lines", "load_diagram"]
 
 KINDS = ("equilibrium-slip", "equilibrium-stick", "periodic-smooth", "periodic-stick-slip")
 
@@ -141,18 +141,7 @@ class Diagram:
 
     def summary_lines(self) -> list[str]:
         """The report ``python -m drill_env continuation`` prints: special points, window, branches, warnings."""
-        lines = [f"{'label':6s} {self.parameter:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after"]
-        for s in self.special_points:
-            period = f"{s.period_s:11.4f}" if s.period_s is not None else f"{'-':>11s}"
-            lines.append(
-                f"{s.label:6s} {s.value:14.6g} {s.mean_bit_speed:15.5f} {period}  {s.stable_before}/{s.stable_after}"
-            )
-        w = self.multistable_window
-        lines.append(f"multistable window: {w['min']:.6g} .. {w['max']:.6g}" if w else "multistable window: none")
-        lines += [f"branch {b.kind}: {len(b.points)} points, stopped: {b.stop_reason}" for b in self.branches]
-        lines += [f"warning: {warning}" for warning in self.warnings]
-        lines.append(f"computed in {self.timings_s['total']:.1f} s")
-        return lines
+        return diagram_lines(self.to_json())
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document written by ``--out``."""
@@ -173,6 +162,28 @@ class Diagram:
         """Write the JSON document atomically, with ``provenance`` (what made it) first when given."""
         doc = self.to_json() if provenance is None else {"provenance": provenance, **self.to_json()}
         atomic_write_text(path, json.dumps(doc, indent=1) + "\n")
+
+
+def diagram_lines(doc: dict[str, Any]) -> list[str]:
+    """The report ``continuation`` prints, from its JSON document (:meth:`Diagram.to_json`, or a ``--json`` file).
+
+    Special points, the multistable window, each branch's length and why it stopped, the
+    warnings and the time: one formatter for the command and for the docs' quotes of it.
+    """
+    par = doc["parameter"]
+    lines = [f"{'label':6s} {par:>14s} {'mean bit speed':>15s} {'period (s)':>11s}  stable before/after"]
+    for s in doc["special_points"]:
+        period = f"{s['period_s']:11.4f}" if s["period_s"] is not None else f"{'-':>11s}"
+        lines.append(
+            f"{s['label']:6s} {s[par]:14.6g} {s['mean_bit_speed']:15.5f} {period}  "
+            f"{s['stable_before']}/{s['stable_after']}"
+        )
+    w = doc["multistable_window"]
+    lines.append(f"multistable window: {w['min']:.6g} .. {w['max']:.6g}" if w else "multistable window: none")
+    lines += [f"branch {b['kind']}: {b['n_points']} points, stopped: {b['stop_reason']}" for b in doc["branches"]]
+    lines += [f"warning: {warning}" for warning in doc["warnings"]]
+    lines.append(f"computed in {doc['timings_s']['total']:.1f} s")
+    return lines
 
 
 def load_diagram(path: str | os.PathLike[str]) -> dict[str, Any]:

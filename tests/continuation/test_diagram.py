@@ -203,8 +203,14 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys, monkeypatch, field_diagram
         assert ("eigenvalues" in p) or ("multipliers" in p)
     assert doc["multistable_window"]["min"] < doc["multistable_window"]["max"]
     assert png.read_bytes()[:4] == b"\x89PNG"
-    assert "multistable window" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "multistable window" in printed
     assert calls == [("wob", 0.0, 40000.0)]
+    # the file prints as the command did: the docs' quotes of the report are regenerated from it
+    from drill_env.continuation.diagram import diagram_lines
+
+    assert printed == "\n".join(diagram_lines(doc)) + "\n"
+    assert diagram_lines(doc) == field_diagram.summary_lines()
 
 
 def test_bad_parameter_is_named(capsys):
