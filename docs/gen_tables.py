@@ -93,10 +93,123 @@ def free_run_cv(*results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def calibrate_report(result: dict[str, Any]) -> list[str]:
+    """``calibrate``'s printed report (its progress lines left out), fenced: :func:`calibration_lines`."""
+    sys.path.insert(0, str(ROOT))
+    from drill_env.calibration.calibrate import calibration_lines
+
+    return ["```", *calibration_lines(result), "```"]
+
+
+HELD_OUT_TARGETS = {"period_s": 0.05, "stick_fraction": 0.03, "bit_speed_p99": 0.05, "tob_p5": 0.10, "tob_p95": 0.10}
+"""The issue's targets the held-out table bolds against: tighter than ``calibrate``'s own on the bit-speed p99
+(10 %) and, below, the NRMSE (0.2), so the table shows how far the fit is from what was asked."""
+HELD_OUT_NRMSE = 0.15
+
+
+def calibrate_heldout(result: dict[str, Any]) -> list[str]:
+    """A ``calibrate --json`` file's held-out windows: each block predicted by the fit on the rest of the record.
+
+    One row per window of each block of ``cross_validation``: the error of each target measure
+    (relative in %, the stick fraction absolute), the bit-speed NRMSE and the longest stick measured /
+    predicted (s); bold where :data:`HELD_OUT_TARGETS` / :data:`HELD_OUT_NRMSE` are missed, and a
+    bold dash where one side has no value (a window the prediction sticks too little in to have a period).
+    """
+    keys = ("period_s", "stick_fraction", "bit_speed_p99", "tob_p5", "tob_p95")
+    lines = [
+        "| block | window | period (5 %) | stick fraction (0.03) | bit-speed p99 (5 %) | torque p5 (10 %) "
+        "| torque p95 (10 %) | NRMSE | longest stick |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def bold(text: str, missed: bool) -> str:
+        return f"**{text}**" if missed else text
+
+    for fold in result["cross_validation"]:
+        a, b = fold["predict_s"]
+        for w in fold["windows"]:
+            cells = []
+            for key in keys:
+                e = w["errors"][key]
+                if e["error"] is None:  # measured or predicted has no value: missed unless both lack one
+                    cells.append(bold("–", not e["ok"]))
+                else:
+                    text = f"{e['error']:.3f}" if e["kind"] == "absolute" else f"{100 * e['error']:.1f} %"
+                    cells.append(bold(text, e["error"] > HELD_OUT_TARGETS[key]))
+            n = w["bit_speed_nrmse"]
+            cells.append("–" if n is None else bold(f"{n:.3f}", n > HELD_OUT_NRMSE))
+            sticks = [w[side]["longest_stick_s"] for side in ("measured", "predicted")]
+            cells.append(" / ".join("–" if s is None else f"{s:.2f}" for s in sticks))
+            lines.append(f"| {a:g}–{b:g} s | {w['t0']:g}–{w['t1']:g} s | " + " | ".join(cells) + " |")
+    return lines
+
+
+def continuation_report(result: dict[str, Any]) -> list[str]:
+    """``continuation``'s printed report, fenced: :func:`drill_env.continuation.diagram.diagram_lines`."""
+    sys.path.insert(0, str(ROOT))
+    from drill_env.continuation.diagram import diagram_lines
+
+    return ["```", *diagram_lines(result), "```"]
+
+
+SPECIAL_POINTS = {
+    "BEB": "the slip equilibria reach bit speed 0 and meet the permanent-sticking branch; the unstable stick–slip "
+    "cycles are born here",
+    "GR-SL": "grazing–sliding: the stable stick–slip cycles lose their stick phase and meet the unstable cycles "
+    "without sticking (period {period:.2f} s)",
+    "H": "{kind} Hopf (first Lyapunov coefficient {sign} 0): constant rotation loses stability",
+    "F1": "fold of the equilibria",
+    "F2": "fold of the stick–slip cycles (stable meets unstable)",
+}
+"""What happens at each special point of the field diagram (the period: the first file's)."""
+
+
+def continuation_points(*results: dict[str, Any]) -> list[str]:
+    """The special points of ``continuation`` files side by side, one column a file (the first file's order).
+
+    Each file's drive names its column (``torque drive``, ``DC drive``).
+    """
+    drives = {"torque": "torque drive", "dc_motor": "DC drive"}
+    par = results[0]["parameter"]
+    heads = " | ".join(f"{par.upper()} (N), {drives[r['model']['drive']]}" for r in results)
+    lines = [f"| point | {heads} | what happens |", "|---" * (len(results) + 2) + "|"]
+    for s in results[0]["special_points"]:
+        cells = []
+        for r in results:
+            (value,) = [t[par] for t in r["special_points"] if t["label"] == s["label"]]
+            cells.append(f"{value:,.2f}".replace(",", " "))
+        sub = s.get("subcritical", True)
+        what = SPECIAL_POINTS[s["label"]].format(
+            period=s["period_s"] or 0.0, kind="subcritical" if sub else "supercritical", sign=">" if sub else "<"
+        )
+        lines.append(f"| {s['label']} | " + " | ".join(cells) + f" | {what} |")
+    return lines
+
+
+def stability_map_check(*results: dict[str, Any]) -> list[str]:
+    """The grid checks of ``stability-map --check`` files: one row a map, named by its model, drive and axes."""
+    drives = {"torque": "torque drive", "dc_motor": "DC drive"}
+    lines = ["| map | grid | agreement |", "|---|---|---|"]
+    for r in results:
+        g = r["grid_check"]
+        label = f"`{r['model']['name']}`, {drives[r['model']['drive']]}: {r['y']['name']} against {r['x']['name']}"
+        agree = (
+            f"{100 * g['agreement']:.2f} % of cells ({g['disagreements']} disagree, "
+            f"{g['disagreements_near_curve']} of them within one cell of a curve)"
+        )
+        lines.append(f"| {label} | {g['n']} x {g['n']} | {agree} |")
+    return lines
+
+
 GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
     "offpolicy-seeds": offpolicy_seeds,
     "free-run-cv": free_run_cv,
+    "calibrate-report": calibrate_report,
+    "calibrate-heldout": calibrate_heldout,
+    "continuation-report": continuation_report,
+    "continuation-points": continuation_points,
+    "stability-map-check": stability_map_check,
 }
 """Each generator: the block's result files' JSON, in the marker's order, to the block's lines."""
 

@@ -154,11 +154,14 @@ REPORT_PREFIXES = (
     "  its stall torque per window",
     "  stall ",
 )
-WHOLE_TABLES = {"calibration_results.md"}
-"""Pages whose closed-loop validate reports (a block that opens with the window table's header) are quoted
-whole: every line of such a block is checked, and no other block of the page."""
+WHOLE_TABLES = {"calibration_results.md", "calibration_memory.md", "calibration_16s.md"}
+"""Pages whose validate reports (a block that opens with the window table's header or one of its rows) are
+quoted whole: every line of such a block is checked, and no other block of the page (they quote calibrate's,
+continuation's and stability-map's printouts too)."""
 VALIDATE_QUOTES = {
-    "calibration_results.md": ["validate-rig-calibrated-closed-loop"],
+    "calibration_results.md": ["validate-rig-calibrated", "validate-rig-calibrated-closed-loop"],
+    "calibration_memory.md": ["validate-rig-calibrated-memory", "validate-rig-calibrated-memory-closed-loop"],
+    "calibration_16s.md": ["validate-rig-calibrated-16s", "validate-rig-calibrated-16s-long"],
     "free_run.md": ["validate-rig-calibrated-closed-loop"],
     "free_run_results.md": [
         "validate-free-held",
@@ -180,6 +183,8 @@ VALIDATE_QUOTES = {
 @pytest.mark.parametrize("page", sorted(VALIDATE_QUOTES))
 def test_quoted_validate_output_is_the_results_files(page):
     """Every report line the page quotes in a code block is a line of a committed validate report's text."""
+    import re
+
     from drill_env.calibration.validation_report import validation_lines
 
     lines: set[str] = set()
@@ -194,8 +199,8 @@ def test_quoted_validate_output_is_the_results_files(page):
             fence, block = (line[3:].strip(), []) if fence is None else (None, [])
         elif fence == "":
             block.append(line)
-            if page in WHOLE_TABLES:  # its closed-loop reports only, whole: the page quotes calibrate's too
-                if block[0].startswith("window") and "closed-loop targets" in block[0]:
+            if page in WHOLE_TABLES:  # its validate reports only, whole
+                if re.match(r"window |\s*\d+-\d+\s+s ", block[0]):
                     quoted.append(line)
             elif line.startswith(REPORT_PREFIXES):
                 quoted.append(line)
@@ -345,3 +350,197 @@ def test_the_jax_speed_up_quoted_is_the_bench_files():
     for page in ("agents.md", "agents_surface.md"):
         flat = " ".join((ROOT / "docs" / page).read_text().split())
         assert f"ran {ratio} times as fast as" in flat or f"ran it {ratio} times as fast as" in flat, page
+
+
+def _load(name: str) -> dict:
+    return json.loads((ROOT / "results" / f"{name}.json").read_text())
+
+
+def _flat(page: str) -> str:
+    return " ".join((ROOT / "docs" / page).read_text().split())
+
+
+def _heldout(result: dict) -> list[dict]:
+    """A ``calibrate --json`` file's held-out windows, block after block."""
+    return [w for fold in result["cross_validation"] for w in fold["windows"]]
+
+
+def _err(window: dict, key: str) -> float:
+    return window["errors"][key]["error"]
+
+
+def test_the_calibration_results_prose_quotes_its_files():
+    """calibration_results.md: the laws, the held-out targets met and missed, from the calibrate and validate files.
+
+    The held-out table and calibrate's report are generated blocks of results/calibrate-rig-calibrated.json;
+    the sentences that quote them are checked here.
+    """
+    flat = _flat("calibration_results.md")
+    run, memory, record16 = (_load(f"calibrate-{n}") for n in ("rig-calibrated", "rig-calibrated-memory", "16s-record"))
+    laws = {law["law"]: law for law in run["laws"]}
+    wob, exp = laws["exponential-wob"], laws["exponential"]
+    a = run["posterior"]["parameters"]["wob_exponent"]
+    lower = sum(x < y for x, y in zip(wob["heldout_cost_per_fold"], exp["heldout_cost_per_fold"]))
+    bic = min(law["bic"] for n, law in laws.items() if n != "exponential-wob") - wob["bic"]
+    assert (
+        f"`W^{a['median']:.2f}` (90 % interval {a['q05']:.2f}–{a['q95']:.2f}) predicts the held-out blocks best: its "
+        f"mean held-out cost is {wob['heldout_cost']:.3f} against {exp['heldout_cost']:.3f} for the proportional "
+        f"exponential law, lower in {['no', 'one', 'two', 'all'][lower]} blocks of three, and BIC prefers it by "
+        f"{bic:.0f}." in flat
+    )
+    # the two presets on this record, windows before the long stick: 16 s fit, WOB law, measured
+    before = [w for w in _load("validate-rig-calibrated-16s-long")["windows"] if w["t1"] <= 16.0]
+    wob_law = [w for w in _load("validate-rig-calibrated")["windows"] if w["t1"] <= 16.0]
+
+    def span(ws: list[dict], side: str) -> str:
+        xs = [w[side]["stick_fraction"] for w in ws]
+        return f"{min(xs):.2f}–{max(xs):.2f}"
+
+    assert len(before) == 4
+    assert (
+        f"reads the bit stuck {span(before, 'predicted')} of the time in the four windows before the long stick "
+        f"(measured {span(before, 'measured')}); the WOB law reads {span(wob_law, 'predicted')}" in flat
+    )
+    held16 = [law["heldout_cost"] for law in record16["laws"]]
+    assert f"within {100 * (max(held16) / min(held16) - 1):.0f} % of each other held out" in flat
+    w = _heldout(run)
+    assert len(w) == 9
+    long = w[4]
+    assert long["t0"] == 16.0
+    assert (
+        f"predicts a stick of {long['predicted']['longest_stick_s']:.2f} s against "
+        f"{long['measured']['longest_stick_s']:.2f} s measured" in flat
+    )
+    assert f"every stick fraction is within {max(_err(x, 'stick_fraction') for x in w[3:6]):.3f}" in flat
+    period = [_err(x, "period_s") for x in w]
+    assert f"within 5 % in {sum(p <= 0.05 for p in period)} of 9 held-out windows" in flat
+    assert f"the long stick's ({100 * period[4]:.1f} % off)" in flat
+    p99 = [_err(x, "bit_speed_p99") for x in w]
+    numbers = ["no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine"]
+    within = numbers[sum(p <= 0.05 for p in p99)]
+    assert f"within {100 * max(p99):.0f} % in every held-out window, within 5 % in {within}." in flat
+    assert f"this version's run above: {run['closed_loop']['windows_ok']} of 9" in flat
+    p5, p5_memory = [_err(x, "tob_p5") for x in w], [_err(x, "tob_p5") for x in _heldout(memory)]
+    high = f"{100 * min(p5[3:]):.0f}–{100 * max(p5[3:]):.0f} % high"
+    assert f"{high} in the held-out windows after the first block" in flat
+    better = [x - y for x, y in zip(p5, p5_memory) if y < x]
+    assert (
+        f"lowers it in {numbers[len(better)]} of the nine held-out windows, by up to {100 * max(better):.0f} points, "
+        f"and leaves it {100 * min(p5_memory[3:]):.0f}–{100 * max(p5_memory[3:]):.0f} % high after the first block"
+        in flat
+    )
+    stick = [_err(x, "stick_fraction") for x in w]
+    off = [s for s in stick if s > 0.03]
+    assert (
+        f"**Stick fraction within 0.03** in {9 - len(off)} of 9 held-out windows, the block 12–24 s "
+        f"({min(off):.3f}–{max(off):.3f} off in the others" in flat
+    )
+    nrmse = [x["bit_speed_nrmse"] for x in w]
+    high = [n for n in nrmse if n > 0.15]
+    assert (
+        f"**NRMSE ≤ 0.15** in {9 - len(high)} of 9 held-out windows ({nrmse[4]:.3f}, the long stick's; "
+        f"{min(high):.3f}–{max(high):.3f} in the others)" in flat
+    )
+
+
+def test_the_memory_pages_prose_quotes_its_files():
+    """calibration_memory.md: the memory's fitted values, its held-out comparison and its continuation points."""
+    import math
+
+    flat = _flat("calibration_memory.md")
+    memory, run = _load("calibrate-rig-calibrated-memory"), _load("calibrate-rig-calibrated")
+    post = memory["posterior"]["parameters"]
+
+    def m(name: str) -> float:
+        return post[name]["median"]
+
+    def interval(name: str, f: str) -> str:
+        return f"{post[name]['q05']:{f}}–{post[name]['q95']:{f}}"
+
+    def holds(theta: float) -> float:
+        return m("mu_sb") + m("contact_ageing") * math.log1p(theta / m("ageing_time"))
+
+    laws = {law["law"]: law for law in memory["laws"]}
+    a, b = laws["exponential-wob-ageing"], laws["exponential-wob"]
+    assert round(2 * math.pi / m("memory_slip")) == 14  # "about a fourteenth of a turn"
+    assert (
+        f"a fresh contact breaks away at `mu_sb = {m('mu_sb'):.2f}` (90 % interval {interval('mu_sb', '.2f')}), lower "
+        f"than the memoryless fit's {run['posterior']['parameters']['mu_sb']['median']:.2f}. The contact gains "
+        f"`b = {m('contact_ageing'):.3f}` ({interval('contact_ageing', '.3f')}) per e-fold of its age past "
+        f"`ageing_time = {m('ageing_time'):.3f} s`, so after a regular stick of 0.06 s it holds {holds(0.06):.2f}, "
+        f"after 0.5 s {holds(0.5):.2f}, and after the long stick's 1.4 s {holds(1.4):.2f}. Sliding renews it over "
+        f"`memory_slip = {m('memory_slip'):.2f} rad` of bit rotation ({interval('memory_slip', '.2f')})" in flat
+    )
+    assert (
+        f"(cost {a['cost']:.3f} against {b['cost']:.3f}, BIC {b['bic'] - a['bic']:.1f} lower) and held out "
+        f"({a['heldout_cost']:.3f} against {b['heldout_cost']:.3f}: lower in the two blocks without the long stick, "
+        f"higher, {a['heldout_cost_per_fold'][1]:.3f} against {b['heldout_cost_per_fold'][1]:.3f}, in the block" in flat
+    )
+    assert [x < y for x, y in zip(a["heldout_cost_per_fold"], b["heldout_cost_per_fold"])] == [True, False, True]
+    mw, rw = _heldout(memory), _heldout(run)
+    nm, nr = [w["bit_speed_nrmse"] for w in mw], [w["bit_speed_nrmse"] for w in rw]
+    assert (
+        f"the bit-speed NRMSE is lower in {sum(x < y for x, y in zip(nm, nr))} windows of 9 "
+        f"({sum(x <= 0.15 for x in nm)} of 9 within 0.15, against {sum(x <= 0.15 for x in nr)}); the long stick's "
+        f"block predicts a stick of {mw[4]['predicted']['longest_stick_s']:.2f} s (measured "
+        f"{mw[4]['measured']['longest_stick_s']:.2f} s; target ≥ 1.0 s). It is worse in the long stick's window "
+        f"itself (NRMSE {nm[4]:.3f} against {nr[4]:.3f}" in flat
+    )
+    for ws in (mw, rw):
+        assert sum(_err(w, "stick_fraction") <= 0.03 for w in ws) == 3
+        assert sum(_err(w, "tob_p5") <= 0.1 for w in ws) == 3
+    t = memory["timings_s"]
+    assert t["posterior_s"] > t["total_s"] / 2  # "The posterior takes most of the calibration"
+    # the continuations quoted: the memory fit's points and the memoryless one's
+    points = {s["label"]: s["wob"] for s in _load("continuation-rig-calibrated-memory")["special_points"]}
+    plain = {s["label"]: s["wob"] for s in _load("continuation-rig-calibrated")["special_points"]}
+    assert f"Rotation loses stability at H = {points['H']:.0f} N (the memoryless fit: {plain['H']:.0f} N)" in flat
+    assert f"the equilibria fold at F1 = {points['F1']:.0f} N" in flat
+    assert f"begin at GR-SL = {points['GR-SL']:.2f} N" in flat and f"fold back at F2 = {points['F2']:.2f} N" in flat
+    assert f"fold at F2 = {plain['F2']:.1f} N and rotation loses stability at H = {plain['H']:.1f} N" in flat
+
+
+def test_the_continuation_pages_quote_their_files():
+    """continuation.md's multistable windows, stability_map.md's band and calibration_16s.md's points."""
+    torque, dc = (_load(f"continuation-field-{d}") for d in ("torque", "dc"))
+
+    def window(r: dict, digits: int, scale: float = 1.0, sep: str = " ") -> str:
+        w = r["multistable_window"]
+        return (
+            f"{w['min'] / scale:,.{digits}f}".replace(",", sep)
+            + " – "
+            + f"{w['max'] / scale:,.{digits}f}".replace(",", sep)
+        )
+
+    flat = _flat("continuation.md")
+    assert f"**{window(torque, 1)} N** for the paper's torque drive, **{window(dc, 1)} N** for the DC drive" in flat
+    assert f"the band is {window(torque, 2, 1000.0).replace(' – ', '–')} kN" in _flat("stability_map.md")
+    field_map = _load("stability-map-field")
+    # "on the field map they are at most 1e-8 N"; the three crossings, in kN m
+    assert max(abs(c["difference"]) for c in field_map["line_check"]) <= 1e-8
+    crossings = {tuple(c["curves"]): c["y"] for c in field_map["special_points"] if c["label"] == "crossing"}
+    assert {k: round(v / 1000, 2 if k == ("F1", "F2") else 1) for k, v in crossings.items()} == {
+        ("BEB", "GR-SL"): 2.6,
+        ("F1", "F2"): 3.55,
+        ("H", "F2"): 4.0,
+    }
+    points = {s["label"]: s["wob"] for s in _load("continuation-rig-calibrated-16s")["special_points"]}
+    flat = _flat("calibration_16s.md")
+    assert f"Constant rotation loses stability at H = {points['H']:.1f} N" in flat
+    assert f"Permanent sticking begins at BEB = {points['BEB']:.1f} N, above H" in flat
+    assert f"fold F2 = {points['F2']:.1f} N up to the sticking region" in flat
+    from drill_env.params import preset
+
+    wob = preset("rig-calibrated-16s").wob
+    assert f"the record's {wob:.1f} N, lies **{wob - points['F2']:.1f} N above F2**" in flat
+    record16 = _load("calibrate-16s-record")
+    held = [law["heldout_cost"] for law in record16["laws"]]
+    assert record16["selected_law"] == "exponential"
+    assert f"within {100 * (max(held) / min(held) - 1):.0f} % of each other and the exponential law" in flat
+    before = [w for w in _load("validate-rig-calibrated-16s-long")["windows"] if w["t1"] <= 16.0]
+    sticks = [w["predicted"]["stick_fraction"] for w in before]
+    measured = [w["measured"]["stick_fraction"] for w in before]
+    assert (
+        f"stuck {min(sticks):.2f}–{max(sticks):.2f} of the time against "
+        f"{min(measured):.2f}–{max(measured):.2f} measured" in flat
+    )
