@@ -201,6 +201,37 @@ def stability_map_check(*results: dict[str, Any]) -> list[str]:
     return lines
 
 
+STEADY_SSI = 0.01
+"""A run whose bit speed swings less than this stick-slip index (swing over twice the mean) is steady."""
+
+
+def wave_controllers(*results: dict[str, Any]) -> list[str]:
+    """``simulate --well ... --json`` runs as a table: one row a well and setpoint, one column a controller.
+
+    Each cell: the stick fraction over the measured window and the bit speed's range, or the
+    speed it settles at when the run is steady (SSI below :data:`STEADY_SSI`). Rows and
+    columns come in the order of the files.
+    """
+    rows: dict[str, dict[str, dict[str, Any]]] = {}
+    controllers: list[str] = []
+    for r in results:
+        label = f"Well {r['well'].split('-', 1)[1].upper()}, {r['rpm']:g} rpm"
+        rows.setdefault(label, {})[r["controller"]] = r
+        if r["controller"] not in controllers:
+            controllers.append(r["controller"])
+    lines = ["| well, setpoint | " + " | ".join(controllers) + " |", "|---" * (len(controllers) + 1) + "|"]
+    for label, runs in rows.items():
+        cells = []
+        for c in controllers:
+            r = runs[c]
+            stick = "0" if r["stick_fraction"] == 0 else f"{r['stick_fraction']:.2f}"
+            lo, hi = r["bit_speed_min"], r["bit_speed_max"]
+            motion = f"steady at {0.5 * (lo + hi):.2f}" if r["ssi"] < STEADY_SSI else f"bit {lo:.1f} to {hi:.1f}"
+            cells.append(f"stick {stick}, {motion}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines
+
+
 GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
     "offpolicy-seeds": offpolicy_seeds,
@@ -210,6 +241,7 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "continuation-report": continuation_report,
     "continuation-points": continuation_points,
     "stability-map-check": stability_map_check,
+    "wave-controllers": wave_controllers,
 }
 """Each generator: the block's result files' JSON, in the marker's order, to the block's lines."""
 

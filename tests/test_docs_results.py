@@ -544,3 +544,51 @@ def test_the_continuation_pages_quote_their_files():
         f"stuck {min(sticks):.2f}–{max(sticks):.2f} of the time against "
         f"{min(measured):.2f}–{max(measured):.2f} measured" in flat
     )
+
+
+def test_the_wave_pages_controller_findings_and_well_rows_are_the_simulate_runs():
+    """wave.md: the controllers' bullets under their generated tables, the wells' computed rows, Well A at 40 rpm.
+
+    The two controller tables are generated blocks of results/wave-sim-*.json (``simulate --well ... --json``).
+    """
+    flat = _flat("wave.md")
+
+    def run(well: str, rpm: int, controller: str, on_bottom: bool = False) -> dict:
+        return _load(f"wave-sim-{well}-{rpm}-{controller}" + ("-wob" if on_bottom else ""))
+
+    stick = {
+        (w, r, c, b): run(w, r, c, b)["stick_fraction"]
+        for w in ("well-a", "well-c")
+        for b, rpms in ((False, (40, 60)), (True, (40, 80)))
+        for r in rpms
+        for c in ("stiff", "soft-torque", "z-torque")
+    }
+    # the stiff PI keeps the cycle on Well A at 40 rpm and on Well C; the others remove it on Well A off bottom
+    assert stick[("well-a", 40, "stiff", False)] > 0.3 and stick[("well-c", 40, "stiff", False)] > 0.1
+    assert stick[("well-a", 40, "soft-torque", False)] == stick[("well-a", 40, "z-torque", False)] == 0
+    # on bottom, on Well A, only Z-Torque does
+    assert stick[("well-a", 40, "soft-torque", True)] > 0.3 and stick[("well-a", 40, "z-torque", True)] == 0
+    # on Well C, SoftTorque shortens the sticks and Z-Torque lengthens them, overshooting after a break-off
+    for b in (False, True):
+        assert stick[("well-c", 40, "soft-torque", b)] < stick[("well-c", 40, "stiff", b)]
+        assert stick[("well-c", 40, "z-torque", b)] > stick[("well-c", 40, "stiff", b)]
+    overshoot = max(run("well-c", r, "z-torque")["bit_speed_max"] for r in (40, 60))
+    assert f"overshoots the speed (up to {int(overshoot)} rad/s)" in flat
+    # the wells' table: the rows simulate computes, each well at its own setpoint
+    for well, rpm, column in (("well-a", 60, 1), ("well-c", 40, 2)):
+        r = run(well, rpm, "stiff")
+        rows = {
+            line.split("|")[1].strip(): line.split("|")[column + 1].strip()
+            for line in (ROOT / "docs" / "wave.md").read_text().splitlines()
+            if line.startswith("| ") and line.count("|") == 4
+        }
+        assert rows["first mode, top fixed"] == f"{r['first_mode_hz']:.3f} Hz"
+        breakoff = f"{r['breakoff_torque'] / 1e3:.1f} kN m, {r['breakoff_twist']:.1f} rad"
+        assert rows["break-off torque, twist"] == breakoff
+        sign = "<" if r["build_up_time"] < r["free_period"] else ">"
+        assert rows["build-up time against free period, at the setpoint"] == (
+            f"{r['build_up_time']:.2f} s {sign} {r['free_period']:.2f} s: **{r['character']}**"
+        )
+    slow = run("well-a", 40, "stiff")
+    assert slow["character"] == "stick-dominated"
+    assert f"At 40 rpm Well A's build-up time is {slow['build_up_time']:.2f} s, so it too becomes stick" in flat
