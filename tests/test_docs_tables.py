@@ -72,3 +72,36 @@ def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
 def test_bad_blocks_are_refused_by_name(marker, message):
     with pytest.raises(ValueError, match=message):
         gen_tables.regenerate(f"{marker}\n<!-- /generated -->\n", "page.md")
+
+
+def test_the_held_out_table_bolds_what_misses_the_issues_targets():
+    """A miss is bold by the issue's targets (the p99's 5 %, tighter than calibrate's 10 %); no period, a bold dash."""
+
+    def err(e: float | None, kind: str = "relative", ok: bool = False) -> dict:
+        return {"error": e, "kind": kind, "limit": 0.1, "ok": ok}
+
+    window = {
+        "t0": 4.0,
+        "t1": 8.0,
+        "errors": {
+            "period_s": err(None),
+            "stick_fraction": err(0.02, "absolute", True),
+            "bit_speed_p99": err(0.06, ok=True),
+            "tob_p5": err(0.05, ok=True),
+            "tob_p95": err(0.2),
+        },
+        "bit_speed_nrmse": 0.15,
+        "measured": {"longest_stick_s": 1.426},
+        "predicted": {"longest_stick_s": None},
+    }
+    lines = gen_tables.calibrate_heldout({"cross_validation": [{"predict_s": [0.0, 12.0], "windows": [window]}]})
+    assert lines[2] == "| 0–12 s | 4–8 s | **–** | 0.020 | **6.0 %** | 5.0 % | **20.0 %** | 0.150 | 1.43 / – |"
+
+
+def test_a_steady_wave_run_says_where_it_settles():
+    base = {"well": "well-a", "rpm": 40.0, "stick_fraction": 0.0, "bit_speed_min": 4.18, "bit_speed_max": 4.2}
+    steady = {**base, "controller": "stiff PI", "ssi": 0.002}
+    cycling = {**base, "controller": "Z-Torque", "ssi": 1.5, "stick_fraction": 0.4712, "bit_speed_min": 0.0}
+    lines = gen_tables.wave_controllers(steady, cycling)
+    assert lines[0] == "| well, setpoint | stiff PI | Z-Torque |"
+    assert lines[2] == "| Well A, 40 rpm | stick 0, steady at 4.19 | stick 0.47, bit 0.0 to 4.2 |"
