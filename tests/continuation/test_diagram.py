@@ -186,6 +186,9 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys, monkeypatch, field_diagram
         == 0
     )
     doc = json.loads(out.read_text())
+    # what made the file comes first: the command line as typed, the version, the commit
+    assert next(iter(doc)) == "provenance"
+    assert doc["provenance"]["command"].startswith("python -m drill_env continuation --preset field --from 0")
     assert doc["parameter"] == "wob"
     labels = {s["label"] for s in doc["special_points"]}
     assert labels == {"H", "F1", "BEB", "F2", "GR-SL"}
@@ -200,8 +203,14 @@ def test_json_and_plot_from_the_cli(tmp_path, capsys, monkeypatch, field_diagram
         assert ("eigenvalues" in p) or ("multipliers" in p)
     assert doc["multistable_window"]["min"] < doc["multistable_window"]["max"]
     assert png.read_bytes()[:4] == b"\x89PNG"
-    assert "multistable window" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "multistable window" in printed
     assert calls == [("wob", 0.0, 40000.0)]
+    # the file prints as the command did: the docs' quotes of the report are regenerated from it
+    from drill_env.continuation.diagram import diagram_lines
+
+    assert printed == "\n".join(diagram_lines(doc)) + "\n"
+    assert diagram_lines(doc) == field_diagram.summary_lines()
 
 
 def test_bad_parameter_is_named(capsys):
