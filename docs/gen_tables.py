@@ -36,12 +36,85 @@ BLOCK = re.compile(
 list item) has its lines indented alike."""
 
 
+def _this_checkout() -> None:
+    """Import the packages of this checkout (not another one an editable install points to)."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+
+
 def bench_training(result: dict[str, Any]) -> list[str]:
     """``bench --suite training``'s tables (:func:`agents.bench.training_report_lines`)."""
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from agents.bench import training_report_lines
 
     return training_report_lines(result["training"])
+
+
+def bench_simulator(result: dict[str, Any]) -> list[str]:
+    """``bench --suite simulator``'s table (:func:`drill_env.bench.simulator_report_lines`)."""
+    _this_checkout()
+    from drill_env.bench import simulator_report_lines
+
+    return simulator_report_lines(result["simulator"])
+
+
+def bench_continuation(result: dict[str, Any]) -> list[str]:
+    """``bench --suite continuation``'s diagram against the sweep (``continuation.bench.continuation_report_lines``)."""
+    _this_checkout()
+    from drill_env.continuation.bench import continuation_report_lines
+
+    return continuation_report_lines(result["continuation"])
+
+
+def bench_map(result: dict[str, Any]) -> list[str]:
+    """The field map against its grid check (:func:`drill_env.continuation.bench.map_report_lines`).
+
+    From ``bench --suite map``'s file, or ``--suite continuation``'s, which runs the map too.
+    """
+    _this_checkout()
+    from drill_env.continuation.bench import map_report_lines
+
+    return map_report_lines(result["map"] if "map" in result else result["continuation"]["stability_map"])
+
+
+def bench_rig_map(result: dict[str, Any]) -> list[str]:
+    """The calibrated rig's map with and without the stall rule (``continuation.bench.rig_map_report_lines``)."""
+    _this_checkout()
+    from drill_env.continuation.bench import rig_map_report_lines
+
+    return rig_map_report_lines(result["rig_map"])
+
+
+def bench_envs(result: dict[str, Any]) -> list[str]:
+    """``bench --suite envs``'s table (:func:`drill_env.envs.bench.env_report_lines`)."""
+    _this_checkout()
+    from drill_env.envs.bench import env_report_lines
+
+    return env_report_lines(result["envs"])
+
+
+def bench_wave(result: dict[str, Any]) -> list[str]:
+    """``bench --suite wave``'s table and lines (:func:`drill_env.bench.wave_report_lines`)."""
+    _this_checkout()
+    from drill_env.bench import wave_report_lines
+
+    return wave_report_lines(result["wave"])
+
+
+def bench_rigid_top(result: dict[str, Any]) -> list[str]:
+    """``bench --suite rigid-top``'s table and ratios (:func:`drill_env.bench.rigid_top_report_lines`)."""
+    _this_checkout()
+    from drill_env.bench import rigid_top_report_lines
+
+    return rigid_top_report_lines(result["rigid-top"])
+
+
+def bench_calibration(result: dict[str, Any]) -> list[str]:
+    """``bench --suite calibration``'s table (:func:`drill_env.calibration.bench.calibration_report_lines`)."""
+    _this_checkout()
+    from drill_env.calibration.bench import calibration_report_lines
+
+    return calibration_report_lines(result["calibration"])
 
 
 def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
@@ -95,6 +168,14 @@ def free_run_cv(*results: dict[str, Any]) -> list[str]:
 
 GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
+    "bench-simulator": bench_simulator,
+    "bench-continuation": bench_continuation,
+    "bench-map": bench_map,
+    "bench-rig-map": bench_rig_map,
+    "bench-envs": bench_envs,
+    "bench-wave": bench_wave,
+    "bench-rigid-top": bench_rigid_top,
+    "bench-calibration": bench_calibration,
     "offpolicy-seeds": offpolicy_seeds,
     "free-run-cv": free_run_cv,
 }

@@ -26,7 +26,14 @@ from drill_env.io import atomic_write_text
 from drill_env.params import preset
 from drill_env.timing import best_time
 
-__all__ = ["run_simulator_bench", "run_rigid_top_bench", "run_wave_bench"]
+__all__ = [
+    "run_simulator_bench",
+    "run_rigid_top_bench",
+    "run_wave_bench",
+    "simulator_report_lines",
+    "rigid_top_report_lines",
+    "wave_report_lines",
+]
 
 PERIOD_RTOL = 1e-4
 WOB = 3.0e4
@@ -154,7 +161,7 @@ def run_simulator_bench(json_path: str | None = None, quick: bool = False) -> di
         "one_string_stick_slip": {"wob_N": STICK_SLIP_WOB, "ours": stick_slip_rate, "floor": stick_slip_floor},
         "call_overhead_us": {"kernel": raw_overhead * 1e6, "simulate_batch": wrapper_overhead * 1e6},
     }
-    _print_table(figures)
+    print("\n".join(simulator_report_lines(figures)))
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
@@ -202,7 +209,12 @@ def _numba_threads() -> int:
     return int(numba.config.NUMBA_NUM_THREADS)
 
 
-def _print_table(f: dict[str, Any]) -> None:
+def simulator_report_lines(f: dict[str, Any]) -> list[str]:
+    """The simulator table as markdown, from :func:`run_simulator_bench`'s figures (``bench --json``'s ``simulator``).
+
+    What ``bench --suite simulator`` prints, and what the docs' generated simulator table is
+    (``docs/gen_tables.py``): the measures padded to one width a column, then the machine.
+    """
     t_end = f["t_end_s"]
     rows = [
         ("settled period, field 30 kN (s)", f"{f['period_reference_s']:.6f} (DOP853 rtol 1e-11)", "", ""),
@@ -273,13 +285,13 @@ def _print_table(f: dict[str, Any]) -> None:
     widths = [max(len(r[i]) for r in rows) for i in range(4)]
     header = ("measure", "value", "accuracy", "ratio")
     widths = [max(w, len(h)) for w, h in zip(widths, header)]
-    line = "| " + " | ".join(h.ljust(w) for h, w in zip(header, widths)) + " |"
-    print(line)
-    print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
-    for r in rows:
-        print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
+    lines = [
+        "| " + " | ".join(h.ljust(w) for h, w in zip(header, widths)) + " |",
+        "|" + "|".join("-" * (w + 2) for w in widths) + "|",
+    ]
+    lines += ["| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |" for r in rows]
     m = f["machine"]
-    print(f"\n{m['cpus']} CPUs, numba threads {m['numba_threads']}, Python {m['python']}")
+    return [*lines, "", f"{m['cpus']} CPUs, numba threads {m['numba_threads']}, Python {m['python']}"]
 
 
 CLOSED_LOOP_S = 200.0
@@ -346,23 +358,6 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
             row["special_points"] = {s.label: s.value for s in diagram.special_points}
         rows[name] = row
     a, b = rows["rigid top (preset)"], rows["stiff springs"]
-    print(
-        "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) "
-        f"| simulate {CLOSED_LOOP_S:g} s | closed loop {CLOSED_LOOP_S:g} s at {RIGID_TOP_WOB:g} N, sampled at 1 kHz "
-        "| stick fraction, period "
-        "| DrillRigCalibrated-v0 steps/s |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
-    for name, r in rows.items():
-        sp = r.get("special_points", {})
-        points = " / ".join(f"{sp[k]:.1f}" if k in sp else "-" for k in ("F2", "GR-SL", "H", "BEB"))
-        cont = f"{r['continuation_s']:.1f} s" if "continuation_s" in r else "(not run: --quick)"
-        period = f"{r['period_s']:.3f} s" if r["period_s"] else "-"
-        print(
-            f"| {name} | {r['bodies']}, {r['time_step_s'] * 1e3:g} ms | {cont} | {points} | {r['simulate_s']:.3f} s "
-            f"| {r['closed_loop_s']:.3f} s "
-            f"| {r['stick_fraction']:.3f}, {period} | {r['env_steps_per_s']:.0f} |"
-        )
     ratio = {
         "simulate": b["simulate_s"] / a["simulate_s"],
         "closed_loop": b["closed_loop_s"] / a["closed_loop_s"],
@@ -370,12 +365,46 @@ def run_rigid_top_bench(quick: bool = False) -> dict[str, Any]:
     }
     if "continuation_s" in b:
         ratio["continuation"] = b["continuation_s"] / a["continuation_s"]
-    print(
-        "\nrigid over stiff: "
-        + ", ".join(f"{k.replace('_', ' ')} {v:.1f}x faster" for k, v in ratio.items())
-        + " (target: continuation <= 20 s)"
-    )
-    return {"rows": rows, "speedup": ratio}
+    figures = {
+        "rows": rows,
+        "speedup": ratio,
+        "closed_loop_simulated_s": CLOSED_LOOP_S,
+        "closed_loop_wob_N": RIGID_TOP_WOB,
+    }
+    print("\n".join(rigid_top_report_lines(figures)))
+    return figures
+
+
+def rigid_top_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The rigid-top table, ratios, from :func:`run_rigid_top_bench`'s figures (``bench --json``'s ``rigid-top``).
+
+    What ``bench --suite rigid-top`` prints, and what the docs' generated table is (``docs/gen_tables.py``).
+    """
+    sim_s, wob = figures["closed_loop_simulated_s"], figures["closed_loop_wob_N"]
+    lines = [
+        "| rig-calibrated | bodies, step | continuation 0-1000 N | F2 / GR-SL / H / BEB (N) "
+        f"| simulate {sim_s:g} s | closed loop {sim_s:g} s at {wob:g} N, sampled at 1 kHz "
+        "| stick fraction, period "
+        "| DrillRigCalibrated-v0 steps/s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in figures["rows"].items():
+        sp = r.get("special_points", {})
+        points = " / ".join(f"{sp[k]:.1f}" if k in sp else "-" for k in ("F2", "GR-SL", "H", "BEB"))
+        cont = f"{r['continuation_s']:.1f} s" if "continuation_s" in r else "(not run: --quick)"
+        period = f"{r['period_s']:.3f} s" if r["period_s"] else "-"
+        lines.append(
+            f"| {name} | {r['bodies']}, {r['time_step_s'] * 1e3:g} ms | {cont} | {points} | {r['simulate_s']:.3f} s "
+            f"| {r['closed_loop_s']:.3f} s "
+            f"| {r['stick_fraction']:.3f}, {period} | {r['env_steps_per_s']:.0f} |"
+        )
+    return [
+        *lines,
+        "",
+        "rigid over stiff: "
+        + ", ".join(f"{k.replace('_', ' ')} {v:.1f}x faster" for k, v in figures["speedup"].items())
+        + " (target: continuation <= 20 s)",
+    ]
 
 
 def _changes(q: Any, base: Any) -> dict[str, float]:
@@ -390,6 +419,10 @@ PUBLISHED_WAVE_SOLVER = {
     "time_step_s": 1.85e-3,
 }
 """What a published solver reports for itself (not measured here): its rate per cell is what the target names."""
+
+
+WAVE_SINGLE_ROW = "Well A, 10 m cells, stick-slip (one core)"
+"""The wave bench's row every other row is compared with."""
 
 
 def run_wave_bench(quick: bool = False) -> dict[str, Any]:
@@ -446,7 +479,7 @@ def run_wave_bench(quick: bool = False) -> dict[str, Any]:
     pub_ns = 1e9 / (pub["real_time_factor"] * pub["cells"] / pub["time_step_s"])
     rows = {
         "lumped four-disk field string (one core)": {"real_time_factor": t_sim / lumped_s},
-        "Well A, 10 m cells, stick-slip (one core)": {
+        WAVE_SINGLE_ROW: {
             "real_time_factor": t_sim / single_s,
             "ns_per_cell_update": 1e9 * single_s / cell_updates,
             "cells": grid.n,
@@ -458,26 +491,41 @@ def run_wave_bench(quick: bool = False) -> dict[str, Any]:
         },
         pub["name"]: {"real_time_factor": pub["real_time_factor"], "ns_per_cell_update": pub_ns, "cells": pub["cells"]},
     }
-    single = rows["Well A, 10 m cells, stick-slip (one core)"]
-    batch = rows[f"{n_batch} wells batched ({numba.config.NUMBA_NUM_THREADS} threads), aggregate"]
-    print(f"| {t_sim:g} s simulated | real time x | ns per cell update | against Well A on one core |")
-    print("|---|---|---|---|")
+    reset_ms = 1e3 * float(np.mean(resets)) if resets else 0.0
+    rows["DrillStringWave-v0"] = {"steps_per_s": env_rate, "reset_ms": reset_ms, "resets": len(resets)}
+    figures = {"rows": rows, "simulated_s": t_sim}
+    print("\n".join(wave_report_lines(figures)))
+    return figures
+
+
+def wave_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The wave table, env rate and targets, from :func:`run_wave_bench`'s figures (``bench --json``'s ``wave``).
+
+    What ``bench --suite wave`` prints, and what the docs' generated table is (``docs/gen_tables.py``).
+    """
+    rows = {k: r for k, r in figures["rows"].items() if k != "DrillStringWave-v0"}
+    single = rows[WAVE_SINGLE_ROW]
+    batch = next(r for k, r in rows.items() if " wells batched (" in k)
+    pub_ns = rows[PUBLISHED_WAVE_SOLVER["name"]]["ns_per_cell_update"]
+    env = figures["rows"]["DrillStringWave-v0"]
+    lines = [
+        f"| {figures['simulated_s']:g} s simulated | real time x | ns per cell update | against Well A on one core |",
+        "|---|---|---|---|",
+    ]
     for name, r in rows.items():
         ns = f"{r['ns_per_cell_update']:.2f}" if "ns_per_cell_update" in r else ""
-        print(
+        lines.append(
             f"| {name} | {r['real_time_factor']:,.0f} | {ns} "
             f"| {r['real_time_factor'] / single['real_time_factor']:.2f} |"
         )
-    reset_ms = 1e3 * float(np.mean(resets)) if resets else 0.0
-    print(
-        f"\nDrillStringWave-v0 (Well A, setpoint mode, 0.1 s control period): {env_rate:,.0f} steps/s (target 3,000); "
-        f"{len(resets)} resets, {reset_ms:.0f} ms each (a new target's stick-slip start simulates its warm-up once)"
-    )
-    rows["DrillStringWave-v0"] = {"steps_per_s": env_rate, "reset_ms": reset_ms}
-    print(
+    return [
+        *lines,
+        "",
+        f"DrillStringWave-v0 (Well A, setpoint mode, 0.1 s control period): {env['steps_per_s']:,.0f} steps/s "
+        f"(target 3,000); {env['resets']} resets, {env['reset_ms']:.0f} ms each (a new target's stick-slip start "
+        "simulates its warm-up once)",
         f"targets: Well A at 10 m >= 1000x real time on one core ({single['real_time_factor']:,.0f}x); 64 wells "
         f">= 4x that in aggregate ({batch['real_time_factor'] / single['real_time_factor']:.1f}x); "
         "cost per cell update "
-        f"{pub_ns / single['ns_per_cell_update']:.1f}x below the published solver's own figure"
-    )
-    return {"rows": rows}
+        f"{pub_ns / single['ns_per_cell_update']:.1f}x below the published solver's own figure",
+    ]

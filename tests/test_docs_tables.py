@@ -72,3 +72,168 @@ def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
 def test_bad_blocks_are_refused_by_name(marker, message):
     with pytest.raises(ValueError, match=message):
         gen_tables.regenerate(f"{marker}\n<!-- /generated -->\n", "page.md")
+
+
+# The bench suites' formatters, which the suites print and docs/gen_tables.py writes into the
+# pages: checked on figures dicts of the shape each suite returns (no timing runs here).
+
+
+def test_the_simulator_table_leaves_out_the_cold_rows_of_a_quick_run():
+    from drill_env.bench import simulator_report_lines
+
+    figures = {
+        "first_call_s": {"cold_cache": None, "warm_cache": 0.9, "env_cold_cache": None, "env_warm_cache": 1.3},
+        "machine": {"cpus": 2, "python": "3.12.0", "numba_threads": 2},
+        "t_end_s": 200.0,
+        "period_reference_s": 7.06401,
+        "scipy": {"rtol": 1e-4, "period_rel_error": 5.9e-6, "wall_s": 0.09},
+        "ours": {"time_step_s": 0.25, "period_rel_error": 4.5e-5, "wall_s": 0.0003},
+        "speedup_vs_scipy": 300.0,
+        "throughput_substeps_per_s": {"1": 25e6, "64": 100e6, "1024": 100e6},
+        "plain_rk4_substeps_per_s": 12.5e6,
+        "call_overhead_us": {"kernel": 3.6, "simulate_batch": 22.1},
+    }
+    lines = simulator_report_lines(figures)
+    assert len({len(line) for line in lines[: lines.index("")]}) == 1  # padded to one width
+    text = "\n".join(lines)
+    assert "empty JIT cache" not in text and "scalar kernel" not in text and "stick-slip" not in text
+    assert "| batched, 64 strings" in text and "| 4.0x one string " in text
+    assert "| ours 2.0x it on one string (target >= 6x) |" in text
+    assert lines[-1] == "2 CPUs, numba threads 2, Python 3.12.0"
+
+
+def test_the_continuation_table_says_none_without_a_window():
+    from drill_env.continuation.bench import continuation_report_lines
+
+    figures = {
+        "continuation_s": 7.04,
+        "special_points": {"BEB": 26666.67, "H": 29931.281},
+        "window": None,
+        "brute_force": {
+            "window": [27310.0, 29960.0],
+            "n_wob": 4001,
+            "simulations": 8002,
+            "spacing_N": 10.0,
+            "wall_s": 8.4,
+        },
+        "speedup": 1.19,
+    }
+    lines = continuation_report_lines(figures)
+    assert lines[2] == "| continuation | 7.0 s | none | - |"
+    assert lines[3] == (
+        "| brute-force sweep, 8002 batched 600 s simulations | 8.4 s (1.2x the continuation) | 27310 .. 29960 | 10 N |"
+    )
+    assert lines[-1] == "special points: BEB 26666.67 N, H 29931.28 N"
+    figures["window"] = [27301.886, 29931.281]
+    assert "| 27301.89 .. 29931.28 | Newton tolerance |" in continuation_report_lines(figures)[2]
+
+
+def test_the_map_tables_come_from_their_figures():
+    from drill_env.continuation.bench import map_report_lines, rig_map_report_lines
+
+    field = {
+        "map_s": 79.1,
+        "curves": {"H": 100, "F1": 50, "BEB": 20, "GR-SL": 80, "F2": 60},
+        "n_curves": 5,
+        "grid_n": 30,
+        "grid_settle_s": 2070.0,
+        "grid_s": 47.8,
+        "grid_agreement": 1.0,
+        "grid_disagreements_near_curves": True,
+        "line_check_max_difference_N": 9.5e-9,
+    }
+    lines = map_report_lines(field)
+    assert "| two-parameter continuation, 5 curves (H, F1, BEB, GR-SL, F2) and regions | 79.1 s" in lines[2]
+    assert "(2700 batched runs of 2070 s) | 47.8 s (0.60x the map) | agrees on 100.00 % of cells" in lines[3]
+    row = {"map_s": 24.7, "diagram_s": 12.9, "curves": {"H": 152}, "curve_s": {"H": 1.62}, "stops": {"H": ["a", "b"]}}
+    rig = {"rows": {"without the stall rule": {**row, "map_s": 32.3}, "stall rule (default)": row}}
+    lines = rig_map_report_lines({**rig, "speedup": 32.3 / 24.7, "region_difference": 0.0})
+    assert lines[2:4] == [
+        "| without the stall rule | 32.3 s | 12.9 s | H 152 (1.6 s) |",
+        "| stall rule (default) | 24.7 s | 12.9 s | H 152 (1.6 s) |",
+    ]
+    assert lines[5].startswith("stall rule: 1.31x faster") and lines[6:] == ["  H: a; b"]
+
+
+def test_the_env_table_puts_each_vector_size_beside_its_sync_env():
+    from drill_env.envs.bench import env_report_lines
+
+    figures = {
+        "single_env_steps_per_s": 50_000.0,
+        "cartpole_steps_per_s": 100_000.0,
+        "bare_kernel_steps_per_s": 250_000.0,
+        "vector": {"64": {"native_env_steps_per_s": 400_000.0, "sync_env_steps_per_s": 20_000.0}},
+        "control_period_s": 0.25,
+        "substeps": 10,
+        "time_step_s": 0.025,
+        "throughput_256": 500_000.0,
+        "loaded_256": 250_000.0,
+    }
+    lines = env_report_lines(figures)
+    assert lines[0] == "control period 0.25 s = 10 integrator steps of 0.025 s"
+    assert "| single env via gym.make (default wrappers) | 50,000 | target >= 60,000; the API costs 5.0x" in lines[3]
+    assert lines[6:8] == [
+        "| native vector env, 64 envs | 400,000 | 20x SyncVectorEnv |",
+        "| SyncVectorEnv, 64 envs | 20,000 |  |",
+    ]
+    assert lines[8].endswith("| 250,000 | 2.0x slower than idle (target <= 3x) |")
+
+
+def test_the_wave_table_compares_every_row_with_one_well_on_one_core():
+    from drill_env.bench import PUBLISHED_WAVE_SOLVER, WAVE_SINGLE_ROW, wave_report_lines
+
+    rows = {
+        "lumped": {"real_time_factor": 80_000.0},
+        WAVE_SINGLE_ROW: {"real_time_factor": 2_000.0, "ns_per_cell_update": 6.0},
+        "64 wells batched (3 threads), aggregate": {"real_time_factor": 4_000.0, "ns_per_cell_update": 3.0},
+        PUBLISHED_WAVE_SOLVER["name"]: {"real_time_factor": 200.0, "ns_per_cell_update": 27.0},
+        "DrillStringWave-v0": {"steps_per_s": 5_000.0, "reset_ms": 30.2, "resets": 5},
+    }
+    lines = wave_report_lines({"rows": rows, "simulated_s": 120.0})
+    assert lines[0].startswith("| 120 s simulated |") and len(lines) == 2 + 4 + 3
+    assert lines[4] == "| 64 wells batched (3 threads), aggregate | 4,000 | 3.00 | 2.00 |"
+    assert "5,000 steps/s (target 3,000); 5 resets, 30 ms each" in lines[-2]
+    assert "(2,000x); 64 wells >= 4x that in aggregate (2.0x); cost per cell update 4.5x below" in lines[-1]
+
+
+def test_the_rigid_top_table_of_a_quick_run_has_no_stiff_continuation():
+    from drill_env.bench import rigid_top_report_lines
+
+    row = {"bodies": 2, "time_step_s": 1e-3, "closed_loop_s": 0.1, "stick_fraction": 0.217, "period_s": 0.226}
+    row |= {"simulate_s": 0.028, "env_steps_per_s": 72824.4, "continuation_s": 3.1, "special_points": {"F2": 621.1}}
+    stiff = {**row, "bodies": 4, "time_step_s": 1e-4, "period_s": None}
+    del stiff["continuation_s"], stiff["special_points"]
+    figures = {"rows": {"rigid top (preset)": row, "stiff springs": stiff}, "speedup": {"simulate": 7.2}}
+    lines = rigid_top_report_lines({**figures, "closed_loop_simulated_s": 200.0, "closed_loop_wob_N": 700.0})
+    assert "| simulate 200 s | closed loop 200 s at 700 N, sampled at 1 kHz |" in lines[0]
+    assert (
+        lines[2]
+        == "| rigid top (preset) | 2, 1 ms | 3.1 s | 621.1 / - / - / - | 0.028 s | 0.100 s | 0.217, 0.226 s | 72824 |"
+    )
+    assert "| (not run: --quick) | - / - / - / - |" in lines[3] and "| 0.217, - |" in lines[3]
+    assert lines[-1] == "rigid over stiff: simulate 7.2x faster (target: continuation <= 20 s)"
+
+
+def test_the_calibration_table_gives_each_whole_calibration_its_steps():
+    from drill_env.calibration.bench import calibration_report_lines
+
+    figures = {
+        "replay_ms": 6.1,
+        "scipy_replay_ms": 3600.0,
+        "batch24_ms": 111.2,
+        "replay_record_s": 16.0,
+        "replay_max_bit_speed_gap_rad_s": 0.0012,
+    }
+    quick = calibration_report_lines(figures)
+    assert len(quick) == 2 + 3 and "| 590x faster (max bit-speed gap 0.001 rad/s)" in quick[3]
+    steps = {"replay_fits_s": 21.4, "cross_validation_s": 23.5, "posterior_s": 151.0, "closed_loop_s": 6.9}
+    run = {"record_s": 16.0, "laws": 5, "blocks": 3, "preset_laws": False, "total_s": 204.0, "timings_s": steps}
+    runs = {"short": run, "preset": {**run, "record_s": 36.2, "laws": 4, "preset_laws": True, "total_s": 102.0}}
+    lines = calibration_report_lines({**figures, "runs": runs, "continuation_s": 9.1})
+    assert len(lines) == 2 + 3 + 2 * 5 + 1 and len({len(line) for line in lines}) == 1
+    cells = {tuple(c.strip() for c in line.split("|")[1:-1]) for line in lines}
+    assert ("calibrate, 36 s record, preset's laws: cross-validation (4 laws x 3 blocks)", "23.5 s", "") in cells
+    total = "whole calibration with posterior, 36 s record, preset's laws"
+    assert (total, "102.0 s", "0.85x the 120 s target; 0.50x the 16 s record") in cells
+    assert ("whole calibration with posterior, 16 s record", "204.0 s", "1.70x the 120 s target") in cells
+    assert lines[-1].startswith("| continuation of the calibrated rig in WOB ")

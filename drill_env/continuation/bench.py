@@ -23,7 +23,15 @@ from drill_env.dynamics.model import equilibrium_state, initial_state, simulate_
 from drill_env.io import atomic_write_text
 from drill_env.params import preset
 
-__all__ = ["run_continuation_bench", "brute_force_window", "run_map_bench", "run_rig_map_bench"]
+__all__ = [
+    "run_continuation_bench",
+    "brute_force_window",
+    "run_map_bench",
+    "run_rig_map_bench",
+    "continuation_report_lines",
+    "map_report_lines",
+    "rig_map_report_lines",
+]
 
 
 def brute_force_window(spacing: float, lo: float = 0.0, hi: float = 40000.0, t_settle: float = 300.0) -> dict[str, Any]:
@@ -77,26 +85,37 @@ def run_continuation_bench(json_path: str | None = None, quick: bool = False) ->
         "brute_force": {**brute, "spacing_N": spacing, "wall_s": t_brute},
         "speedup": t_brute / t_cont,
     }
-    print("| method | wall time | window (N) | resolution |")
-    print("|---|---|---|---|")
-    print(
-        f"| continuation, whole diagram (5 special points) | {t_cont:.1f} s (target < 60 s) | "
-        f"{w['min']:.2f} .. {w['max']:.2f} | Newton tolerance |"
-        if w
-        else f"| continuation | {t_cont:.1f} s | none | - |"
-    )
-    bw = brute["window"]
-    window_text = f"{bw[0]:.0f} .. {bw[1]:.0f}" if bw else "none"
-    print(
-        f"| brute-force sweep, {brute['simulations']} batched 600 s simulations | {t_brute:.1f} s "
-        f"({figures['speedup']:.1f}x the continuation) | {window_text} | {spacing:g} N |"
-    )
-    print("\nspecial points: " + ", ".join(f"{k} {v:.2f} N" for k, v in figures["special_points"].items()))
+    print("\n".join(continuation_report_lines(figures)))
     if not quick:  # the map has its own quick check in the test suite
         figures["stability_map"] = run_map_bench()
     if json_path:
         atomic_write_text(json_path, json.dumps(figures, indent=2) + "\n")
     return figures
+
+
+def continuation_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The continuation table and its special points, from :func:`run_continuation_bench`'s figures.
+
+    What ``bench --suite continuation`` prints before the map (``bench --json``'s
+    ``continuation``), and what the docs' generated table is (``docs/gen_tables.py``).
+    """
+    t_cont, w, brute = figures["continuation_s"], figures["window"], figures["brute_force"]
+    lines = [
+        "| method | wall time | window (N) | resolution |",
+        "|---|---|---|---|",
+        f"| continuation, whole diagram (5 special points) | {t_cont:.1f} s (target < 60 s) | "
+        f"{w[0]:.2f} .. {w[1]:.2f} | Newton tolerance |"
+        if w
+        else f"| continuation | {t_cont:.1f} s | none | - |",
+    ]
+    bw = brute["window"]
+    window_text = f"{bw[0]:.0f} .. {bw[1]:.0f}" if bw else "none"
+    lines.append(
+        f"| brute-force sweep, {brute['simulations']} batched 600 s simulations | {brute['wall_s']:.1f} s "
+        f"({figures['speedup']:.1f}x the continuation) | {window_text} | {brute['spacing_N']:g} N |"
+    )
+    points = ", ".join(f"{k} {v:.2f} N" for k, v in figures["special_points"].items())
+    return [*lines, "", "special points: " + points]
 
 
 def run_map_bench(quick: bool = False) -> dict[str, Any]:
@@ -113,7 +132,9 @@ def run_map_bench(quick: bool = False) -> dict[str, Any]:
     figures = {
         "map_s": t_map,
         "curves": {c.label: len(c.points) for c in smap.curves},
+        "n_curves": len(smap.curves),
         "grid_n": n,
+        "grid_settle_s": g["settle_s"],
         "grid_s": g["seconds"],
         "grid_agreement": g["agreement"],
         "grid_disagreements_near_curves": g["all_disagreements_near_curves"],
@@ -121,19 +142,29 @@ def run_map_bench(quick: bool = False) -> dict[str, Any]:
     }
     box = f"WOB {x_range[0] / 1e3:g}-{x_range[1] / 1e3:g} kN x torque {y_range[0] / 1e3:g}-{y_range[1] / 1e3:g} kN m"
     print(f"\n### stability map, field preset, {box}\n")
-    print("| method | wall time | result |")
-    print("|---|---|---|")
-    print(
-        f"| two-parameter continuation, {len(smap.curves)} curves ({', '.join(figures['curves'])}) and regions "
-        f"| {t_map:.1f} s (target <= 120 s) | curves to Newton tolerance; at 3200 N m within "
-        f"{figures['line_check_max_difference_N']:.1e} N of the one-parameter points |"
-    )
-    print(
-        f"| brute-force grid, {n} x {n} cells x 3 starts ({3 * n * n} batched runs of {g['settle_s']:.0f} s) "
-        f"| {g['seconds']:.1f} s ({g['seconds'] / t_map:.2f}x the map) | agrees on {100 * g['agreement']:.2f} % "
-        f"of cells; every disagreement within one cell of a curve: {g['all_disagreements_near_curves']} |"
-    )
+    figures.update(x_range=list(x_range), y_range=list(y_range))
+    print("\n".join(map_report_lines(figures)))
     return figures
+
+
+def map_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The stability map's table (the map against its grid check), from :func:`run_map_bench`'s figures.
+
+    What ``bench --suite map`` prints under its heading (``bench --json``'s ``map``, or the
+    ``continuation`` suite's ``stability_map``), and what the docs' generated table is
+    (``docs/gen_tables.py``).
+    """
+    t_map, n, grid_s, settle = figures["map_s"], figures["grid_n"], figures["grid_s"], figures["grid_settle_s"]
+    return [
+        "| method | wall time | result |",
+        "|---|---|---|",
+        f"| two-parameter continuation, {figures['n_curves']} curves ({', '.join(figures['curves'])}) and regions "
+        f"| {t_map:.1f} s (target <= 120 s) | curves to Newton tolerance; at 3200 N m within "
+        f"{figures['line_check_max_difference_N']:.1e} N of the one-parameter points |",
+        f"| brute-force grid, {n} x {n} cells x 3 starts ({3 * n * n} batched runs of {settle:.0f} s) "
+        f"| {grid_s:.1f} s ({grid_s / t_map:.2f}x the map) | agrees on {100 * figures['grid_agreement']:.2f} % "
+        f"of cells; every disagreement within one cell of a curve: {figures['grid_disagreements_near_curves']} |",
+    ]
 
 
 RIG_MAP_BOX = ((450.0, 850.0), (3.0, 12.0))
@@ -174,16 +205,35 @@ def run_rig_map_bench() -> dict[str, Any]:
     keys = set(old["regions"]) | set(new["regions"])
     worst = max(abs(old["regions"].get(k, 0.0) - new["regions"].get(k, 0.0)) for k in keys)
     print(f"\n### one map of rig-calibrated, WOB {x_range[0]:g}-{x_range[1]:g} N x {y_range[0]:g}-{y_range[1]:g} V\n")
-    print("| branches | map | of which the one-parameter diagram | points per curve (seconds) |")
-    print("|---|---|---|---|")
-    for name, r in rows.items():
+    figures = {
+        "rows": rows,
+        "speedup": old["map_s"] / new["map_s"],
+        "region_difference": worst,
+        "wob_range_N": list(x_range),
+        "voltage_range_V": list(y_range),
+    }
+    print("\n".join(rig_map_report_lines(figures)))
+    return figures
+
+
+def rig_map_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The rig map's table with and without the stall rule, from :func:`run_rig_map_bench`'s figures.
+
+    What ``bench --suite continuation`` (or ``map``) prints under its heading for the
+    calibrated rig (``bench --json``'s ``rig_map``): the table, the ratio and why each branch
+    of the default run ended; and what the docs' generated table is (``docs/gen_tables.py``).
+    """
+    lines = [
+        "| branches | map | of which the one-parameter diagram | points per curve (seconds) |",
+        "|---|---|---|---|",
+    ]
+    for name, r in figures["rows"].items():
         curves = ", ".join(f"{k} {n} ({r['curve_s'][k]:.1f} s)" for k, n in r["curves"].items())
-        print(f"| {name} | {r['map_s']:.1f} s | {r['diagram_s']:.1f} s | {curves} |")
-    ratio = old["map_s"] / new["map_s"]
-    print(
-        f"\nstall rule: {ratio:.2f}x faster (target: one posterior draw <= 30 s); regions' area fractions "
-        f"agree within {worst:.1e} of the box"
-    )
-    for label, reasons in new["stops"].items():
-        print(f"  {label}: {'; '.join(reasons)}")
-    return {"rows": rows, "speedup": ratio, "region_difference": worst}
+        lines.append(f"| {name} | {r['map_s']:.1f} s | {r['diagram_s']:.1f} s | {curves} |")
+    lines += [
+        "",
+        f"stall rule: {figures['speedup']:.2f}x faster (target: one posterior draw <= 30 s); regions' area fractions "
+        f"agree within {figures['region_difference']:.1e} of the box",
+    ]
+    stops = figures["rows"]["stall rule (default)"]["stops"]
+    return lines + [f"  {label}: {'; '.join(reasons)}" for label, reasons in stops.items()]

@@ -12,7 +12,7 @@ from drill_env.dynamics.model import batch_kernel
 from drill_env.envs.config import env_config
 from drill_env.envs.core import DrillBatch
 
-__all__ = ["run_env_bench"]
+__all__ = ["run_env_bench", "env_report_lines"]
 
 ENV_ID = "drill_env/DrillString-v0"
 
@@ -82,20 +82,14 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
             cartpole.reset()
 
     cart = _rate(cart_step, 10 * n_steps)
-    rows = [
-        (
-            "single env via gym.make (default wrappers)",
-            single,
-            f"target >= 60,000; the API costs {bare / single:.1f}x the bare kernel's time",
-        ),
-        ("CartPole-v1 via gym.make, same run", cart, f"drill_env single env is {single / cart:.2f}x (target >= 0.4x)"),
-    ]
-    rows.append(("bare kernel, same simulated time", bare, ""))
     figures: dict[str, Any] = {
         "single_env_steps_per_s": single,
         "cartpole_steps_per_s": cart,
         "bare_kernel_steps_per_s": bare,
         "vector": {},
+        "control_period_s": cfg.control_period,
+        "substeps": cfg.substeps,
+        "time_step_s": cfg.time_step,
     }
     for n in (64, 256):
         native = gym.make_vec(ENV_ID, num_envs=n)
@@ -106,29 +100,59 @@ def run_env_bench(quick: bool = False) -> dict[str, Any]:
         sync.reset(seed=0)
         sync_rate = _rate(lambda sync=sync, acts=acts: sync.step(acts), max(5, n_steps // 100), repeats=1) * n
         figures["vector"][str(n)] = {"native_env_steps_per_s": native_rate, "sync_env_steps_per_s": sync_rate}
-        rows.append(
-            (
-                f"native vector env, {n} envs",
-                native_rate,
-                f"{native_rate / sync_rate:.0f}x SyncVectorEnv" + (" (target >= 400,000)" if n == 256 else ""),
-            )
-        )
-        rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
     figures["throughput_256"] = figures["vector"]["256"]["native_env_steps_per_s"]
     # under load: another process keeps every core busy (a second training run, say)
     loaded = _under_load(lambda: _native_rate(256, rng, max(20, n_steps // 10)))
     figures["loaded_256"] = loaded
+    print("\n".join(env_report_lines(figures)))
+    return figures
+
+
+def env_report_lines(figures: dict[str, Any]) -> list[str]:
+    """The environment table, from :func:`run_env_bench`'s figures (``bench --json``'s ``envs``).
+
+    What ``bench --suite envs`` prints, and what the docs' generated table is (``docs/gen_tables.py``).
+    """
+    single, cart, bare = (
+        figures["single_env_steps_per_s"],
+        figures["cartpole_steps_per_s"],
+        figures["bare_kernel_steps_per_s"],
+    )
+    rows = [
+        (
+            "single env via gym.make (default wrappers)",
+            single,
+            f"target >= 60,000; the API costs {bare / single:.1f}x the bare kernel's time",
+        ),
+        ("CartPole-v1 via gym.make, same run", cart, f"drill_env single env is {single / cart:.2f}x (target >= 0.4x)"),
+        ("bare kernel, same simulated time", bare, ""),
+    ]
+    for n, v in figures["vector"].items():
+        native_rate, sync_rate = v["native_env_steps_per_s"], v["sync_env_steps_per_s"]
+        rows.append(
+            (
+                f"native vector env, {n} envs",
+                native_rate,
+                f"{native_rate / sync_rate:.0f}x SyncVectorEnv" + (" (target >= 400,000)" if n == "256" else ""),
+            )
+        )
+        rows.append((f"SyncVectorEnv, {n} envs", sync_rate, ""))
     rows.append(
         (
             "native vector env, 256 envs, every core busy elsewhere",
-            loaded,
-            f"{figures['throughput_256'] / loaded:.1f}x slower than idle (target <= 3x)",
+            figures["loaded_256"],
+            f"{figures['throughput_256'] / figures['loaded_256']:.1f}x slower than idle (target <= 3x)",
         )
     )
-    print(f"control period {cfg.control_period} s = {cfg.substeps} integrator steps of {cfg.time_step} s")
-    print("| measure | env-steps/s | ratio |")
-    print("|---|---|---|")
-    for name, rate, ratio in rows:
-        print(f"| {name} | {rate:,.0f} | {ratio} |")
-    print(f"\nnative vector env at 256 envs: {figures['throughput_256']:,.0f} env-steps/s (target >= 400,000)")
-    return figures
+    lines = [
+        f"control period {figures['control_period_s']} s = {figures['substeps']} integrator steps of "
+        f"{figures['time_step_s']} s",
+        "| measure | env-steps/s | ratio |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {name} | {rate:,.0f} | {ratio} |" for name, rate, ratio in rows]
+    return [
+        *lines,
+        "",
+        f"native vector env at 256 envs: {figures['throughput_256']:,.0f} env-steps/s (target >= 400,000)",
+    ]
