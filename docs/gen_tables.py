@@ -50,12 +50,32 @@ def bench_training(result: dict[str, Any]) -> list[str]:
     return training_report_lines(result["training"])
 
 
+def _markdown(lines: list[str]) -> list[str]:
+    """A bench's printed lines as a page shows them: the same text, with the blank lines markdown needs.
+
+    A line of text next to a table, or next to another line of text, would run into it
+    (a table needs a blank line before it); an indented line (a detail of the line above)
+    becomes a list item.
+    """
+    out: list[str] = []
+    for line in lines:
+        item = line.startswith("  ") and bool(line.strip())
+        if item:
+            line = "* " + line.strip()
+        if out and out[-1] and line:
+            table, before = line.startswith("|"), out[-1].startswith("|")
+            if table != before or (not table and not (item and out[-1].startswith("* "))):
+                out.append("")
+        out.append(line)
+    return out
+
+
 def bench_simulator(result: dict[str, Any]) -> list[str]:
     """``bench --suite simulator``'s table (:func:`drill_env.bench.simulator_report_lines`)."""
     _this_checkout()
     from drill_env.bench import simulator_report_lines
 
-    return simulator_report_lines(result["simulator"])
+    return _markdown(simulator_report_lines(result["simulator"]))
 
 
 def bench_continuation(result: dict[str, Any]) -> list[str]:
@@ -63,7 +83,7 @@ def bench_continuation(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.continuation.bench import continuation_report_lines
 
-    return continuation_report_lines(result["continuation"])
+    return _markdown(continuation_report_lines(result["continuation"]))
 
 
 def bench_map(result: dict[str, Any]) -> list[str]:
@@ -74,7 +94,7 @@ def bench_map(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.continuation.bench import map_report_lines
 
-    return map_report_lines(result["map"] if "map" in result else result["continuation"]["stability_map"])
+    return _markdown(map_report_lines(result["map"] if "map" in result else result["continuation"]["stability_map"]))
 
 
 def bench_rig_map(result: dict[str, Any]) -> list[str]:
@@ -82,7 +102,7 @@ def bench_rig_map(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.continuation.bench import rig_map_report_lines
 
-    return rig_map_report_lines(result["rig_map"])
+    return _markdown(rig_map_report_lines(result["rig_map"]))
 
 
 def bench_envs(result: dict[str, Any]) -> list[str]:
@@ -90,7 +110,7 @@ def bench_envs(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.envs.bench import env_report_lines
 
-    return env_report_lines(result["envs"])
+    return _markdown(env_report_lines(result["envs"]))
 
 
 def bench_wave(result: dict[str, Any]) -> list[str]:
@@ -98,7 +118,7 @@ def bench_wave(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.bench import wave_report_lines
 
-    return wave_report_lines(result["wave"])
+    return _markdown(wave_report_lines(result["wave"]))
 
 
 def bench_rigid_top(result: dict[str, Any]) -> list[str]:
@@ -106,7 +126,7 @@ def bench_rigid_top(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.bench import rigid_top_report_lines
 
-    return rigid_top_report_lines(result["rigid-top"])
+    return _markdown(rigid_top_report_lines(result["rigid-top"]))
 
 
 def bench_calibration(result: dict[str, Any]) -> list[str]:
@@ -114,7 +134,7 @@ def bench_calibration(result: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.calibration.bench import calibration_report_lines
 
-    return calibration_report_lines(result["calibration"])
+    return _markdown(calibration_report_lines(result["calibration"]))
 
 
 def offpolicy_seeds(result: dict[str, Any]) -> list[str]:

@@ -345,3 +345,98 @@ def test_the_jax_speed_up_quoted_is_the_bench_files():
     for page in ("agents.md", "agents_surface.md"):
         flat = " ".join((ROOT / "docs" / page).read_text().split())
         assert f"ran {ratio} times as fast as" in flat or f"ran it {ratio} times as fast as" in flat, page
+
+
+def _bench(suite: str) -> dict:
+    """The figures of results/bench-SUITE.json (``bench --suite SUITE --json``)."""
+    return json.loads((ROOT / "results" / f"bench-{suite}.json").read_text())
+
+
+def _flat(page: str) -> str:
+    return " ".join((ROOT / "docs" / page).read_text().split())
+
+
+def test_benchmarks_md_quotes_its_result_files():
+    """The sentences of benchmarks.md that quote the simulator, continuation and envs runs."""
+    flat = _flat("benchmarks.md")
+    sim = _bench("simulator")["simulator"]
+    rate = sim["throughput_substeps_per_s"]
+    one, lanes, floor = rate["1"], rate["1024"], sim["plain_rk4_substeps_per_s"]
+    slip = sim["one_string_stick_slip"]
+    ns = 1e9 / one
+    quotes = [
+        f"One string: {one / 1e6:.1f} M substeps/s in the run above (target 25 M).",
+        f"runs {slip['ours'] / 1e6:.1f} M, where the friction law's",
+        f"the lanes take 1024 strings at {lanes / 1e6:.1f} M substeps/s (target 60 M), "
+        f"{lanes / sim['scalar_batch_1024_substeps_per_s']:.2f} times the scalar batch kernel",
+        f"and {lanes / floor:.1f} times the floor's one string",
+        f'"Ours at least 6x the floor on one string": {one / floor:.1f}x on the bench\'s string, '
+        f"{slip['ours'] / slip['floor']:.1f}x in stick–slip",
+        f"{1e9 / floor:.0f} ns a substep in the run above",
+        f"Six times our floor would be {1e9 / floor / 6:.0f} ns",
+        f"our {ns:.0f} ns a substep is {176 / ns:.1f}–{200 / ns:.1f} times faster",
+        f"same accuracy (0.25 s): {sim['speedup_vs_scipy']:.0f}x in the run above (target 300x)",
+        f"the first `simulate` took {sim['first_call_s']['cold_cache']:.1f} s and the first env step "
+        f"{sim['first_call_s']['env_cold_cache']:.1f} s in the simulator run above",
+    ]
+    cont = _bench("continuation")["continuation"]
+    brute = cont["brute_force"]
+    quotes += [
+        f"takes {cont['speedup']:.1f} times as long but places the window's upper end "
+        f"{brute['window'][1] - cont['window'][1]:.0f} N too high",
+    ]
+    envs = _bench("envs")["envs"]
+    quotes.append(
+        f"The single env runs {envs['single_env_steps_per_s'] / envs['cartpole_steps_per_s']:.2f}x CartPole's"
+    )
+    missing = [q for q in quotes if q not in flat]
+    assert not missing, missing
+    assert brute["spacing_N"] == 10.0 and "A brute-force sweep at 10 N resolution" in flat
+
+
+def test_benchmarks_tiers_md_quotes_its_result_files():
+    """The sentences of benchmarks_tiers.md that quote the wave, rigid-top and map runs."""
+    flat = _flat("benchmarks_tiers.md")
+    rows = _bench("wave")["wave"]["rows"]
+    single = rows["Well A, 10 m cells, stick-slip (one core)"]
+    batch = next(r for k, r in rows.items() if " wells batched (" in k)
+    published = next(r for k, r in rows.items() if k.startswith("published"))
+    ratio = batch["real_time_factor"] / single["real_time_factor"]
+    quotes = [
+        f"runs {single['real_time_factor']:,.0f} times faster than real time: {single['cells']} cells, "
+        f"{1 / single['time_step_s']:.0f} steps per simulated second, {single['ns_per_cell_update']:.1f} ns per "
+        "cell update (target 1000x)",
+        f"the solver is {published['ns_per_cell_update'] / single['ns_per_cell_update']:.1f} times cheaper",
+        f"is not met**: {ratio:.1f}x here",
+        f"makes {rows['DrillStringWave-v0']['steps_per_s']:,.0f} steps/s here (target 3,000)",
+    ]
+    assert ratio < 4.0
+    top = _bench("rigid-top")["rigid-top"]["rows"]
+    rigid, stiff = top["rigid top (preset)"], top["stiff springs"]
+    assert max(rigid["continuation_s"], stiff["continuation_s"]) <= 20.0  # "Both chains are inside the 20 s target"
+    points = [abs(rigid["special_points"][k] - stiff["special_points"][k]) for k in rigid["special_points"]]
+    relative = max(d / stiff["special_points"][k] for d, k in zip(points, rigid["special_points"]))
+    quotes.append(f"Special points within {max(points):.1f} N ({100 * relative:.1f} %), stick fraction within 0.002")
+    assert abs(rigid["stick_fraction"] - stiff["stick_fraction"]) <= 0.002
+    assert abs(rigid["period_s"] / stiff["period_s"] - 1) <= 0.005  # "period within 0.5 %"
+    rig_map = _bench("continuation")["rig_map"]["rows"]["stall rule (default)"]
+    quotes.append(f"The nominal model's map took {rig_map['map_s']:.1f} s in this run (target 30 s)")
+    missing = [q for q in quotes if q not in flat]
+    assert not missing, missing
+
+
+def test_benchmarks_training_md_quotes_the_calibration_run():
+    """The calibration section's sentences quote results/bench-calibration.json."""
+    flat = _flat("benchmarks_training.md")
+    cal = _bench("calibration")["calibration"]
+    runs = {k: r["total_s"] for k, r in cal["runs"].items()}
+    quotes = [
+        f"With the preset's laws the 36 s record took {runs['preset']:.1f} s in this run (target 120 s); with the "
+        f"default laws it took {runs['long']:.1f} s, and the 16 s record {runs['short']:.1f} s.",
+        f"so its ratio ({24 * cal['replay_ms'] / cal['batch24_ms']:.1f}x here)",
+        f"runs {cal['scipy_replay_ms'] / cal['replay_ms']:.0f}x faster in the kernel than in SciPy with events, and "
+        f"the two agree to {cal['replay_max_bit_speed_gap_rad_s']:.3f} rad/s",
+    ]
+    missing = [q for q in quotes if q not in flat]
+    assert not missing, missing
+    assert min(runs["short"], runs["long"]) > runs["preset"]  # "The default laws take longer on both records"

@@ -62,6 +62,25 @@ def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
     assert f"| CrossQ, sbx (JAX), configs/crossq_sbx.yml | 1,000 | 250 | {1000.0 / sb3:.2f}x | 16.7 min" in text
 
 
+def test_a_benchs_lines_get_the_blank_lines_markdown_needs_and_nothing_else():
+    printed = ["control period", "| a |", "|---|", "| 1 |", "", "ratio line", "  H: one", "  F2: two", "last"]
+    shown = gen_tables._markdown(printed)
+    assert shown == [
+        "control period",
+        "",
+        "| a |",
+        "|---|",
+        "| 1 |",
+        "",
+        "ratio line",
+        "",
+        "* H: one",
+        "* F2: two",
+        "",
+        "last",
+    ]
+
+
 @pytest.mark.parametrize(
     ("marker", "message"),
     [
