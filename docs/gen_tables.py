@@ -17,6 +17,7 @@ temporary file, so an interrupted run leaves every page as it was.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import re
@@ -53,7 +54,7 @@ def bench_training(result: dict[str, Any]) -> list[str]:
 
 def rig_tests(result: dict[str, Any]) -> list[str]:
     """``rig-tests``' table of the paper's twelve rig tests on the model (``rig_test_lines``)."""
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from drill_env.dynamics.rig import rig_test_lines
 
     return rig_test_lines(result["tests"])
@@ -79,20 +80,18 @@ def _markdown(lines: list[str]) -> list[str]:
     return out
 
 
-def bench_simulator(result: dict[str, Any]) -> list[str]:
-    """``bench --suite simulator``'s table (:func:`drill_env.bench.simulator_report_lines`)."""
-    _this_checkout()
-    from drill_env.bench import simulator_report_lines
+def _suite(module: str, formatter: str, key: str) -> Callable[[dict[str, Any]], list[str]]:
+    """The generator of one ``bench`` suite's tables: its file's ``key`` figures through the suite's own formatter.
 
-    return _markdown(simulator_report_lines(result["simulator"]))
+    The suite prints those same lines (``module.formatter``), so page and command cannot part.
+    """
 
+    def generate(result: dict[str, Any]) -> list[str]:
+        _this_checkout()
+        return _markdown(getattr(importlib.import_module(module), formatter)(result[key]))
 
-def bench_continuation(result: dict[str, Any]) -> list[str]:
-    """``bench --suite continuation``'s diagram against the sweep (``continuation.bench.continuation_report_lines``)."""
-    _this_checkout()
-    from drill_env.continuation.bench import continuation_report_lines
-
-    return _markdown(continuation_report_lines(result["continuation"]))
+    generate.__doc__ = f"``bench``'s ``{key}`` tables (:func:`{module}.{formatter}`)."
+    return generate
 
 
 def bench_map(result: dict[str, Any]) -> list[str]:
@@ -104,46 +103,6 @@ def bench_map(result: dict[str, Any]) -> list[str]:
     from drill_env.continuation.bench import map_report_lines
 
     return _markdown(map_report_lines(result["map"] if "map" in result else result["continuation"]["stability_map"]))
-
-
-def bench_rig_map(result: dict[str, Any]) -> list[str]:
-    """The calibrated rig's map with and without the stall rule (``continuation.bench.rig_map_report_lines``)."""
-    _this_checkout()
-    from drill_env.continuation.bench import rig_map_report_lines
-
-    return _markdown(rig_map_report_lines(result["rig_map"]))
-
-
-def bench_envs(result: dict[str, Any]) -> list[str]:
-    """``bench --suite envs``'s table (:func:`drill_env.envs.bench.env_report_lines`)."""
-    _this_checkout()
-    from drill_env.envs.bench import env_report_lines
-
-    return _markdown(env_report_lines(result["envs"]))
-
-
-def bench_wave(result: dict[str, Any]) -> list[str]:
-    """``bench --suite wave``'s table and lines (:func:`drill_env.bench.wave_report_lines`)."""
-    _this_checkout()
-    from drill_env.bench import wave_report_lines
-
-    return _markdown(wave_report_lines(result["wave"]))
-
-
-def bench_rigid_top(result: dict[str, Any]) -> list[str]:
-    """``bench --suite rigid-top``'s table and ratios (:func:`drill_env.bench.rigid_top_report_lines`)."""
-    _this_checkout()
-    from drill_env.bench import rigid_top_report_lines
-
-    return _markdown(rigid_top_report_lines(result["rigid-top"]))
-
-
-def bench_calibration(result: dict[str, Any]) -> list[str]:
-    """``bench --suite calibration``'s table (:func:`drill_env.calibration.bench.calibration_report_lines`)."""
-    _this_checkout()
-    from drill_env.calibration.bench import calibration_report_lines
-
-    return _markdown(calibration_report_lines(result["calibration"]))
 
 
 def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
@@ -239,7 +198,7 @@ def compare_table(*results: dict[str, Any], best: bool = False) -> list[str]:
     baselines with the tier's best success. A file of several tiers gets the command's
     ``### tier:`` heading before each tier's table.
     """
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from agents.compare import table
 
     tiers, rows, _, baselines = _compare_parts(results)
@@ -260,7 +219,7 @@ def compare_summary(*results: dict[str, Any], best: bool = False) -> list[str]:
     baseline's row is its one run. With ``best``, every trained variant beside only the
     baselines with the best success on some tier.
     """
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from agents.compare import summary_table
 
     tiers, rows, summary, baselines = _compare_parts(results)
@@ -270,7 +229,7 @@ def compare_summary(*results: dict[str, Any], best: bool = False) -> list[str]:
 
 def calibrate_report(result: dict[str, Any]) -> list[str]:
     """``calibrate``'s printed report (its progress lines left out), fenced: :func:`calibration_lines`."""
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from drill_env.calibration.calibrate import calibration_lines
 
     return ["```", *calibration_lines(result), "```"]
@@ -321,7 +280,7 @@ def calibrate_heldout(result: dict[str, Any]) -> list[str]:
 
 def continuation_report(result: dict[str, Any]) -> list[str]:
     """``continuation``'s printed report, fenced: :func:`drill_env.continuation.diagram.diagram_lines`."""
-    sys.path.insert(0, str(ROOT))
+    _this_checkout()
     from drill_env.continuation.diagram import diagram_lines
 
     return ["```", *diagram_lines(result), "```"]
@@ -409,14 +368,14 @@ def wave_controllers(*results: dict[str, Any]) -> list[str]:
 
 GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-training": bench_training,
-    "bench-simulator": bench_simulator,
-    "bench-continuation": bench_continuation,
+    "bench-simulator": _suite("drill_env.bench", "simulator_report_lines", "simulator"),
+    "bench-continuation": _suite("drill_env.continuation.bench", "continuation_report_lines", "continuation"),
     "bench-map": bench_map,
-    "bench-rig-map": bench_rig_map,
-    "bench-envs": bench_envs,
-    "bench-wave": bench_wave,
-    "bench-rigid-top": bench_rigid_top,
-    "bench-calibration": bench_calibration,
+    "bench-rig-map": _suite("drill_env.continuation.bench", "rig_map_report_lines", "rig_map"),
+    "bench-envs": _suite("drill_env.envs.bench", "env_report_lines", "envs"),
+    "bench-wave": _suite("drill_env.bench", "wave_report_lines", "wave"),
+    "bench-rigid-top": _suite("drill_env.bench", "rigid_top_report_lines", "rigid-top"),
+    "bench-calibration": _suite("drill_env.calibration.bench", "calibration_report_lines", "calibration"),
     "offpolicy-seeds": offpolicy_seeds,
     "free-run-cv": free_run_cv,
     "rig-tests": rig_tests,
