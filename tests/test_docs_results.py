@@ -90,6 +90,9 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     field = json.loads((ROOT / "results" / "field-ppo.json").read_text())
     (ppo,) = [s for s in field["summary"] if s["seeds"] == 5 and s["tier"] == "window"]
     assert f"PPO succeeds with an interquartile mean of {_pct(ppo['success_iqm'])} over 5 seeds" in readme
+    robust = json.loads((ROOT / "results" / "field-robust.json").read_text())
+    (lstm,) = [s for s in robust["summary"] if s["tier"] == "mismatch" and s["variant"].startswith("PPO_LSTM")]
+    assert f"recurrent PPO trained on randomised strings {_pct(lstm['success_iqm'])} when the string differs" in readme
     residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())
     (policy,) = [s for s in residual["summary"] if s["seeds"] == 5]
     assert residual["episodes"] == 9 and policy["per_seed_success"] == [1.0] * 5
@@ -791,3 +794,33 @@ def test_benchmarks_training_md_quotes_the_calibration_run():
     missing = [q for q in quotes if q not in flat]
     assert not missing, missing
     assert min(runs["short"], runs["long"]) > runs["preset"]  # "The default laws take longer on both records"
+
+
+def test_the_robust_policies_sentences_are_the_compare_run():
+    """agents_surface.md's randomised and robust recurrent figures: results/field-robust.json's."""
+    robust = _load("field-robust")
+    flat = _flat("docs/agents_surface.md")
+
+    def seeds(prefix: str, tier: str) -> list[float]:
+        (s,) = [s for s in robust["summary"] if s["tier"] == tier and s["variant"].startswith(prefix)]
+        return s
+
+    def span(values: list[float]) -> str:
+        return f"{100 * min(values):.0f}–{100 * max(values):.0f} %"
+
+    memoryless = {t: seeds("PPO [64, 64]", t)["per_seed_success"] for t in robust["tiers"]}
+    assert (
+        f"reaches {span(memoryless['mismatch'])} on `mismatch` and {span(memoryless['drift'])} on `drift`, "
+        f"and gives up window success for it ({span(memoryless['window'])})" in flat
+    )
+    lstm = {t: seeds("PPO_LSTM", t) for t in robust["tiers"]}
+    assert (
+        f"IQM {_pct(lstm['mismatch']['success_iqm'])} on `mismatch` (target 90 %) and "
+        f"{_pct(lstm['drift']['success_iqm'])} on `drift` (target 85 %), with {_pct(lstm['window']['success_iqm'])} "
+        f"on `window`. It sticks {lstm['mismatch']['stick_iqm']:.4f} of the time on `mismatch` (IQM)" in flat
+    )
+    soft = _row({"rows": [r for r in robust["rows"] if r["tier"] == "mismatch"]}, "soft-torque")
+    assert f"a fortieth of soft-torque's {soft['stick_time_fraction']:.4f}" in flat
+    for tier in robust["tiers"]:
+        per_seed = " / ".join(f"{100 * x:.0f}" for x in lstm[tier]["per_seed_success"])
+        assert f"`{tier}` {per_seed} %" in flat, tier
