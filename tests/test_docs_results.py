@@ -54,16 +54,19 @@ def test_the_wave_tiers_tables_are_the_compare_runs(path):
         assert f"({ppo_c} % against {z_c} %)" in flat
 
 
-RIG_RESULTS = [ROOT / "results" / f"rig-free-{name}.json" for name in ("residual", "ppo", "lstm")]
+RIG_RESULTS = [
+    *(("rig_free_run_control.md", ROOT / "results" / f"rig-free-{name}.json") for name in ("residual", "ppo", "lstm")),
+    ("rig.md", ROOT / "results" / "rig-ppo.json"),
+]
 
 
 def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
 
 
-@pytest.mark.parametrize("path", RIG_RESULTS, ids=[p.stem for p in RIG_RESULTS])
-def test_the_free_running_rigs_tables_are_the_compare_runs(path):
-    """rig_free_run_control.md: the IQMs it quotes in bold, from the results files.
+@pytest.mark.parametrize(("page", "path"), RIG_RESULTS, ids=[p.stem for _, p in RIG_RESULTS])
+def test_the_rigs_policy_tables_are_the_compare_runs(page, path):
+    """rig_free_run_control.md and rig.md: the IQMs they quote in bold, from the results files.
 
     The tables themselves are generated blocks of the same files (docs/gen_tables.py's ``compare-table*``).
     """
@@ -72,7 +75,7 @@ def test_the_free_running_rigs_tables_are_the_compare_runs(path):
     result = json.loads(path.read_text())
     assert result["command"].startswith("python -m agents.compare") and result["version"]
     assert result["episodes"] == 9 and result["tiers"] == ["window"]
-    page = (ROOT / "docs" / "rig_free_run_control.md").read_text()
+    page = (ROOT / "docs" / page).read_text()
     flat = re.sub(r"\s+", " ", page)
     assert "<!-- generated: compare-table" in page and f"from results/{path.name} -->" in page
     (policy,) = [s for s in result["summary"] if s["seeds"] == 5]
@@ -405,7 +408,7 @@ def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
     )
     oracle = _row(full, "oracle")["stick_time_fraction"]
     assert (
-        f"best classical controller ({lqr['stick_time_fraction']:.4f}) and even less than the oracle ({oracle:.4f})"
+        f"the LQR with an observer ({lqr['stick_time_fraction']:.4f}), and even less than the oracle ({oracle:.4f})"
         in flat
     )
     oracle_s = _row(surface, "oracle")["stick_time_fraction"]
