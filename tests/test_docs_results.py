@@ -57,6 +57,7 @@ def test_the_wave_tiers_tables_are_the_compare_runs(path):
 RIG_RESULTS = [
     *(("rig_free_run_control.md", ROOT / "results" / f"rig-free-{name}.json") for name in ("residual", "ppo", "lstm")),
     ("rig.md", ROOT / "results" / "rig-ppo.json"),
+    ("rig.md", ROOT / "results" / "rig-ppo-surface.json"),
 ]
 
 
@@ -380,13 +381,16 @@ def test_the_results_pages_rig_sentences_are_the_compare_runs():
         assert all(r["success_rate"] == 1.0 for r in _runs(_load(f"rig-free-on-{m}"), residual=True)), m
     assert "hold every episode on the three other calibrated rigs too" in flat
     for name, label in (
-        ("rig-baselines", "(paper's rig, `ppo_rig`)"),
-        ("rig-baselines-surface", "`DrillRig-v0`, surface sensors"),
+        ("rig-ppo", "(paper's rig, `ppo_rig`)"),
+        ("rig-ppo-surface", "`DrillRig-v0`, surface sensors"),
     ):
         result = _load(name)
         assert result["episodes"] == 9 and "--env drill_env/DrillRig-v0" in result["command"]
         top = max(_speed_loops(result), key=lambda r: r["success_rate"])
+        (policy,) = [s for s in result["summary"] if s["seeds"] == 5]
+        lo, hi = policy["success_ci"]
         cells = (
+            f"| {policy['success_iqm']:.0%} [{lo:.0%}, {hi:.0%}] "
             f"| {_row(result, 'oracle')['success_rate']:.0%} | {_row(result, 'lqr-observer')['success_rate']:.0%} "
             f"| {top['success_rate']:.0%} ({top['method']}) |"
         )
@@ -412,10 +416,16 @@ def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
         in flat
     )
     oracle_s = _row(surface, "oracle")["stick_time_fraction"]
+    policy = [r for r in _load("rig-ppo-surface")["rows"] if r["run"] is not None]
+    below = sum(r["stick_time_fraction"] < oracle_s for r in policy)
+    assert all(r["stick_time_fraction"] < lqr_s["stick_time_fraction"] for r in policy) and below == 4
     assert (
-        f"LQR with an observer ({lqr_s['stick_time_fraction']:.4f}) and less than the full-state oracle "
-        f"({oracle_s:.4f})" in flat
+        f"LQR with an observer** ({lqr_s['stick_time_fraction']:.4f}), and four of five less than the full-state "
+        f"oracle ({oracle_s:.4f})" in flat
     )
+    failed = [(r["method"], i) for r in policy for i, ok in enumerate(r["per_episode_success"]) if not ok]
+    assert [(re.search(r"seed (\d)", m).group(1), i + 1) for m, i in failed] == [("1", 3), ("2", 6)]
+    assert "The two failed episodes** are at 922.5 N" in flat
     lines = training_report_lines(_load("bench-training")["training"])
     (line,) = [x for x in lines if "configs/ppo_rig_surface.yml" in x and "steps of learn()" in x]
     took, target = re.search(r": (\d+ s) \(target (\d+ s)\)", line).groups()
