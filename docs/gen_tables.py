@@ -105,8 +105,8 @@ def bench_map(result: dict[str, Any]) -> list[str]:
     return _markdown(map_report_lines(result["map"] if "map" in result else result["continuation"]["stability_map"]))
 
 
-def offpolicy_seeds(result: dict[str, Any]) -> list[str]:
-    """Every trained run of an ``agents.compare`` file: algorithm, seed, success on each tier, stick time (window)."""
+def compare_seeds(result: dict[str, Any]) -> list[str]:
+    """Every trained run of ``agents.compare`` files, one row a seed: algorithm, seed, success on each tier, stick time (window)."""
     by_run: dict[str, dict[str, dict[str, Any]]] = {}
     for r in result["rows"]:
         if r["run"] is not None:
@@ -376,7 +376,7 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-wave": _suite("drill_env.bench", "wave_report_lines", "wave"),
     "bench-rigid-top": _suite("drill_env.bench", "rigid_top_report_lines", "rigid-top"),
     "bench-calibration": _suite("drill_env.calibration.bench", "calibration_report_lines", "calibration"),
-    "offpolicy-seeds": offpolicy_seeds,
+    "compare-seeds": compare_seeds,
     "free-run-cv": free_run_cv,
     "rig-tests": rig_tests,
     "compare-table": compare_table,

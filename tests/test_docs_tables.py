@@ -29,7 +29,7 @@ def test_a_changed_number_is_caught_and_rewritten():
     edited = page.replace(block["body"], block["body"].replace("100%", "99%", 1))
     assert edited != page
     rewritten, changed = gen_tables.regenerate(edited, "agents_surface.md")
-    assert changed == ["agents_surface.md: offpolicy-seeds from results/field-offpolicy.json"]
+    assert changed == ["agents_surface.md: compare-seeds from results/field-offpolicy.json"]
     assert rewritten == page
 
 
