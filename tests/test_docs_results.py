@@ -837,3 +837,24 @@ def test_the_robust_policies_sentences_are_the_compare_run():
     for tier in robust["tiers"]:
         per_seed = " / ".join(f"{100 * x:.0f}" for x in lstm[tier]["per_seed_success"])
         assert f"`{tier}` {per_seed} %" in flat, tier
+
+
+def test_the_surface_observer_policys_sentences_are_the_compare_run():
+    """agents_surface.md's targets line for the surface-only PPO with the bit observer: its compare file's."""
+    result = _load("field-surface-observer")
+    flat = _flat("docs/agents_surface.md")
+    policy = {s["tier"]: s for s in result["summary"] if s["seeds"] == 5}
+
+    def base(tier: str, method: str) -> float:
+        return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)["stick_time_fraction"]
+
+    w, m, d = (_pct(policy[t]["success_iqm"]) for t in ("window", "mismatch", "drift"))
+    assert f"window {w} (95 %), mismatch {m} (90 %), drift {d} (85 %)" in flat
+    for tier in result["tiers"]:  # the IQM below every baseline's, as the line says
+        baselines = [r["stick_time_fraction"] for r in result["rows"] if r["tier"] == tier and r["run"] is None]
+        assert policy[tier]["stick_iqm"] < min(baselines), tier
+    assert (
+        f"({policy['window']['stick_iqm']:.4f} against the steering heuristic's {base('window', 'steer'):.4f} on the "
+        f"window; {policy['mismatch']['stick_iqm']:.4f} against soft-torque's {base('mismatch', 'soft-torque'):.4f} "
+        f"and the heuristic's {base('mismatch', 'steer'):.4f} on mismatch)" in flat
+    )

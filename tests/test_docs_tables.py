@@ -25,7 +25,7 @@ def test_every_generator_writes_a_block_somewhere():
 
 def test_a_changed_number_is_caught_and_rewritten():
     page = (ROOT / "docs" / "agents_surface.md").read_text()
-    block = next(gen_tables.BLOCK.finditer(page))
+    block = next(b for b in gen_tables.BLOCK.finditer(page) if b["file"] == "results/field-offpolicy.json")
     edited = page.replace(block["body"], block["body"].replace("100%", "99%", 1))
     assert edited != page
     rewritten, changed = gen_tables.regenerate(edited, "agents_surface.md")
