@@ -3,10 +3,12 @@
 # +-10 %, dampings +-20 %, friction +-3 %, Stribeck decay +-10 %), and half of them with
 # the drift tier's changes within the episode (friction steps or ramps up to +-5 %, one
 # WOB setpoint move). The LSTM can integrate the speed error that the changed plant
-# leaves, which a memoryless policy cannot. Otherwise configs/ppo_lstm.yml.
+# leaves, which a memoryless policy cannot. 2M steps, the learning rate decaying linearly
+# over them: at 1M the worst of five seeds held 80 % on mismatch and 65 % on drift, at 2M
+# 90 % and 80 % (docs/agents_surface.md). Otherwise configs/ppo_lstm.yml.
 drill_env/DrillString-v0: &drill
   n_envs: 64
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: MlpLstmPolicy
   normalize: true
   env_kwargs:
