@@ -837,6 +837,11 @@ def test_the_robust_policies_sentences_are_the_compare_run():
     for tier in robust["tiers"]:
         per_seed = " / ".join(f"{100 * x:.0f}" for x in lstm[tier]["per_seed_success"])
         assert f"`{tier}` {per_seed} %" in flat, tier
+    drift = [r for r in robust["rows"] if r["tier"] == "drift"]
+    (seed2,) = [r for r in drift if r["method"].startswith("PPO_LSTM [64, 64] seed 2")]
+    failed = [1000 + i for i, ok in enumerate(seed2["per_episode_success"]) if not ok]  # the episodes' seeds
+    assert failed == [1004, 1008, 1012, 1016]
+    assert "Seed 2's four failed `drift` episodes (1004, 1008, 1012 and 1016)" in flat
 
 
 def test_the_surface_observer_policys_sentences_are_the_compare_run():
