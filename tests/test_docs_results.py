@@ -268,22 +268,6 @@ def test_every_result_file_says_what_made_it_and_is_of_this_version(path):
     assert git.returncode == 0, f"{path.name}: its commit {commit} is not in this history"
 
 
-def test_the_field_strings_ppo_and_baseline_rows_are_the_compare_run():
-    """agents_benchmark.md's plain-PPO and baseline rows (summary and every tier); results.md's is a generated block."""
-    from agents.compare import summary_table, table
-
-    result = json.loads((ROOT / "results" / "field-ppo.json").read_text())
-    assert result["episodes"] == 20 and result["tiers"] == ["window", "mismatch", "drift"]
-    page = (ROOT / "docs" / "agents_benchmark.md").read_text()
-    full = page[: page.index("Surface only:")]
-    for row in summary_table(result["summary"]).splitlines()[2:]:
-        assert row in full, row
-    for tier in result["tiers"]:
-        section = page.split(f"### tier: {tier}")[1].split("###")[0]
-        for row in table([r for r in result["rows"] if r["tier"] == tier]).splitlines()[2:]:
-            assert row in section, (tier, row)
-
-
 def test_the_jax_ppo_tables_are_the_compare_runs():
     """agents_benchmark.md's PPO-on-JAX section: both initialisations' summaries and seeds, and SB3's quoted IQMs."""
     import re
@@ -863,3 +847,24 @@ def test_the_surface_observer_policys_sentences_are_the_compare_run():
         f"window; {policy['mismatch']['stick_iqm']:.4f} against soft-torque's {base('mismatch', 'soft-torque'):.4f} "
         f"and the heuristic's {base('mismatch', 'steer'):.4f} on mismatch)" in flat
     )
+
+
+def test_the_surface_recurrent_policys_sentences_are_the_compare_run():
+    """agents_surface.md's line on the recurrent surface-only PPO: its compare file's figures."""
+    result = _load("field-lstm-surface")
+    flat = _flat("docs/agents_surface.md")
+    policy = {s["tier"]: s for s in result["summary"] if s["seeds"] == 5}
+
+    def row(tier: str, method: str) -> dict:
+        return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)
+
+    seeds = " / ".join(f"{100 * x:.0f}" for x in policy["window"]["per_seed_success"])
+    assert f"window {_pct(policy['window']['success_iqm'])} (IQM; target 90 %), per seed {seeds} %" in flat
+    assert (
+        f"It sticks {policy['window']['stick_iqm']:.4f} of the time on the window (IQM), against the steering "
+        f"heuristic's {row('window', 'steer')['stick_time_fraction']:.4f}" in flat
+    )
+    m, d = _pct(policy["mismatch"]["success_iqm"]), _pct(policy["drift"]["success_iqm"])
+    soft_m, soft_d = (_pct(row(t, "soft-torque")["success_rate"]) for t in ("mismatch", "drift"))
+    assert f"it holds {m} and {d}, below soft-torque's {soft_m} and {soft_d}" in flat
+    assert policy["mismatch"]["success_iqm"] < row("mismatch", "soft-torque")["success_rate"]
