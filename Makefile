@@ -31,8 +31,8 @@ demo: $(STAMP)
 		--json out/field_30kN.json --plot out/field_30kN.png --csv out/field_30kN.csv
 
 lint: $(STAMP)
-	$(BIN)/ruff check drill_env agents tests train.py docs/gen_reference.py docs/results_age.py
-	$(BIN)/ruff format --check drill_env agents tests train.py docs/gen_reference.py docs/results_age.py
+	$(BIN)/ruff check drill_env agents tests train.py docs/gen_reference.py docs/results_age.py docs/gen_tables.py
+	$(BIN)/ruff format --check drill_env agents tests train.py docs/gen_reference.py docs/results_age.py docs/gen_tables.py
 
 test: $(STAMP) lint
 	# a cache compiled from older sources is dropped and rebuilt (numba keys it on one file only)

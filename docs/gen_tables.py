@@ -106,7 +106,7 @@ def bench_map(result: dict[str, Any]) -> list[str]:
 
 
 def compare_seeds(result: dict[str, Any]) -> list[str]:
-    """Every trained run of ``agents.compare`` files, one row a seed: algorithm, seed, success on each tier, stick time (window)."""
+    """Every trained run of an ``agents.compare`` file, a row a seed: algorithm, seed, success per tier, stick time."""
     by_run: dict[str, dict[str, dict[str, Any]]] = {}
     for r in result["rows"]:
         if r["run"] is not None:
@@ -298,14 +298,17 @@ SPECIAL_POINTS = {
 """What happens at each special point of the field diagram (the period: the first file's)."""
 
 
+DRIVES = {"torque": "torque drive", "dc_motor": "DC drive"}
+"""A model's drive as the tables name it."""
+
+
 def continuation_points(*results: dict[str, Any]) -> list[str]:
     """The special points of ``continuation`` files side by side, one column a file (the first file's order).
 
     Each file's drive names its column (``torque drive``, ``DC drive``).
     """
-    drives = {"torque": "torque drive", "dc_motor": "DC drive"}
     par = results[0]["parameter"]
-    heads = " | ".join(f"{par.upper()} (N), {drives[r['model']['drive']]}" for r in results)
+    heads = " | ".join(f"{par.upper()} (N), {DRIVES[r['model']['drive']]}" for r in results)
     lines = [f"| point | {heads} | what happens |", "|---" * (len(results) + 2) + "|"]
     for s in results[0]["special_points"]:
         cells = []
@@ -322,11 +325,10 @@ def continuation_points(*results: dict[str, Any]) -> list[str]:
 
 def stability_map_check(*results: dict[str, Any]) -> list[str]:
     """The grid checks of ``stability-map --check`` files: one row a map, named by its model, drive and axes."""
-    drives = {"torque": "torque drive", "dc_motor": "DC drive"}
     lines = ["| map | grid | agreement |", "|---|---|---|"]
     for r in results:
         g = r["grid_check"]
-        label = f"`{r['model']['name']}`, {drives[r['model']['drive']]}: {r['y']['name']} against {r['x']['name']}"
+        label = f"`{r['model']['name']}`, {DRIVES[r['model']['drive']]}: {r['y']['name']} against {r['x']['name']}"
         agree = (
             f"{100 * g['agreement']:.2f} % of cells ({g['disagreements']} disagree, "
             f"{g['disagreements_near_curve']} of them within one cell of a curve)"

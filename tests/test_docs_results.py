@@ -327,6 +327,16 @@ def _flat(page: str) -> str:
     return " ".join((ROOT / page).read_text().split())
 
 
+def _policy_by_tier(result: dict) -> dict[str, dict]:
+    """A compare file's one five-seed variant, its summary per tier."""
+    return {s["tier"]: s for s in result["summary"] if s["seeds"] == 5}
+
+
+def _tier_row(result: dict, tier: str, method: str) -> dict:
+    """A compare file's row of one method on one tier."""
+    return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)
+
+
 def _row(result: dict, method: str) -> dict:
     return next(r for r in result["rows"] if r["method"] == method)
 
@@ -816,7 +826,7 @@ def test_the_robust_policies_sentences_are_the_compare_run():
         f"{_pct(lstm['drift']['success_iqm'])} on `drift` (target 85 %), with {_pct(lstm['window']['success_iqm'])} "
         f"on `window`. It sticks {lstm['mismatch']['stick_iqm']:.4f} of the time on `mismatch` (IQM)" in flat
     )
-    soft = _row({"rows": [r for r in robust["rows"] if r["tier"] == "mismatch"]}, "soft-torque")
+    soft = _tier_row(robust, "mismatch", "soft-torque")
     assert f"a fortieth of soft-torque's {soft['stick_time_fraction']:.4f}" in flat
     for tier in robust["tiers"]:
         per_seed = " / ".join(f"{100 * x:.0f}" for x in lstm[tier]["per_seed_success"])
@@ -832,10 +842,10 @@ def test_the_surface_observer_policys_sentences_are_the_compare_run():
     """agents_surface.md's targets line for the surface-only PPO with the bit observer: its compare file's."""
     result = _load("field-surface-observer")
     flat = _flat("docs/agents_surface.md")
-    policy = {s["tier"]: s for s in result["summary"] if s["seeds"] == 5}
+    policy = _policy_by_tier(result)
 
     def base(tier: str, method: str) -> float:
-        return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)["stick_time_fraction"]
+        return _tier_row(result, tier, method)["stick_time_fraction"]
 
     w, m, d = (_pct(policy[t]["success_iqm"]) for t in ("window", "mismatch", "drift"))
     assert f"window {w} (95 %), mismatch {m} (90 %), drift {d} (85 %)" in flat
@@ -853,18 +863,15 @@ def test_the_surface_recurrent_policys_sentences_are_the_compare_run():
     """agents_surface.md's line on the recurrent surface-only PPO: its compare file's figures."""
     result = _load("field-lstm-surface")
     flat = _flat("docs/agents_surface.md")
-    policy = {s["tier"]: s for s in result["summary"] if s["seeds"] == 5}
-
-    def row(tier: str, method: str) -> dict:
-        return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)
+    policy = _policy_by_tier(result)
 
     seeds = " / ".join(f"{100 * x:.0f}" for x in policy["window"]["per_seed_success"])
     assert f"window {_pct(policy['window']['success_iqm'])} (IQM; target 90 %), per seed {seeds} %" in flat
     assert (
         f"It sticks {policy['window']['stick_iqm']:.4f} of the time on the window (IQM), against the steering "
-        f"heuristic's {row('window', 'steer')['stick_time_fraction']:.4f}" in flat
+        f"heuristic's {_tier_row(result, 'window', 'steer')['stick_time_fraction']:.4f}" in flat
     )
     m, d = _pct(policy["mismatch"]["success_iqm"]), _pct(policy["drift"]["success_iqm"])
-    soft_m, soft_d = (_pct(row(t, "soft-torque")["success_rate"]) for t in ("mismatch", "drift"))
+    soft_m, soft_d = (_pct(_tier_row(result, t, "soft-torque")["success_rate"]) for t in ("mismatch", "drift"))
     assert f"it holds {m} and {d}, below soft-torque's {soft_m} and {soft_d}" in flat
-    assert policy["mismatch"]["success_iqm"] < row("mismatch", "soft-torque")["success_rate"]
+    assert policy["mismatch"]["success_iqm"] < _tier_row(result, "mismatch", "soft-torque")["success_rate"]
