@@ -84,6 +84,8 @@ def read_run(folder: str | Path) -> RunRecord:
             label += ", surface only"
         if env_kwargs.get("observer"):
             label += ", bit observer"
+        if env_kwargs.get("error_integrals"):
+            label += ", error integrals"
         if env_kwargs.get("plant_spread"):
             label += ", randomised plant"
         if env_kwargs.get("drift_probability"):

@@ -89,6 +89,7 @@ class EnvConfig:
     surface_only: bool = False
     twist_observation: bool = False
     observer: bool = False  # append the bit observer's estimates (drill_env.envs.observer)
+    error_integrals: bool = False  # append the episode's integrals of the speed and WOB errors (envs.core)
     curriculum_level: int = 0
     wob_levels: tuple[float, ...] | None = None
     target_speed: float | None = None

@@ -47,11 +47,14 @@ LEVELS: dict[int, tuple[Component, ...]] = {
 }
 
 
-def observation_names(surface_only: bool, twist: bool = False, observer: bool = False) -> list[str]:
+def observation_names(
+    surface_only: bool, twist: bool = False, observer: bool = False, integrals: bool = False
+) -> list[str]:
     """Names of the observation entries, in order.
 
     ``twist``: the encoders' twist reading; ``observer``: the bit observer's two estimates
-    (:data:`~drill_env.envs.observer.OBSERVER_NAMES`), last.
+    (:data:`~drill_env.envs.observer.OBSERVER_NAMES`); ``integrals``: the episode's
+    integrals of the relative speed and WOB errors (:data:`ERROR_INTEGRAL_NAMES`), last.
     """
     names = [
         "top_speed",
@@ -67,8 +70,22 @@ def observation_names(surface_only: bool, twist: bool = False, observer: bool = 
         names.append("shaft_twist")
     if observer:
         names.extend(OBSERVER_NAMES)
+    if integrals:
+        names.extend(ERROR_INTEGRAL_NAMES)
     return [n for n in names if not (surface_only and n == "bottom_speed")]
 
+
+ERROR_INTEGRAL_NAMES = ("speed_error_integral", "wob_error_integral")
+"""The error integrals' observation entries (``error_integrals=True``): the running integrals over the
+episode of ``(w_top - w*) / w*`` and ``(W - W*) / W*`` (seconds), of the readings the observation
+holds. A policy without memory cannot remove the offset a plant unlike its model leaves; with
+these in its observation it can act on them as a PI controller's integral term does. The speed's
+uses the top speed: every observation has it, and its mean equals the bit's wherever the
+string's twist stays bounded (success is judged on the bit's)."""
+
+ERROR_INTEGRAL_BOUND = 10.0
+"""Each error integral is held within +-this (s: a 5 % error for 200 s): the observation's bound,
+and an anti-windup clamp, as a PI controller's integrator has."""
 
 TWIST_BOUND = 200.0
 """Bound of the twist reading in the observation (rad): tens of turns, beyond any string here."""
@@ -95,7 +112,7 @@ class DrillBatch:
                     f"curriculum_region = {cfg.curriculum_region!r} is not in the map starts: "
                     f"allowed {', '.join(self.map_starts.names())}"
                 )
-        self.obs_names = observation_names(cfg.surface_only, cfg.twist_observation, cfg.observer)
+        self.obs_names = observation_names(cfg.surface_only, cfg.twist_observation, cfg.observer, cfg.error_integrals)
         self.obs_dim = len(self.obs_names)
         self._bounds()
         base_row = pack(self.base)
@@ -163,6 +180,14 @@ class DrillBatch:
         # domain randomisation over a calibration's posterior: one draw per episode
         self.posterior = posterior_draws(cfg.posterior, cfg.posterior_split) if cfg.posterior else []
         self.observer = BitObserver(self) if cfg.observer else None
+        # the error integrals' state and the observation columns they read and write
+        self.error_integrals = np.zeros((n, 2))
+        if cfg.error_integrals:
+            names = self.obs_names
+            self._integral_cols = (
+                names.index("top_speed"), names.index("wob_measured"),
+                names.index(ERROR_INTEGRAL_NAMES[0]), names.index(ERROR_INTEGRAL_NAMES[1]),
+            )  # fmt: skip
 
     # -- spaces ------------------------------------------------------------------------
     def _bounds(self) -> None:
@@ -180,6 +205,8 @@ class DrillBatch:
             "shaft_twist": (-TWIST_BOUND, TWIST_BOUND),
             "bit_speed_estimate": (-s, s),
             "twist_estimate": (-TWIST_BOUND, TWIST_BOUND),
+            "speed_error_integral": (-ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND),
+            "wob_error_integral": (-ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND),
         }
         self.obs_low = np.array([table[k][0] for k in self.obs_names], dtype=np.float32)
         self.obs_high = np.array([table[k][1] for k in self.obs_names], dtype=np.float32)
@@ -423,6 +450,24 @@ class DrillBatch:
         )  # fmt: skip
         if self.observer is not None:
             self.observer.reset(i)
+        if self.cfg.error_integrals:
+            self.error_integrals[i] = 0.0
+            self._obs[i, self._integral_cols[2]] = self._obs[i, self._integral_cols[3]] = 0.0
+
+    def _integrate_errors(self, rows: np.ndarray) -> None:
+        """After a step of ``rows``: add the period's relative speed and WOB errors to the integrals, and write them.
+
+        Rectangle rule on the readings the new observation holds (their delay included),
+        clamped to :data:`ERROR_INTEGRAL_BOUND`.
+        """
+        top, wob, col_speed, col_wob = self._integral_cols
+        obs, acc, dt = self._obs, self.error_integrals, self.cfg.control_period
+        speed_error = (obs[rows, top] - self.target_speed[rows]) / self.target_speed[rows]
+        wob_error = (obs[rows, wob] - self.target_wob[rows]) / np.maximum(self.target_wob[rows], 1.0)
+        acc[rows, 0] = np.clip(acc[rows, 0] + dt * speed_error, -ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND)
+        acc[rows, 1] = np.clip(acc[rows, 1] + dt * wob_error, -ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND)
+        obs[rows, col_speed] = acc[rows, 0]
+        obs[rows, col_wob] = acc[rows, 1]
 
     def observations(self) -> np.ndarray:
         """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
@@ -462,6 +507,8 @@ class DrillBatch:
         self._run_kernel(self._all_rows)
         if self.observer is not None:
             self.observer.update(self._all_rows)
+        if self.cfg.error_integrals:
+            self._integrate_errors(self._all_rows)
         info = dict(zip(SK.INFO_KEYS, self._info[0].tolist()))
         info["action_clipped"] = info["action_clipped"] > 0
         info["clipped_actions"] = int(self.clipped[0])
@@ -480,6 +527,8 @@ class DrillBatch:
         self._run_kernel(rows)
         if self.observer is not None:
             self.observer.update(rows)
+        if self.cfg.error_integrals:
+            self._integrate_errors(rows)
 
     def _refill_noise(self) -> None:
         """Before a step: a fresh block for every string whose block is used up, from its own generator.

@@ -59,6 +59,8 @@ class DrillStringEnv(gym.Env):
     | 8 | twist between the top and bottom encoders (only with `twist_observation=True`) | rad | -200 | 200 |
     | +1 | bit speed estimated from the surface readings (only with `observer=True`) | rad/s | -20 | 20 |
     | +2 | twist (top less bit angle) estimated from them (only with `observer=True`) | rad | -200 | 200 |
+    | +1 | episode's integral of the top-speed error `(w_top - w*) / w*` (`error_integrals=True`) | s | -10 | 10 |
+    | +2 | episode's integral of the WOB error `(W - W*) / W*` (`error_integrals=True`) | s | -10 | 10 |
 
     Measurements 0-3 (and 8) carry the model's `measurement_delay` (whole control periods).
     Entry 8 is the difference of the two encoders' counted angles: the string's total
@@ -66,6 +68,10 @@ class DrillStringEnv(gym.Env):
     (`surface_only=True`) it is absent too. The two estimates (`observer=True`, see
     `drill_env.envs.observer`) come last: a Kalman-corrected run of the env's model on the
     top speed and motor current readings, as old as the readings.
+    The two error integrals (`error_integrals=True`) come after them: the running sums of
+    the period's relative errors of the readings times `dt`, from 0 at reset, held within
+    +-10 s. A policy without memory can act on them as a PI controller's integral term
+    does, to remove the offset a plant unlike its model leaves.
 
     ## Rewards
 

@@ -136,6 +136,8 @@ OBS_CODES = {
     "shaft_twist": 8,
     "bit_speed_estimate": 9,  # 9 and up: written outside the kernel (drill_env.envs.observer)
     "twist_estimate": 10,
+    "speed_error_integral": 11,  # written outside the kernel too (DrillBatch._integrate_errors)
+    "wob_error_integral": 12,
 }
 
 
@@ -375,7 +377,7 @@ def observe(
         elif code < 8:
             v = prev_action[i, code - 6]
         else:
-            continue  # the observer's estimates: written after the step
+            continue  # the observer's estimates and the error integrals: written after the step
         x = np.float32(v)
         obs[i, j] = min(max(x, obs_low[j]), obs_high[j])
 
