@@ -235,6 +235,60 @@ def calibrate_report(result: dict[str, Any]) -> list[str]:
     return ["```", *calibration_lines(result), "```"]
 
 
+VALIDATE_SUMMARY = ("stall margin (", "closed loop (")
+"""The lines of ``validate``'s report that sum a closed-loop run up: its stall margin and its windows met."""
+VALIDATE_STALLS = ("stalls of ",)
+"""The lines of ``validate``'s report that list the stalls, measured and predicted."""
+
+
+def _validate_lines(results: tuple[dict[str, Any], ...], prefixes: tuple[str, ...]) -> list[str]:
+    """Each ``validate --json`` file's report lines that start with one of ``prefixes``, fenced, the files in order.
+
+    The lines are :func:`~drill_env.calibration.validation_report.validation_lines`', the text the
+    command prints, so a page shows what its command printed; each file's lines keep the report's order.
+    """
+    _this_checkout()
+    from drill_env.calibration.validation_report import validation_lines
+
+    lines = ["```text"]
+    for result in results:
+        lines += [line for line in validation_lines(result) if line.startswith(prefixes)]
+    return [*lines, "```"]
+
+
+def validate_summary(*results: dict[str, Any]) -> list[str]:
+    """``validate``'s summary of each closed-loop run: its stall margin and windows met (:data:`VALIDATE_SUMMARY`)."""
+    return _validate_lines(results, VALIDATE_SUMMARY)
+
+
+def validate_stalls(*results: dict[str, Any]) -> list[str]:
+    """As :func:`validate_summary`, each file's stalls measured and predicted first (:data:`VALIDATE_STALLS`)."""
+    return _validate_lines(results, VALIDATE_STALLS + VALIDATE_SUMMARY)
+
+
+def calibrate_held(*results: dict[str, Any]) -> list[str]:
+    """``calibrate --json`` replay fits side by side, one row a file: the bit's inertia, the replay cost, the step.
+
+    The inertia is the one held (``--hold J_b=...``) or, where the fit moved it, the fitted value;
+    the cost is the selected law's, the step the saved model's (the one its fastest mode needs).
+    """
+    lines = ["| `J_b` (kg m^2) | replay cost | simulator step (s) |", "|---|---|---|"]
+    for result in results:
+        (law,) = [law for law in result["laws"] if law["selected"]]
+        model = result["model"]
+        held = "J_b" in model["held"]
+        jb = model["held"]["J_b"] if held else model["parameters"]["J_b"]
+        step = model["parameters"]["time_step"]
+        lines.append(f"| {_sci(jb)}{'' if held else ' (fitted)'} | {law['cost']:.4f} | {_sci(step)} |")
+    return lines
+
+
+def _sci(x: float) -> str:
+    """A small positive number as the commands take it: two digits, ``3.1e-4``, ``1e-3``."""
+    mantissa, exponent = f"{x:.1e}".split("e")
+    return f"{float(mantissa):g}e{int(exponent)}"
+
+
 HELD_OUT_TARGETS = {"period_s": 0.05, "stick_fraction": 0.03, "bit_speed_p99": 0.05, "tob_p5": 0.10, "tob_p95": 0.10}
 """The issue's targets the held-out table bolds against: tighter than ``calibrate``'s own on the bit-speed p99
 (10 %) and, below, the NRMSE (0.2), so the table shows how far the fit is from what was asked."""
@@ -387,6 +441,9 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "compare-summary-best": partial(compare_summary, best=True),
     "calibrate-report": calibrate_report,
     "calibrate-heldout": calibrate_heldout,
+    "calibrate-held": calibrate_held,
+    "validate-summary": validate_summary,
+    "validate-stalls": validate_stalls,
     "continuation-report": continuation_report,
     "continuation-points": continuation_points,
     "stability-map-check": stability_map_check,
