@@ -187,21 +187,9 @@ VALIDATE_QUOTES = {
     "calibration_memory.md": ["validate-rig-calibrated-memory", "validate-rig-calibrated-memory-closed-loop"],
     "calibration_16s.md": ["validate-rig-calibrated-16s", "validate-rig-calibrated-16s-long"],
     "free_run.md": ["validate-rig-calibrated-closed-loop"],
-    "free_run_results.md": [
-        "validate-free-held",
-        "validate-free-measured",
-        "validate-free-delayed-held",
-        "validate-free-delayed-measured",
-    ],
-    "free_run_stall.md": [
-        "validate-free-limit-held",
-        "validate-free-limit-measured",
-        "validate-free-delayed-fitted-measured-measured",
-        "validate-free-delayed-fitted-measured-held",
-        "validate-free-delayed-fitted-measured-limit",
-        "validate-free-delayed-limit-measured",
-    ],
 }
+"""Pages that quote validate's printout by hand (free_run_results.md and free_run_stall.md generate theirs:
+``validate-summary`` and ``validate-stalls`` blocks, whose commands are checked below)."""
 
 
 @pytest.mark.parametrize("page", sorted(VALIDATE_QUOTES))
@@ -875,3 +863,212 @@ def test_the_surface_recurrent_policys_sentences_are_the_compare_run():
     soft_m, soft_d = (_pct(_tier_row(result, t, "soft-torque")["success_rate"]) for t in ("mismatch", "drift"))
     assert f"it holds {m} and {d}, below soft-torque's {soft_m} and {soft_d}" in flat
     assert policy["mismatch"]["success_iqm"] < _tier_row(result, "mismatch", "soft-torque")["success_rate"]
+
+
+FREE_RUN_PAGES = ("free_run_results.md", "free_run_stall.md")
+UNSHIPPED_FITS = {"rig-free-slow.yaml"}
+"""Free-run fits whose validate runs have no result file (the fit is not shipped; free-run takes an hour)."""
+
+
+def _page_commands(page: str) -> list[str]:
+    """The commands of a page's ``bash`` blocks, one line each, a ``for x in ...; do`` loop's body once per value."""
+    import re
+
+    commands: list[str] = []
+    text = (ROOT / "docs" / page).read_text()
+    for block in re.findall(r"```bash\n(.*?)```", text, re.S):
+        loop: tuple[str, list[str]] | None = None
+        for line in block.replace("\\\n", " ").splitlines():
+            line = " ".join(line.split())
+            if m := re.fullmatch(r"for (\w+) in (.*); do", line):
+                loop = (m[1], m[2].split())
+            elif line == "done":
+                loop = None
+            elif line:
+                commands += [line.replace(f"${loop[0]}", v) for v in loop[1]] if loop else [line]
+    return commands
+
+
+@pytest.mark.parametrize("page", FREE_RUN_PAGES)
+def test_the_free_run_pages_validate_and_calibrate_files_are_their_commands(page):
+    """Every validate (and quoted calibrate) command of the page names its result file, and that file was made by it.
+
+    A file made in another checkout names its model by that checkout's path (``/tmp/wt5/rig-....yaml``);
+    the page names the file the page's commands write, in the working folder. Every result file a
+    generated ``validate-*`` or ``calibrate-held`` block reads is one of those commands'.
+    """
+    import re
+
+    made: dict[str, str] = {}
+    for command in _page_commands(page):
+        words = command.split()
+        if words[:4] in (["python", "-m", "drill_env", "validate"], ["python", "-m", "drill_env", "calibrate"]):
+            # a calibrate that only makes a free run's start (its model file) quotes nothing, so needs no file
+            start = words[3] == "calibrate" and "--save-model" in words
+            # the slow memory's fit is a free run's and not shipped: the page quotes none of its figures
+            start |= words[3] == "validate" and words[words.index("--model") + 1] in UNSHIPPED_FITS
+            assert "--json" in words or start, f"{page}: a command without its result file: {command}"
+            if "--json" in words:
+                made[words[words.index("--json") + 1]] = command
+    for path, command in made.items():
+        origin = json.loads((ROOT / path).read_text())["provenance"]["command"]
+        assert re.sub(r"--model /tmp/[^ ]*/", "--model ", origin) == command, path
+    text = (ROOT / "docs" / page).read_text()
+    read = re.findall(r"<!-- generated: (?:validate-[\w-]+|calibrate-held) from (.*?) -->", text)
+    files = {f for block in read for f in block.split(", ")}
+    assert files and files <= set(made), f"{page}: generated from files no command of the page makes"
+
+
+def _windows(name: str, side: str, key: str) -> list[float]:
+    return [w[side][key] for w in _load(name)["windows"]]
+
+
+def _regular(name: str, side: str, key: str) -> list[float]:
+    """A validate file's windows after the first (its knife edge) but the stall's (16-20 s)."""
+    return [w[side][key] for w in _load(name)["windows"] if w["t0"] not in (0.0, 16.0)]
+
+
+def _span(xs: list[float], f: str) -> str:
+    return f"{min(xs):{f}}–{max(xs):{f}}"
+
+
+def _margin(name: str) -> dict:
+    return _load(name)["stall_margin"]["first"]
+
+
+def test_the_free_run_results_prose_quotes_its_files():
+    """free_run_results.md: the replay costs, the preset's top and friction runs, the delayed memory's."""
+    flat = _flat("docs/free_run_results.md")
+    cost = {n: _load(f"calibrate-{n}") for n in ("saturating-replay", "rig-slow", "rig-delayed")}
+    cost |= {jb: _load(f"calibrate-hold-jb-{jb}") for jb in ("3e-5", "1e-4", "3.1e-4", "1e-3")}
+    cost = {k: next(law["cost"] for law in v["laws"] if law["selected"]) for k, v in cost.items()}
+    fitted = _load("calibrate-saturating-replay")["model"]["parameters"]
+    assert (
+        f"lower bound ({fitted['J_b']:.0e} kg m^2), which needs a {fitted['time_step']:.0e} s step".replace("e-0", "e-")
+        in flat
+    )
+    best = cost["saturating-replay"]
+    assert f"flat to 1e-4 ({100 * (cost['1e-4'] / best - 1):.1f} %)" in flat
+    assert cost["1e-4"] / best < 1.01 < cost["3.1e-4"] / best  # "the largest value within 1 % of the optimum"
+    assert (
+        f"The replay fits it {100 * (cost['rig-slow'] / cost['1e-4'] - 1):.0f} % worse (cost {cost['rig-slow']:.4f} "
+        f"against {cost['1e-4']:.4f})" in flat
+    )
+    assert (
+        f"the replay costs {cost['rig-delayed']:.4f}, between the preset's {cost['1e-4']:.4f} and the slow "
+        f"memory's {cost['rig-slow']:.4f}" in flat
+    )
+    # the record's own windows, as every validate report measures them
+    wob = _load("validate-free-held")["wob_answer"]
+    medians = [w["wob_median_N"] for w in wob["windows"]]
+    spread = (max(medians) - min(medians)) / wob["record"]["wob_median_N"]
+    assert medians.index(min(medians)) == 4 and medians.index(max(medians)) == 1  # 16-20 s and 4-8 s
+    assert (
+        f"Its medians run from {min(medians):.0f} N (16–20 s) to {max(medians):.0f} N (4–8 s), "
+        f"{100 * spread:.0f} % of the record's median, and the stick fraction stays at "
+        f"{_span(_regular('validate-free-held', 'measured', 'stick_fraction'), '.2f')} and the period at "
+        f"{_span(_regular('validate-free-held', 'measured', 'period_s'), '.2f')} s in every regular window; the "
+        f"0–4 s window at {medians[0]:.0f} N barely sticks" in flat
+    )
+    assert f"moves by {100 * spread:.0f} % between windows (medians {min(medians):.1f}–{max(medians):.1f} N" in flat
+    # the preset held, fed the record's WOB, and with a tenth more friction
+    held, measured = _load("validate-free-held"), _load("validate-free-measured")
+    met = sum(w["closed_loop_ok"] for w in held["windows"])
+    assert (
+        f"Held, it meets {met} of 9 windows and swings its top within "
+        f"{100 * held['whole_record']['top_speed_swing_error']:.1f} % of the rig's" in flat
+    )
+    (a, b), (ra, rb) = _margin("validate-free-measured")["stalls"][0], measured["whole_record"]["stalls"]["measured"][0]
+    stall = f"it stalls at {a:.2f} s for {b - a:.2f} s and lets go: the rig stalls at {ra:.2f} s for {rb - ra:.2f} s"
+    assert stall in flat
+    assert round(_margin("validate-free-measured")["scale"], 1) == 1.2  # "a fifth of friction away"
+    top = set(_windows("validate-free-held", "predicted", "top_speed_mean"))
+    assert len(top) == 1  # "in every window"
+    rig_top = (
+        _regular("validate-free-held", "measured", "top_speed_mean")
+        + _windows("validate-free-held", "measured", "top_speed_mean")[:1]
+    )
+    stall_top = _windows("validate-free-held", "measured", "top_speed_mean")[4]
+    assert (
+        f"turns its top at {top.pop():.2f} rad/s in every window, against the rig's {_span(rig_top, '.2f')} rad/s "
+        f"({stall_top:.2f} in the stall's window)" in flat
+    )
+    f11 = "validate-free-friction-1.1"
+    sticks = set(_windows(f11, "predicted", "stick_fraction"))
+    (preset,) = set(_windows("validate-free-held", "predicted", "stick_fraction"))
+    assert len(sticks) == 1 and not any(w["closed_loop_ok"] for w in _load(f11)["windows"])
+    (period,), (longest,), (ftop,) = (
+        set(_windows(f11, "predicted", k)) for k in ("period_s", "longest_stick_s", "top_speed_mean")
+    )
+    assert (
+        f"it sticks {sticks.pop():.3f} of the time in every window (period {period:.3f} s, longest stick "
+        f"{longest:.2f} s, the top at {ftop:.2f} rad/s) and meets none of the 9, where the preset sticks {preset:.3f}"
+        in flat
+    )
+    setpoint = sum(w["closed_loop_ok"] for w in _load("validate-free-setpoint")["windows"])
+    assert f"On the setpoint it meets {setpoint} of 9 windows" in flat
+    # the memory with an onset: its top, and its friction runs
+    runs = ["validate-free-delayed-held", *(f"validate-free-delayed-held-friction-{f}" for f in ("1.05", "1.1"))]
+    (dtop,) = set(_windows(runs[0], "predicted", "top_speed_mean"))
+    assert (
+        f"its mean speed is {dtop:.2f} rad/s in every window, against the rig's "
+        f"{_span(_regular(runs[0], 'measured', 'top_speed_mean'), '.2f')} rad/s in the regular windows (the preset's "
+        f"{_windows('validate-free-held', 'predicted', 'top_speed_mean')[0]:.2f})" in flat
+    )
+    whole = [_load(n)["whole_record"] for n in runs]
+    mets = [sum(w["closed_loop_ok"] for w in _load(n)["windows"]) for n in runs]
+    assert (
+        "its stick fraction over the record goes "
+        + " → ".join(f"{w['predicted']['stick_fraction']:.3f}" for w in whole)
+        + " and its period "
+        + " → ".join(f"{w['predicted']['period_s']:.3g}" for w in whole)
+        + " s"
+        in flat
+    )
+    assert (
+        "the windows met go " + " → ".join(map(str, mets)) + f": at 5 % its period is "
+        f"{whole[1]['predicted']['period_s']:.3g} s against the rig's {whole[1]['measured']['period_s']:.3g} s" in flat
+    )
+    regular = _load("validate-free-delayed-held")["whole_record"]["breakaway"]["measured"]["regular"]
+    assert f"where the rig's regular break-aways give {regular['wob_exponent']:.2f}" in flat
+
+
+def test_the_free_run_stall_prose_quotes_its_files():
+    """free_run_stall.md: the limit's current and torque, its stall against the rig's, the margins quoted."""
+    import yaml
+
+    flat = _flat("docs/free_run_stall.md")
+    preset = yaml.safe_load((ROOT / "drill_env" / "data" / "rig-calibrated-free.yaml").read_text())
+    stall_current = preset["voltage"] / preset["armature_resistance"]
+    limit = 10.47
+    torque = limit * preset["torque_constant"] * preset["gear_ratio"]
+    assert (
+        f"limited to {limit / stall_current:.2f} of its stall current (`V / R` is {stall_current:.2f} A; the limit "
+        f"{limit} A, {torque:.2f} N m at the table)" in flat
+    )
+    fm = "validate-free-delayed-fitted-measured-measured"
+    assert sum(w["closed_loop_ok"] for w in _load(fm)["windows"]) == 7  # "the first that meets 7 of the 9"
+    assert f", the preset's {preset['wob_exponent']:.2f})" in flat  # its fit's own is free-run's, not shipped
+    lm, lh = _load("validate-free-limit-measured"), _load("validate-free-limit-held")
+    (a, b), (ra, rb) = lm["whole_record"]["stalls"]["predicted"][0], lm["whole_record"]["stalls"]["measured"][0]
+    assert _margin("validate-free-limit-measured")["scale"] == 1.0  # "stalls with its own friction"
+    assert f"{ra - a:.2f} s before the rig and {(b - a) - (rb - ra):.1f} s longer" in flat
+    met = [sum(w["closed_loop_ok"] for w in r["windows"]) for r in (lm, lh)]
+    plain = [sum(w["closed_loop_ok"] for w in _load(f"validate-free-{n}")["windows"]) for n in ("measured", "held")]
+    assert met == plain
+    assert f"({met[0]} of 9 fed the measured WOB, {met[1]} of 9 held)" in flat
+    loads = lm["whole_record"]["stall_loads"]
+    assert (
+        f"the stall's torque ({loads['predicted'][0]['torque_Nm']:.2f} N m, the limit's, against the rig's "
+        f"{loads['measured'][0]['torque_Nm']:.2f}) and its margin (held, "
+        f"{100 * (_margin('validate-free-limit-held')['scale'] - 1):.1f} % more friction stalls it for good" in flat
+    )
+    dl = _load("validate-free-delayed-fitted-measured-limit")
+    assert sum(w["closed_loop_ok"] for w in dl["windows"]) == 7
+    first = _margin("validate-free-delayed-fitted-measured-limit")
+    assert f"brings a stall to within {100 * (first['scale'] - 1):.1f} % of its friction" in flat
+    (a, b), (ra, rb) = first["stalls"][0], dl["whole_record"]["stalls"]["measured"][0]
+    assert f"at {a:.2f} s for {b - a:.2f} s against the rig's {ra:.2f} s for {rb - ra:.2f} s" in flat
+    fit = "validate-free-delayed-limit-measured"
+    assert sum(w["closed_loop_ok"] for w in _load(fit)["windows"]) == 7
+    assert f"stalls only from {100 * (_margin(fit)['scale'] - 1):.0f} % more friction" in flat

@@ -313,3 +313,30 @@ def test_the_calibration_table_gives_each_whole_calibration_its_steps():
     assert (total, "102.0 s", "0.85x the 120 s target; 0.50x the 16 s record") in cells
     assert ("whole calibration with posterior, 16 s record", "204.0 s", "1.70x the 120 s target") in cells
     assert lines[-1].startswith("| continuation of the calibrated rig in WOB ")
+
+
+def test_the_validate_blocks_are_validates_own_lines_fenced_in_the_files_order():
+    from drill_env.calibration.validation_report import validation_lines
+
+    files = [json.loads((ROOT / "results" / f"validate-free-{n}.json").read_text()) for n in ("limit-measured", "held")]
+    printed = [validation_lines(r) for r in files]
+    summary = gen_tables.validate_summary(*files)
+    stalls = gen_tables.validate_stalls(*files)
+    assert summary[0] == stalls[0] == "```text" and summary[-1] == stalls[-1] == "```"
+    assert summary[1:-1] == [x for lines in printed for x in lines if x.startswith(("stall margin (", "closed loop ("))]
+    # each file's stalls come first, then its summary, file after file
+    assert [x.split(",")[0].split(" (")[0] for x in stalls[1:5]] == [
+        "stalls of 0.5 s or longer",
+        "stalls of 0.5 s or longer",
+        "stall margin",
+        "closed loop",
+    ]
+    assert stalls[5].startswith("stalls of") and stalls[-2].startswith("closed loop (held WOB)")
+
+
+def test_the_replay_table_says_which_inertia_was_fitted():
+    fitted = json.loads((ROOT / "results" / "calibrate-saturating-replay.json").read_text())
+    held = json.loads((ROOT / "results" / "calibrate-hold-jb-3.1e-4.json").read_text())
+    lines = gen_tables.calibrate_held(fitted, held)
+    assert lines[2].split(" | ")[0].endswith("(fitted)")
+    assert lines[3].startswith("| 3.1e-4 | ") and lines[3].endswith(" | 5e-4 |")
