@@ -1072,3 +1072,33 @@ def test_the_free_run_stall_prose_quotes_its_files():
     fit = "validate-free-delayed-limit-measured"
     assert sum(w["closed_loop_ok"] for w in _load(fit)["windows"]) == 7
     assert f"stalls only from {100 * (_margin(fit)['scale'] - 1):.0f} % more friction" in flat
+
+
+def test_the_free_run_onset_section_quotes_its_files():
+    """free_run_stall.md's onset section: the fold, the subcritical Hopf, the 5 % less friction, the other exponent."""
+    import yaml
+
+    flat = _flat("docs/free_run_stall.md")
+    held = _load("validate-free-held")["windows"]
+    regular = [w for w in held if w["measured"]["n_stalls"] == 0 and w["t0"] > 0]
+    sf = [w["measured"]["stick_fraction"] for w in regular]
+    loads = [w["wob_median_N"] for w in _load("validate-free-held")["wob_answer"]["windows"]]
+    assert (
+        f"for {min(sf):.2f}–{max(sf):.2f} of the time across window medians of {min(loads):.0f}–{max(loads):.0f} N"
+        in (flat)
+    )
+    points = {p["label"]: p for p in _load("continuation-rig-calibrated-free")["special_points"]}
+    assert points["H"]["lyapunov_coefficient"] > 0  # "a subcritical Hopf point"
+    assert abs(points["F-smooth"]["wob"] - points["GR-SL"]["wob"]) < 1.0  # "fold back at almost the same WOB"
+    preset = yaml.safe_load((ROOT / "drill_env" / "data" / "rig-calibrated-free.yaml").read_text())
+    assert 0 < preset["wob"] / points["GR-SL"]["wob"] - 1 < 0.05  # "just above that point"
+    lower = _load("validate-free-friction-0.95")
+    assert all(
+        w["predicted"]["stick_fraction"] == 0 and w["predicted"]["top_speed_swing"] < 1e-6 for w in lower["windows"]
+    )
+    first = held[0]["measured"]
+    cycles = (held[0]["t1"] - held[0]["t0"]) / held[1]["measured"]["period_s"]
+    assert 0.55 < 1 - first["n_sticks"] / cycles < 0.72  # "two cycles in three ... without sticking"
+    d2 = {p["label"]: p for p in _load("continuation-rig-calibrated-free-delta-2")["special_points"]}
+    assert d2["H"]["lyapunov_coefficient"] > 0 and d2["F-smooth"]["stable_after"]
+    assert d2["F-smooth"]["wob"] + 10 < d2["GR-SL"]["wob"] < d2["H"]["wob"]  # a band of stable smooth cycles
