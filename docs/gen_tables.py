@@ -266,6 +266,48 @@ def validate_stalls(*results: dict[str, Any]) -> list[str]:
     return _validate_lines(results, VALIDATE_STALLS + VALIDATE_SUMMARY)
 
 
+def _validate_windows(result: dict[str, Any], wob: bool) -> list[str]:
+    """One ``validate --json``'s window table, its long sticks and stalls, (``wob``) its WOB table, its closed loop.
+
+    The lines are :func:`~drill_env.calibration.validation_report.validation_lines`', in the report's
+    order; the break-away, stall-margin and drive-line reports are left out.
+    """
+    _this_checkout()
+    from drill_env.calibration.validation_report import validation_lines
+
+    lines = validation_lines(result)
+    end = next(i for i, line in enumerate(lines) if line.startswith("(measured/predicted"))
+    keep = lines[: end + 1] + [line for line in lines[end + 1 :] if line.startswith(("sticks of ", "stalls of "))]
+    if wob:  # from its heading to its fit of the WOB on the torque
+        a = next(i for i, line in enumerate(lines) if line.startswith("the record's WOB"))
+        b = next(i for i, line in enumerate(lines) if line.startswith("WOB on torque"))
+        keep += lines[a : b + 1]
+    return keep + [line for line in lines if line.startswith("closed loop (")]
+
+
+def validate_windows(*results: dict[str, Any], wob: bool = False) -> list[str]:
+    """``validate``'s per-window report of each file, fenced, the files in order (:func:`_validate_windows`)."""
+    return ["```", *(line for result in results for line in _validate_windows(result, wob)), "```"]
+
+
+MAP_SUMMARY = ("region ", "grid check ")
+"""The lines of ``stability-map``'s report that give its regions and its grid check (beside its line checks)."""
+
+
+def stability_map_summary(*results: dict[str, Any]) -> list[str]:
+    """``stability-map``'s regions, line checks and grid check of each file, fenced (:func:`map_lines`).
+
+    The curves' lengths, the special points in the plane, the warnings and the time are left out.
+    """
+    _this_checkout()
+    from drill_env.continuation.stability_map import map_lines
+
+    lines = ["```"]
+    for result in results:
+        lines += [line for line in map_lines(result) if line.startswith(MAP_SUMMARY) or " crosses " in line]
+    return [*lines, "```"]
+
+
 def calibrate_held(*results: dict[str, Any]) -> list[str]:
     """``calibrate --json`` replay fits side by side, one row a file: the bit's inertia, the replay cost, the step.
 
@@ -444,9 +486,12 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "calibrate-held": calibrate_held,
     "validate-summary": validate_summary,
     "validate-stalls": validate_stalls,
+    "validate-windows": validate_windows,
+    "validate-windows-wob": partial(validate_windows, wob=True),
     "continuation-report": continuation_report,
     "continuation-points": continuation_points,
     "stability-map-check": stability_map_check,
+    "stability-map-summary": stability_map_summary,
     "wave-controllers": wave_controllers,
 }
 """Each generator: the block's result files' JSON, in the marker's order, to the block's lines. The

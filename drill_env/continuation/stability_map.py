@@ -57,6 +57,7 @@ __all__ = [
     "grid_check",
     "posterior_map",
     "load_map",
+    "map_lines",
 ]
 
 # attractor sets -> region names (the plot's legend)
@@ -194,34 +195,7 @@ class StabilityMap:
 
     def summary_lines(self) -> list[str]:
         """The report ``python -m drill_env stability-map`` prints: curves, points, regions, checks, warnings."""
-        x, y = self.plane.x, self.plane.y
-        lines = [f"{'curve':6s} {'points':>6s}  ends"]
-        lines += [f"{c.label:6s} {len(c.points):6d}  {' / '.join(c.stop_reasons)}" for c in self.curves]
-        for s in self.specials:
-            who = s.get("curve") or "+".join(s.get("curves", []))
-            lines.append(f"{s['label']:8s} on {who:9s} at {x} = {s['x']:.6g}, {y} = {s['y']:.6g}")
-        lines += [
-            f"region {r['attractors']:9s} {100 * r['area_fraction']:6.2f} % of the box  ({r['name']})"
-            for r in self.regions
-        ]
-        lines += [
-            f"{lc['label']:6s} crosses {y} = {lc['y']:.6g} at {x} = {lc['curve_x']:.10g}"
-            f" (one-parameter diagram {lc['diagram_x']:.10g}, difference {lc['difference']:.1e})"
-            for lc in self.line_check
-        ]
-        if self.grid:
-            g = self.grid
-            lines.append(
-                f"grid check {g['n']}x{g['n']}: {100 * g['agreement']:.2f} % of cells agree; "
-                f"{g['disagreements']} disagree, {g['disagreements_near_curve']} of them within one cell of a curve "
-                f"({g['seconds']:.1f} s)"
-            )
-        if self.probability:
-            p = self.probability
-            lines.append(f"posterior map: {p['draws']} draws, {len(p['failures'])} failed")
-        lines += [f"warning: {w}" for w in self.warnings]
-        lines.append(f"map computed in {self.timings_s['total']:.1f} s")
-        return lines
+        return map_lines(self.to_json())
 
     def to_json(self) -> dict[str, Any]:
         """The ``map.json`` document."""
@@ -253,6 +227,42 @@ class StabilityMap:
         from drill_env.continuation.plotting import plot_stability_map
 
         plot_stability_map(self.to_json(), path, overlay_grid=overlay_grid)
+
+
+def map_lines(doc: dict[str, Any]) -> list[str]:
+    """The report ``stability-map`` prints, from its JSON document (:meth:`StabilityMap.to_json`, or a ``--json`` file).
+
+    Curves, special points, regions, the line check against the one-parameter diagrams, the grid
+    check, the posterior map, warnings and the time: one formatter for the command and the docs.
+    """
+    x, y = doc["x"]["name"], doc["y"]["name"]
+    lines = [f"{'curve':6s} {'points':>6s}  ends"]
+    lines += [f"{c['label']:6s} {c['n_points']:6d}  {' / '.join(c['stop_reasons'])}" for c in doc["curves"]]
+    for s in doc["special_points"]:
+        who = s.get("curve") or "+".join(s.get("curves", []))
+        lines.append(f"{s['label']:8s} on {who:9s} at {x} = {s['x']:.6g}, {y} = {s['y']:.6g}")
+    lines += [
+        f"region {r['attractors']:9s} {100 * r['area_fraction']:6.2f} % of the box  ({r['name']})"
+        for r in doc["regions"]
+    ]
+    lines += [
+        f"{lc['label']:6s} crosses {y} = {lc['y']:.6g} at {x} = {lc['curve_x']:.10g}"
+        f" (one-parameter diagram {lc['diagram_x']:.10g}, difference {lc['difference']:.1e})"
+        for lc in doc["line_check"]
+    ]
+    if doc["grid_check"]:
+        g = doc["grid_check"]
+        lines.append(
+            f"grid check {g['n']}x{g['n']}: {100 * g['agreement']:.2f} % of cells agree; "
+            f"{g['disagreements']} disagree, {g['disagreements_near_curve']} of them within one cell of a curve "
+            f"({g['seconds']:.1f} s)"
+        )
+    if doc["probability"]:
+        p = doc["probability"]
+        lines.append(f"posterior map: {p['draws']} draws, {len(p['failures'])} failed")
+    lines += [f"warning: {w}" for w in doc["warnings"]]
+    lines.append(f"map computed in {doc['timings_s']['total']:.1f} s")
+    return lines
 
 
 def _json_default(o: Any) -> Any:

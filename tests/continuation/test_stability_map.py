@@ -1,5 +1,7 @@
 """The two-parameter stability map against closed forms, independent equilibria and simulation."""
 
+import contextlib
+import io
 import json
 import math
 
@@ -20,11 +22,13 @@ BOX = ["--x", "wob", "--from", "10000", "--to", "40000", "--y", "torque", "--fro
 def field_map(tmp_path_factory):
     """One map for the module, made by the CLI (JSON, plot and a coarse grid check)."""
     d = tmp_path_factory.mktemp("map")
-    rc = main(
-        ["stability-map", "--preset", "field", *BOX, "--json", str(d / "map.json"), "--plot", str(d / "map.png")]
-        + ["--check", "8", "--quiet"]
-    )
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        rc = main(
+            ["stability-map", "--preset", "field", *BOX, "--json", str(d / "map.json"), "--plot", str(d / "map.png")]
+            + ["--check", "8", "--quiet"]
+        )
     assert rc == 0
+    (d / "printed.txt").write_text(printed.getvalue())  # what the command printed, for the report's test
     return json.loads((d / "map.json").read_text()), d
 
 
@@ -72,6 +76,14 @@ def test_the_map_has_all_five_curves_across_the_box_and_a_json_schema(field_map)
     assert abs(sum(r["area_fraction"] for r in doc["regions"]) - 1.0) < 1e-6
     assert {"S1", "S3", "S1+S2+S3"} <= {r["attractors"] for r in doc["regions"]}
     assert (d / "map.png").stat().st_size > 20000
+
+
+def test_the_map_file_prints_as_the_command_did(field_map):
+    """``map_lines`` of the JSON file is the command's report: the docs' quotes of it are regenerated from the file."""
+    from drill_env.continuation.stability_map import map_lines
+
+    doc, d = field_map
+    assert (d / "printed.txt").read_text() == "\n".join(map_lines(doc)) + "\n"
 
 
 def test_beb_curve_is_the_closed_form(field_map):
