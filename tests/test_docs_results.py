@@ -188,8 +188,9 @@ VALIDATE_QUOTES = {
     "calibration_16s.md": ["validate-rig-calibrated-16s", "validate-rig-calibrated-16s-long"],
     "free_run.md": ["validate-rig-calibrated-closed-loop"],
 }
-"""Pages that quote validate's printout by hand (free_run_results.md and free_run_stall.md generate theirs:
-``validate-summary`` and ``validate-stalls`` blocks, whose commands are checked below)."""
+"""Pages that quote validate's printout (free_run_results.md and free_run_stall.md generate theirs:
+``validate-summary`` and ``validate-stalls`` blocks, whose commands are checked below). The calibration
+pages' reports are generated blocks too (``validate-windows``); this reading of them stays a second check."""
 
 
 @pytest.mark.parametrize("page", sorted(VALIDATE_QUOTES))
@@ -1072,3 +1073,221 @@ def test_the_free_run_stall_prose_quotes_its_files():
     fit = "validate-free-delayed-limit-measured"
     assert sum(w["closed_loop_ok"] for w in _load(fit)["windows"]) == 7
     assert f"stalls only from {100 * (_margin(fit)['scale'] - 1):.0f} % more friction" in flat
+
+
+def _measured(name: str, key: str, skip: tuple[float, ...] = ()) -> list[float]:
+    """A validate file's measured ``key`` per window, the windows starting at ``skip`` left out."""
+    return [w["measured"][key] for w in _load(name)["windows"] if w["t0"] not in skip]
+
+
+def _wob_windows(name: str, key: str) -> list[float]:
+    """A validate file's per-window figure of the record's WOB (``wob_answer``)."""
+    return [w[key] for w in _load(name)["wob_answer"]["windows"]]
+
+
+def test_the_calibration_pages_record_and_cleaning_figures_are_the_files():
+    """calibration.md: the 36 s record's windows, its WOB's swings, the samples cleaning replaced and averaged."""
+    flat = _flat("docs/calibration.md")
+    val = "validate-rig-calibrated"
+    medians, sticks = _wob_windows(val, "wob_median_N"), _measured(val, "stick_fraction")
+    longest = _load(val)["whole_record"]["measured"]["longest_stick_s"]
+    assert (
+        f"median WOB {_span(medians, '.0f')} N per 4 s window, stick fractions {_span(sticks, '.2f')}, one stick of "
+        f"{longest:.1f} s)" in flat
+    )
+    assert f"it swings by {_span(_wob_windows(val, 'wob_sd_N'), '.0f')} N (standard deviation)" in flat
+    r_speed, r_torque = _wob_windows(val, "r_bit_speed"), _wob_windows(val, "r_torque")
+    assert f"(r = {max(r_speed):.2f} to {min(r_speed):.2f} against the bit speed)".replace("-", "−") in flat
+    assert f"(r = {min(r_torque):.2f} to {max(r_torque):.2f};" in flat
+    short, long = (_load(n)["data"]["replaced_samples"] for n in ("calibrate-16s-record", "calibrate-rig-calibrated"))
+    assert all(r[c] == 0 for r in (short, long) for c in ("bit_speed", "bit_torque", "wob"))  # "nothing in the other"
+    assert "top_speed_dither" not in short
+    assert (
+        f"On the 16 s record {short['top_speed']} top-speed samples (short spikes far below zero) are replaced, on "
+        f"the 36 s record {long['top_speed']}, and nothing in the other channels" in flat
+    )
+    rate = _load("calibrate-rig-calibrated")["data"]["sample_rate_hz"]
+    dither = long["top_speed_dither"]
+    assert f"during its long stick ({dither} samples, {dither / rate:.1f} s, averaged" in flat
+
+
+def test_the_calibration_results_validate_figures_are_the_files():
+    """calibration_results.md: the preset's replay, closed loop and median-WOB runs, its fold, its long stick."""
+    import math
+
+    from drill_env.dynamics import bit
+    from drill_env.params import preset
+
+    flat = _flat("docs/calibration_results.md").replace("−", "-")
+    val, loop = _load("validate-rig-calibrated"), _load("validate-rig-calibrated-closed-loop")
+    (m0, _), (p0, p1) = (
+        val["whole_record"]["long_sticks"]["measured"][0],
+        val["whole_record"]["long_sticks"]["predicted"][0],
+    )
+    assert f"(the whole-record replay of the preset: {p1 - p0:.2f} s, {p0:.2f} against {m0:.2f} s)" in flat
+    first, last = loop["windows"][0], loop["windows"][-1]
+    assert f"measured period {first['measured']['period_s']:.2f} s; and 32–36 s)" in flat
+    met = [w for w in loop["windows"] if w["closed_loop_ok"]]
+    assert [(w["t0"], w["t1"]) for w in met] == [(4.0, 8.0), (8.0, 12.0), (12.0, 16.0), (20.0, 24.0), (24.0, 28.0),
+                                                (28.0, 32.0)]  # fmt: skip
+    assert f"the shipped preset meets them in {len(met)} of 9 windows (4–16 s and 20–32 s)" in flat
+    whole = loop["whole_record"]
+    assert (
+        f"The preset's whole-record free run sticks {whole['predicted']['stick_fraction']:.3f} of the time against "
+        f"{whole['measured']['stick_fraction']:.3f}, with a period of {whole['predicted']['period_s']:.3f} against "
+        f"{whole['measured']['period_s']:.3f} s" in flat
+    )
+    p5 = _measured("validate-rig-calibrated", "tob_p5")
+    assert f"The measured minimum moves between {min(p5):.2f} and {max(p5):.2f} N m" in flat
+    stall = next(w for w in loop["windows"] if w["t0"] == 16.0)
+    assert (
+        f"0–4 s: the rig sticks once a second ({first['measured']['stick_fraction']:.2f} of the time, period "
+        f"{first['measured']['period_s']:.2f} s), the model every {first['predicted']['period_s']:.2f} s "
+        f"({first['predicted']['stick_fraction']:.2f})" in flat
+    )
+    assert (
+        f"({stall['predicted']['stick_fraction']:.2f} against {stall['measured']['stick_fraction']:.2f}). 32–36 s: "
+        f"{last['predicted']['stick_fraction']:.3f} against {last['measured']['stick_fraction']:.3f}, with a period "
+        f"{100 * (1 - last['predicted']['period_s'] / last['measured']['period_s']):.0f} % short" in flat
+    )
+    swing = [whole[s]["top_speed_swing"] for s in ("predicted", "measured")]
+    assert (
+        f"swings the top speed by {swing[0]:.1f} rad/s against {swing[1]:.1f} "
+        f"({100 * whole['top_speed_swing_error']:.1f} %)" in flat
+    )
+    p99 = [[w[s]["bit_speed_p99"] for w in loop["windows"]] for s in ("predicted", "measured")]
+    assert f"bit-speed p99 reads {_span(p99[0], '.0f')} against {_span(p99[1], '.0f')} rad/s" in flat
+    # held at each window's median WOB, it never sticks; its continuation's fold lies above every median
+    median = _load("validate-rig-calibrated-closed-loop-median")
+    assert median["wob"] == "median" and all(w["predicted"]["stick_fraction"] == 0 for w in median["windows"])
+    sticks = _measured("validate-rig-calibrated-closed-loop-median", "stick_fraction")
+    assert f"(stick fraction 0 in all nine, against {_span(sticks, '.2f')} measured)" in flat
+    f2 = next(s["wob"] for s in _load("continuation-rig-calibrated")["special_points"] if s["label"] == "F2")
+    assert max(_wob_windows("validate-rig-calibrated", "wob_median_N")) < f2
+    assert f"stick–slips only from its fold F2 = {f2:.1f} N up" in flat and f"rotates below F2 = {f2:.1f} N" in flat
+    r_speed = _wob_windows("validate-rig-calibrated", "r_bit_speed")
+    assert f"r = {max(r_speed):.2f} to {min(r_speed):.2f} against the bit speed" in flat
+    # the long stick: its load, the regular break-aways, the preset's and the memory's thresholds at that load
+    (load,) = val["whole_record"]["long_stick_loads"]["measured"]
+    torque, wob = load["torque_Nm"], load["wob_N"]
+    p95 = _measured("validate-rig-calibrated", "tob_p95", skip=(16.0,))
+    assert (
+        f"the rig's shaft holds {torque:.2f} N m at a WOB of {wob:.0f} N (`validate`'s long-stick line above): the "
+        f"motor's stall torque, with its top at a standstill, and {torque - max(p95):.1f}–{torque - min(p95):.1f} N m "
+        f"above the regular break-aways (torque p95 {_span(p95, '.2f')} N m in the other windows)" in flat
+    )
+    q = preset("rig-calibrated")  # the expressions the page prints, with its rounded load
+    fresh = q.R_b * bit.bit_load(q, 647) * bit.static_friction_coefficient(q, 0)
+    m = preset("rig-calibrated-memory")
+    age = m.ageing_time * math.expm1((3.74 / (m.R_b * bit.bit_load(m, 647)) - m.mu_sb) / m.contact_ageing)
+    assert f"The fitted law breaks away at {fresh:.2f} N m at that load" in flat
+    assert age > max(_measured("validate-rig-calibrated", "longest_stick_s", skip=(16.0,)))
+    assert f"holds {torque:.2f} N m only after {age:.2f} s of contact, longer than any regular stick" in flat
+    fit = val["wob_answer"]["record"]["on_torque"]
+    r_torque = _wob_windows("validate-rig-calibrated", "r_torque")
+    assert (
+        f"`W = {fit['intercept_N']:.1f} N + {fit['slope_N_per_Nm']:.1f} N/(N m) × torque` (`r^2` {fit['r2']:.2f}; "
+        f"`validate`'s last line), r = {_span(r_torque, '.2f')} per window" in flat
+    )
+
+
+def test_the_memory_pages_validate_continuation_and_map_figures_are_the_files():
+    """calibration_memory.md: the memory fit's replay and closed loop, its branch's end and periods, its map, and
+    the memoryless continuation's periods and rigid-top check."""
+    flat = _flat("docs/calibration_memory.md")
+    mem, plain = _load("validate-rig-calibrated-memory"), _load("validate-rig-calibrated")
+    whole = mem["whole_record"]
+    (m0, m1), (p0, p1) = whole["long_sticks"]["measured"][0], whole["long_sticks"]["predicted"][0]
+    assert abs(p0 - m0) <= 0.01  # "onset within 0.01 s"
+    nrmse = [max(w["bit_speed_nrmse"] for w in r["windows"]) for r in (mem, plain)]
+    p5 = [[w["predicted"]["tob_p5"] for w in r["windows"]] for r in (mem, plain)]
+    assert (
+        f"The whole record's stick fraction is {whole['predicted']['stick_fraction']:.3f} against "
+        f"{whole['measured']['stick_fraction']:.3f} measured, and the long stick {p0:.2f}–{p1:.2f} s against "
+        f"{m0:.2f}–{m1:.2f} s (onset within 0.01 s). Every window's NRMSE is at most {nrmse[0]:.3f} (the memoryless "
+        f"fit: {nrmse[1]:.3f}), and the lower end of the torque band reads {_span(p5[0], '.2f')} N m (memoryless "
+        f"{_span(p5[1], '.2f')}; measured {_span(_measured('validate-rig-calibrated-memory', 'tob_p5'), '.2f')})"
+        in flat
+    )
+    loop = _load("validate-rig-calibrated-memory-closed-loop")["windows"]
+    met = [(w["t0"], w["t1"]) for w in loop if w["closed_loop_ok"]]
+    plain_met = sum(w["closed_loop_ok"] for w in _load("validate-rig-calibrated-closed-loop")["windows"])
+    assert met == [(4.0, 8.0), (12.0, 16.0), (20.0, 24.0), (24.0, 28.0), (28.0, 32.0)] and plain_met == len(met) + 1
+    assert f"meets the closed-loop targets in {len(met)} windows of 9, one fewer than the memoryless fit" in flat
+
+    def sticks(ws: list[dict], side: str) -> str:
+        return _span([w[side]["stick_fraction"] for w in ws], ".2f")
+
+    assert all(w["predicted"]["stick_fraction"] > w["measured"]["stick_fraction"] for w in loop[:4])
+    assert all(w["predicted"]["stick_fraction"] < w["measured"]["stick_fraction"] for w in loop[-3:])
+    assert (
+        f"first four windows ({sticks(loop[:4], 'predicted')} against {sticks(loop[:4], 'measured')}) and less in "
+        f"the last three ({sticks(loop[-3:], 'predicted')} against {sticks(loop[-3:], 'measured')})" in flat
+    )
+    swing = _load("validate-rig-calibrated-memory-closed-loop")["whole_record"]["top_speed_swing_error"]
+    assert f"Its top-speed swing reads {100 * swing:.0f} % low" in flat
+    # the continuation with memory: its stick-slip branch's end, its periods, F2 just below GR-SL
+    cont = _load("continuation-rig-calibrated-memory")
+    (ss,) = [b for b in cont["branches"] if b["kind"] == "periodic-stick-slip"]
+    end = ss["points"][-1]["wob"]
+    assert "break-away turned tangential" in ss["stop_reason"] and end == max(p["wob"] for p in ss["points"])
+    assert f"run to {end:.0f} N" in flat and f"The end at {end:.0f} N is where" in flat
+    assert f"turning tangential, {end:.0f} N at 6 V)" in flat
+
+    def period(wob: float) -> float:
+        return min(ss["points"], key=lambda p: abs(p["wob"] - wob))["period_s"]
+
+    assert (f"{period(700):.4f}", f"{period(759):.4f}") == ("0.2287", "0.2684")
+    assert "(0.2287 s at 700 N, 0.2684 s at 759 N;" in flat
+    points = {s["label"]: s["wob"] for s in cont["special_points"]}
+    assert 0 < points["GR-SL"] - points["F2"] < 1  # "F2 a fraction of a newton below it"
+    grid = _load("stability-map-rig-calibrated-memory")["grid_check"]
+    assert grid["disagreements"] == grid["disagreements_near_curve"]  # "lie along a boundary"
+    assert f"The {grid['disagreements']} cells that still disagree" in flat
+    # the memoryless continuation: its stable branch's periods, against the rig's regular windows
+    plain_cont = _load("continuation-rig-calibrated")
+    (ss,) = [b for b in plain_cont["branches"] if b["kind"] == "periodic-stick-slip"]
+    stable = [p["period_s"] for p in ss["points"] if p["stable"] and p["wob"] <= 831.2]
+    rig = _measured("validate-rig-calibrated", "period_s", skip=(0.0, 16.0))
+    assert f"period is {_span(stable, '.2f')} s from F2 to 830 N, against the rig's {_span(rig, '.2f')} s" in flat
+    from drill_env.params import preset
+
+    assert f"The record's median WOB, {preset('rig-calibrated').wob:.0f} N, lies below F2" in flat
+    rows = _bench("rigid-top")["rigid-top"]["rows"]
+    rigid, stiff = rows["rigid top (preset)"]["special_points"], rows["stiff springs"]["special_points"]
+    gap = max(abs(rigid[k] - stiff[k]) for k in rigid)
+    assert (
+        f"the points lie within {gap:.1f} N of the rigid top assembly's: F2 {stiff['F2']:.1f}, GR-SL "
+        f"{stiff['GR-SL']:.1f} and H {stiff['H']:.1f} N" in flat
+    )
+
+
+def test_the_16s_pages_long_stick_and_stall_are_the_file():
+    """calibration_16s.md: the 36 s record's long stick and the stall inside it, as validate measures them."""
+    flat = _flat("docs/calibration_16s.md")
+    whole = _load("validate-rig-calibrated-16s-long")["whole_record"]
+    (a, b), (sa, _) = whole["long_sticks"]["measured"][0], whole["stalls"]["measured"][0]
+    assert f"holds one stick of {b - a:.2f} s (t = {a:.2f}–{b:.2f} s)" in flat
+    assert f"a stall that starts {sa - a:.2f} s after the bit sticks" in flat
+
+
+CALIBRATION_PAGES = ("calibration.md", "calibration_results.md", "calibration_memory.md", "calibration_16s.md")
+
+
+@pytest.mark.parametrize("page", CALIBRATION_PAGES)
+def test_the_calibration_pages_commands_made_their_files(page):
+    """Every command of the page that names a result file (``--json results/...``) is the command that made it.
+
+    A file a generated block reads is one of them, so each block's table is its printed command's.
+    """
+    import re
+
+    text = (ROOT / "docs" / page).read_text()
+    inline = re.findall(r"`(python -m drill_env [^`]*)`", text)
+    commands = [c for c in _page_commands(page) + [" ".join(c.split()) for c in inline] if "--json results/" in c]
+    made = {re.search(r"--json (results/[\w.-]+\.json)", c)[1]: c for c in commands}
+    for path, command in made.items():
+        assert _origin(json.loads((ROOT / path).read_text()))["command"] == command, path
+    read = re.findall(r"<!-- generated: [\w-]+ from (.*?) -->", text)
+    files = {f for block in read for f in block.split(", ")}
+    assert files <= set(made), f"{page}: generated from files no command of the page makes: {files - set(made)}"
