@@ -1321,3 +1321,19 @@ def test_the_calibration_pages_commands_made_their_files(page):
     read = re.findall(r"<!-- generated: [\w-]+ from (.*?) -->", text)
     files = {f for block in read for f in block.split(", ")}
     assert files <= set(made), f"{page}: generated from files no command of the page makes: {files - set(made)}"
+
+
+def test_the_error_integrals_section_quotes_its_files():
+    """agents_benchmark.md's error integrals: every seed at 95 % or more on every tier; the randomised PPO's losses."""
+    flat = _flat("docs/agents_benchmark.md")
+    assert "every seed holds at least 95 % on every tier, with a network without memory" in flat
+    runs = _runs(_load("field-ppo-integral"))
+    assert len(runs) == 15 and {r["tier"] for r in runs} == {"window", "mismatch", "drift"}  # 5 seeds x 3 tiers
+    assert all(r["success_rate"] >= 0.95 for r in runs)
+    robust = _load("field-robust")["summary"]
+    randomised = {s["tier"]: s["success_iqm"] for s in robust if "LSTM" not in s["variant"] and s["seeds"] == 5}
+    lstm = {s["tier"]: s["success_iqm"] for s in robust if "LSTM" in s["variant"]}
+    # "loses episodes on every tier, most on drift, where the recurrent PPO trained the same way keeps them"
+    assert len(randomised) == 3 and all(v < 1 for v in randomised.values())
+    assert randomised["drift"] == min(randomised.values())
+    assert len(lstm) == 3 and all(v == 1 for v in lstm.values())
