@@ -3,11 +3,11 @@
 # with the drift tier's changes within the episode), and given the episode's integrals of
 # the relative speed and WOB errors in its observation (error_integrals): what the LSTM
 # learns to remember, a PI controller's integral term, as two observation entries. The
-# randomised PPO without them holds 60 % on mismatch and 33 % on drift. 2M steps, the
-# learning rate decaying linearly over them, as configs/ppo_lstm_robust.yml.
+# randomised PPO without them loses episodes on every tier. 1M steps, the budget of
+# configs/ppo.yml, the learning rate decaying linearly over them (2M steps did no better).
 drill_env/DrillString-v0: &drill
   n_envs: 64
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1e6
   policy: MlpPolicy
   normalize: true
   env_kwargs:
