@@ -1,6 +1,6 @@
 """Train PPO, recurrent PPO, SAC, TQC or CrossQ on a drill_env environment (rl-zoo-style configs).
 
-    python train.py                                   # PPO on DrillString-v0, configs/ppo.yml
+    python train.py                                   # PPO on DrillString-v0, configs/ppo_integral.yml
     python train.py --algo sac --timesteps 200000 --seed 1 --out runs/sac-1
     python train.py --algo sac --library sbx --config configs/sac_sbx.yml   # SAC on JAX
     python train.py --resume runs/ppo                 # continue a run where it stopped
@@ -45,7 +45,7 @@ from drill_env.io import INTERRUPTED, atomic_write_text
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 
 BEST_CONFIGS: dict[tuple[str, str, str], str] = {
-    ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo.yml",
+    ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo_integral.yml",  # ppo.yml: the nominal plant only
     ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_sbx.yml",
     ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
     ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",

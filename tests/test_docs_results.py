@@ -97,6 +97,14 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     robust = json.loads((ROOT / "results" / "field-robust.json").read_text())
     (lstm,) = [s for s in robust["summary"] if s["tier"] == "mismatch" and s["variant"].startswith("PPO_LSTM")]
     assert f"recurrent PPO trained on randomised strings {_pct(lstm['success_iqm'])} when the string differs" in readme
+    integral = json.loads((ROOT / "results" / "field-ppo-integral.json").read_text())
+    tiers = {s["tier"]: s for s in integral["summary"] if s["seeds"] == 5}
+    assert len(tiers) == 3 and {s["success_iqm"] for s in tiers.values()} == {1.0}
+    assert min(r["success_rate"] for r in integral["rows"] if r["run"] is not None) >= 0.95
+    assert "it succeeds on every tier with an interquartile mean of 100 %, every seed at 95 % or more" in readme
+    from train import BEST_CONFIGS
+
+    assert BEST_CONFIGS[("drill_env/DrillString-v0", "ppo", "sb3")] == "ppo_integral.yml"  # "what make train trains"
     residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())
     (policy,) = [s for s in residual["summary"] if s["seeds"] == 5]
     assert residual["episodes"] == 9 and policy["per_seed_success"] == [1.0] * 5
