@@ -1,6 +1,6 @@
-# PPO without memory, trained for the model being wrong as the robust recurrent PPO is
-# (every episode on a plant drawn around the model: the mismatch tier's ranges; half of them
-# with the drift tier's changes within the episode), and given the episode's integrals of
+# PPO without memory, trained for the model being wrong on the robust recurrent PPO's
+# randomised plants (every episode on a plant drawn around the model: the mismatch tier's
+# ranges; half of them with the drift tier's changes within the episode), and given the episode's integrals of
 # the relative speed and WOB errors in its observation (error_integrals): what the LSTM
 # learns to remember, a PI controller's integral term, as two observation entries. The
 # randomised PPO without them loses episodes on every tier. 1M steps, the budget of

@@ -824,15 +824,13 @@ def test_the_robust_policies_sentences_are_the_compare_run():
         f"on `window`. It sticks {lstm['mismatch']['stick_iqm']:.4f} of the time on `mismatch` (IQM)" in flat
     )
     soft = _tier_row(robust, "mismatch", "soft-torque")
-    assert f"a fortieth of soft-torque's {soft['stick_time_fraction']:.4f}" in flat
+    assert f"under a twentieth of soft-torque's {soft['stick_time_fraction']:.4f}" in flat
+    assert soft["stick_time_fraction"] > 20 * lstm["mismatch"]["stick_iqm"]
     for tier in robust["tiers"]:
         per_seed = " / ".join(f"{100 * x:.0f}" for x in lstm[tier]["per_seed_success"])
         assert f"`{tier}` {per_seed} %" in flat, tier
-    drift = [r for r in robust["rows"] if r["tier"] == "drift"]
-    (seed2,) = [r for r in drift if r["method"].startswith("PPO_LSTM [64, 64] seed 2")]
-    failed = [1000 + i for i, ok in enumerate(seed2["per_episode_success"]) if not ok]  # the episodes' seeds
-    assert failed == [1004, 1008, 1012, 1016]
-    assert "Seed 2's four failed `drift` episodes (1004, 1008, 1012 and 1016)" in flat
+    assert "holds every tier on every seed" in flat
+    assert all(x == 1.0 for t in robust["tiers"] for x in lstm[t]["per_seed_success"])
 
 
 def test_the_surface_observer_policys_sentences_are_the_compare_run():
