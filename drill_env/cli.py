@@ -669,10 +669,12 @@ def make_parser() -> argparse.ArgumentParser:
     )
     fr.add_argument(
         "--wob",
-        choices=("setpoint", "held", "measured"),
+        choices=("setpoint", "held", "median", "measured"),
         default="setpoint",
         help="the WOB the free runs are fed: the setpoint the record implies (default), the whole record's "
-        "median in every window, or the record's WOB sample by sample (its swings at the cycle's pace too)",
+        "median in every window, each window's own median held through it (the record's slow load changes "
+        "between windows, without the cycle's swings), or the record's WOB sample by sample (its swings at the "
+        "cycle's pace too)",
     )
     fr.add_argument(
         "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"

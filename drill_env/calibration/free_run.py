@@ -245,6 +245,9 @@ def closed_loop_cv(
     part, as an env commands it, for a structure whose WOB is an input; the record's WOB
     less the response for one whose WOB answers the bit. The record's own WOB swings at
     the cycle's pace would otherwise entrain any model to the record's phase.
+    ``wob="median"`` holds each window's own median through it: the record's slow load
+    changes between windows, which a model whose stick-slip follows its load too closely
+    cannot meet, without the cycle's swings.
 
     Returns, per structure: per fold the held-out block, the fitted values and each held-out
     window's measured and predicted statistics (with whether the closed-loop targets hold);
