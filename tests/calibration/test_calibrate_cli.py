@@ -376,3 +376,19 @@ def test_a_held_field_is_kept_reported_and_written_in_the_header(excerpt, tmp_pa
     assert rep["model"]["held"] == {"J_b": 2.5e-4} and rep["laws"][0]["parameters"] == 5
     assert load_yaml(out).J_b == 2.5e-4
     assert "# Held at given values, not fitted: J_b = 0.00025." in out.read_text()
+
+
+def test_free_run_takes_each_windows_median_wob(calibrated, excerpt, tmp_path, capsys):
+    """--wob median: the report says so, and its windows are run at their own medians, not at the record's."""
+    argv = ["free-run", "--model", str(calibrated["out"]), "--data", str(excerpt), "--structures", "drive"]
+    reports = {}
+    for wob in ("median", "held"):
+        report = tmp_path / f"cv-{wob}.json"
+        assert main([*argv, "--folds", "0", "--generations", "0", "--quiet", "--wob", wob, "--json", str(report)]) == 0
+        assert f"({wob} WOB)" in capsys.readouterr().out
+        reports[wob] = json.loads(report.read_text())
+    assert reports["median"]["wob"] == "median"
+    windows = {w: r["structures"]["drive"]["in_sample"]["windows"] for w, r in reports.items()}
+    assert len(windows["median"]) == len(windows["held"]) >= 2
+    # the same fit's start, other loads: the predicted windows differ
+    assert [w["predicted"] for w in windows["median"]] != [w["predicted"] for w in windows["held"]]
