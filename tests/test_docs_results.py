@@ -1343,3 +1343,29 @@ def test_the_error_integrals_section_quotes_its_files():
     assert len(randomised) == 3 and all(v < 1 for v in randomised.values())
     assert randomised["drift"] == min(randomised.values())
     assert len(lstm) == 3 and all(v == 1 for v in lstm.values())
+
+
+def test_the_presets_cross_validation_sentence_is_its_file():
+    """free_run_results.md: each fold of the held drive+bit misses one window (0-4, 16-20, 28-32 s); 28-32 s period."""
+    flat = _flat("docs/free_run_results.md")
+    entry = _load("free-run-saturating-held")["structures"]["drive+bit"]
+    missed = [[w["t0"] for w in f["windows"] if not w["ok"]] for f in entry["folds"]]
+    assert missed == [[0.0], [16.0], [28.0]]
+    (late,) = [w for w in entry["folds"][2]["windows"] if w["t0"] == 28.0]
+    assert round(100 * (late["predicted"]["period_s"] / late["measured"]["period_s"] - 1)) == 10
+    assert "(the rig's shortest period, which the fit predicts 10 % long)" in flat
+    periods = [w["measured"]["period_s"] for f in entry["folds"] for w in f["windows"] if w["t0"] not in (0.0, 16.0)]
+    assert late["measured"]["period_s"] == min(periods)
+
+
+def test_the_setpoint_fed_fold_sentence_is_its_file():
+    """free_run_results.md: fed the setpoint and fitted on 12-36 s, drive+bit's stick fractions for 0-12 s."""
+    flat = _flat("docs/free_run_results.md")
+    first = _load("free-run-saturating-setpoint")["structures"]["drive+bit"]["folds"][0]
+    assert first["predict_s"] == [0.0, 12.0]
+    predicted = [w["predicted"]["stick_fraction"] for w in first["windows"]]
+    measured = [w["measured"]["stick_fraction"] for w in first["windows"]]
+    assert (
+        f"fitted on 12–36 s it predicts {min(predicted):.2f}–{max(predicted):.2f} for 0–12 s, against the rig's "
+        f"{min(measured):.2f}–{max(measured):.2f}" in flat
+    )
