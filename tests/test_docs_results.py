@@ -1369,3 +1369,15 @@ def test_the_setpoint_fed_fold_sentence_is_its_file():
         f"fitted on 12–36 s it predicts {min(predicted):.2f}–{max(predicted):.2f} for 0–12 s, against the rig's "
         f"{min(measured):.2f}–{max(measured):.2f}" in flat
     )
+
+
+def test_the_sac_sentence_is_its_file():
+    """agents_surface.md: one SAC seed at 95 % or more on the window tier; none holds mismatch or drift."""
+    flat = _flat("docs/agents_surface.md")
+    runs = _runs(_load("field-sac-sbx"))
+    window = [r["success_rate"] for r in runs if r["tier"] == "window"]
+    others = [r["success_rate"] for r in runs if r["tier"] != "window"]
+    assert len(window) == 5 and sum(x >= 0.95 for x in window) == 1
+    assert "One seed reaches the 95 % target on the window tier; the others do not" in flat
+    assert len(others) == 10 and max(others) < 0.95
+    assert "no seed holds the mismatch or drift tiers" in flat
