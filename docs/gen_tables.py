@@ -331,6 +331,24 @@ def _sci(x: float) -> str:
     return f"{float(mantissa):g}e{int(exponent)}"
 
 
+def free_run_posterior(result: dict[str, Any]) -> list[str]:
+    """``free-run --samples ... --json``'s posterior: each field's median and 90 % interval, the sampler's figures."""
+    post = result["posterior"]
+    lines = ["| field | median | 90 % interval | unit |", "|---|---|---|---|"]
+    for name, q in post["parameters"].items():
+        lines.append(f"| `{name}` | {q['median']:.3g} | {q['q05']:.3g}–{q['q95']:.3g} | {q['unit']} |")
+    tau = post["autocorrelation_steps"]
+    lines += [
+        "",
+        f"{post['walkers']} walkers by {post['steps']} steps, {post['n_draws']} draws kept; acceptance "
+        f"{post['acceptance_fraction']:.2f}, autocorrelation {min(tau):.0f}–{max(tau):.0f} steps, about "
+        f"{post['effective_draws']:.0f} independent draws; at their bounds: "
+        + (", ".join(f"`{n}`" for n in post["at_bound"]) or "none")
+        + f"; the draws' shared step {post['time_step_s']:g} s.",
+    ]
+    return lines
+
+
 HELD_OUT_TARGETS = {"period_s": 0.05, "stick_fraction": 0.03, "bit_speed_p99": 0.05, "tob_p5": 0.10, "tob_p95": 0.10}
 """The issue's targets the held-out table bolds against: tighter than ``calibrate``'s own on the bit-speed p99
 (10 %) and, below, the NRMSE (0.2), so the table shows how far the fit is from what was asked."""
@@ -476,6 +494,7 @@ GENERATORS: dict[str, Callable[..., list[str]]] = {
     "bench-calibration": _suite("drill_env.calibration.bench", "calibration_report_lines", "calibration"),
     "compare-seeds": compare_seeds,
     "free-run-cv": free_run_cv,
+    "free-run-posterior": free_run_posterior,
     "rig-tests": rig_tests,
     "compare-table": compare_table,
     "compare-table-best": partial(compare_table, best=True),
