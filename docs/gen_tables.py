@@ -241,19 +241,25 @@ VALIDATE_STALLS = ("stalls of ",)
 """The lines of ``validate``'s report that list the stalls, measured and predicted."""
 
 
-def _validate_lines(results: tuple[dict[str, Any], ...], prefixes: tuple[str, ...]) -> list[str]:
-    """Each ``validate --json`` file's report lines that start with one of ``prefixes``, fenced, the files in order.
+def _picked(
+    results: tuple[dict[str, Any], ...],
+    report: Callable[[dict[str, Any]], list[str]],
+    keep: Callable[[str], bool],
+    fence: str = "```",
+) -> list[str]:
+    """The lines of each file's ``report`` (its command's own formatter) that ``keep`` takes, fenced, in file order.
 
-    The lines are :func:`~drill_env.calibration.validation_report.validation_lines`', the text the
-    command prints, so a page shows what its command printed; each file's lines keep the report's order.
+    A page shows what its command printed, each file's lines in the report's order.
     """
+    return [fence, *(line for result in results for line in report(result) if keep(line)), "```"]
+
+
+def _validate_lines(results: tuple[dict[str, Any], ...], prefixes: tuple[str, ...]) -> list[str]:
+    """Each ``validate --json`` file's report lines that start with one of ``prefixes`` (:func:`_picked`)."""
     _this_checkout()
     from drill_env.calibration.validation_report import validation_lines
 
-    lines = ["```text"]
-    for result in results:
-        lines += [line for line in validation_lines(result) if line.startswith(prefixes)]
-    return [*lines, "```"]
+    return _picked(results, validation_lines, lambda line: line.startswith(prefixes), "```text")
 
 
 def validate_summary(*results: dict[str, Any]) -> list[str]:
@@ -302,10 +308,7 @@ def stability_map_summary(*results: dict[str, Any]) -> list[str]:
     _this_checkout()
     from drill_env.continuation.stability_map import map_lines
 
-    lines = ["```"]
-    for result in results:
-        lines += [line for line in map_lines(result) if line.startswith(MAP_SUMMARY) or " crosses " in line]
-    return [*lines, "```"]
+    return _picked(results, map_lines, lambda line: line.startswith(MAP_SUMMARY) or " crosses " in line)
 
 
 def calibrate_held(*results: dict[str, Any]) -> list[str]:

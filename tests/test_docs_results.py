@@ -926,13 +926,14 @@ def test_the_free_run_pages_validate_and_calibrate_files_are_their_commands(page
     assert files and files <= set(made), f"{page}: generated from files no command of the page makes"
 
 
-def _windows(name: str, side: str, key: str) -> list[float]:
-    return [w[side][key] for w in _load(name)["windows"]]
+def _windows(name: str, side: str, key: str, skip: tuple[float, ...] = ()) -> list[float]:
+    """A validate file's ``side`` (measured, predicted) ``key`` per window, less the windows starting at ``skip``."""
+    return [w[side][key] for w in _load(name)["windows"] if w["t0"] not in skip]
 
 
 def _regular(name: str, side: str, key: str) -> list[float]:
     """A validate file's windows after the first (its knife edge) but the stall's (16-20 s)."""
-    return [w[side][key] for w in _load(name)["windows"] if w["t0"] not in (0.0, 16.0)]
+    return _windows(name, side, key, skip=(0.0, 16.0))
 
 
 def _span(xs: list[float], f: str) -> str:
@@ -941,6 +942,13 @@ def _span(xs: list[float], f: str) -> str:
 
 def _margin(name: str) -> dict:
     return _load(name)["stall_margin"]["first"]
+
+
+def _free_preset() -> dict:
+    """The shipped free-running preset's fields (drill_env/data/rig-calibrated-free.yaml)."""
+    import yaml
+
+    return yaml.safe_load((ROOT / "drill_env" / "data" / "rig-calibrated-free.yaml").read_text())
 
 
 def test_the_free_run_results_prose_quotes_its_files():
@@ -1042,10 +1050,9 @@ def test_the_free_run_results_prose_quotes_its_files():
 
 def test_the_free_run_stall_prose_quotes_its_files():
     """free_run_stall.md: the limit's current and torque, its stall against the rig's, the margins quoted."""
-    import yaml
 
     flat = _flat("docs/free_run_stall.md")
-    preset = yaml.safe_load((ROOT / "drill_env" / "data" / "rig-calibrated-free.yaml").read_text())
+    preset = _free_preset()
     stall_current = preset["voltage"] / preset["armature_resistance"]
     limit = 10.47
     torque = limit * preset["torque_constant"] * preset["gear_ratio"]
@@ -1083,13 +1090,12 @@ def test_the_free_run_stall_prose_quotes_its_files():
 
 def test_the_free_run_onset_section_quotes_its_files():
     """free_run_stall.md's onset section: the fold, the subcritical Hopf, the 5 % less friction, the other exponent."""
-    import yaml
 
     flat = _flat("docs/free_run_stall.md")
     held = _load("validate-free-held")["windows"]
     regular = [w for w in held if w["measured"]["n_stalls"] == 0 and w["t0"] > 0]
     sf = [w["measured"]["stick_fraction"] for w in regular]
-    loads = [w["wob_median_N"] for w in _load("validate-free-held")["wob_answer"]["windows"]]
+    loads = _wob_windows("validate-free-held", "wob_median_N")
     assert (
         f"for {min(sf):.2f}–{max(sf):.2f} of the time across window medians of {min(loads):.0f}–{max(loads):.0f} N"
         in (flat)
@@ -1097,7 +1103,7 @@ def test_the_free_run_onset_section_quotes_its_files():
     points = {p["label"]: p for p in _load("continuation-rig-calibrated-free")["special_points"]}
     assert points["H"]["lyapunov_coefficient"] > 0  # "a subcritical Hopf point"
     assert abs(points["F-smooth"]["wob"] - points["GR-SL"]["wob"]) < 1.0  # "fold back at almost the same WOB"
-    preset = yaml.safe_load((ROOT / "drill_env" / "data" / "rig-calibrated-free.yaml").read_text())
+    preset = _free_preset()
     assert 0 < preset["wob"] / points["GR-SL"]["wob"] - 1 < 0.05  # "just above that point"
     lower = _load("validate-free-friction-0.95")
     assert all(
@@ -1111,11 +1117,6 @@ def test_the_free_run_onset_section_quotes_its_files():
     assert d2["F-smooth"]["wob"] + 10 < d2["GR-SL"]["wob"] < d2["H"]["wob"]  # a band of stable smooth cycles
 
 
-def _measured(name: str, key: str, skip: tuple[float, ...] = ()) -> list[float]:
-    """A validate file's measured ``key`` per window, the windows starting at ``skip`` left out."""
-    return [w["measured"][key] for w in _load(name)["windows"] if w["t0"] not in skip]
-
-
 def _wob_windows(name: str, key: str) -> list[float]:
     """A validate file's per-window figure of the record's WOB (``wob_answer``)."""
     return [w[key] for w in _load(name)["wob_answer"]["windows"]]
@@ -1125,7 +1126,7 @@ def test_the_calibration_pages_record_and_cleaning_figures_are_the_files():
     """calibration.md: the 36 s record's windows, its WOB's swings, the samples cleaning replaced and averaged."""
     flat = _flat("docs/calibration.md")
     val = "validate-rig-calibrated"
-    medians, sticks = _wob_windows(val, "wob_median_N"), _measured(val, "stick_fraction")
+    medians, sticks = _wob_windows(val, "wob_median_N"), _windows(val, "measured", "stick_fraction")
     longest = _load(val)["whole_record"]["measured"]["longest_stick_s"]
     assert (
         f"median WOB {_span(medians, '.0f')} N per 4 s window, stick fractions {_span(sticks, '.2f')}, one stick of "
@@ -1173,7 +1174,7 @@ def test_the_calibration_results_validate_figures_are_the_files():
         f"{whole['measured']['stick_fraction']:.3f}, with a period of {whole['predicted']['period_s']:.3f} against "
         f"{whole['measured']['period_s']:.3f} s" in flat
     )
-    p5 = _measured("validate-rig-calibrated", "tob_p5")
+    p5 = _windows("validate-rig-calibrated", "measured", "tob_p5")
     assert f"The measured minimum moves between {min(p5):.2f} and {max(p5):.2f} N m" in flat
     stall = next(w for w in loop["windows"] if w["t0"] == 16.0)
     assert (
@@ -1196,7 +1197,7 @@ def test_the_calibration_results_validate_figures_are_the_files():
     # held at each window's median WOB, it never sticks; its continuation's fold lies above every median
     median = _load("validate-rig-calibrated-closed-loop-median")
     assert median["wob"] == "median" and all(w["predicted"]["stick_fraction"] == 0 for w in median["windows"])
-    sticks = _measured("validate-rig-calibrated-closed-loop-median", "stick_fraction")
+    sticks = _windows("validate-rig-calibrated-closed-loop-median", "measured", "stick_fraction")
     assert f"(stick fraction 0 in all nine, against {_span(sticks, '.2f')} measured)" in flat
     f2 = next(s["wob"] for s in _load("continuation-rig-calibrated")["special_points"] if s["label"] == "F2")
     assert max(_wob_windows("validate-rig-calibrated", "wob_median_N")) < f2
@@ -1206,7 +1207,7 @@ def test_the_calibration_results_validate_figures_are_the_files():
     # the long stick: its load, the regular break-aways, the preset's and the memory's thresholds at that load
     (load,) = val["whole_record"]["long_stick_loads"]["measured"]
     torque, wob = load["torque_Nm"], load["wob_N"]
-    p95 = _measured("validate-rig-calibrated", "tob_p95", skip=(16.0,))
+    p95 = _windows("validate-rig-calibrated", "measured", "tob_p95", skip=(16.0,))
     assert (
         f"the rig's shaft holds {torque:.2f} N m at a WOB of {wob:.0f} N (`validate`'s long-stick line above): the "
         f"motor's stall torque, with its top at a standstill, and {torque - max(p95):.1f}–{torque - min(p95):.1f} N m "
@@ -1217,7 +1218,7 @@ def test_the_calibration_results_validate_figures_are_the_files():
     m = preset("rig-calibrated-memory")
     age = m.ageing_time * math.expm1((3.74 / (m.R_b * bit.bit_load(m, 647)) - m.mu_sb) / m.contact_ageing)
     assert f"The fitted law breaks away at {fresh:.2f} N m at that load" in flat
-    assert age > max(_measured("validate-rig-calibrated", "longest_stick_s", skip=(16.0,)))
+    assert age > max(_windows("validate-rig-calibrated", "measured", "longest_stick_s", skip=(16.0,)))
     assert f"holds {torque:.2f} N m only after {age:.2f} s of contact, longer than any regular stick" in flat
     fit = val["wob_answer"]["record"]["on_torque"]
     r_torque = _wob_windows("validate-rig-calibrated", "r_torque")
@@ -1237,13 +1238,13 @@ def test_the_memory_pages_validate_continuation_and_map_figures_are_the_files():
     assert abs(p0 - m0) <= 0.01  # "onset within 0.01 s"
     nrmse = [max(w["bit_speed_nrmse"] for w in r["windows"]) for r in (mem, plain)]
     p5 = [[w["predicted"]["tob_p5"] for w in r["windows"]] for r in (mem, plain)]
+    measured_p5 = _windows("validate-rig-calibrated-memory", "measured", "tob_p5")
     assert (
         f"The whole record's stick fraction is {whole['predicted']['stick_fraction']:.3f} against "
         f"{whole['measured']['stick_fraction']:.3f} measured, and the long stick {p0:.2f}–{p1:.2f} s against "
         f"{m0:.2f}–{m1:.2f} s (onset within 0.01 s). Every window's NRMSE is at most {nrmse[0]:.3f} (the memoryless "
         f"fit: {nrmse[1]:.3f}), and the lower end of the torque band reads {_span(p5[0], '.2f')} N m (memoryless "
-        f"{_span(p5[1], '.2f')}; measured {_span(_measured('validate-rig-calibrated-memory', 'tob_p5'), '.2f')})"
-        in flat
+        f"{_span(p5[1], '.2f')}; measured {_span(measured_p5, '.2f')})" in flat
     )
     loop = _load("validate-rig-calibrated-memory-closed-loop")["windows"]
     met = [(w["t0"], w["t1"]) for w in loop if w["closed_loop_ok"]]
@@ -1284,7 +1285,7 @@ def test_the_memory_pages_validate_continuation_and_map_figures_are_the_files():
     plain_cont = _load("continuation-rig-calibrated")
     (ss,) = [b for b in plain_cont["branches"] if b["kind"] == "periodic-stick-slip"]
     stable = [p["period_s"] for p in ss["points"] if p["stable"] and p["wob"] <= 831.2]
-    rig = _measured("validate-rig-calibrated", "period_s", skip=(0.0, 16.0))
+    rig = _regular("validate-rig-calibrated", "measured", "period_s")
     assert f"period is {_span(stable, '.2f')} s from F2 to 830 N, against the rig's {_span(rig, '.2f')} s" in flat
     from drill_env.params import preset
 

@@ -184,10 +184,10 @@ class DrillBatch:
         self.error_integrals = np.zeros((n, 2))
         if cfg.error_integrals:
             names = self.obs_names
-            self._integral_cols = (
-                names.index("top_speed"), names.index("wob_measured"),
-                names.index(ERROR_INTEGRAL_NAMES[0]), names.index(ERROR_INTEGRAL_NAMES[1]),
-            )  # fmt: skip
+            self._integral_cols = (  # (the readings: top speed, WOB), (their integrals)
+                [names.index("top_speed"), names.index("wob_measured")],
+                [names.index(n) for n in ERROR_INTEGRAL_NAMES],
+            )
 
     # -- spaces ------------------------------------------------------------------------
     def _bounds(self) -> None:
@@ -452,7 +452,7 @@ class DrillBatch:
             self.observer.reset(i)
         if self.cfg.error_integrals:
             self.error_integrals[i] = 0.0
-            self._obs[i, self._integral_cols[2]] = self._obs[i, self._integral_cols[3]] = 0.0
+            self._obs[i, self._integral_cols[1]] = 0.0
 
     def _integrate_errors(self, rows: np.ndarray) -> None:
         """After a step of ``rows``: add the period's relative speed and WOB errors to the integrals, and write them.
@@ -460,14 +460,13 @@ class DrillBatch:
         Rectangle rule on the readings the new observation holds (their delay included),
         clamped to :data:`ERROR_INTEGRAL_BOUND`.
         """
-        top, wob, col_speed, col_wob = self._integral_cols
-        obs, acc, dt = self._obs, self.error_integrals, self.cfg.control_period
-        speed_error = (obs[rows, top] - self.target_speed[rows]) / self.target_speed[rows]
-        wob_error = (obs[rows, wob] - self.target_wob[rows]) / np.maximum(self.target_wob[rows], 1.0)
-        acc[rows, 0] = np.clip(acc[rows, 0] + dt * speed_error, -ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND)
-        acc[rows, 1] = np.clip(acc[rows, 1] + dt * wob_error, -ERROR_INTEGRAL_BOUND, ERROR_INTEGRAL_BOUND)
-        obs[rows, col_speed] = acc[rows, 0]
-        obs[rows, col_wob] = acc[rows, 1]
+        readings, written = self._integral_cols
+        targets = np.column_stack((self.target_speed[rows], np.maximum(self.target_wob[rows], 1.0)))
+        errors = self._obs[np.ix_(rows, readings)] / targets - 1.0
+        bound = ERROR_INTEGRAL_BOUND
+        acc = np.clip(self.error_integrals[rows] + self.cfg.control_period * errors, -bound, bound)
+        self.error_integrals[rows] = acc
+        self._obs[np.ix_(rows, written)] = acc
 
     def observations(self) -> np.ndarray:
         """All observations, shape ``(n, obs_dim)``: delayed readings, target, previous action."""
