@@ -38,41 +38,11 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm, device_kwargs
 from agents.threads import configure_threads
-from agents.zoo import linear_schedule, load_hyperparams, parse_policy_kwargs
+from agents.zoo import default_config, linear_schedule, load_hyperparams, parse_policy_kwargs
 from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
-
-BEST_CONFIGS: dict[tuple[str, str, str], str] = {
-    ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo_integral.yml",  # ppo.yml: the nominal plant only
-    ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_sbx.yml",
-    ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
-    ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",
-    ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_sbx.yml",  # the only entries of these two (agents.md)
-    ("drill_env/DrillString-v0", "crossq", "sbx"): "crossq_sbx.yml",
-    ("drill_env/DrillRig-v0", "ppo", "sb3"): "ppo_rig.yml",
-    ("drill_env/DrillRigCalibrated-v0", "ppo", "sb3"): "ppo_rig_residual.yml",
-    ("drill_env/DrillRigCalibrated-v0", "ppo_lstm", "sb3"): "ppo_lstm_rig.yml",
-    ("drill_env/DrillStringWave-v0", "ppo", "sb3"): "ppo_wave.yml",
-}
-"""The config a run takes without ``--config``: per (env, algorithm, library), the shipped entry
-docs/results.md names as the best; any other combination takes ``configs/<algo>.yml``."""
-
-
-def default_config(env: str, algo: str, library: str) -> tuple[str, str | None]:
-    """The config file a run takes without ``--config``, and a line saying why (or ``None``)."""
-    root = Path(__file__).parent / "configs"
-    name = BEST_CONFIGS.get((env, algo, library))
-    if name is not None:
-        return str(root / name), f"config configs/{name}: the best shipped entry for {env} and {algo} (docs/results.md)"
-    if (env, algo, "sbx") in BEST_CONFIGS and library == "sb3":
-        best = BEST_CONFIGS[(env, algo, "sbx")]
-        return str(root / f"{algo}.yml"), (
-            f"config configs/{algo}.yml on SB3; the results' {algo} is the JAX route: "
-            f"--library sbx (configs/{best}), pip install 'drill_env[sbx]'"
-        )
-    return str(root / f"{algo}.yml"), None
 
 
 @dataclass

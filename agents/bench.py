@@ -22,13 +22,13 @@ import numba
 import torch
 
 from agents.threads import configure_threads
+from agents.zoo import CONFIGS
 
 __all__ = ["learn_rate", "run_training_bench", "training_report_lines"]
 
 ENV_ID = "drill_env/DrillString-v0"
 OLD = {"n_envs": 16, "n_steps": 256, "batch_size": 512}
 SHIPPED = {"n_envs": 64, "n_steps": 64, "batch_size": 1024}
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 RIG_ROWS = (
     ("ppo_rig.yml", "drill_env/DrillRig-v0"),
     ("ppo_rig.yml", "drill_env/DrillRigCalibrated-v0"),
@@ -36,7 +36,7 @@ RIG_ROWS = (
     ("ppo_rig_surface.yml", "drill_env/DrillRig-v0"),
 )
 """(zoo file in configs/, env id) of each rig row; a quick run measures the first only."""
-SAC_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "sac_sbx.yml"
+SAC_CONFIG = CONFIGS / "sac_sbx.yml"
 
 
 def learn_rate(
@@ -157,6 +157,21 @@ def _rig_rate(config: str, env_id: str, steps: int) -> tuple[float, int]:
     return rate, int(float(hp["n_timesteps"]))
 
 
+def _default_route_rate(library: str, steps: int) -> tuple[float, str]:
+    """Env-steps/s of ``make train``'s config on ``library`` (one thread each), and the config's name.
+
+    The config is the one ``train.py`` takes for PPO on the field string without ``--config``
+    (``train.BEST_CONFIGS``): its rollout, minibatch and env keywords (the error integrals,
+    the randomised plants), so the row times what ``make train`` trains.
+    """
+    from agents.zoo import default_config, load_hyperparams
+
+    path, _ = default_config(ENV_ID, "ppo", library)
+    hp = load_hyperparams(path, ENV_ID)
+    setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
+    return learn_rate(setting, steps, 1, 1, ENV_ID, hp.get("env_kwargs"), library=library), Path(path).name
+
+
 def run_training_bench(quick: bool = False) -> dict[str, Any]:
     """Measure and print the training table; returns the figures."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
@@ -172,6 +187,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         numba.set_num_threads(1)
         configure_threads(1)  # XLA's pool, before sbx imports JAX
         sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
+        default_route = {lib: _default_route_rate(lib, steps) for lib in ("sb3", "sbx")}
         sac_steps = 4_096 if quick else 32_768
         sac = {lib: offpolicy_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
         # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
@@ -186,6 +202,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "sbx_ppo_steps_per_s": sbx_ppo,
+        "make_train_steps_per_s": {lib: {"config": name, "rate": rate} for lib, (rate, name) in default_route.items()},
         "shipped_config_steps_per_s": {f"torch{t}_numba{n}": r for (t, n), r in splits.items()},
         "fastest_split": {"torch_threads": best[0], "numba_threads": best[1]},
         "cores": cores,
@@ -244,6 +261,14 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
         f"* 1M steps of learn() at the fastest split: {1e6 / splits[best]:.0f} s on SB3, {1e6 / sbx_ppo:.0f} s on sbx "
         f"(sbx / SB3 at one thread each: {sbx_ppo / splits[(1, 1)]:.2f}x; target: make train's training <= 45 s)",
     ]
+    route = figures.get("make_train_steps_per_s")  # figures written before this row lack it
+    if route:
+        sb3, sbx = route["sb3"], route["sbx"]
+        lines.append(
+            f"* make train's config, 1M steps of learn() at one thread each: {1e6 / sb3['rate']:.0f} s on SB3 "
+            f"(configs/{sb3['config']}), {1e6 / sbx['rate']:.0f} s on sbx (configs/{sbx['config']}); sbx / SB3 "
+            f"{sbx['rate'] / sb3['rate']:.2f}x (target <= 45 s)"
+        )
     for config, env_id, rate, total in rigs:
         lines.append(
             f"* {env_id}: one seed of configs/{config}, {total:,} steps of learn(): {total / rate:.0f} s (target 300 s)"

@@ -7,7 +7,18 @@ from typing import Any
 
 import yaml
 
-__all__ = ["linear_schedule", "load_hyperparams", "parse_policy_kwargs", "read_yaml_mapping"]
+__all__ = [
+    "BEST_CONFIGS",
+    "CONFIGS",
+    "default_config",
+    "linear_schedule",
+    "load_hyperparams",
+    "parse_policy_kwargs",
+    "read_yaml_mapping",
+]
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+"""The shipped zoo files (``configs/`` at the repository's root)."""
 
 # the names a zoo file's policy_kwargs may use besides literals: what SB3 policies take,
 # in the zoo's spellings (nn., th.optim.) and torch's own
@@ -112,3 +123,34 @@ class linear_schedule:  # noqa: N801  (named like the rl-zoo's helper; a class s
     def __call__(self, progress_remaining: float) -> float:
         """Value at ``progress_remaining`` (1 at the start of training, 0 at the end)."""
         return progress_remaining * self.start
+
+
+BEST_CONFIGS: dict[tuple[str, str, str], str] = {
+    ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo_integral.yml",  # ppo.yml: the nominal plant only
+    ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_sbx.yml",
+    ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
+    ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",
+    ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_sbx.yml",  # the only entries of these two (agents.md)
+    ("drill_env/DrillString-v0", "crossq", "sbx"): "crossq_sbx.yml",
+    ("drill_env/DrillRig-v0", "ppo", "sb3"): "ppo_rig.yml",
+    ("drill_env/DrillRigCalibrated-v0", "ppo", "sb3"): "ppo_rig_residual.yml",
+    ("drill_env/DrillRigCalibrated-v0", "ppo_lstm", "sb3"): "ppo_lstm_rig.yml",
+    ("drill_env/DrillStringWave-v0", "ppo", "sb3"): "ppo_wave.yml",
+}
+"""The config a run takes without ``--config``: per (env, algorithm, library), the shipped entry
+docs/results.md names as the best; any other combination takes ``configs/<algo>.yml``."""
+
+
+def default_config(env: str, algo: str, library: str) -> tuple[str, str | None]:
+    """The config file a run takes without ``--config``, and a line saying why (or ``None``)."""
+    name = BEST_CONFIGS.get((env, algo, library))
+    if name is not None:
+        why = f"config configs/{name}: the best shipped entry for {env} and {algo} (docs/results.md)"
+        return str(CONFIGS / name), why
+    if (env, algo, "sbx") in BEST_CONFIGS and library == "sb3":
+        best = BEST_CONFIGS[(env, algo, "sbx")]
+        return str(CONFIGS / f"{algo}.yml"), (
+            f"config configs/{algo}.yml on SB3; the results' {algo} is the JAX route: "
+            f"--library sbx (configs/{best}), pip install 'drill_env[sbx]'"
+        )
+    return str(CONFIGS / f"{algo}.yml"), None

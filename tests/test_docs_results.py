@@ -102,7 +102,7 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     assert len(tiers) == 3 and {s["success_iqm"] for s in tiers.values()} == {1.0}
     assert min(r["success_rate"] for r in integral["rows"] if r["run"] is not None) >= 0.95
     assert "it succeeds on every tier with an interquartile mean of 100 %, every seed at 95 % or more" in readme
-    from train import BEST_CONFIGS
+    from agents.zoo import BEST_CONFIGS
 
     assert BEST_CONFIGS[("drill_env/DrillString-v0", "ppo", "sb3")] == "ppo_integral.yml"  # "what make train trains"
     residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())

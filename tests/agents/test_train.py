@@ -285,7 +285,7 @@ def test_seeds_make_one_run_per_seed_each_in_its_own_folder():
 
 def test_without_a_config_a_run_takes_the_best_shipped_entry_for_its_env():
     """BEST_CONFIGS: every entry exists and holds its env; other pairs take configs/<algo>.yml; SAC on SB3 says so."""
-    from train import BEST_CONFIGS, default_config
+    from agents.zoo import BEST_CONFIGS, default_config
 
     for (env, algo, library), name in BEST_CONFIGS.items():
         path = ROOT / "configs" / name
