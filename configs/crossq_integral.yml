@@ -3,12 +3,14 @@
 # the model (the mismatch tier's ranges), half of them with the drift tier's changes within
 # the episode, and the episode's integrals of the relative speed and WOB errors in the
 # observation (error_integrals), the integral term a policy without memory needs to remove
-# the offset a changed plant leaves. Otherwise configs/crossq_sbx.yml.
+# the offset a changed plant leaves. Otherwise configs/crossq_sbx.yml, with the reward
+# normalised as configs/sac_integral.yml's is (with it raw, seed 0 held the WOB 3-7 % high
+# in a quarter of the window's episodes).
 drill_env/DrillString-v0: &drill
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: false}
+  normalize: true
   env_kwargs:
     plant_spread: mismatch
     drift_probability: 0.5
