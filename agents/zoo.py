@@ -127,7 +127,7 @@ class linear_schedule:  # noqa: N801  (named like the rl-zoo's helper; a class s
 
 BEST_CONFIGS: dict[tuple[str, str, str], str] = {
     ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo_integral.yml",  # ppo.yml: the nominal plant only
-    ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_sbx.yml",
+    ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_integral_sbx.yml",  # make train's (ppo_sbx.yml: nominal plant)
     ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
     ("drill_env/DrillString-v0", "sac", "sbx"): "sac_sbx.yml",
     ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_sbx.yml",  # the only entries of these two (agents.md)

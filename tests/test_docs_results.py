@@ -97,14 +97,18 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     robust = json.loads((ROOT / "results" / "field-robust.json").read_text())
     (lstm,) = [s for s in robust["summary"] if s["tier"] == "mismatch" and s["variant"].startswith("PPO_LSTM")]
     assert f"recurrent PPO trained on randomised strings {_pct(lstm['success_iqm'])} when the string differs" in readme
-    integral = json.loads((ROOT / "results" / "field-ppo-integral.json").read_text())
-    tiers = {s["tier"]: s for s in integral["summary"] if s["seeds"] == 5}
-    assert len(tiers) == 3 and {s["success_iqm"] for s in tiers.values()} == {1.0}
-    assert min(r["success_rate"] for r in integral["rows"] if r["run"] is not None) >= 0.95
-    assert "it succeeds on every tier with an interquartile mean of 100 %, every seed at 95 % or more" in readme
+    for name in ("field-ppo-integral.json", "field-ppo-integral-sbx.json"):  # "on either library"
+        integral = json.loads((ROOT / "results" / name).read_text())
+        tiers = {s["tier"]: s for s in integral["summary"] if s["seeds"] == 5}
+        assert len(tiers) == 3 and {s["success_iqm"] for s in tiers.values()} == {1.0}
+        assert min(r["success_rate"] for r in integral["rows"] if r["run"] is not None) >= 0.90
+    assert "of 100 % on either library, every seed at 90 % or more" in readme
     from agents.zoo import BEST_CONFIGS
 
-    assert BEST_CONFIGS[("drill_env/DrillString-v0", "ppo", "sb3")] == "ppo_integral.yml"  # "what make train trains"
+    # "what make train trains": the Makefile's default library, and each library's default entry
+    assert "LIBRARY ?= sbx" in (ROOT / "Makefile").read_text()
+    assert BEST_CONFIGS[("drill_env/DrillString-v0", "ppo", "sbx")] == "ppo_integral_sbx.yml"
+    assert BEST_CONFIGS[("drill_env/DrillString-v0", "ppo", "sb3")] == "ppo_integral.yml"
     residual = json.loads((ROOT / "results" / "rig-free-residual.json").read_text())
     (policy,) = [s for s in residual["summary"] if s["seeds"] == 5]
     assert residual["episodes"] == 9 and policy["per_seed_success"] == [1.0] * 5
@@ -1344,6 +1348,19 @@ def test_the_error_integrals_section_quotes_its_files():
     assert len(randomised) == 3 and all(v < 1 for v in randomised.values())
     assert randomised["drift"] == min(randomised.values())
     assert len(lstm) == 3 and all(v == 1 for v in lstm.values())
+
+
+def test_the_jax_default_route_quotes_each_librarys_lowest_seed():
+    """agents_benchmark.md's "PPO on JAX": each library's lowest cell (seed, tier) of the error-integral runs."""
+    import re
+
+    flat = _flat("docs/agents_benchmark.md")
+    lowest = {}
+    for name in ("field-ppo-integral", "field-ppo-integral-sbx"):
+        low = min(_runs(_load(name)), key=lambda r: r["success_rate"])
+        seed = re.search(r"seed (\d+)", low["method"]).group(1)
+        lowest[name] = f"{low['success_rate']:.0%}".replace("%", " %") + f" (seed {seed}, {low['tier']})"
+    assert f"SB3's lowest cell is {lowest['field-ppo-integral']} and JAX's {lowest['field-ppo-integral-sbx']}" in flat
 
 
 def test_the_presets_cross_validation_sentence_is_its_file():
