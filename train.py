@@ -43,6 +43,9 @@ from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
+# a checkpoint every this many evaluations' steps: SB3's save writes every attribute as JSON
+# (0.3 s a save), which at every evaluation took a sixth of a 1M-step run; Ctrl-C saves anyway
+CHECKPOINT_EVALS = 5
 
 
 @dataclass
@@ -195,7 +198,9 @@ def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> A
         verbose=0,
     )
     ckpt_cb = CheckpointCallback(
-        save_freq=max(1, args.eval_freq // n_envs), save_path=str(run / "checkpoints"), save_vecnormalize=True
+        save_freq=max(1, CHECKPOINT_EVALS * args.eval_freq // n_envs),
+        save_path=str(run / "checkpoints"),
+        save_vecnormalize=True,
     )
     callbacks = [eval_cb, ckpt_cb]
     if hasattr(eval_venv.get_attr("cfg")[0], "curriculum_level"):  # an env with curriculum levels (the lumped tier)

@@ -8,16 +8,21 @@ fifth of ``train.py``'s time. :func:`mean_actions` runs the same torch operation
 same tensors in the same order and skips the distribution, so its actions are equal to
 ``predict``'s bit for bit (``tests/agents/test_eval_callback.py``); every other policy
 (recurrent, state-dependent exploration, squashed, sbx's) keeps ``predict``.
+
+The episodes themselves are played by :func:`evaluate_episodes`, SB3's
+``evaluate_policy`` without its per-env Python loop and per-step callback: the same
+episodes, returns and lengths (``VecMonitor``'s), at about a third of its time a step.
 """
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import EvalCallback
 
-__all__ = ["DirectEvalCallback", "mean_actions"]
+__all__ = ["DirectEvalCallback", "evaluate_episodes", "mean_actions"]
 
 
 def _direct(policy: Any) -> bool:
@@ -70,19 +75,87 @@ class _MeanPredictor:
         return getattr(self._model, name)
 
 
-class DirectEvalCallback(EvalCallback):
-    """SB3's ``EvalCallback`` (the same evaluations, files and best model), its actions from :func:`mean_actions`.
+def evaluate_episodes(
+    predictor: Any, env: Any, n_eval_episodes: int, deterministic: bool = True
+) -> tuple[list[float], list[int]]:
+    """Returns and lengths of ``n_eval_episodes`` episodes of a ``VecMonitor``-wrapped vector env.
 
-    For a policy whose deterministic action is not its actor's mean it is ``EvalCallback``
-    as it is.
+    What ``evaluate_policy(..., return_episode_rewards=True)`` returns, in its order: the
+    episodes divided among the envs as it divides them (env ``i`` plays
+    ``(n_eval_episodes + i) // n_envs``), each episode's return and length from the
+    monitor's ``info["episode"]``, the policy's state passed on and its episode starts set
+    from the ends. Only the envs that ended a step are visited in Python.
+    """
+    from stable_baselines3.common.vec_env import VecMonitor, is_vecenv_wrapped
+
+    if not is_vecenv_wrapped(env, VecMonitor):  # without it no step says where an episode ended
+        raise ValueError("evaluate_episodes: the eval env must be wrapped in VecMonitor")
+    n_envs = env.num_envs
+    targets = np.array([(n_eval_episodes + i) // n_envs for i in range(n_envs)], dtype=int)
+    counts = np.zeros(n_envs, dtype=int)
+    rewards: list[float] = []
+    lengths: list[int] = []
+    observations = env.reset()
+    states = None
+    starts = np.ones(n_envs, dtype=bool)
+    while (counts < targets).any():
+        actions, states = predictor.predict(
+            observations, state=states, episode_start=starts, deterministic=deterministic
+        )
+        observations, _, dones, infos = env.step(actions)
+        counting = counts < targets
+        starts = np.where(counting, dones, starts)  # an env past its share keeps its last start flag, as SB3's
+        for i in np.flatnonzero(dones & counting):
+            episode = infos[i].get("episode")
+            if episode is not None:  # a monitor's true end of an episode
+                rewards.append(float(episode["r"]))
+                lengths.append(int(episode["l"]))
+                counts[i] += 1
+    return rewards, lengths
+
+
+class DirectEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback`` (the same evaluations, files, logs and best model), played by :func:`evaluate_episodes`.
+
+    The actions of a policy whose deterministic action is its actor's mean come from
+    :func:`mean_actions`; any other policy's from its ``predict``. The eval env must be
+    ``VecMonitor``-wrapped (``train.py``'s is), so that episode returns are the raw rewards.
     """
 
     def _on_step(self) -> bool:
-        model = self.model
-        if not _direct(model.policy):
-            return super()._on_step()
-        self.model = _MeanPredictor(model)  # evaluate_policy calls self.model.predict; all else passes through
-        try:
-            return super()._on_step()
-        finally:
-            self.model = model
+        from stable_baselines3.common.vec_env import sync_envs_normalization
+
+        if not (self.eval_freq > 0 and self.n_calls % self.eval_freq == 0):
+            return True
+        if self.model.get_vec_normalize_env() is not None:
+            sync_envs_normalization(self.training_env, self.eval_env)
+        predictor = _MeanPredictor(self.model) if _direct(self.model.policy) else self.model
+        episode_rewards, episode_lengths = evaluate_episodes(
+            predictor, self.eval_env, self.n_eval_episodes, self.deterministic
+        )
+        if self.log_path is not None:
+            self.evaluations_timesteps.append(self.num_timesteps)
+            self.evaluations_results.append(episode_rewards)
+            self.evaluations_length.append(episode_lengths)
+            np.savez(
+                self.log_path,
+                timesteps=self.evaluations_timesteps,
+                results=self.evaluations_results,
+                ep_lengths=self.evaluations_length,
+            )
+        mean_reward = float(np.mean(episode_rewards))
+        self.last_mean_reward = mean_reward
+        self.logger.record("eval/mean_reward", mean_reward)
+        self.logger.record("eval/mean_ep_length", float(np.mean(episode_lengths)))
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(self.num_timesteps)
+        continue_training = True
+        if mean_reward > self.best_mean_reward:
+            if self.best_model_save_path is not None:
+                self.model.save(os.path.join(self.best_model_save_path, "best_model"))
+            self.best_mean_reward = mean_reward
+            if self.callback_on_new_best is not None:
+                continue_training = self.callback_on_new_best.on_step()
+        if self.callback is not None:
+            continue_training = continue_training and self._on_event()
+        return continue_training

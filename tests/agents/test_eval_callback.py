@@ -84,3 +84,31 @@ def test_other_policies_keep_predict():
     assert not _direct(RecurrentPPO("MlpLstmPolicy", env, device="cpu", n_steps=8, batch_size=8).policy)
     assert not _direct(PPO("MlpPolicy", env, use_sde=True, device="cpu", n_steps=8, batch_size=8).policy)
     assert _direct(PPO("MlpPolicy", env, device="cpu", n_steps=8, batch_size=8).policy)
+
+
+def test_evaluate_episodes_is_sb3s_evaluate_policy(ppo_on_the_field_string):
+    """The same returns and lengths in the same order, for a direct policy and a predict one, shares uneven."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from agents.eval_callback import _MeanPredictor, evaluate_episodes
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    model, _ = ppo_on_the_field_string
+    for predictor, episodes in ((_MeanPredictor(model), 5), (model, 3)):
+        runs = []
+        for evaluate in (evaluate_policy, evaluate_episodes):
+            env = VecMonitor(make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2, episode_seconds=10.0))
+            env.seed(5)
+            kwargs = {"return_episode_rewards": True} if evaluate is evaluate_policy else {}
+            runs.append(evaluate(predictor, env, n_eval_episodes=episodes, deterministic=True, **kwargs))
+        assert len(runs[1][0]) == episodes and runs[0] == runs[1]
+
+
+def test_evaluate_episodes_refuses_an_unmonitored_env(ppo_on_the_field_string):
+    from agents.eval_callback import evaluate_episodes
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    model, _ = ppo_on_the_field_string
+    with pytest.raises(ValueError, match="VecMonitor"):
+        evaluate_episodes(model, make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2), 2)
