@@ -36,7 +36,8 @@ RIG_ROWS = (
     ("ppo_rig_surface.yml", "drill_env/DrillRig-v0"),
 )
 """(zoo file in configs/, env id) of each rig row; a quick run measures the first only."""
-SAC_CONFIG = CONFIGS / "sac_sbx.yml"
+OFFPOLICY_CONFIGS_BEFORE = {"sac": "sac_sbx.yml", "tqc": "tqc_sbx.yml", "crossq": "crossq_sbx.yml"}
+"""The off-policy configs timed by figures written before they recorded theirs."""
 
 
 def learn_rate(
@@ -95,8 +96,15 @@ def learn_rate(
     return total / (time.perf_counter() - t0)
 
 
-OFFPOLICY_ROWS = (("tqc", "TQC", CONFIGS / "tqc_sbx.yml"), ("crossq", "CrossQ", CONFIGS / "crossq_sbx.yml"))
-"""The other shipped off-policy routes the training bench times on sbx: the algorithm, its name and its config."""
+OFFPOLICY_ROWS = (("tqc", "TQC"), ("crossq", "CrossQ"))
+"""The other shipped off-policy routes the training bench times on sbx: the algorithm and its name."""
+
+
+def offpolicy_config(algo: str) -> Path:
+    """The config ``train.py --algo ALGO --library sbx`` takes on the field string without ``--config``."""
+    from agents.zoo import default_config
+
+    return Path(default_config(ENV_ID, algo, "sbx")[0])
 
 
 def _training_length(config: Path, env_id: str = ENV_ID) -> float:
@@ -106,8 +114,10 @@ def _training_length(config: Path, env_id: str = ENV_ID) -> float:
     return float(load_hyperparams(str(config), env_id)["n_timesteps"])
 
 
-def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path = SAC_CONFIG) -> tuple[float, float]:
-    """(env steps/s, gradient steps/s) of ``algo``'s ``learn(steps)`` with ``config``'s settings (SAC's by default).
+def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path | None = None) -> tuple[float, float]:
+    """(env steps/s, gradient steps/s) of ``algo``'s ``learn(steps)`` with ``config``'s settings and env keywords.
+
+    ``config`` defaults to :func:`offpolicy_config` of ``algo`` (SAC's is timed on both libraries).
 
     The same hyperparameters, network and env on either library, one thread each, after a
     warm-up that fills the buffer past ``learning_starts`` and compiles JAX's update; no
@@ -120,9 +130,11 @@ def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path = S
     from agents.zoo import load_hyperparams, parse_policy_kwargs
     from drill_env.envs.sb3 import make_sb3_vec_env
 
+    config = config or offpolicy_config(algo)
     hp = load_hyperparams(str(config), ENV_ID)
     n_envs, gradient_steps = int(hp["n_envs"]), int(hp["gradient_steps"])
-    venv = VecNormalize(VecMonitor(make_sb3_vec_env(ENV_ID, num_envs=n_envs)), gamma=float(hp["gamma"]))
+    raw = make_sb3_vec_env(ENV_ID, num_envs=n_envs, **(hp.get("env_kwargs") or {}))
+    venv = VecNormalize(VecMonitor(raw), gamma=float(hp["gamma"]))
     venv.seed(0)
     keys = ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps")
     kwargs = {k: hp[k] for k in keys if k in hp}
@@ -191,7 +203,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         sac_steps = 4_096 if quick else 32_768
         sac = {lib: offpolicy_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
         # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
-        others = {} if quick else {algo: offpolicy_rate("sbx", sac_steps, algo, cfg) for algo, _, cfg in OFFPOLICY_ROWS}
+        others = {} if quick else {algo: offpolicy_rate("sbx", sac_steps, algo) for algo, _ in OFFPOLICY_ROWS}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -199,6 +211,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
     figures = {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "offpolicy_sbx_steps_per_s": {algo: {"env": e, "gradient": g} for algo, (e, g) in others.items()},
+        "offpolicy_configs": {algo: offpolicy_config(algo).name for algo in ("sac", *(a for a, _ in OFFPOLICY_ROWS))},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "sbx_ppo_steps_per_s": sbx_ppo,
@@ -273,11 +286,13 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
         lines.append(
             f"* {env_id}: one seed of configs/{config}, {total:,} steps of learn(): {total / rate:.0f} s (target 300 s)"
         )
-    hp = yaml.safe_load(SAC_CONFIG.read_text())[ENV_ID]
+    configs = {**OFFPOLICY_CONFIGS_BEFORE, **figures.get("offpolicy_configs", {})}
+    sac_config = CONFIGS / configs["sac"]
+    hp = yaml.safe_load(sac_config.read_text())[ENV_ID]
     sac = figures["sac_steps_per_s"]
     lines += [
         "",
-        f"Off-policy learn() on {ENV_ID}: SAC with configs/sac_sbx.yml's settings ({hp['n_envs']} envs, "
+        f"Off-policy learn() on {ENV_ID}: SAC with configs/{configs['sac']}'s settings ({hp['n_envs']} envs, "
         f"{hp['gradient_steps']} gradient steps per vector step, {hp['policy_kwargs']}) on both libraries, TQC and "
         f"CrossQ with their configs on sbx; {int(figures.get('sac_steps_per_row', 32_768)):,} env steps per row, "
         "one thread",
@@ -285,11 +300,12 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
         "| library | env-steps/s | gradient steps/s | ratio | one seed of the config |",
         "|---|---|---|---|---|",
     ]
-    budget = _training_length(SAC_CONFIG)
+    budget = _training_length(sac_config)
     rows = [("SB3 (PyTorch)" if lib == "sb3" else "sbx (JAX)", rates, budget) for lib, rates in sac.items()]
-    for algo, name, config in OFFPOLICY_ROWS:  # figures written before these rows hold SAC's only
+    for algo, name in OFFPOLICY_ROWS:  # figures written before these rows hold SAC's only
         rates = figures.get("offpolicy_sbx_steps_per_s", {}).get(algo)
         if rates is not None:
+            config = CONFIGS / configs[algo]
             rows.append((f"{name}, sbx (JAX), configs/{config.name}", rates, _training_length(config)))
     for label, rates, length in rows:
         lines.append(
