@@ -284,7 +284,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     public = {k: v for k, v in result.items() if not k.startswith("_")}
     if args.json:
-        atomic_write_text(args.json, json.dumps(jsonable(public), indent=2, allow_nan=False) + "\n")
+        from drill_env.io import provenance
+
+        shown = sys.argv[1:] if argv is None else argv
+        payload = {**provenance(" ".join(["python -m agents.evaluate", *shown])), **public}  # what made the file
+        atomic_write_text(args.json, json.dumps(jsonable(payload), indent=2, allow_nan=False) + "\n")
     if args.plot:
         plot_episode(result, args.plot)
     agg = result["aggregate"]

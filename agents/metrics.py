@@ -90,4 +90,7 @@ def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, floa
         "return": float(trace.reward.sum()),
         "tail_wob": wob_tail,
         "tail_bit_speed": speed_tail,
+        # the success rule's two means against their targets, signed: which one an episode missed, and which way
+        "tail_wob_error": wob_tail / trace.wob_target - 1.0 if trace.wob_target > 0 else 0.0,
+        "tail_speed_error": speed_tail / trace.bit_speed_target - 1.0,
     }

@@ -76,6 +76,11 @@ def test_stick_fraction_and_success_of_constructed_traces():
     assert off_wob["success"] is False and off_wob["wob_tracking_error"] == pytest.approx(1000 / 28000)
     slow = episode_metrics(synthetic(stick, np.full(n, 28000.0), np.full(n, 1.85)))
     assert slow["success"] is False
+    # which mean missed, and which way: the WOB 1000 N low, the speed 7.5 % low
+    assert off_wob["tail_wob_error"] == pytest.approx(-1000 / 28000) and off_wob["tail_speed_error"] == pytest.approx(
+        0.025
+    )
+    assert slow["tail_wob_error"] == 0.0 and slow["tail_speed_error"] == pytest.approx(-0.075)
 
 
 def test_steering_heuristic_leaves_stick_slip_at_a_wob_inside_the_window():
@@ -188,7 +193,13 @@ def test_evaluate_and_compare_take_model_overrides_with_set(tmp_path, capsys):
     for label, extra in (("nominal", []), ("stickier", ["--set", "mu_sb=0.83"])):
         path = tmp_path / f"{label}.json"
         assert evaluate.main(["--controller", "constant", "--episodes", "1", *extra, "--json", str(path)]) == 0
-        out[label] = json.loads(path.read_text())["aggregate"]["stick_time_fraction"]
+        written = json.loads(path.read_text())
+        out[label] = written["aggregate"]["stick_time_fraction"]
+        # where the file comes from, as compare's say: the command as typed, the version (and commit)
+        assert written["command"] == "python -m agents.evaluate --controller constant --episodes 1 " + " ".join(
+            [*extra, "--json", str(path)]
+        )
+        assert written["version"]
     # a higher static friction coefficient makes the uncontrolled string stick longer
     assert out["stickier"] > out["nominal"]
     capsys.readouterr()
