@@ -158,8 +158,8 @@ def _compare_parts(results: tuple[dict[str, Any], ...]) -> tuple[list[str], list
     """Several ``agents.compare`` files as one: their tiers, rows and summary, and the baselines' variant names.
 
     The baselines appear once, from the first file; the trained runs of every file follow in the
-    files' order. A baseline that differs between two files (other episodes, another version)
-    stops the table: its row could be either file's.
+    files' order. A baseline that differs between two files in a metric both hold (other
+    episodes, another version) stops the table: its row could be either file's.
     """
     tiers = list(dict.fromkeys(t for r in results for t in r["tiers"]))
     baselines = {r["variant"] for res in results for r in res["rows"] if r["run"] is None}
@@ -171,7 +171,9 @@ def _compare_parts(results: tuple[dict[str, Any], ...]) -> tuple[list[str], list
             if r["run"] is None:
                 key = (r["tier"], r["method"])
                 if key in first:
-                    if first[key] != r:
+                    # the metrics both files hold (a later version may add some): a row the same in all
+                    shared = first[key].keys() & r.keys()
+                    if any(first[key][k] != r[k] for k in shared):
                         raise ValueError(f"baseline {r['method']!r} ({r['tier']}) differs between the files")
                     continue
                 first[key] = r

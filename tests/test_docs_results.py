@@ -1363,6 +1363,25 @@ def test_the_jax_default_route_quotes_each_librarys_lowest_seed():
     assert f"SB3's lowest cell is {lowest['field-ppo-integral']} and JAX's {lowest['field-ppo-integral-sbx']}" in flat
 
 
+def test_the_off_policy_integrals_sentences_are_their_files():
+    """agents_surface.md: SAC with the integrals, four seeds of five at 95 % or more; seed 4's failed episodes."""
+    flat = _flat("docs/agents_surface.md")
+    window = [r for r in _runs(_load("field-sac-integral")) if r["tier"] == "window"]
+    assert len(window) == 5 and sum(r["success_rate"] >= 0.95 for r in window) == 4
+    assert "four seeds of five hold the window at 95 % or more. Seed 4 does not." in flat
+    (worst,) = [r for r in window if r["success_rate"] < 0.95]
+    assert "seed 4" in worst["method"]
+    episodes = _load("evaluate-sac-integral-4-window")
+    assert episodes["policy"] == "runs/sac-integral-4/best_model.zip" and episodes["tier"] == "window"
+    failed = [e for e in episodes["per_episode"] if not e["success"]]
+    fast = [e["tail_speed_error"] for e in failed if e["stick_time_fraction"] < 0.02 and e["tail_speed_error"] > 0.05]
+    stuck = [e for e in failed if e["tail_speed_error"] <= 0.05]
+    assert round(episodes["aggregate"]["success_rate"], 2) == worst["success_rate"]
+    lo, hi = round(100 * min(fast)), round(100 * max(fast))
+    assert f"In {len(fast)} of its {len(failed)} failed window episodes it turns the bit {lo}–{hi} % faster" in flat
+    assert f"in the other {len(stuck)} it sticks" in flat and len(fast) + len(stuck) == len(failed)
+
+
 def test_the_presets_cross_validation_sentence_is_its_file():
     """free_run_results.md: each fold of the held drive+bit misses one window (0-4, 16-20, 28-32 s); 28-32 s period."""
     flat = _flat("docs/free_run_results.md")
