@@ -130,8 +130,8 @@ BEST_CONFIGS: dict[tuple[str, str, str], str] = {
     ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_integral_sbx.yml",  # make train's (ppo_sbx.yml: nominal plant)
     ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
     ("drill_env/DrillString-v0", "sac", "sbx"): "sac_integral.yml",  # sac_sbx.yml: the nominal plant
-    ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_sbx.yml",  # the only entries of these two (agents.md)
-    ("drill_env/DrillString-v0", "crossq", "sbx"): "crossq_sbx.yml",
+    ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_integral.yml",  # *_sbx.yml: the nominal plant
+    ("drill_env/DrillString-v0", "crossq", "sbx"): "crossq_integral.yml",
     ("drill_env/DrillRig-v0", "ppo", "sb3"): "ppo_rig.yml",
     ("drill_env/DrillRigCalibrated-v0", "ppo", "sb3"): "ppo_rig_residual.yml",
     ("drill_env/DrillRigCalibrated-v0", "ppo_lstm", "sb3"): "ppo_lstm_rig.yml",

@@ -1382,6 +1382,33 @@ def test_the_off_policy_integrals_sentences_are_their_files():
     assert f"in the other {len(stuck)} it sticks" in flat and len(fast) + len(stuck) == len(failed)
 
 
+def test_the_tqc_and_crossq_integrals_sentences_are_their_files():
+    """agents_surface.md: TQC and CrossQ with the integrals against their nominal runs, IQM and worst seeds."""
+    flat = _flat("docs/agents_surface.md")
+
+    def iqm(name: str, algo: str) -> dict[str, str]:
+        rows = [s for s in _load(name)["summary"] if s["seeds"] == 5 and s["variant"].startswith(algo)]
+        return {s["tier"]: _pct(s["success_iqm"]) for s in rows}
+
+    nominal = {a: iqm("field-offpolicy", a) for a in ("TQC", "CROSSQ")}
+    integral = {a: iqm("field-offpolicy-integral", a) for a in ("TQC", "CROSSQ")}
+    assert (
+        f"rise from {nominal['TQC']['mismatch']} and {nominal['TQC']['drift']} (TQC) and "
+        f"{nominal['CROSSQ']['mismatch']} and {nominal['CROSSQ']['drift']} (CrossQ) on the nominal model to "
+        f"{integral['TQC']['mismatch']} and {integral['TQC']['drift']} (TQC) and "
+        f"{integral['CROSSQ']['mismatch']} and {integral['CROSSQ']['drift']} (CrossQ)" in flat
+    )
+    window = {}
+    for r in _runs(_load("field-offpolicy-integral")):
+        if r["tier"] == "window":
+            window.setdefault(r["method"].split()[0], []).append(r["success_rate"])
+    assert min(window["TQC"]) >= 0.90 and "TQC's window holds 90 % or more on every seed" in flat
+    assert sorted(window["CROSSQ"])[:3] == [0.8, 0.8, 0.95] and "CrossQ's falls to 80 % on two seeds" in flat
+    assert f"below its nominal runs' {nominal['CROSSQ']['window']}" in flat
+    for name in ("field-sac-integral", "field-offpolicy-integral"):  # "none reaches 95 % on every seed"
+        assert min(r["success_rate"] for r in _runs(_load(name)) if r["tier"] == "window") < 0.95
+
+
 def test_the_presets_cross_validation_sentence_is_its_file():
     """free_run_results.md: each fold of the held drive+bit misses one window (0-4, 16-20, 28-32 s); 28-32 s period."""
     flat = _flat("docs/free_run_results.md")
