@@ -308,6 +308,11 @@ def test_the_jax_ppo_tables_are_the_compare_runs():
     sb3, sbx = bench["shipped_config_steps_per_s"]["torch1_numba1"], bench["sbx_ppo_steps_per_s"]
     assert f"ran {sbx:,.0f} env-steps/s on sbx against {sb3:,.0f} on SB3" in flat
     assert f"{sbx / sb3:.2f} times, {1e6 / sbx:.0f} s against {1e6 / sb3:.0f} s for 1M steps" in flat
+    route = bench["make_train_steps_per_s"]
+    jax, torch = 1e6 / route["sbx"]["rate"], 1e6 / route["sb3"]["rate"]
+    assert f"`make train`'s own config ran {jax:.0f} s on sbx and {torch:.0f} s on SB3 for 1M steps" in flat
+    assert route["sbx"]["config"] == "ppo_integral_sbx.yml" and route["sb3"]["config"] == "ppo_integral.yml"
+    assert ("is missed in that run on either library" in flat) == (min(jax, torch) > 45)
 
 
 def test_the_jax_speed_up_quoted_is_the_bench_files():

@@ -55,11 +55,10 @@ def test_the_training_table_gives_tqc_and_crossq_their_own_configs_length():
     }
     text = "\n".join(training_report_lines(figures))
     sb3 = figures["sac_steps_per_s"]["sb3"]["env"]
+    tqc, crossq = figures["offpolicy_configs"]["tqc"], figures["offpolicy_configs"]["crossq"]  # the configs timed
     # both configs train 1M steps: 2000 s and 1000 s
-    assert (
-        f"| TQC, sbx (JAX), configs/tqc_sbx.yml | 500 | 125 | {500.0 / sb3:.2f}x | 33.3 min (target 15 min) |" in text
-    )
-    assert f"| CrossQ, sbx (JAX), configs/crossq_sbx.yml | 1,000 | 250 | {1000.0 / sb3:.2f}x | 16.7 min" in text
+    assert f"| TQC, sbx (JAX), configs/{tqc} | 500 | 125 | {500.0 / sb3:.2f}x | 33.3 min (target 15 min) |" in text
+    assert f"| CrossQ, sbx (JAX), configs/{crossq} | 1,000 | 250 | {1000.0 / sb3:.2f}x | 16.7 min" in text
 
 
 def test_a_benchs_lines_get_the_blank_lines_markdown_needs_and_nothing_else():
