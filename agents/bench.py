@@ -157,15 +157,19 @@ def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path | N
     return rate, rate * gradient_steps / n_envs
 
 
-def _rig_rate(config: str, env_id: str, steps: int) -> tuple[float, int]:
-    """Env-steps/s of the shipped rig entry ``config`` on ``env_id`` (one thread each), and its training length."""
+def _entry_rate(config: Path, env_id: str, steps: int, library: str = "sb3") -> tuple[float, int]:
+    """Env-steps/s of a shipped PPO entry on ``env_id`` (one thread each), and its training length.
+
+    The entry's rollout, minibatch, env keywords, frame stack and residual controller, as
+    ``train.py`` builds it.
+    """
     from agents.zoo import load_hyperparams
 
-    hp = load_hyperparams(str(CONFIGS / config), env_id)
+    hp = load_hyperparams(str(config), env_id)
     setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
     residual = (hp["residual"], float(hp.get("residual_scale", 0.5))) if hp.get("residual") else None
     stack = int(hp.get("frame_stack", 1) or 1)
-    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"), stack, residual)
+    rate = learn_rate(setting, steps, 1, 1, env_id, hp.get("env_kwargs"), stack, residual, library)
     return rate, int(float(hp["n_timesteps"]))
 
 
@@ -173,15 +177,12 @@ def _default_route_rate(library: str, steps: int) -> tuple[float, str]:
     """Env-steps/s of ``make train``'s config on ``library`` (one thread each), and the config's name.
 
     The config is the one ``train.py`` takes for PPO on the field string without ``--config``
-    (``train.BEST_CONFIGS``): its rollout, minibatch and env keywords (the error integrals,
-    the randomised plants), so the row times what ``make train`` trains.
+    (``agents.zoo.BEST_CONFIGS``), so the row times what ``make train`` trains.
     """
-    from agents.zoo import default_config, load_hyperparams
+    from agents.zoo import default_config
 
-    path, _ = default_config(ENV_ID, "ppo", library)
-    hp = load_hyperparams(path, ENV_ID)
-    setting = {k: int(hp[k]) for k in ("n_envs", "n_steps", "batch_size")}
-    return learn_rate(setting, steps, 1, 1, ENV_ID, hp.get("env_kwargs"), library=library), Path(path).name
+    path = Path(default_config(ENV_ID, "ppo", library)[0])
+    return _entry_rate(path, ENV_ID, steps, library)[0], path.name
 
 
 def run_training_bench(quick: bool = False) -> dict[str, Any]:
@@ -194,16 +195,17 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         # quick (smoke) runs measure the default split only
         pairs = [(1, 1)] if quick else [(t, n) for t in sorted({1, cores}) for n in sorted({1, cores})]
         splits = {(t, n): learn_rate(SHIPPED, steps, t, n) for t, n in pairs}
-        rigs = {row: _rig_rate(*row, steps) for row in (RIG_ROWS[:1] if quick else RIG_ROWS)}
+        rigs = {(c, e): _entry_rate(CONFIGS / c, e, steps) for c, e in (RIG_ROWS[:1] if quick else RIG_ROWS)}
         torch.set_num_threads(1)
         numba.set_num_threads(1)
         configure_threads(1)  # XLA's pool, before sbx imports JAX
         sbx_ppo = learn_rate(SHIPPED, steps, 1, 1, library="sbx")
         default_route = {lib: _default_route_rate(lib, steps) for lib in ("sb3", "sbx")}
         sac_steps = 4_096 if quick else 32_768
-        sac = {lib: offpolicy_rate(lib, sac_steps) for lib in ("sb3", "sbx")}
+        offpolicy = {algo: offpolicy_config(algo) for algo in ("sac", *(a for a, _ in OFFPOLICY_ROWS))}
+        sac = {lib: offpolicy_rate(lib, sac_steps, "sac", offpolicy["sac"]) for lib in ("sb3", "sbx")}
         # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
-        others = {} if quick else {algo: offpolicy_rate("sbx", sac_steps, algo) for algo, _ in OFFPOLICY_ROWS}
+        others = {} if quick else {a: offpolicy_rate("sbx", sac_steps, a, offpolicy[a]) for a, _ in OFFPOLICY_ROWS}
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -211,7 +213,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
     figures = {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "offpolicy_sbx_steps_per_s": {algo: {"env": e, "gradient": g} for algo, (e, g) in others.items()},
-        "offpolicy_configs": {algo: offpolicy_config(algo).name for algo in ("sac", *(a for a, _ in OFFPOLICY_ROWS))},
+        "offpolicy_configs": {algo: config.name for algo, config in offpolicy.items()},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
         "sbx_ppo_steps_per_s": sbx_ppo,

@@ -237,12 +237,11 @@ def main(argv: list[str] | None = None) -> int:
         print("\nIQM [95 % stratified-bootstrap interval] over training seeds:\n")
         print(summary_table(summary))
     if args.json:
-        from drill_env.io import provenance
+        from drill_env.io import command_provenance
 
-        shown = sys.argv[1:] if argv is None else argv
         # what made this file, and with what (the commit too, where the sources are a git checkout)
         payload = {
-            **provenance(" ".join(["python -m agents.compare", *shown])),
+            **command_provenance("python -m agents.compare", argv),
             "tiers": args.tier,
             "episodes": args.episodes,
             "seed": args.seed,

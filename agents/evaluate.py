@@ -284,10 +284,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     public = {k: v for k, v in result.items() if not k.startswith("_")}
     if args.json:
-        from drill_env.io import provenance
+        from drill_env.io import command_provenance
 
-        shown = sys.argv[1:] if argv is None else argv
-        payload = {**provenance(" ".join(["python -m agents.evaluate", *shown])), **public}  # what made the file
+        payload = {**command_provenance("python -m agents.evaluate", argv), **public}  # what made the file
         atomic_write_text(args.json, json.dumps(jsonable(payload), indent=2, allow_nan=False) + "\n")
     if args.plot:
         plot_episode(result, args.plot)

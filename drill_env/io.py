@@ -14,6 +14,7 @@ __all__ = [
     "INTERRUPTED",
     "atomic_write_text",
     "check_csv_has_rows",
+    "command_provenance",
     "interruptible",
     "jsonable",
     "provenance",
@@ -136,3 +137,10 @@ def provenance(command: str) -> dict[str, Any]:
     from drill_env.version import __version__
 
     return {"command": command, "version": __version__, "commit": source_commit()}
+
+
+def command_provenance(program: str, argv: list[str] | None = None) -> dict[str, Any]:
+    """:func:`provenance` of ``program`` run with ``argv`` (``sys.argv[1:]`` when ``None``: the command as typed)."""
+    import sys
+
+    return provenance(" ".join([program, *(sys.argv[1:] if argv is None else argv)]))
