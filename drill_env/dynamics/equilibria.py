@@ -121,6 +121,9 @@ def constant_rotation_speed(p: ModelParams, wob: float | None = None, command: f
     hi = lo + step
     for _ in range(200):
         mid = 0.5 * (lo + hi)
+        if mid == lo or mid == hi:
+            # the bracket is two adjacent floats: every further halving returns this midpoint
+            return mid
         if residual(mid) > 0.0:
             lo = mid
         else:

@@ -52,7 +52,11 @@ class SB3VecEnv(VecEnv):
         obs = b.observations()
         truncated = b.steps >= self.vec.max_episode_steps
         dones = truncated.copy()
-        infos: list[dict[str, Any]] = [{k: v[i] for k, v in info.items()} for i in range(self.num_envs)]
+        # one list per key, then one dict per env: indexing numpy arrays element by element costs
+        # a tenth of a PPO rollout's time on the lumped string
+        keys = list(info)
+        columns = [np.asarray(v).tolist() for v in info.values()]
+        infos: list[dict[str, Any]] = [dict(zip(keys, row)) for row in zip(*columns)] if keys else [{} for _ in dones]
         for i in np.nonzero(dones)[0]:
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = True
