@@ -434,6 +434,8 @@ def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
 
 def test_rig_free_run_controls_sentences_are_the_compare_runs():
     """rig_free_run_control.md: the per-seed and per-rig figures its sentences quote, from the compare files."""
+    import re
+
     flat = _flat("docs/rig_free_run_control.md")
     ppo, lstm, residual = _load("rig-free-ppo"), _load("rig-free-lstm"), _load("rig-free-residual")
     success = [r["success_rate"] for r in _runs(ppo)]
@@ -467,12 +469,21 @@ def test_rig_free_run_controls_sentences_are_the_compare_runs():
     every = [residual] + [on[m][0] for m in ROBUSTNESS_RIGS]
     cells = [r for result in every for r in _runs(result, residual=True)]
     assert len(cells) == 20 and all(r["success_rate"] == 1.0 for r in cells)
-    longest = max(r["stick_time_fraction"] / lqr(result) for result in every for r in _runs(result, residual=True))
+    rigs = dict(zip(("rig-calibrated-free", *ROBUSTNESS_RIGS), every))
+    rig, cell = max(  # the residual cell that sticks longest against its rig's LQR
+        ((name, r) for name, result in rigs.items() for r in _runs(result, residual=True)),
+        key=lambda c: c[1]["stick_time_fraction"] / lqr(rigs[c[0]]),
+    )
+    base = lqr(rigs[rig])
+    longest = cell["stick_time_fraction"] / base
+    seed = re.search(r"seed (\d+)", cell["method"]).group(1)
     memory = on["rig-calibrated-memory"][0]
     (res_memory,) = [s for s in memory["summary"] if s["seeds"] == 5 and "residual" in s["variant"]]
+    assert res_memory["stick_iqm"] < lqr(memory)  # "and less on the memory fit"
     assert (
-        f"sticks about as long as the LQR on the same rig, {(longest - 1) * 100:.0f} % longer at most "
-        f"({res_memory['stick_iqm']:.4f} against {lqr(memory):.4f} on the memory fit)" in flat
+        f"sticks about as long as the LQR on the same rig: {(longest - 1) * 100:.0f} % longer at most (seed {seed} on "
+        f"`{rig}`, {cell['stick_time_fraction']:.5f} against {base:.5f}), and less on the memory fit "
+        f"({res_memory['stick_iqm']:.4f} against {lqr(memory):.4f})" in flat
     )
     ratios = [r["stick_time_fraction"] / lqr(on[m][0]) for m in ROBUSTNESS_RIGS for r in _runs(on[m][0], False)]
     assert f"sticking {min(ratios):.0f}–{max(ratios):.0f} times as long as the LQR" in flat
