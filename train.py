@@ -48,6 +48,11 @@ MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at
 CHECKPOINT_EVALS = 5
 
 
+def eval_seed(seed: int) -> int:
+    """The seed of a run's evaluation episodes: reseeded with it before every evaluation, apart from training's."""
+    return 10_000 + seed
+
+
 @dataclass
 class TrainArgs:
     """Command-line arguments (also written to ``args.yml``)."""
@@ -61,7 +66,7 @@ class TrainArgs:
     out: str | None = None  # run folder; default runs/<algo>-<seed>
     resume: str | None = None  # run folder to continue
     eval_freq: int = 20_000  # env steps between evaluations
-    eval_episodes: int = 8  # episodes per evaluation
+    eval_episodes: int = 16  # episodes per evaluation, the same ones every time (one batch of MAX_EVAL_ENVS)
     progress: bool = True  # progress bar
     threads: int | None = None  # threads for torch and for numba; default 1 (see agents.threads)
     env_kwargs: dict[str, Any] | None = None  # extra env keywords (zoo style --env-kwargs key:value)
@@ -150,7 +155,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
 
     evaluation = gym.make(args.env, **eval_kwargs).unwrapped.cfg.evaluation_settings()
     eval_venv = VecMonitor(raw(n_eval_envs, **{**eval_kwargs, **evaluation}))
-    eval_venv.seed(10_000 + args.seed)
+    eval_venv.seed(eval_seed(args.seed))
     norm_path = run / "vecnormalize.pkl"
     if normalize:
         norm_kwargs = normalize if isinstance(normalize, dict) else {}
@@ -196,6 +201,7 @@ def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> A
         n_eval_episodes=args.eval_episodes,
         deterministic=True,
         verbose=0,
+        episode_seed=eval_seed(args.seed),
     )
     ckpt_cb = CheckpointCallback(
         save_freq=max(1, CHECKPOINT_EVALS * args.eval_freq // n_envs),

@@ -9,6 +9,15 @@ same tensors in the same order and skips the distribution, so its actions are eq
 ``predict``'s bit for bit (``tests/agents/test_eval_callback.py``); every other policy
 (recurrent, state-dependent exploration, squashed, sbx's) keeps ``predict``.
 
+Every evaluation plays **the same episodes** (``episode_seed``). SB3's ``EvalCallback``
+carries the eval env's random stream on from one evaluation to the next, so each one
+draws new plants and starts, and the best model is the checkpoint that drew the easiest
+ones: CrossQ's seed 3 with the error integrals kept a checkpoint of 160k steps, 80 % on
+the window tier, where each of its checkpoints every 100k steps judged on one fixed set
+of 16 episodes picks one at 100 %. Reseeded before every evaluation, every checkpoint is
+compared on the same episodes (common random numbers), so the return differences are the
+policies'.
+
 The episodes themselves are played by :func:`evaluate_episodes`, SB3's
 ``evaluate_policy`` without its per-env Python loop and per-step callback: the same
 episodes, returns and lengths (``VecMonitor``'s), at about a third of its time a step.
@@ -122,6 +131,15 @@ class DirectEvalCallback(EvalCallback):
     ``VecMonitor``-wrapped (``train.py``'s is), so that episode returns are the raw rewards.
     """
 
+    def __init__(self, eval_env: Any, *args: Any, episode_seed: int | None = None, **kwargs: Any) -> None:
+        """SB3's ``EvalCallback`` arguments; ``episode_seed`` reseeds the eval env before every evaluation.
+
+        With a seed every evaluation plays the same episodes; ``None`` carries the env's
+        random stream on, as SB3's callback does.
+        """
+        super().__init__(eval_env, *args, **kwargs)
+        self.episode_seed = episode_seed
+
     def _on_step(self) -> bool:
         from stable_baselines3.common.vec_env import sync_envs_normalization
 
@@ -129,6 +147,8 @@ class DirectEvalCallback(EvalCallback):
             return True
         if self.model.get_vec_normalize_env() is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
+        if self.episode_seed is not None:
+            self.eval_env.seed(self.episode_seed)  # the same episodes as every evaluation before
         predictor = _MeanPredictor(self.model) if _direct(self.model.policy) else self.model
         episode_rewards, episode_lengths = evaluate_episodes(
             predictor, self.eval_env, self.n_eval_episodes, self.deterministic

@@ -112,3 +112,31 @@ def test_evaluate_episodes_refuses_an_unmonitored_env(ppo_on_the_field_string):
     model, _ = ppo_on_the_field_string
     with pytest.raises(ValueError, match="VecMonitor"):
         evaluate_episodes(model, make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2), 2)
+
+
+@pytest.mark.parametrize("episode_seed", [21, None])
+def test_every_evaluation_plays_the_same_episodes(ppo_on_the_field_string, tmp_path, episode_seed):
+    """With an episode seed two evaluations of one policy return the same; without it (SB3's way) new plants.
+
+    On randomised plants, a best model picked across evaluations that each draw new episodes
+    is picked by the draw.
+    """
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from agents.eval_callback import DirectEvalCallback
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    model, _ = ppo_on_the_field_string
+    raw = make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2, episode_seconds=10.0, plant_spread="mismatch")
+    env = VecNormalize(VecMonitor(raw), training=False, norm_reward=False)
+    env.seed(21)
+    callback = DirectEvalCallback(
+        env, n_eval_episodes=2, eval_freq=1, log_path=str(tmp_path), episode_seed=episode_seed
+    )
+    callback.init_callback(model)
+    returns = []
+    for _ in range(2):
+        callback.on_step()
+        returns.append(callback.evaluations_results[-1])
+    assert len(returns[0]) == 2
+    assert (returns[0] == returns[1]) is (episode_seed is not None)
