@@ -2,9 +2,12 @@
 # (randomised plants, drift in half the episodes, the error integrals in the observation),
 # with one more policy keyword, as configs/ppo_sbx.yml has it: ortho_init=True gives the
 # action layer SB3's initialisation (orthogonal, gain 0.01), without which sbx's PPO loses
-# seeds (docs/agents_benchmark.md, "PPO on JAX").
+# seeds (docs/agents_benchmark.md, "PPO on JAX"). Its rollout is 128 strings of 32 steps, the
+# same 4096 samples as 64 of 64 in half the vector steps: sbx's per-step costs (the policy's
+# call, its noise key, the wrappers) are per vector step, so a million steps take about two
+# thirds of the time (bench --suite training), with the same success.
 drill_env/DrillString-v0: &drill
-  n_envs: 64
+  n_envs: 128
   n_timesteps: !!float 1e6
   policy: MlpPolicy
   normalize: true
@@ -12,7 +15,7 @@ drill_env/DrillString-v0: &drill
     plant_spread: mismatch
     drift_probability: 0.5
     error_integrals: true
-  n_steps: 64
+  n_steps: 32
   batch_size: 1024
   n_epochs: 10
   gamma: 0.99
