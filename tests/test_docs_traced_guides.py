@@ -229,11 +229,6 @@ def _offpolicy_changed(result: dict) -> str:
     )
 
 
-def _lstm_seed_3(result: dict) -> str:
-    # seed 3 reaches level 4 last: read off docs/training_curves.png, not a result file
-    return f"(seed 3 last, the {_pct(_five(result, 'window')['per_seed_success'][3])} seed)"
-
-
 # --- rig.md ---------------------------------------------------------------------------------------------
 
 
@@ -375,7 +370,6 @@ ROWS: list[tuple[str, str, tuple[str, ...], Callable[..., str]]] = [
     ("tqc-collapse", "docs/agents_surface.md", ("field-offpolicy",), _tqc_collapse),
     ("tqc-partial", "docs/agents_surface.md", ("field-offpolicy",), _tqc_partial),
     ("offpolicy-changed", "docs/agents_surface.md", ("field-offpolicy",), _offpolicy_changed),
-    ("lstm-seed-3", "docs/agents_surface.md", ("field-lstm-surface",), _lstm_seed_3),
     ("coexistence", "docs/rig.md", ("bench-rigid-top", "bench-continuation"), _coexistence_band),
     (
         "map-time",
