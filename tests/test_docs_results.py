@@ -97,12 +97,13 @@ def test_the_readmes_results_paragraph_quotes_the_results_files():
     robust = json.loads((ROOT / "results" / "field-robust.json").read_text())
     (lstm,) = [s for s in robust["summary"] if s["tier"] == "mismatch" and s["variant"].startswith("PPO_LSTM")]
     assert f"recurrent PPO trained on randomised strings {_pct(lstm['success_iqm'])} when the string differs" in readme
+    lowest = 1.0
     for name in ("field-ppo-integral.json", "field-ppo-integral-sbx.json"):  # "on either library"
         integral = json.loads((ROOT / "results" / name).read_text())
         tiers = {s["tier"]: s for s in integral["summary"] if s["seeds"] == 5}
         assert len(tiers) == 3 and {s["success_iqm"] for s in tiers.values()} == {1.0}
-        assert min(r["success_rate"] for r in integral["rows"] if r["run"] is not None) >= 0.90
-    assert "of 100 % on either library, every seed at 90 % or more" in readme
+        lowest = min(lowest, *(r["success_rate"] for r in integral["rows"] if r["run"] is not None))
+    assert f"of 100 % on either library, every seed at {_pct(lowest)} or more" in readme
     from agents.zoo import BEST_CONFIGS
 
     # "what make train trains": the Makefile's default library, and each library's default entry
@@ -1375,8 +1376,19 @@ def test_the_jax_default_route_quotes_each_librarys_lowest_seed():
     for name in ("field-ppo-integral", "field-ppo-integral-sbx"):
         low = min(_runs(_load(name)), key=lambda r: r["success_rate"])
         seed = re.search(r"seed (\d+)", low["method"]).group(1)
-        lowest[name] = f"{low['success_rate']:.0%}".replace("%", " %") + f" (seed {seed}, {low['tier']})"
-    assert f"SB3's lowest cell is {lowest['field-ppo-integral']} and JAX's {lowest['field-ppo-integral-sbx']}" in flat
+        if low["success_rate"] == 1.0:
+            lowest[name] = "every cell is 100 %"
+        else:
+            lowest[name] = (
+                f"lowest cell is {low['success_rate']:.0%}".replace("%", " %") + f" (seed {seed}, {low['tier']})"
+            )
+    sb3, jax = lowest["field-ppo-integral"], lowest["field-ppo-integral-sbx"]
+    assert f"SB3's {sb3} and {jax.replace('every cell', 'every JAX cell').replace('lowest cell', 'JAX')}" in flat
+    sticks = {name: [s for s in _load(name)["summary"] if s["seeds"] == 5] for name in lowest}
+    higher = all(
+        a["stick_iqm"] > b["stick_iqm"] for a, b in zip(sticks["field-ppo-integral-sbx"], sticks["field-ppo-integral"])
+    )
+    assert ("The JAX runs' stick time is higher" in flat) is higher
 
 
 def test_the_off_policy_integrals_sentences_are_their_files():
