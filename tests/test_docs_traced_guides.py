@@ -200,8 +200,8 @@ def _tqc_collapse(result: dict) -> str:
     worst = min(_runs(result, "window", "TQC"), key=lambda r: r["success_rate"])
     classical = [r["rop_proxy"] for r in _baselines(result, "window") if r["method"] != "constant"]
     return (
-        f"**Seed {_seed(worst)} collapses once and settles on the wrong speed.** Its evaluation return drops "
-        f"below zero and never regains its early level; the policy it settles on runs the bit fast (its "
+        f"**Seed {_seed(worst)} collapses once and settles on the wrong speed.** The policy it settles on runs "
+        f"the bit fast (its "
         f"window-tier ROP proxy {worst['rop_proxy']:.2f}, the classical controllers' "
         f"{min(classical):.2f}–{max(classical):.2f}, both in the result file)"
     )
