@@ -23,7 +23,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 
-NUMBERS = ["no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine"]
+NUMBERS = ["no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten"]
 ORDINALS = ["zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth"]
 
 
@@ -181,6 +181,73 @@ def _best_on_mismatch(field: dict) -> tuple:
     return (name,)
 
 
+# --- benchmarks.md: the simulator and envs runs ---------------------------------------------------------------
+
+
+def _scipy_within(bench: dict) -> tuple:
+    """Both runs the speed-up compares hold the settled period within the bench's 1e-4 of the reference."""
+    sim = bench["simulator"]
+    _check(max(sim["scipy"]["period_rel_error"], sim["ours"]["period_rel_error"]) <= 1e-4, sim)
+    return (_sci(sim["reference"]["rtol"], 0),)
+
+
+def _kernel_in_env_step(bench: dict) -> tuple:
+    """The bare kernel's time for one control step (µs), and the single env's step against it."""
+    envs = bench["envs"]
+    bare, single = envs["bare_kernel_steps_per_s"], envs["single_env_steps_per_s"]
+    return 1e6 / bare, bare / single
+
+
+def _api_step(bench: dict) -> tuple:
+    """A control step's RK4 steps, the Gymnasium step against the bare kernel; the vector env's rate above it."""
+    envs = bench["envs"]
+    single = envs["single_env_steps_per_s"]
+    vector = [v["native_env_steps_per_s"] for v in envs["vector"].values()]
+    _check(min(vector) > single, (vector, single))  # "the native vector env amortises it"
+    _check(math.isclose(envs["substeps"] * envs["time_step_s"], envs["control_period_s"]), envs)
+    return envs["substeps"], envs["bare_kernel_steps_per_s"] / single
+
+
+def _busy_machine(bench: dict) -> tuple:
+    envs = bench["envs"]
+    return (envs["throughput_256"] / envs["loaded_256"],)
+
+
+# --- benchmarks_tiers.md: the rigid-top and map runs ---------------------------------------------------------
+
+
+def _rigid_cost_a_step(bench: dict) -> tuple:
+    """The 200 s simulation's wall time a step, rigid top against stiff springs; their bodies and steps."""
+    top = bench["rigid-top"]
+    rigid, stiff = top["rows"]["rigid top (preset)"], top["rows"]["stiff springs"]
+    t = top["closed_loop_simulated_s"]  # the table's "simulate 200 s", the same on both chains
+    a, b = (r["simulate_s"] / (t / r["time_step_s"]) for r in (rigid, stiff))
+    return (
+        "more" if a > b else "less",
+        NUMBERS[rigid["bodies"]],
+        NUMBERS[stiff["bodies"]],
+        NUMBERS[round(rigid["time_step_s"] / stiff["time_step_s"])],
+    )
+
+
+def _closed_loop_gains(bench: dict) -> tuple:
+    speedup = bench["rigid-top"]["speedup"]
+    return "less" if speedup["closed_loop"] < speedup["simulate"] else "more", speedup["env_steps"]
+
+
+def _continuation_faster(bench: dict) -> tuple:
+    top = bench["rigid-top"]
+    slowest = max(r["continuation_s"] for r in top["rows"].values())
+    return top["speedup"]["continuation"], "inside" if slowest <= 20.0 else "not both inside"
+
+
+def _grid_cheap(bench: dict) -> tuple:
+    """The field map's brute-force grid against the map, and its cell (WOB by torque)."""
+    m = bench["continuation"]["stability_map"]
+    (x0, x1), (y0, y1), n = m["x_range"], m["y_range"], m["grid_n"]
+    return "cheap" if m["grid_s"] < m["map_s"] else "dear", (x1 - x0) / n, (y1 - y0) / n
+
+
 Row = tuple[str, tuple[str, ...], Callable[..., tuple], str]
 
 ROWS: dict[str, Row] = {
@@ -278,6 +345,62 @@ ROWS: dict[str, Row] = {
         _best_on_mismatch,
         "(here the {} PI, the best classical controller on the mismatch tier)",
     ),
+    "bench-scipy-within": (
+        "benchmarks.md",
+        ("bench-simulator",),
+        _scipy_within,
+        "the loosest `solve_ivp` tolerance whose settled period is within 1e-4 of the {} reference",
+    ),
+    "bench-kernel-in-env-step": (
+        "benchmarks.md",
+        ("bench-envs",),
+        _kernel_in_env_step,
+        "a single env's step is {:.1f} microseconds of kernel inside a Python step that costs {:.1f} times as "
+        "much (the environments table's first rows)",
+    ),
+    "bench-api-step": (
+        "benchmarks.md",
+        ("bench-envs",),
+        _api_step,
+        "A control step is only {} RK4 steps, so a step through the Gymnasium API (wrappers, the info dict) takes "
+        "{:.1f} times the kernel's time (the first row); the native vector env amortises it.",
+    ),
+    "bench-busy-machine": (
+        "benchmarks.md",
+        ("bench-envs",),
+        _busy_machine,
+        "The table's last row measures the 256-env env with it, beside one busy loop per core: {:.1f}x slower "
+        "than idle (target 3x).",
+    ),
+    "tiers-rigid-cost-a-step": (
+        "benchmarks_tiers.md",
+        ("bench-rigid-top",),
+        _rigid_cost_a_step,
+        "The general chain's kernel costs {} a step on {} bodies than the unrolled {}-disk kernel, but the step "
+        "is {} times longer.",
+    ),
+    "tiers-closed-loop-gains": (
+        "benchmarks_tiers.md",
+        ("bench-rigid-top",),
+        _closed_loop_gains,
+        "A closed-loop run samples every 1 ms and gains {} than a long simulation. An env step, which adds "
+        "Gymnasium's and the env's own Python, gains {:.1f}x.",
+    ),
+    "tiers-continuation-faster": (
+        "benchmarks_tiers.md",
+        ("bench-rigid-top",),
+        _continuation_faster,
+        "**The continuation** runs {:.1f}x faster on the rigid top. Its Hopf test no longer takes the point where "
+        "a complex pair turns into two real eigenvalues for a second Hopf point, and so no longer searches for "
+        "that point's cycle (no committed run times it before that change). Both chains are {} the 20 s target.",
+    ),
+    "tiers-grid-cheap": (
+        "benchmarks_tiers.md",
+        ("bench-continuation",),
+        _grid_cheap,
+        "The grid is {} at this size because it runs on the batched compiled kernel. Its resolution is one cell "
+        "({:.0f} N x {:.0f} N m)",
+    ),
 }
 
 
@@ -299,6 +422,7 @@ def test_every_row_reads_committed_result_files_on_this_passes_pages():
         "wave.md",
         "rig.md",
         "rig_free_run_control.md",
+        "benchmarks.md",
         "benchmarks_tiers.md",
         "tutorials/first_env.md",
     }
