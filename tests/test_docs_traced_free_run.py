@@ -205,8 +205,32 @@ def _memoryless_margin(v: dict) -> tuple:
     return _share(first["scale"] - 1), "shorter" if b - a < length else "longer"
 
 
+def _median_folds(held: dict, median: dict, v: dict) -> tuple:
+    """``--wob median``'s folds against held's: the 0-12 s fold's misses, the 28-32 s period, the lowest window."""
+    med, hold = _structure(median), _structure(held)
+    first = med["folds"][0]
+    assert first["predict_s"] == [0.0, 12.0]
+    short = {name: [w for w in _fold_windows(s) if w["t0"] == 28.0][0] for name, s in (("held", hold), ("median", med))}
+    for w in short.values():  # "the short period is met, as held"
+        _check(abs(w["predicted"]["period_s"] / w["measured"]["period_s"] - 1) <= 0.10, w)
+    lowest = min(v["windows"], key=lambda w: w["wob_N"])
+    (stall_window,) = [w for w in _fold_windows(med) if w["t0"] == lowest["t0"]]
+    longest = _check(stall_window["predicted"]["longest_stick_s"] < 1.0, stall_window["predicted"]["longest_stick_s"])
+    return (
+        _count(first["met"]),
+        _span([w["predicted"]["stick_fraction"] for w in first["windows"]], ".2f"),
+        _span([w["measured"]["stick_fraction"] for w in first["windows"]], ".2f"),
+        _label(lowest),
+        lowest["wob_N"],
+        longest,
+    )
+
+
 def _best_heldout(*runs: dict) -> tuple:
-    met = {name: s["heldout_met"] for r in runs for name, s in r["structures"].items()}
+    met: dict[str, int] = {}
+    for r in runs:  # a structure's best file (several files cross-validate one structure, fed other WOBs)
+        for name, s in r["structures"].items():
+            met[name] = max(met.get(name, 0), s["heldout_met"])
     best = max(met.values())
     return best, ", ".join(f"`{name}`" for name in sorted(met) if met[name] == best)
 
@@ -851,6 +875,15 @@ ROWS: dict[str, Row] = {
         (f"{FM}-held",),
         lambda v: (_met(v),),
         "and held it meets {} of 9 too",
+    ),
+    "stall-median-folds": (
+        "free_run_stall.md",
+        ("free-run-limit", "free-run-limit-median", HELD),
+        _median_folds,
+        "Fed the medians, the fold that predicts 0–12 s meets {} of its windows: fitted on 12–36 s, it sticks "
+        "{} of the time in 0–12 s against the rig's {}. The 28–32 s window's short period is met, as held. The "
+        "{} window's median WOB is the record's lowest ({:.1f} N), and its fold's longest stick there is {:.3f} s, "
+        "no stall.",
     ),
     "stall-held-out": (
         "free_run_stall.md",
