@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -1426,15 +1427,19 @@ def test_the_tqc_and_crossq_integrals_sentences_are_their_files():
         f"{integral['TQC']['mismatch']} and {integral['TQC']['drift']} (TQC) and "
         f"{integral['CROSSQ']['mismatch']} and {integral['CROSSQ']['drift']} (CrossQ)" in flat
     )
-    window = {}
+    window: dict[str, dict[int, float]] = {}
     for r in _runs(_load("field-offpolicy-integral")):
         if r["tier"] == "window":
-            window.setdefault(r["method"].split()[0], []).append(r["success_rate"])
-    assert min(window["TQC"]) >= 0.90 and "TQC's window holds 90 % or more on every seed" in flat
-    assert sorted(window["CROSSQ"])[:3] == [0.8, 0.8, 0.95] and "CrossQ's falls to 80 % on two seeds" in flat
+            seed = int(re.search(r"seed (\d+)", r["method"]).group(1))
+            window.setdefault(r["method"].split()[0], {})[seed] = r["success_rate"]
+    assert min(window["TQC"].values()) >= 0.95 and "TQC holds 95 % or more of the window on every seed" in flat
+    (s1, r1), (s2, r2) = sorted(window["CROSSQ"].items(), key=lambda kv: kv[1])[:2]
+    assert max(r1, r2) < 0.95  # the two seeds the page names are all that miss 95 %
+    assert sorted(window["CROSSQ"].values())[2] >= 0.95
+    assert f"CrossQ's window falls to {r1:.0%} on seed {s1} and {r2:.0%} on seed {s2}".replace("%", " %") in flat
     assert f"below its nominal runs' {nominal['CROSSQ']['window']}" in flat
-    for name in ("field-sac-integral", "field-offpolicy-integral"):  # "none reaches 95 % on every seed"
-        assert min(r["success_rate"] for r in _runs(_load(name)) if r["tier"] == "window") < 0.95
+    sac = [r["success_rate"] for r in _runs(_load("field-sac-integral")) if r["tier"] == "window"]
+    assert min(sac) < 0.95  # "the one of the three": SAC misses too
 
 
 def test_the_presets_cross_validation_sentence_is_its_file():

@@ -182,12 +182,18 @@ def _offpolicy_gain(*results: dict) -> str:
 
 
 def _none_of_the_three(*results: dict) -> str:
+    """Of the integral routes only TQC holds 95 % of the window on every seed and 90 % IQM on both changed tiers."""
     files = dict(zip(OFFPOLICY_FILES, results))
-    every_seed = [min(r["success_rate"] for r in _runs(files[ALGORITHMS[a][1]], "window", a)) for a in ALGORITHMS]
-    both = [all(_nominal_and_integral(files, a)[1][t] >= 0.90 for t in CHANGED) for a in ALGORITHMS]
+    meets = [
+        a
+        for a in ALGORITHMS
+        if min(r["success_rate"] for r in _runs(files[ALGORITHMS[a][1]], "window", a)) >= 0.95
+        and all(_nominal_and_integral(files, a)[1][t] >= 0.90 for t in CHANGED)
+    ]
     return _given(
-        max(every_seed) < 0.95 and not any(both),
-        "None of the three reaches 95 % on every seed, nor 90 % on both changed tiers.",
+        meets == ["TQC"],
+        "TQC holds 95 % or more of the window on every seed: the one of the three that reaches 95 % on every seed "
+        "and 90 % on both changed tiers.",
     )
 
 
