@@ -155,7 +155,6 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
 
     evaluation = gym.make(args.env, **eval_kwargs).unwrapped.cfg.evaluation_settings()
     eval_venv = VecMonitor(raw(n_eval_envs, **{**eval_kwargs, **evaluation}))
-    eval_venv.seed(eval_seed(args.seed))
     norm_path = run / "vecnormalize.pkl"
     if normalize:
         norm_kwargs = normalize if isinstance(normalize, dict) else {}

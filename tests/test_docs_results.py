@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import load_result as _load
+from tests.docs_trace import pct as _pct
+from tests.docs_trace import root_page as _flat
 
 
 def _cells(row: str) -> str:
@@ -62,17 +64,12 @@ RIG_RESULTS = [
 ]
 
 
-def _pct(x: float) -> str:
-    return f"{100 * x:.0f} %"
-
-
 @pytest.mark.parametrize(("page", "path"), RIG_RESULTS, ids=[p.stem for _, p in RIG_RESULTS])
 def test_the_rigs_policy_tables_are_the_compare_runs(page, path):
     """rig_free_run_control.md and rig.md: the IQMs they quote in bold, from the results files.
 
     The tables themselves are generated blocks of the same files (docs/gen_tables.py's ``compare-table*``).
     """
-    import re
 
     result = json.loads(path.read_text())
     assert result["command"].startswith("python -m agents.compare") and result["version"]
@@ -89,7 +86,6 @@ def test_the_rigs_policy_tables_are_the_compare_runs(page, path):
 
 def test_the_readmes_results_paragraph_quotes_the_results_files():
     """The README's figures for the free-running rig and the wave tier are the committed results'."""
-    import re
 
     readme = re.sub(r"\s+", " ", (ROOT / "README.md").read_text())
     field = json.loads((ROOT / "results" / "field-ppo.json").read_text())
@@ -158,7 +154,6 @@ def _robustness_row(label: str, policies: dict, lstm: dict) -> str:
 
 def test_the_robustness_table_is_the_compare_runs():
     """rig_free_run_control.md: the same policies on every calibrated rig, and the per-seed figures it quotes."""
-    import re
 
     page = (ROOT / "docs" / "rig_free_run_control.md").read_text()
     flat = re.sub(r"\s+", " ", page)
@@ -210,7 +205,6 @@ pages' reports are generated blocks too (``validate-windows``); this reading of 
 @pytest.mark.parametrize("page", sorted(VALIDATE_QUOTES))
 def test_quoted_validate_output_is_the_results_files(page):
     """Every report line the page quotes in a code block is a line of a committed validate report's text."""
-    import re
 
     from drill_env.calibration.validation_report import validation_lines
 
@@ -273,7 +267,6 @@ def test_every_result_file_says_what_made_it_and_is_of_this_version(path):
 
 def test_the_jax_ppo_tables_are_the_compare_runs():
     """agents_benchmark.md's PPO-on-JAX section: both initialisations' summaries and seeds, and SB3's quoted IQMs."""
-    import re
 
     from agents.compare import summary_table
 
@@ -324,15 +317,6 @@ def test_the_jax_speed_up_quoted_is_the_bench_files():
     for page in ("agents.md", "agents_surface.md"):
         flat = " ".join((ROOT / "docs" / page).read_text().split())
         assert f"ran {ratio} times as fast as" in flat or f"ran it {ratio} times as fast as" in flat, page
-
-
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    """A page's text with its line breaks and runs of spaces as one space (a sentence may wrap anywhere)."""
-    return " ".join((ROOT / page).read_text().split())
 
 
 def _policy_by_tier(result: dict) -> dict[str, dict]:
@@ -402,7 +386,6 @@ def test_the_results_pages_rig_sentences_are_the_compare_runs():
 
 def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
     """rig.md: the LQR's and the oracle's figures its sentences quote, and the surface entry's training time."""
-    import re
 
     from agents.bench import training_report_lines
 
@@ -436,7 +419,6 @@ def test_rig_mds_sentences_are_the_baseline_runs_and_the_bench():
 
 def test_rig_free_run_controls_sentences_are_the_compare_runs():
     """rig_free_run_control.md: the per-seed and per-rig figures its sentences quote, from the compare files."""
-    import re
 
     flat = _flat("docs/rig_free_run_control.md")
     ppo, lstm, residual = _load("rig-free-ppo"), _load("rig-free-lstm"), _load("rig-free-residual")
@@ -901,7 +883,6 @@ UNSHIPPED_FITS = {"rig-free-slow.yaml"}
 
 def _page_commands(page: str) -> list[str]:
     """The commands of a page's ``bash`` blocks, one line each, a ``for x in ...; do`` loop's body once per value."""
-    import re
 
     commands: list[str] = []
     text = (ROOT / "docs" / page).read_text()
@@ -926,7 +907,6 @@ def test_the_free_run_pages_validate_and_calibrate_files_are_their_commands(page
     the page names the file the page's commands write, in the working folder. Every result file a
     generated ``validate-*`` or ``calibrate-held`` block reads is one of those commands'.
     """
-    import re
 
     made: dict[str, str] = {}
     for command in _page_commands(page):
@@ -1339,7 +1319,6 @@ def test_the_calibration_pages_commands_made_their_files(page):
 
     A file a generated block reads is one of them, so each block's table is its printed command's.
     """
-    import re
 
     text = (ROOT / "docs" / page).read_text()
     inline = re.findall(r"`(python -m drill_env [^`]*)`", text)
@@ -1370,7 +1349,6 @@ def test_the_error_integrals_section_quotes_its_files():
 
 def test_the_jax_default_route_quotes_each_librarys_lowest_seed():
     """agents_benchmark.md's "PPO on JAX": each library's lowest cell (seed, tier) of the error-integral runs."""
-    import re
 
     flat = _flat("docs/agents_benchmark.md")
     lowest = {}

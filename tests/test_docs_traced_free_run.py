@@ -10,17 +10,19 @@ wrap anywhere), as tests/test_docs_results.py does. A word that stands for a fig
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Callable
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import check as _check
+from tests.docs_trace import docs_page as _flat
+from tests.docs_trace import load_result as _load
+from tests.docs_trace import window_label as _label
 
 NUMBERS = ["none", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine"]
 ORDINALS = {
@@ -52,20 +54,6 @@ FM = "validate-free-delayed-fitted-measured"  # the onset's fit on the record's 
 FREE_RUNS = tuple(sorted(p.stem for p in (ROOT / "results").glob("free-run-*.json")))
 
 
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    return " ".join((ROOT / "docs" / page).read_text().split())
-
-
-def _check(ok: bool, value: Any) -> Any:
-    """``value``, if the claim the page's words make of it holds."""
-    assert ok, value
-    return value
-
-
 def _same(*xs: Any) -> Any:
     """The one value several files give (the page quotes it once for all)."""
     assert len(set(xs)) == 1, xs
@@ -85,10 +73,6 @@ def _count(n: int) -> str:
 
 def _span(xs: list[float], f: str) -> str:
     return f"{min(xs):{f}}–{max(xs):{f}}"
-
-
-def _label(w: dict) -> str:
-    return f"{w['t0']:.0f}–{w['t1']:.0f} s"
 
 
 def _met(result: dict) -> int:

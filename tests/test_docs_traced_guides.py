@@ -8,30 +8,21 @@ ranking, a bound), the function checks it too (:func:`_given`).
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Callable
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import given as _given
+from tests.docs_trace import load_result as _load
+from tests.docs_trace import pct as _pct
+from tests.docs_trace import root_page as _flat
+from tests.docs_trace import sci as _sci
+from tests.docs_trace import trained_runs as _runs
 
 WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five"}
-
-
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    """A page's text with its line breaks and runs of spaces as one space (a sentence may wrap anywhere)."""
-    return " ".join((ROOT / page).read_text().split())
-
-
-def _pct(x: float) -> str:
-    return f"{100 * x:.0f} %"
 
 
 def _span(values: list[float]) -> str:
@@ -45,22 +36,10 @@ def _interval(s: dict) -> str:
     return f"{_pct(s['success_iqm'])} [{_pct(lo)}, {_pct(hi)}]"
 
 
-def _sci(x: float, digits: int) -> str:
-    """``1.3e-4``, as the pages write it (Python writes ``1.3e-04``)."""
-    mantissa, exponent = f"{x:.{digits}e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
 def _and(items: list) -> str:
     """``0 and 1``, ``2, 3 and 4``."""
     items = [str(i) for i in items]
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
-
-
-def _given(condition: bool, text: str) -> str:
-    """``text``, once the claim it makes holds on the file."""
-    assert condition, f"the file no longer bears out: {text}"
-    return text
 
 
 def _row(result: dict, tier: str, method: str) -> dict:
@@ -70,11 +49,6 @@ def _row(result: dict, tier: str, method: str) -> dict:
 
 def _baselines(result: dict, tier: str) -> list[dict]:
     return [r for r in result["rows"] if r["tier"] == tier and r["run"] is None]
-
-
-def _runs(result: dict, tier: str, prefix: str = "") -> list[dict]:
-    """The trained runs on one tier (their methods starting with ``prefix``), in seed order."""
-    return [r for r in result["rows"] if r["tier"] == tier and r["run"] is not None and r["method"].startswith(prefix)]
 
 
 def _seed(row: dict) -> int:

@@ -11,44 +11,22 @@ spaces as one space, as tests/test_docs_results.py does.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections.abc import Callable
-from pathlib import Path
-from typing import Any
 
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import check as _check
+from tests.docs_trace import docs_page as _flat
+from tests.docs_trace import load_result as _load
+from tests.docs_trace import sci as _sci
+from tests.docs_trace import window_label as _label
 
 NUMBERS = ["no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten"]
 ORDINALS = ["zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth"]
-
-
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    return " ".join((ROOT / "docs" / page).read_text().split())
-
-
-def _check(ok: bool, value: Any) -> Any:
-    """``value``, if the claim the page's words make of it holds."""
-    assert ok, value
-    return value
-
-
-def _sci(x: float, digits: int) -> str:
-    """``9.1e-5``, as the pages write it (Python writes ``9.1e-05``)."""
-    mantissa, exponent = f"{x:.{digits}e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def _label(w: dict) -> str:
-    return f"{w['t0']:.0f}–{w['t1']:.0f} s"
 
 
 def _rig_levels() -> tuple[float, ...]:

@@ -9,35 +9,19 @@ and formats whatever figures the sentence quotes from them.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import given as _given
+from tests.docs_trace import load_result as _load
+from tests.docs_trace import pct as _pct
+from tests.docs_trace import root_page as _flat
+from tests.docs_trace import trained_runs as _runs
 
 TIERS = ("window", "mismatch", "drift")
 CHANGED = ("mismatch", "drift")
-
-
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    """A page's text with its line breaks and runs of spaces as one space (a sentence may wrap anywhere)."""
-    return " ".join((ROOT / page).read_text().split())
-
-
-def _pct(x: float) -> str:
-    return f"{100 * x:.0f} %"
-
-
-def _given(condition: bool, text: str) -> str:
-    """``text``, once the claim it makes holds on the file."""
-    assert condition, f"the file no longer bears out: {text}"
-    return text
 
 
 def _five(result: dict, tier: str, prefix: str = "") -> dict:
@@ -53,10 +37,6 @@ def _baseline(result: dict, tier: str, method: str) -> dict:
 
 def _row(result: dict, tier: str, method: str) -> dict:
     return next(r for r in result["rows"] if r["tier"] == tier and r["method"] == method)
-
-
-def _runs(result: dict, tier: str, prefix: str = "") -> list[dict]:
-    return [r for r in result["rows"] if r["tier"] == tier and r["run"] is not None and r["method"].startswith(prefix)]
 
 
 # --- the wave tier: README.md and results.md (results/wave-compare.json) ---------------------------------

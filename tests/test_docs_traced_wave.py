@@ -10,29 +10,21 @@ reworded page fails.
 from __future__ import annotations
 
 import importlib.util
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.docs_trace import ROOT
+from tests.docs_trace import docs_page as _flat
+from tests.docs_trace import load_result as _load
+
 _spec = importlib.util.spec_from_file_location("gen_tables", ROOT / "docs" / "gen_tables.py")
 gen_tables = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(gen_tables)
 
 TIERS = ("window", "mismatch", "drift")
-
-
-def _load(name: str) -> dict:
-    return json.loads((ROOT / "results" / f"{name}.json").read_text())
-
-
-def _flat(page: str) -> str:
-    """A page's text with its line breaks and runs of spaces as one space (a sentence may wrap anywhere)."""
-    return " ".join((ROOT / "docs" / page).read_text().split())
 
 
 @dataclass(frozen=True)
