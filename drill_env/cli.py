@@ -395,6 +395,7 @@ def cmd_free_run(args: argparse.Namespace) -> int:
         wob=args.wob,
         generations=args.generations,
         seed=args.seed,
+        statistics=args.statistics,
         progress=say,
         posterior_steps=args.posterior_steps if args.samples else 0,
         walkers=args.walkers,
@@ -678,6 +679,13 @@ def make_parser() -> argparse.ArgumentParser:
     )
     fr.add_argument(
         "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"
+    )
+    fr.add_argument(
+        "--statistics",
+        choices=("window", "window+age"),
+        default="window",
+        help="what each fit compares: the window statistics (default), or those and how the fitted windows' "
+        "regular sticks break away later the longer they last (the record's evidence of the contact's ageing)",
     )
     fr.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
     fr.add_argument("--json", help="write the cross-validation report (JSON)")

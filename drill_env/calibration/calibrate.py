@@ -710,6 +710,7 @@ def free_run(
     wob: str = "setpoint",
     generations: int = 20,
     seed: int = 0,
+    statistics: str = "window",
     progress: Any = None,
     posterior_steps: int = 0,
     walkers: int = 24,
@@ -724,7 +725,15 @@ def free_run(
     from drill_env.calibration.free_run import closed_loop_cv
 
     out = closed_loop_cv(
-        model, data, structures, folds=folds, wob=wob, generations=generations, seed=seed, progress=progress
+        model,
+        data,
+        structures,
+        folds=folds,
+        wob=wob,
+        generations=generations,
+        seed=seed,
+        statistics=statistics,
+        progress=progress,
     )
     chosen = out["structures"][out["selected"]]["params"]
     whole = out["structures"][out["selected"]]["fit"]

@@ -18,7 +18,13 @@ from scipy.stats import qmc
 
 from drill_env.calibration.fit_data import FitData, record_windows
 from drill_env.calibration.laws import FreeParameter
-from drill_env.calibration.metrics import window_measures
+from drill_env.calibration.metrics import (
+    BREAKAWAY_FILTER_HZ,
+    LONG_STICK_S,
+    breakaway_age,
+    stick_rows,
+    window_measures,
+)
 from drill_env.calibration.rig_model import TOP_COUPLING_NAMES, stable_time_step, with_top_assembly
 from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
 from drill_env.calibration.wob import wob_setpoint
@@ -170,7 +176,9 @@ def closed_loop_windows(
     is held at the end value. A model whose WOB answers the bit (``wob_torque_gain``) is
     fed the setpoint the record implies instead (:func:`~drill_env.calibration.wob.wob_setpoint`),
     and its own WOB answers its own torque. Returns the 10 Hz low-passed ``bit_speed``,
-    ``bit_torque`` and ``top_speed`` of the window itself. All runs go in one batch.
+    ``bit_torque`` and ``top_speed`` of the window itself, with ``bit_torque_breakaway`` (the
+    torque at :data:`~drill_env.calibration.metrics.BREAKAWAY_FILTER_HZ`, where a stick's
+    break-away is read) and ``wob`` (the WOB the run was fed, at that rate). All runs go in one batch.
     """
     check_closed_loop_wob(wob)
     fs = data.fs
@@ -200,6 +208,9 @@ def closed_loop_windows(
     start = record_start(data)
     run = closed_loop_run(runs, length * data.dt, series, data.dt, start)
     lp = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in run.items()}
+    # the sticks' break-away torques are read faster than the sticks (a regular one lasts 44 ms)
+    lp["bit_torque_breakaway"] = lowpass(run["bit_torque"], fs, BREAKAWAY_FILTER_HZ)
+    lp["wob"] = lowpass(series, fs, BREAKAWAY_FILTER_HZ)
     out = []
     for i in range(len(params_list)):
         row = []
@@ -274,6 +285,7 @@ class ClosedLoopFit:
     simulations: int
     wob: str = "measured"
     windows: list[dict[str, Any]] = field(default_factory=list)
+    age: dict[str, Any] | None = None
     objective: ClosedLoopObjective | None = field(default=None, repr=False)
     u: np.ndarray | None = field(default=None, repr=False)
 
@@ -286,11 +298,17 @@ def _closed_loop_measures(run: dict[str, np.ndarray], fs: float) -> list[dict[st
     return out
 
 
-CLOSED_LOOP_STATISTICS = ("drive", "window")
+CLOSED_LOOP_STATISTICS = ("drive", "window", "window+age")
 """What a closed-loop fit's cost compares per window: ``"drive"``, the top-speed band and mean,
 stick fraction and period (the drive's fit on a fixed bit side); ``"window"``, those and the
 torque-on-bit band ends, the bit speed's 99th percentile and the longest stick (the free
-run's window statistics, for a fit of the bit side and the drive together)."""
+run's window statistics, for a fit of the bit side and the drive together); ``"window+age"``, those and,
+over all the fitted windows' regular sticks together, how their break-away grows with their age
+(:func:`~drill_env.calibration.metrics.breakaway_age`), one more term beside the windows'."""
+
+AGE_TOLERANCE = 0.05
+"""The ``"window+age"`` cost's unit for the break-away's age exponent (the shipped record's is 0.17
++- 0.02 over its 74 regular sticks; its memoryless fits give 0.00, its fits with memory 0.04)."""
 
 WINDOW_TOLERANCES = {"tob_p5": 0.15, "tob_p95": 0.15, "bit_speed_p99": 0.10, "top_speed_swing": 0.20}
 """Relative tolerance of each extra window statistic in the ``"window"`` cost (the issue's targets)."""
@@ -321,7 +339,7 @@ def _closed_loop_cost(m: dict[str, Any], target: dict[str, Any], statistics: str
     if target["period_s"] is not None:
         per = m["period_s"] if m["period_s"] is not None else 10 * target["period_s"]
         cost += ((per - target["period_s"]) / (CLOSED_LOOP_PERIOD_TOL * target["period_s"])) ** 2
-    if statistics == "window":
+    if statistics in ("window", "window+age"):
         for key, tol in WINDOW_TOLERANCES.items():
             cost += ((m[key] - target[key]) / (tol * abs(target[key]))) ** 2
         floor = LONGEST_STICK_FLOOR_S
@@ -433,6 +451,22 @@ class ClosedLoopObjective:
         self._mean_top = float(np.mean(data.record.top_speed[seen]))
         self._median_wob = float(np.median(data.record.wob[seen]))
         self._wob_seen, self._torque_seen = data.record.wob[seen], data.bit_torque[seen]
+        self.age_target: dict[str, Any] | None = None
+        if statistics == "window+age":
+            # the record's own growth of the break-away with the stick's age, over the fitted windows
+            fs = data.fs
+            torque = lowpass(data.record.bit_torque, fs, BREAKAWAY_FILTER_HZ)
+            wob_rec = lowpass(data.record.wob, fs, BREAKAWAY_FILTER_HZ)
+            spans_i = [(int(round(t0 * fs)), int(round(t1 * fs))) for t0, t1 in self.spans]
+            rows = np.vstack(
+                [stick_rows(data.bit_speed[i0:i1], torque[i0:i1], wob_rec[i0:i1], fs) for i0, i1 in spans_i]
+            )
+            self.age_target = breakaway_age(rows[rows[:, 1] < LONG_STICK_S])
+            if self.age_target is None:
+                raise ValueError(
+                    f"statistics = 'window+age': the fitted windows hold {len(rows)} sticks, fewer than the "
+                    "regression of the break-away on the stick's age needs; use statistics = 'window'"
+                )
         self.prior_weight = prior_weight
         self._anchored = np.array([bool(start) and p.name in start for p in self.free])
         self._u_start = np.array([p.to_u(start[p.name]) if start and p.name in start else 0.0 for p in self.free])
@@ -479,13 +513,29 @@ class ClosedLoopObjective:
         """
         built = [self.build(u) for u in U]
         ok = [i for i, q in enumerate(built) if q is not None]
-        costs = np.full((len(U), len(self.spans)), np.nan)
+        age = self.age_target is not None
+        costs = np.full((len(U), len(self.spans) + int(age)), np.nan)
         if ok:
             runs = closed_loop_windows([built[i] for i in ok], self.data, self.spans, self.wob)
             for i, row in zip(ok, runs):
                 for j, (r, target) in enumerate(zip(row, self.targets)):
                     costs[i, j] = _closed_loop_cost(_window_measures_of(r, self.data.fs), target, self.statistics)
+                if age:
+                    costs[i, -1] = self.age_cost(row)["cost"]
         return costs
+
+    def age_cost(self, runs: list[dict[str, np.ndarray]]) -> dict[str, Any]:
+        """The ``"window+age"`` term of one model's window runs: its break-away's age exponent against the record's.
+
+        The squared miss in units of :data:`AGE_TOLERANCE`; a model with too few regular
+        sticks to regress counts as an exponent of 0 (a memoryless bit's).
+        """
+        assert self.age_target is not None
+        rows = np.vstack([stick_rows(r["bit_speed"], r["bit_torque_breakaway"], r["wob"], self.data.fs) for r in runs])
+        got = breakaway_age(rows[rows[:, 1] < LONG_STICK_S])
+        e = 0.0 if got is None else got["age_exponent"]
+        cost = ((e - self.age_target["age_exponent"]) / AGE_TOLERANCE) ** 2
+        return {"measured": self.age_target, "predicted": got, "cost": float(cost)}
 
     def prior(self, U: np.ndarray) -> np.ndarray:
         """The weak Gaussian prior about the start, per row of ``U`` (0 without a start or a weight)."""
@@ -620,10 +670,11 @@ def fit_closed_loop(
         per_window.append(
             {"t0": t0, "t1": t1, "measured": target, "predicted": m, "cost": c, "ok": ok, "fitted": j in chosen}
         )
+    age = objective.age_cost([r for j, r in enumerate(runs) if j in chosen]) if objective.age_target else None
     whole = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in whole_record_run(q, data, wob).items()}
     predicted = _window_measures_of(whole, fs)
     top = lowpass(data.record.top_speed, fs, STICK_FILTER_HZ)
     measured = _window_measures_of({"bit_speed": data.bit_speed, "bit_torque": data.bit_torque, "top_speed": top}, fs)
     measured["top_speed_mean"] = float(np.mean(data.record.top_speed))
     values = {p.name: p.from_u(float(x)) for p, x in zip(free, best_u)}
-    return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window, objective, best_u)
+    return ClosedLoopFit(q, values, measured, predicted, best_cost, sims, wob, per_window, age, objective, best_u)

@@ -200,6 +200,9 @@ def _information(fit: ClosedLoopFit, k: int) -> dict[str, float]:
     seen = [w for w in fit.windows if w["fitted"]]
     n = STATISTICS_PER_WINDOW * len(seen)
     chi2 = float(sum(min(w["cost"], 1e6) for w in seen))
+    if fit.age is not None:  # the break-away's age exponent: one statistic more
+        n += 1
+        chi2 += min(fit.age["cost"], 1e6)
     return {"chi2": chi2, "k": k, "n": n, "aic": chi2 + 2 * k, "bic": chi2 + k * math.log(n)}
 
 
@@ -235,6 +238,7 @@ def closed_loop_cv(
     refine: int = 3,
     generations: int = 30,
     seed: int = 0,
+    statistics: str = "window",
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Fit each structure free-running on all blocks but one and predict that one, for every block.
@@ -256,7 +260,14 @@ def closed_loop_cv(
     parameters). ``folds=0``: no cross-validation, each structure's whole-record fit only,
     the one of lowest BIC selected (the fit a preset or a posterior is made from, without
     the folds' hour).
+
+    ``statistics``: what each fit compares, ``"window"`` (the window statistics) or
+    ``"window+age"`` (and how the fitted windows' regular sticks break away later the longer
+    they last, :func:`~drill_env.calibration.metrics.breakaway_age`: the record's evidence
+    of the contact's ageing, from which a stall longer than every regular stick follows or not).
     """
+    if statistics not in ("window", "window+age"):
+        raise ValueError(f"statistics = {statistics!r}: allowed 'window' or 'window+age'")
     unknown = [s for s in structures if s not in STRUCTURES]
     if unknown:
         raise ValueError(f"structures {unknown} are not known: choose from {', '.join(STRUCTURES)}")
@@ -291,7 +302,13 @@ def closed_loop_cv(
     held = _fold_windows(data, blocks)
     response = wob_torque_gain(data.record.wob, data.record.bit_torque, data.fs)
     all_windows = list(range(len(spans)))
-    out: dict[str, Any] = {"blocks_s": [list(b) for b in blocks], "wob": wob, "structures": {}, "notes": []}
+    out: dict[str, Any] = {
+        "blocks_s": [list(b) for b in blocks],
+        "wob": wob,
+        "statistics": statistics,
+        "structures": {},
+        "notes": [],
+    }
     # a drive's current limit shows only where the drive is pushed to stall: without a stall
     # in the record nothing identifies it, so those structures fit the rest on the line
     limit_identifiable = bool(record_stalls(data))
@@ -335,7 +352,7 @@ def closed_loop_cv(
                 candidates=candidates,
                 refine=refine,
                 fit_windows=windows,
-                statistics="window",
+                statistics=statistics,
                 start={**start, **drive_start(windows, fits_limit)},
                 generations=generations if len(params) > 2 else 0,
                 prior_weight=PRIOR_WEIGHT,
@@ -352,6 +369,7 @@ def closed_loop_cv(
                     "values": cl.values,
                     "windows": windows,
                     "met": sum(w["ok"] for w in windows),
+                    "age": cl.age,
                 }
             )
             if progress:
@@ -365,6 +383,7 @@ def closed_loop_cv(
             "values": whole.values,
             "met": sum(w["ok"] for w in whole.windows),
             "windows": [_window_entry(w) for w in whole.windows],
+            "age": whole.age,
             **_information(whole, len(params)),
         }
         entry["heldout_met"] = sum(f["met"] for f in entry["folds"])
@@ -467,6 +486,16 @@ def report_lines(report: dict[str, Any]) -> list[str]:
             f"{name:12s} {heldout}in sample {ins['met']} of {len(ins['windows'])}; "
             f"k {ins['k']}, AIC {ins['aic']:.1f}, BIC {ins['bic']:.1f}"
         )
+        for label, fit_age in [(f"fold {i + 1}", fo.get("age")) for i, fo in enumerate(entry["folds"])] + [
+            ("in sample", ins.get("age"))
+        ]:
+            if fit_age is not None:  # the break-away's growth with the stick's age, on the fitted windows
+                got = fit_age["predicted"]
+                lines.append(
+                    f"{name:12s} {label}: break-away ~ d^e with the stick's age d, e measured "
+                    f"{fit_age['measured']['age_exponent']:.3f} / predicted "
+                    + ("- (too few sticks)" if got is None else f"{got['age_exponent']:.3f}")
+                )
     lines += [f"note: {n}" for n in report.get("notes", [])]
     lines.append(f"selected by {report.get('selected_by', 'held-out windows met')}: {report['selected']}")
     lines.append("(measured/predicted; targets: stick fraction within 0.05 and period within 10 %)")

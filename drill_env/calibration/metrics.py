@@ -16,6 +16,7 @@ import numpy as np
 from drill_env.calibration.signals import STICK_FILTER_HZ, STUCK_SPEED, lowpass, onset_times, stick_phases
 
 __all__ = [
+    "AGE_MIN_STICKS",
     "BREAKAWAY_FILTER_HZ",
     "CLOSED_LOOP_TARGETS",
     "LONG_STICK_S",
@@ -24,12 +25,14 @@ __all__ = [
     "TARGETS",
     "WINDOW_S",
     "breakaway",
+    "breakaway_age",
     "compare_windows",
     "drive_line",
     "long_sticks",
     "measure_errors",
     "nrmse",
     "span_slice",
+    "stick_rows",
     "stall_phases",
     "window_measures",
     "window_spans",
@@ -332,6 +335,65 @@ APPROACH_S = 0.25
 """How long before a stick :func:`breakaway` averages the WOB over: the slip that led into it (s)."""
 
 
+def stick_rows(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float) -> np.ndarray:
+    """One row per stick phase: ``(start s, duration s, break-away torque N m, WOB at it N, approach WOB N)``.
+
+    The sticks are the 10 Hz low-passed bit speed's; ``torque_lp`` and ``wob_lp`` are read
+    as given (:func:`breakaway` filters them at :data:`BREAKAWAY_FILTER_HZ`). A stick's
+    break-away torque is its highest torque on bit, the WOB is the one at that instant, the
+    approach WOB the mean over the :data:`APPROACH_S` before the stick began. Shape ``(n, 5)``.
+    """
+    phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
+    rows = []
+    for a, b in phases:
+        span = span_slice(a, b, fs)
+        j = span.start + int(np.argmax(torque_lp[span]))
+        before = wob_lp[max(span.start - int(round(APPROACH_S * fs)), 0) : span.start]
+        approach = float(np.mean(before)) if len(before) else float(wob_lp[span.start])
+        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j]), approach))
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+AGE_MIN_STICKS = 8
+"""Regular sticks :func:`breakaway_age` needs for its regression (three coefficients and their spread)."""
+
+
+def breakaway_age(rows: np.ndarray) -> dict[str, Any] | None:
+    """How the regular sticks' break-away grows with their age: ``ln T_b = c + e_W ln W + e_age ln d``.
+
+    ``rows``: :func:`stick_rows` of regular sticks (shorter than :data:`LONG_STICK_S`),
+    pooled from any number of spans. ``T_b`` is a stick's break-away torque, ``W`` the WOB
+    at it and ``d`` the stick's duration, by least squares on logarithms. A bit whose
+    static friction depends on the WOB alone breaks away at the same torque at a WOB
+    however long its stick lasted (a longer stick only began lower), so ``e_age`` is about 0;
+    friction with memory that keeps growing through a stick makes it positive. It is the
+    regular stick-slip's own evidence of how the contact's strength grows with its age, the
+    one a stall far longer than every regular stick is extrapolated from. Where the WOB is
+    one value (a free run fed a held WOB) the WOB term is left out. Returns ``age_exponent``,
+    its standard error, ``wob_exponent`` (``None`` without the term), ``count``; ``None``
+    with fewer than :data:`AGE_MIN_STICKS` sticks or no spread in their durations.
+    """
+    rows = np.asarray(rows, dtype=float).reshape(-1, 5)
+    rows = rows[(rows[:, 2] > 0.0) & (rows[:, 3] > 0.0) & (rows[:, 1] > 0.0)]
+    if len(rows) < AGE_MIN_STICKS:
+        return None
+    ld, lw, lt = np.log(rows[:, 1]), np.log(rows[:, 3]), np.log(rows[:, 2])
+    if np.ptp(ld) < 1e-6:
+        return None
+    with_wob = np.ptp(lw) > 1e-3
+    X = np.column_stack([np.ones(len(rows)), ld] + ([lw] if with_wob else []))
+    coef, *_ = np.linalg.lstsq(X, lt, rcond=None)
+    resid = lt - X @ coef
+    dof = max(len(rows) - X.shape[1], 1)
+    cov = float(resid @ resid) / dof * np.linalg.pinv(X.T @ X)
+    return {
+        "age_exponent": float(coef[1]),
+        "age_exponent_se": float(np.sqrt(max(cov[1, 1], 0.0))),
+        "wob_exponent": float(coef[2]) if with_wob else None,
+        "count": int(len(rows)),
+    }
+
+
 def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs: float) -> dict[str, Any] | None:
     """What the bit holds before it breaks away: regular sticks against the long ones.
 
@@ -350,19 +412,11 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     a long stick that began at a WOB no regular stick began at is one a model fitted on the
     regular sticks has to extrapolate to. ``None`` without sticks.
     """
-    phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
     torque_lp = lowpass(np.asarray(torque, dtype=float), fs, BREAKAWAY_FILTER_HZ)
     wob_lp = lowpass(np.asarray(wob, dtype=float), fs, BREAKAWAY_FILTER_HZ)
-    rows = []
-    for a, b in phases:
-        span = span_slice(a, b, fs)
-        j = span.start + int(np.argmax(torque_lp[span]))
-        before = wob_lp[max(span.start - int(round(APPROACH_S * fs)), 0) : span.start]
-        approach = float(np.mean(before)) if len(before) else float(wob_lp[span.start])
-        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j]), approach))
-    if not rows:
+    arr = stick_rows(bit_speed_lp, torque_lp, wob_lp, fs)
+    if not len(arr):
         return None
-    arr = np.array(rows)
     regular = arr[arr[:, 1] < LONG_STICK_S]
     out: dict[str, Any] = {"regular": None, "long": []}
     line = None
@@ -382,6 +436,7 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
             "approach_wob_max_N": float(np.max(regular[:, 4])),
             "wob_exponent": None if line is None else line[1],
             "r": _correlation(lw, lt),
+            "age": breakaway_age(regular),
         }
     for a, dur, torque, wob, approach in arr[arr[:, 1] >= LONG_STICK_S]:
         at_wob = regular[regular[:, 3] >= wob] if len(regular) else regular

@@ -132,6 +132,13 @@ def _add_breakaway(lines: list[str], side: str, ba: dict | None) -> None:
                 else f"T_b ~ W^{reg['wob_exponent']:.2f}" + ("" if reg["r"] is None else f" (r {reg['r']:.2f})")
             )
         )
+        age = reg.get("age")
+        if age is not None:  # how the break-away grows with the stick's age, at a WOB
+            lines.append(
+                f"  with the stick's age d: T_b ~ d^{age['age_exponent']:.3f} +- {age['age_exponent_se']:.3f}"
+                + ("" if age["wob_exponent"] is None else f" W^{age['wob_exponent']:.2f}")
+                + f" ({age['count']} sticks; a memoryless bit gives d^0)"
+            )
     for st in ba["long"]:
         line = "" if st["line_torque_Nm"] is None else f", {st['torque_Nm'] / st['line_torque_Nm']:.2f} x the line's"
         most = (
