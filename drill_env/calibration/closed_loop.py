@@ -531,7 +531,10 @@ class ClosedLoopObjective:
         sticks to regress counts as an exponent of 0 (a memoryless bit's).
         """
         assert self.age_target is not None
-        rows = np.vstack([stick_rows(r["bit_speed"], r["bit_torque_breakaway"], r["wob"], self.data.fs) for r in runs])
+        rows = np.vstack(
+            [stick_rows(r["bit_speed"], r["bit_torque_breakaway"], r["wob"], self.data.fs) for r in runs]
+            + [np.zeros((0, 6))]
+        )
         got = breakaway_age(rows[rows[:, 1] < LONG_STICK_S])
         e = 0.0 if got is None else got["age_exponent"]
         cost = ((e - self.age_target["age_exponent"]) / AGE_TOLERANCE) ** 2

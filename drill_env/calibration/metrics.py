@@ -336,12 +336,13 @@ APPROACH_S = 0.25
 
 
 def stick_rows(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarray, fs: float) -> np.ndarray:
-    """One row per stick phase: ``(start s, duration s, break-away torque N m, WOB at it N, approach WOB N)``.
+    """One row per stick phase: ``(start s, duration s, break-away torque N m, WOB at it N, approach WOB N, peak s)``.
 
     The sticks are the 10 Hz low-passed bit speed's; ``torque_lp`` and ``wob_lp`` are read
     as given (:func:`breakaway` filters them at :data:`BREAKAWAY_FILTER_HZ`). A stick's
     break-away torque is its highest torque on bit, the WOB is the one at that instant, the
-    approach WOB the mean over the :data:`APPROACH_S` before the stick began. Shape ``(n, 5)``.
+    approach WOB the mean over the :data:`APPROACH_S` before the stick began, the peak the time from
+    the stick's start to its highest torque (its duration for a regular stick). Shape ``(n, 6)``.
     """
     phases = stick_phases(np.asarray(bit_speed_lp) < STUCK_SPEED, fs)
     rows = []
@@ -350,8 +351,8 @@ def stick_rows(bit_speed_lp: np.ndarray, torque_lp: np.ndarray, wob_lp: np.ndarr
         j = span.start + int(np.argmax(torque_lp[span]))
         before = wob_lp[max(span.start - int(round(APPROACH_S * fs)), 0) : span.start]
         approach = float(np.mean(before)) if len(before) else float(wob_lp[span.start])
-        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j]), approach))
-    return np.array(rows, dtype=float).reshape(-1, 5)
+        rows.append((float(a), float(b - a), float(torque_lp[j]), float(wob_lp[j]), approach, (j - span.start) / fs))
+    return np.array(rows, dtype=float).reshape(-1, 6)
 
 
 AGE_MIN_STICKS = 8
@@ -370,10 +371,11 @@ def breakaway_age(rows: np.ndarray) -> dict[str, Any] | None:
     regular stick-slip's own evidence of how the contact's strength grows with its age, the
     one a stall far longer than every regular stick is extrapolated from. Where the WOB is
     one value (a free run fed a held WOB) the WOB term is left out. Returns ``age_exponent``,
-    its standard error, ``wob_exponent`` (``None`` without the term), ``count``; ``None``
+    its standard error, ``wob_exponent`` (``None`` without the term), ``coefficient``
+    (``exp(c)``, so that ``T_b = coefficient W^e_W d^e_age``), ``count``; ``None``
     with fewer than :data:`AGE_MIN_STICKS` sticks or no spread in their durations.
     """
-    rows = np.asarray(rows, dtype=float).reshape(-1, 5)
+    rows = np.asarray(rows, dtype=float).reshape(-1, 6)
     rows = rows[(rows[:, 2] > 0.0) & (rows[:, 3] > 0.0) & (rows[:, 1] > 0.0)]
     if len(rows) < AGE_MIN_STICKS:
         return None
@@ -390,6 +392,7 @@ def breakaway_age(rows: np.ndarray) -> dict[str, Any] | None:
         "age_exponent": float(coef[1]),
         "age_exponent_se": float(np.sqrt(max(cov[1, 1], 0.0))),
         "wob_exponent": float(coef[2]) if with_wob else None,
+        "coefficient": float(np.exp(coef[0])),
         "count": int(len(rows)),
     }
 
@@ -420,7 +423,7 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
     regular = arr[arr[:, 1] < LONG_STICK_S]
     out: dict[str, Any] = {"regular": None, "long": []}
     line = None
-    if len(regular) >= 3 and np.all(regular[:, 2:] > 0.0):
+    if len(regular) >= 3 and np.all(regular[:, 2:5] > 0.0):
         lw, lt = np.log(regular[:, 3]), np.log(regular[:, 2])
         # a WOB held constant (a free run fed one WOB) has no line through it to fit
         if np.ptp(lw) > 1e-6:
@@ -438,8 +441,17 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
             "r": _correlation(lw, lt),
             "age": breakaway_age(regular),
         }
-    for a, dur, torque, wob, approach in arr[arr[:, 1] >= LONG_STICK_S]:
+    age = out["regular"]["age"] if out["regular"] else None
+    for a, dur, torque, wob, approach, peak in arr[arr[:, 1] >= LONG_STICK_S]:
         at_wob = regular[regular[:, 3] >= wob] if len(regular) else regular
+        # the regular sticks' growth with age, extrapolated to this stick's WOB and the age of its peak
+        grown = None
+        if age is not None and peak > 0:
+            grown = (
+                age["coefficient"]
+                * peak ** age["age_exponent"]
+                * (wob ** age["wob_exponent"] if age["wob_exponent"] is not None else 1.0)
+            )
         out["long"].append(
             {
                 "start_s": a,
@@ -450,6 +462,8 @@ def breakaway(bit_speed_lp: np.ndarray, torque: np.ndarray, wob: np.ndarray, fs:
                 "regular_at_wob": len(at_wob),
                 "regular_at_wob_max_Nm": float(np.max(at_wob[:, 2])) if len(at_wob) else None,
                 "approach_wob_N": approach,
+                "peak_s": peak,
+                "age_line_torque_Nm": grown,
                 "regular_approached_at_or_above": int(np.sum(regular[:, 4] >= approach)) if len(regular) else 0,
             }
         )

@@ -137,7 +137,7 @@ def _add_breakaway(lines: list[str], side: str, ba: dict | None) -> None:
             lines.append(
                 f"  with the stick's age d: T_b ~ d^{age['age_exponent']:.3f} +- {age['age_exponent_se']:.3f}"
                 + ("" if age["wob_exponent"] is None else f" W^{age['wob_exponent']:.2f}")
-                + f" ({age['count']} sticks; a memoryless bit gives d^0)"
+                + f" ({age['count']} sticks; a bit without memory gives about d^0)"
             )
     for st in ba["long"]:
         line = "" if st["line_torque_Nm"] is None else f", {st['torque_Nm'] / st['line_torque_Nm']:.2f} x the line's"
@@ -151,6 +151,11 @@ def _add_breakaway(lines: list[str], side: str, ba: dict | None) -> None:
             f"  long stick {st['start_s']:.2f} s ({st['duration_s']:.2f} s) held {st['torque_Nm']:.2f} N m at "
             f"{st['wob_N']:.0f} N{line}{most}"
         )
+        if st.get("age_line_torque_Nm") is not None:  # what the regular sticks' growth with age gives
+            lines.append(
+                f"    its highest torque came {st['peak_s']:.2f} s after it stuck, where the regular sticks' growth "
+                f"with age gives {st['age_line_torque_Nm']:.2f} N m at its WOB"
+            )
         if reg is not None:  # the WOB of the slip that led into it, against the regular sticks'
             above = st["regular_approached_at_or_above"]
             lines.append(
