@@ -565,6 +565,40 @@ ROWS: dict[str, Row] = {
         lambda v: (1000 * _breakaway(v)["regular"]["duration_median_s"],),
         "(read at 50 Hz: a regular stick lasts {:.0f} ms at the median",
     ),
+    "free-age-growth": (
+        "free_run.md",
+        (CL,),
+        lambda v: (
+            _breakaway(v)["regular"]["age"]["age_exponent"],
+            _breakaway(v)["regular"]["age"]["age_exponent_se"],
+            round(100 * (2 ** _breakaway(v)["regular"]["age"]["age_exponent"] - 1)),
+            _breakaway(v)["regular"]["age"]["age_exponent"],
+        ),
+        "The rig's regular sticks give `d^{:.3f} +- {:.3f}`: those that last longer break away "
+        "higher, a stick twice as long by {} % (`2^{:.3f}`).",
+    ),
+    "free-age-memoryless": (
+        "free_run.md",
+        (CL,),
+        lambda v: (v["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],),
+        "run free through the record, gives `d^{:.3f}`",
+    ),
+    "free-age-at-the-stall": (
+        "free_run.md",
+        (CL,),
+        lambda v: (_long(v)["peak_s"], _long(v)["age_line_torque_Nm"], _long(v)["torque_Nm"]),
+        "{:.2f} s after it stuck, where its torque peaked, {:.2f} N m at its WOB, against the {:.2f} N m the drive put on it.",
+    ),
+    "free-age-memory-fits": (
+        "free_run.md",
+        ("validate-rig-calibrated-memory-closed-loop", "validate-free-measured"),
+        lambda m, f: (
+            m["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],
+            f["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],
+        ),
+        "grow their break-away by `d^{:.3f}` (`rig-calibrated-memory`, "
+        "`results/validate-rig-calibrated-memory-closed-loop.json`) and `d^{:.3f}`",
+    ),
     "free-sticks-at-its-wob": (
         "free_run.md",
         (CL,),
