@@ -587,7 +587,8 @@ ROWS: dict[str, Row] = {
         "free_run.md",
         (CL,),
         lambda v: (_long(v)["peak_s"], _long(v)["age_line_torque_Nm"], _long(v)["torque_Nm"]),
-        "{:.2f} s after it stuck, where its torque peaked, {:.2f} N m at its WOB, against the {:.2f} N m the drive put on it.",
+        "{:.2f} s after it stuck, where its torque peaked, {:.2f} N m at its WOB, against the {:.2f} N m the drive "
+        "put on it.",
     ),
     "free-age-memory-fits": (
         "free_run.md",
