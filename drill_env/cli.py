@@ -385,6 +385,8 @@ def cmd_free_run(args: argparse.Namespace) -> int:
             raise ValueError(f"--structures: {name!r} is not a known structure; one of {', '.join(STRUCTURES)}")
     if args.generations < 0:
         raise ValueError(f"--generations {args.generations}: allowed 0 or more")
+    if not args.memory_spread >= 1.0:
+        raise ValueError(f"--memory-spread {args.memory_spread:g}: allowed 1 or more (a factor about the replay value)")
     record = _read_record(args)
     say = None if args.quiet else (lambda m: print(f"  {m}", flush=True))
     outcome = free_run(
@@ -396,6 +398,7 @@ def cmd_free_run(args: argparse.Namespace) -> int:
         generations=args.generations,
         seed=args.seed,
         statistics=args.statistics,
+        memory_spread=args.memory_spread,
         progress=say,
         posterior_steps=args.posterior_steps if args.samples else 0,
         walkers=args.walkers,
@@ -686,6 +689,13 @@ def make_parser() -> argparse.ArgumentParser:
         default="window",
         help="what each fit compares: the window statistics (default), or those and how the fitted windows' "
         "regular sticks break away later the longer they last (the record's evidence of the contact's ageing)",
+    )
+    fr.add_argument(
+        "--memory-spread",
+        type=float,
+        default=2.5,
+        help="factor about the replay's values within which the memory's fields move (default 2.5, as every "
+        "bit-side field; 1 or more)",
     )
     fr.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
     fr.add_argument("--json", help="write the cross-validation report (JSON)")

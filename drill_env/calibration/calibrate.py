@@ -711,6 +711,7 @@ def free_run(
     generations: int = 20,
     seed: int = 0,
     statistics: str = "window",
+    memory_spread: float = 2.5,
     progress: Any = None,
     posterior_steps: int = 0,
     walkers: int = 24,
@@ -733,6 +734,7 @@ def free_run(
         generations=generations,
         seed=seed,
         statistics=statistics,
+        memory_spread=memory_spread,
         progress=progress,
     )
     chosen = out["structures"][out["selected"]]["params"]

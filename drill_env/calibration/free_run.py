@@ -132,12 +132,20 @@ STRUCTURES: dict[str, Structure] = {
 ``drive+bit`` when the replay's selected law has them)."""
 
 
-def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[FreeParameter, ...]:
+def structure_parameters(
+    structure: Structure, bit_side: ModelParams, memory_spread: float = BIT_SIDE_SPREAD
+) -> tuple[FreeParameter, ...]:
     """The free parameters of ``structure`` on ``bit_side``: the drive's and the moved bit-side fields.
 
     Each bit-side field's bounds are :data:`BIT_SIDE_SPREAD` about its replay value (within
     its prior). A law with memory adds its three fields, a WOB law its exponent.
+    ``memory_spread``: the memory's fields' own factor instead (within their prior): a
+    replay sees the memory only through sticks of 0.03-0.08 s, so a free run that fits how
+    the break-away grows with the stick's age (``statistics="window+age"``) may need to
+    move them further than the rest.
     """
+    if not memory_spread >= 1.0:
+        raise ValueError(f"memory_spread = {memory_spread:g}: allowed 1 or more (a factor about the replay value)")
     fields = list(structure.fields)
     if set(fields) - {"wob_torque_gain", DRIVE_LIMIT.name, *TOP_COUPLING_NAMES}:  # the bit side moves all its law
         if bit_side.contact_ageing > 0:
@@ -161,7 +169,8 @@ def structure_parameters(structure: Structure, bit_side: ModelParams) -> tuple[F
         lo_p, hi_p = (base.lo, base.hi) if base is not None else (0.0, math.inf)
         if name == "mu_cb":  # not a replay coordinate (that is mu_ratio): bounded by mu_sb's range
             lo_p, hi_p = 1e-5, 2.0
-        lo, hi = max(value / BIT_SIDE_SPREAD, lo_p), min(value * BIT_SIDE_SPREAD, hi_p)
+        spread = memory_spread if name in MEMORY_PARAMETERS else BIT_SIDE_SPREAD
+        lo, hi = max(value / spread, lo_p), min(value * spread, hi_p)
         if name == "wob_exponent":
             lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
             out.append(FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
@@ -239,6 +248,7 @@ def closed_loop_cv(
     generations: int = 30,
     seed: int = 0,
     statistics: str = "window",
+    memory_spread: float = BIT_SIDE_SPREAD,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Fit each structure free-running on all blocks but one and predict that one, for every block.
@@ -265,6 +275,8 @@ def closed_loop_cv(
     ``"window+age"`` (and how the fitted windows' regular sticks break away later the longer
     they last, :func:`~drill_env.calibration.metrics.breakaway_age`: the record's evidence
     of the contact's ageing, from which a stall longer than every regular stick follows or not).
+    ``memory_spread``: the factor about the replay's values the memory's fields move within
+    (:func:`structure_parameters`).
     """
     if statistics not in ("window", "window+age"):
         raise ValueError(f"statistics = {statistics!r}: allowed 'window' or 'window+age'")
@@ -306,6 +318,7 @@ def closed_loop_cv(
         "blocks_s": [list(b) for b in blocks],
         "wob": wob,
         "statistics": statistics,
+        "memory_spread": memory_spread,
         "structures": {},
         "notes": [],
     }
@@ -322,7 +335,7 @@ def closed_loop_cv(
         if progress:
             progress(note)
     for name in structures:
-        params = structure_parameters(STRUCTURES[name], bit_side)
+        params = structure_parameters(STRUCTURES[name], bit_side, memory_spread)
         if not limit_identifiable:
             params = tuple(p for p in params if p.name != DRIVE_LIMIT.name)
         start = {

@@ -299,6 +299,7 @@ def test_validate_says_whether_the_wob_answers_the_torque():
         (["--folds", "1"], "folds = 1: allowed 0 (no cross-validation: the whole-record fit only) or 2 and more"),
         (["--samples", "s.csv", "--posterior-steps", "1"], "--posterior-steps 1: allowed 2 or more"),
         (["--samples", "s.csv", "--walkers", "2"], "--walkers 2: allowed 4 or more"),
+        (["--memory-spread", "0.5"], "--memory-spread 0.5: allowed 1 or more"),
     ],
 )
 def test_free_run_refuses_bad_input_and_writes_nothing(calibrated, excerpt, tmp_path, capsys, args, message):

@@ -60,6 +60,13 @@ def test_the_bit_side_moves_within_its_spread_of_the_replay_values():
     k = params["k_b"]
     assert k.lo == pytest.approx(q.k_b / FR.BIT_SIDE_SPREAD) and k.hi == pytest.approx(q.k_b * FR.BIT_SIDE_SPREAD)
     assert set(p.name for p in FR.structure_parameters(FR.STRUCTURES["drive"], q)) == {"J_top", "motor_damping"}
+    # a memory spread of its own widens the memory's three fields, and only them
+    wide = {p.name: p for p in FR.structure_parameters(FR.STRUCTURES["drive+bit"], q, memory_spread=10.0)}
+    assert wide["memory_slip"].lo == pytest.approx(q.memory_slip / 10.0)
+    assert wide["contact_ageing"].hi == pytest.approx(q.contact_ageing * 10.0)
+    assert (wide["k_b"].lo, wide["k_b"].hi) == (k.lo, k.hi)
+    with pytest.raises(ValueError, match="memory_spread"):
+        FR.structure_parameters(FR.STRUCTURES["drive+bit"], q, memory_spread=0.5)
 
 
 def _answering_record(gain: float, seconds: float = 12.0):
