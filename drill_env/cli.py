@@ -676,9 +676,8 @@ def make_parser() -> argparse.ArgumentParser:
         choices=("setpoint", "held", "median", "measured"),
         default="setpoint",
         help="the WOB the free runs are fed: the setpoint the record implies (default), the whole record's "
-        "median in every window, each window's own median held through it (the record's slow load changes "
-        "between windows, without the cycle's swings), or the record's WOB sample by sample (its swings at the "
-        "cycle's pace too)",
+        "median in every window, each window's own median held through it, or the record's WOB sample by sample "
+        "(its swings at the cycle's pace too)",
     )
     fr.add_argument(
         "--generations", type=int, default=30, help="differential-evolution generations of a many-field fit (30)"
@@ -687,15 +686,13 @@ def make_parser() -> argparse.ArgumentParser:
         "--statistics",
         choices=("window", "window+age"),
         default="window",
-        help="what each fit compares: the window statistics (default), or those and how the fitted windows' "
-        "regular sticks break away later the longer they last (the record's evidence of the contact's ageing)",
+        help="the window statistics (default), or also the break-away's growth with the stick's age",
     )
     fr.add_argument(
         "--memory-spread",
         type=float,
         default=2.5,
-        help="factor about the replay's values within which the memory's fields move (default 2.5, as every "
-        "bit-side field; 1 or more)",
+        help="the memory fields' factor about the replay's values (default 2.5)",
     )
     fr.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
     fr.add_argument("--json", help="write the cross-validation report (JSON)")
