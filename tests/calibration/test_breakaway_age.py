@@ -105,3 +105,24 @@ def test_a_record_with_too_few_sticks_refuses_the_age_statistic():
     rec = Record(tt, run["top_speed"][0], run["bit_speed"][0], run["bit_torque"][0], np.full(n, 400.0), source="x")
     with pytest.raises(ValueError, match="window\\+age"):
         ClosedLoopObjective(q, prepare(rec), wob="measured", statistics="window+age")
+
+
+def test_a_cross_validation_with_the_age_statistic_reports_it_per_fold_and_counts_it(memoryless):
+    from drill_env.calibration import free_run as FR
+
+    q, _, rec = memoryless
+    out = FR.closed_loop_cv(
+        q, prepare(rec), ("drive",), folds=3, wob="measured", candidates=16, refine=1, statistics="window+age"
+    )
+    assert out["statistics"] == "window+age"
+    entry = out["structures"]["drive"]
+    for fold in entry["folds"]:
+        assert fold["age"]["measured"]["count"] >= AGE_MIN_STICKS
+        assert fold["age"]["cost"] >= 0.0
+    ins = entry["in_sample"]
+    assert ins["n"] == FR.STATISTICS_PER_WINDOW * 3 + 1  # the age exponent is one statistic more
+    assert ins["chi2"] == pytest.approx(sum(w["cost"] for w in ins["windows"]) + ins["age"]["cost"])
+    lines = FR.report_lines(out)
+    assert sum("break-away ~ d^e" in line for line in lines) == 4  # three folds and the whole record
+    with pytest.raises(ValueError, match="statistics"):
+        FR.closed_loop_cv(q, prepare(rec), ("drive",), statistics="moments")
