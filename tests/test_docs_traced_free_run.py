@@ -600,6 +600,23 @@ ROWS: dict[str, Row] = {
         "grow their break-away by `d^{:.3f}` (`rig-calibrated-memory`, "
         "`results/validate-rig-calibrated-memory-closed-loop.json`) and `d^{:.3f}`",
     ),
+    "stall-age-folds": (
+        "free_run_stall.md",
+        ("free-run-age-measured",),
+        lambda r: (
+            tuple(f["age"]["measured"]["age_exponent"] for f in r["structures"]["drive+bit"]["folds"])
+            + tuple(f["age"]["predicted"]["age_exponent"] for f in r["structures"]["drive+bit"]["folds"])
+            + (
+                r["structures"]["drive+bit"]["in_sample"]["age"]["predicted"]["age_exponent"],
+                r["structures"]["drive+bit"]["heldout_met"],
+                r["structures"]["drive+bit"]["in_sample"]["met"],
+            )
+        ),
+        "break away as `d^{:.3f}`, `d^{:.3f}` and `d^{:.3f}`. The growth is a property of the rig, not of one "
+        "block, and the block that holds the stall is not needed to see it. The fits do not reach it: their free "
+        "runs grow the break-away by `d^{:.3f}`, `d^{:.3f}` and `d^{:.3f}` (the whole record's fit `d^{:.3f}`), "
+        "and fed the record's WOB they meet {} of the 9 held-out windows ({} of 9 in sample).",
+    ),
     "free-sticks-at-its-wob": (
         "free_run.md",
         (CL,),
