@@ -581,14 +581,14 @@ ROWS: dict[str, Row] = {
         "free_run.md",
         (CL,),
         lambda v: (v["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],),
-        "run free through the record, gives `d^{:.3f}`",
+        "`rig-calibrated`, run free, gives `d^{:.3f}`",
     ),
     "free-age-at-the-stall": (
         "free_run.md",
         (CL,),
         lambda v: (_long(v)["peak_s"], _long(v)["age_line_torque_Nm"], _long(v)["torque_Nm"]),
         "{:.2f} s after it stuck, where its torque peaked, {:.2f} N m at its WOB, against the {:.2f} N m the drive "
-        "put on it.",
+        "put on it:",
     ),
     "free-age-memory-fits": (
         "free_run.md",
@@ -597,7 +597,7 @@ ROWS: dict[str, Row] = {
             m["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],
             f["whole_record"]["breakaway"]["predicted"]["regular"]["age"]["age_exponent"],
         ),
-        "grow their break-away by `d^{:.3f}` (`rig-calibrated-memory`, "
+        "grow by `d^{:.3f}` (`rig-calibrated-memory`, "
         "`results/validate-rig-calibrated-memory-closed-loop.json`) and `d^{:.3f}`",
     ),
     "stall-age-folds": (
