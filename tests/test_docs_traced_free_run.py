@@ -164,6 +164,20 @@ def _stick_to_stall(v: dict) -> float:
     return v["whole_record"]["stalls"]["measured"][0][0] - v["whole_record"]["long_sticks"]["measured"][0][0]
 
 
+def _age_wide_held(r: dict) -> tuple:
+    """The wide-memory held fit: folds whose fits stick too seldom to regress, the others' growth, windows met."""
+    entry = r["structures"]["drive+bit"]
+    grown = [f["age"]["predicted"] for f in entry["folds"]]
+    assert entry["in_sample"]["age"]["predicted"] is None, "the whole record's fit now sticks enough to regress"
+    ins = entry["in_sample"]["met"]
+    return (
+        NUMBERS[sum(g is None for g in grown)].capitalize(),
+        *(g["age_exponent"] for g in grown if g is not None),
+        entry["heldout_met"],
+        NUMBERS[ins] if ins == 0 else ins,
+    )
+
+
 def _long(v: dict) -> dict:
     (long,) = _breakaway(v)["long"]
     return long
@@ -616,6 +630,13 @@ ROWS: dict[str, Row] = {
         "block, and the block that holds the stall is not needed to see it. The fits do not reach it: their free "
         "runs grow the break-away by `d^{:.3f}`, `d^{:.3f}` and `d^{:.3f}` (the whole record's fit `d^{:.3f}`), "
         "and fed the record's WOB they meet {} of the 9 held-out windows ({} of 9 in sample).",
+    ),
+    "stall-age-wide-held": (
+        "free_run_stall.md",
+        ("free-run-age10-held",),
+        _age_wide_held,
+        "{} of the three folds' fits and the whole record's stick too seldom to regress; the other two grow by "
+        "`d^{:.3f}` and `d^{:.3f}`. They meet {} of the 9 held-out windows and {} in sample",
     ),
     "free-sticks-at-its-wob": (
         "free_run.md",
