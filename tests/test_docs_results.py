@@ -1371,22 +1371,34 @@ def test_the_jax_default_route_quotes_each_librarys_lowest_seed():
 
 
 def test_the_off_policy_integrals_sentences_are_their_files():
-    """agents_surface.md: SAC with the integrals, four seeds of five at 95 % or more; seed 4's failed episodes."""
+    """agents_surface.md: SAC with the integrals, its seeds at 95 % or more and at 80 %; their failed episodes."""
     flat = _flat("docs/agents_surface.md")
     window = [r for r in _runs(_load("field-sac-integral")) if r["tier"] == "window"]
-    assert len(window) == 5 and sum(r["success_rate"] >= 0.95 for r in window) == 4
-    assert "four seeds of five hold the window at 95 % or more. Seed 4 does not." in flat
-    (worst,) = [r for r in window if r["success_rate"] < 0.95]
-    assert "seed 4" in worst["method"]
-    episodes = _load("evaluate-sac-integral-4-window")
-    assert episodes["policy"] == "runs/sac-integral-4/best_model.zip" and episodes["tier"] == "window"
-    failed = [e for e in episodes["per_episode"] if not e["success"]]
-    fast = [e["tail_speed_error"] for e in failed if e["stick_time_fraction"] < 0.02 and e["tail_speed_error"] > 0.05]
-    stuck = [e for e in failed if e["tail_speed_error"] <= 0.05]
-    assert round(episodes["aggregate"]["success_rate"], 2) == worst["success_rate"]
-    lo, hi = round(100 * min(fast)), round(100 * max(fast))
-    assert f"In {len(fast)} of its {len(failed)} failed window episodes it turns the bit {lo}–{hi} % faster" in flat
-    assert f"in the other {len(stuck)} it sticks" in flat and len(fast) + len(stuck) == len(failed)
+    assert len(window) == 5
+    held = [i for i, r in enumerate(window) if r["success_rate"] >= 0.95]
+    low = [i for i, r in enumerate(window) if r["success_rate"] < 0.95]
+    assert all(f"seed {i} " in window[i]["method"] for i in range(5))
+    assert held == [0, 2, 3] and low == [1, 4] and {window[i]["success_rate"] for i in low} == {0.8}
+    assert "seeds 0, 2 and 3 hold the window at 95 % or more, seeds 1 and 4 at 80 %" in flat
+    nominal = {s["tier"]: s for s in _load("field-sac-sbx")["summary"] if s["seeds"] == 5}
+    integral = {s["tier"]: s for s in _load("field-sac-integral")["summary"] if s["seeds"] == 5}
+    quoted = [_pct(integral[t]["success_iqm"]) for t in ("mismatch", "drift")]
+    quoted += [_pct(nominal[t]["success_iqm"]) for t in ("mismatch", "drift")]
+    assert "changed tiers (IQM {} and {}, from {} and {} on the nominal model)".format(*quoted) in flat
+    errors, top = [], []
+    for seed in low:
+        episodes = _load(f"evaluate-sac-integral-{seed}-window")
+        assert episodes["policy"] == f"runs/sac-integral-{seed}/best_model.zip" and episodes["tier"] == "window"
+        assert round(episodes["aggregate"]["success_rate"], 2) == window[seed]["success_rate"]
+        failed = [e for e in episodes["per_episode"] if not e["success"]]
+        assert all(e["tail_speed_error"] >= 0.0495 and e["stick_time_fraction"] < 0.01 for e in failed)
+        errors += [e["tail_speed_error"] for e in failed]
+        highest = sorted(e["wob"] for e in episodes["per_episode"])[-3:]
+        assert sum(e["wob"] in highest for e in failed) == 3
+        top += highest
+    lo, hi = round(100 * min(errors)), round(100 * max(errors))
+    assert f"faster than the target over the judged tail, {lo}–{hi} % (the tolerance is 5 %), without" in flat
+    assert f"three highest WOBs ({min(top) / 1000:.1f}–{max(top) / 1000:.1f} kN)" in flat
 
 
 def test_the_tqc_and_crossq_integrals_sentences_are_their_files():

@@ -201,29 +201,23 @@ def _tqc_none(result: dict) -> str:
     )
 
 
-def _over_speed_at_the_top(crossq: dict, sac: dict) -> str:
-    """CrossQ seed 3's failed window episodes: over-speed at the three highest WOBs; SAC seed 4's from 28.9 kN."""
+def _over_speed_at_the_top(crossq: dict) -> str:
+    """CrossQ seed 3's failed window episodes: over-speed at the three highest WOBs, where the target is lowest."""
     eps = crossq["per_episode"]
     failed = [e for e in eps if not e["success"]]
     fast = [e for e in failed if e["tail_speed_error"] > 0.05 and e["stick_time_fraction"] < 0.01]
     top3 = sorted(e["wob"] for e in eps)[-3:]
     lo, hi = min(e["tail_speed_error"] for e in fast), max(e["tail_speed_error"] for e in fast)
-    sac_eps = sac["per_episode"]
-    sac_fast = [e for e in sac_eps if e["tail_speed_error"] > 0.05]
-    from_wob = min(e["wob"] for e in sac_fast)
     target = sorted(eps, key=lambda e: e["tail_bit_speed"] / (1.0 + e["tail_speed_error"]))  # lowest first
-    above = [e for e in sac_eps if e["wob"] >= from_wob]
     return _given(
         len(failed) == 4
         and len(fast) == 3
         and sorted(e["wob"] for e in fast) == top3
         and all(abs(e["tail_wob_error"]) < 0.02 for e in fast)
-        and len(above) - len(sac_fast) == 1
         and sorted(e["wob"] for e in target[:3]) == top3,
         f"three of its four failed window episodes turn the bit {100 * lo:.0f}–{100 * hi:.0f} % faster than the "
         f"target (the tolerance is 5 %), WOB on target, no stick, and they are the three highest WOBs of the twenty "
-        f"({top3[0] / 1000:.1f}–{top3[-1] / 1000:.1f} kN), where the target speed is lowest; the fourth sticks. "
-        f"SAC's seed 4 over-speeds in every window episode from {from_wob / 1000:.1f} kN up but one.",
+        f"({top3[0] / 1000:.1f}–{top3[-1] / 1000:.1f} kN), where the target speed is lowest; the fourth sticks",
     )
 
 
@@ -252,7 +246,7 @@ ROWS: list[tuple[str, str, tuple[str, ...], Callable[..., str]]] = [
     (
         "offpolicy-over-speed",
         "docs/agents_surface.md",
-        ("evaluate-crossq-integral-3-window", "evaluate-sac-integral-4-window"),
+        ("evaluate-crossq-integral-3-window",),
         _over_speed_at_the_top,
     ),
 ]
