@@ -54,7 +54,8 @@ nav:
       - Draw a stability map: stability_map.md
   - Reference:
       - Environments and their keywords: environments.md
-      - Command line: reference/cli.md
+      - "Command line: the simulator": reference/cli.md
+      - "Command line: the agents": reference/cli_agents.md
       - Python API: reference/api.md
   - Explanation:
       - The model and the simulator: model.md

@@ -19,9 +19,11 @@ def _generator():
 
 
 def test_the_command_line_reference_is_what_the_parsers_print():
-    """docs/reference/cli.md is generated: a flag added, renamed or reworded in code must be regenerated."""
-    committed = (ROOT / "docs" / "reference" / "cli.md").read_text()
-    assert committed == _generator().page(), "docs/reference/cli.md is stale: run python docs/gen_reference.py"
+    """docs/reference/cli.md and cli_agents.md are generated: a flag added, renamed or reworded must be regenerated."""
+    generated = _generator().pages()
+    assert {p.name for p in generated} == {"cli.md", "cli_agents.md"}
+    for path, text in generated.items():
+        assert path.read_text() == text, f"{path.relative_to(ROOT)} is stale: run python docs/gen_reference.py"
 
 
 def test_no_docs_page_is_longer_than_the_limit():
