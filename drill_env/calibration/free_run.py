@@ -43,6 +43,7 @@ from drill_env.calibration.wob import wob_torque_gain
 from drill_env.params import ModelParams
 
 __all__ = [
+    "FREE_RUN_STATISTICS",
     "STALL_SCALES",
     "record_stalls",
     "STATISTICS_PER_WINDOW",
@@ -65,6 +66,10 @@ DRIVE_LINE_SPREAD = {"J_top": 0.1, "motor_damping": 0.1}
 """The prior's relative spread of the drive's fields about the record's drive line: the line
 identifies them (``r^2`` 0.86 on the shipped record), and a free run's statistics alone
 would trade the drive's damping for the stick fraction (a stiff drive, the top's swing lost)."""
+
+FREE_RUN_STATISTICS = ("window", "window+age")
+"""What a free-running fit may compare (:data:`~drill_env.calibration.closed_loop.CLOSED_LOOP_STATISTICS`
+but the drive's own): the window statistics, or those and the break-away's growth with age."""
 
 BIT_SIDE_SPREAD = 2.5
 """A free-running fit moves each bit-side field within this factor of its replay value (the
@@ -278,8 +283,8 @@ def closed_loop_cv(
     ``memory_spread``: the factor about the replay's values the memory's fields move within
     (:func:`structure_parameters`).
     """
-    if statistics not in ("window", "window+age"):
-        raise ValueError(f"statistics = {statistics!r}: allowed 'window' or 'window+age'")
+    if statistics not in FREE_RUN_STATISTICS:
+        raise ValueError(f"statistics = {statistics!r}: allowed {' or '.join(map(repr, FREE_RUN_STATISTICS))}")
     unknown = [s for s in structures if s not in STRUCTURES]
     if unknown:
         raise ValueError(f"structures {unknown} are not known: choose from {', '.join(STRUCTURES)}")
