@@ -20,7 +20,6 @@ from drill_env.calibration.fit_data import FitData, record_windows
 from drill_env.calibration.laws import FreeParameter
 from drill_env.calibration.metrics import (
     BREAKAWAY_FILTER_HZ,
-    LONG_STICK_S,
     breakaway_age,
     stick_rows,
     window_measures,
@@ -164,6 +163,7 @@ def closed_loop_windows(
     data: FitData,
     spans: list[tuple[float, float]],
     wob: str = "measured",
+    breakaway: bool = False,
 ) -> list[list[dict[str, np.ndarray]]]:
     """Free runs of every parameter set over every window: ``out[i][j]`` for set ``i``, window ``j``.
 
@@ -176,9 +176,10 @@ def closed_loop_windows(
     is held at the end value. A model whose WOB answers the bit (``wob_torque_gain``) is
     fed the setpoint the record implies instead (:func:`~drill_env.calibration.wob.wob_setpoint`),
     and its own WOB answers its own torque. Returns the 10 Hz low-passed ``bit_speed``,
-    ``bit_torque`` and ``top_speed`` of the window itself, with ``bit_torque_breakaway`` (the
-    torque at :data:`~drill_env.calibration.metrics.BREAKAWAY_FILTER_HZ`, where a stick's
-    break-away is read) and ``wob`` (the WOB the run was fed, at that rate). All runs go in one batch.
+    ``bit_torque`` and ``top_speed`` of the window itself; with ``breakaway``, also
+    ``bit_torque_breakaway`` (the torque at
+    :data:`~drill_env.calibration.metrics.BREAKAWAY_FILTER_HZ`, where a stick's break-away is
+    read) and ``wob`` (the WOB the run was fed, at that rate). All runs go in one batch.
     """
     check_closed_loop_wob(wob)
     fs = data.fs
@@ -208,9 +209,10 @@ def closed_loop_windows(
     start = record_start(data)
     run = closed_loop_run(runs, length * data.dt, series, data.dt, start)
     lp = {k: lowpass(v, fs, STICK_FILTER_HZ) for k, v in run.items()}
-    # the sticks' break-away torques are read faster than the sticks (a regular one lasts 44 ms)
-    lp["bit_torque_breakaway"] = lowpass(run["bit_torque"], fs, BREAKAWAY_FILTER_HZ)
-    lp["wob"] = lowpass(series, fs, BREAKAWAY_FILTER_HZ)
+    if breakaway:  # only for the age statistic: two more filters on every run of the fit's batches
+        # the sticks' break-away torques are read faster than the sticks (a regular one lasts 44 ms)
+        lp["bit_torque_breakaway"] = lowpass(run["bit_torque"], fs, BREAKAWAY_FILTER_HZ)
+        lp["wob"] = lowpass(series, fs, BREAKAWAY_FILTER_HZ)
     out = []
     for i in range(len(params_list)):
         row = []
@@ -458,13 +460,11 @@ class ClosedLoopObjective:
             torque = lowpass(data.record.bit_torque, fs, BREAKAWAY_FILTER_HZ)
             wob_rec = lowpass(data.record.wob, fs, BREAKAWAY_FILTER_HZ)
             spans_i = [(int(round(t0 * fs)), int(round(t1 * fs))) for t0, t1 in self.spans]
-            rows = np.vstack(
-                [stick_rows(data.bit_speed[i0:i1], torque[i0:i1], wob_rec[i0:i1], fs) for i0, i1 in spans_i]
-            )
-            self.age_target = breakaway_age(rows[rows[:, 1] < LONG_STICK_S])
+            rows = [stick_rows(data.bit_speed[i0:i1], torque[i0:i1], wob_rec[i0:i1], fs) for i0, i1 in spans_i]
+            self.age_target = breakaway_age(rows)
             if self.age_target is None:
                 raise ValueError(
-                    f"statistics = 'window+age': the fitted windows hold {len(rows)} sticks, fewer than the "
+                    f"statistics = 'window+age': the fitted windows hold {sum(map(len, rows))} sticks, fewer than the "
                     "regression of the break-away on the stick's age needs; use statistics = 'window'"
                 )
         self.prior_weight = prior_weight
@@ -516,7 +516,7 @@ class ClosedLoopObjective:
         age = self.age_target is not None
         costs = np.full((len(U), len(self.spans) + int(age)), np.nan)
         if ok:
-            runs = closed_loop_windows([built[i] for i in ok], self.data, self.spans, self.wob)
+            runs = closed_loop_windows([built[i] for i in ok], self.data, self.spans, self.wob, age)
             for i, row in zip(ok, runs):
                 for j, (r, target) in enumerate(zip(row, self.targets)):
                     costs[i, j] = _closed_loop_cost(_window_measures_of(r, self.data.fs), target, self.statistics)
@@ -531,11 +531,9 @@ class ClosedLoopObjective:
         sticks to regress counts as an exponent of 0 (a memoryless bit's).
         """
         assert self.age_target is not None
-        rows = np.vstack(
+        got = breakaway_age(
             [stick_rows(r["bit_speed"], r["bit_torque_breakaway"], r["wob"], self.data.fs) for r in runs]
-            + [np.zeros((0, 6))]
         )
-        got = breakaway_age(rows[rows[:, 1] < LONG_STICK_S])
         e = 0.0 if got is None else got["age_exponent"]
         cost = ((e - self.age_target["age_exponent"]) / AGE_TOLERANCE) ** 2
         return {"measured": self.age_target, "predicted": got, "cost": float(cost)}
@@ -665,7 +663,7 @@ def fit_closed_loop(
     q = build(best_u)
     assert q is not None
     per_window = []
-    runs = closed_loop_windows([q], data, all_spans, wob)[0]
+    runs = closed_loop_windows([q], data, all_spans, wob, objective.age_target is not None)[0]
     for j, ((t0, t1), target, r) in enumerate(zip(all_spans, all_targets, runs)):
         m = _window_measures_of(r, fs)
         c = _closed_loop_cost(m, target, statistics)

@@ -9,6 +9,7 @@ motor held at its torque ceiling).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -359,11 +360,11 @@ AGE_MIN_STICKS = 8
 """Regular sticks :func:`breakaway_age` needs for its regression (three coefficients and their spread)."""
 
 
-def breakaway_age(rows: np.ndarray) -> dict[str, Any] | None:
+def breakaway_age(rows: np.ndarray | Sequence[np.ndarray]) -> dict[str, Any] | None:
     """How the regular sticks' break-away grows with their age: ``ln T_b = c + e_W ln W + e_age ln d``.
 
-    ``rows``: :func:`stick_rows` of regular sticks (shorter than :data:`LONG_STICK_S`),
-    pooled from any number of spans. ``T_b`` is a stick's break-away torque, ``W`` the WOB
+    ``rows``: :func:`stick_rows`, one array or several pooled (one per span); only the
+    regular sticks (shorter than :data:`LONG_STICK_S`) count. ``T_b`` is a stick's break-away torque, ``W`` the WOB
     at it and ``d`` the stick's duration, by least squares on logarithms. A bit whose
     static friction depends on the WOB alone breaks away at the same torque at a WOB
     however long its stick lasted (a longer stick only began lower), so ``e_age`` is about 0;
@@ -375,8 +376,10 @@ def breakaway_age(rows: np.ndarray) -> dict[str, Any] | None:
     (``exp(c)``, so that ``T_b = coefficient W^e_W d^e_age``), ``count``; ``None``
     with fewer than :data:`AGE_MIN_STICKS` sticks or no spread in their durations.
     """
-    rows = np.asarray(rows, dtype=float).reshape(-1, 6)
-    rows = rows[(rows[:, 2] > 0.0) & (rows[:, 3] > 0.0) & (rows[:, 1] > 0.0)]
+    rows = np.vstack(
+        [np.zeros((0, 6)), *(np.reshape(r, (-1, 6)) for r in ([rows] if isinstance(rows, np.ndarray) else rows))]
+    )
+    rows = rows[(rows[:, 1] > 0.0) & (rows[:, 1] < LONG_STICK_S) & (rows[:, 2] > 0.0) & (rows[:, 3] > 0.0)]
     if len(rows) < AGE_MIN_STICKS:
         return None
     ld, lw, lt = np.log(rows[:, 1]), np.log(rows[:, 3]), np.log(rows[:, 2])
