@@ -19,7 +19,10 @@ __all__ = [
     "AGEING_LOG",
     "AGEING_SATURATING",
     "AGEING_DELAYED",
+    "AGEING_POWER",
     "FAST_MATH",
+    "knee_power",
+    "knee_power_slope",
     "load_of",
     "load_slope",
     "responding_wob",
@@ -40,8 +43,40 @@ AGEING_DELAYED = 2
 """The memory's growth with an onset: ``b (1 - exp(-(theta / theta_c)^2))``. Flat at first (a contact younger
 than a fraction of ``theta_c`` has hardly strengthened), steepest about ``theta_c / sqrt 2``, bounded by ``mu_sb + b``:
 a short stick breaks away at about ``mu_sb``, a long one (a stall) holds up to ``mu_sb + b``."""
+AGEING_POWER = 3
+"""The memory's growth as a power of the contact's age that levels off: ``b (theta / (theta + theta_c))^p``.
+A contact much younger than ``theta_c`` strengthens as ``(theta / theta_c)^p``, its relative growth
+``d ln g / d ln theta = p theta_c / (theta + theta_c)`` near ``p`` (the logarithmic law's is at most 1 and
+falls as its age passes ``theta_c`` alike, but it cannot be steep and bounded at once), and an old one holds
+up to ``mu_sb + b``: short sticks' break-away can grow steeply with their duration while a stall's
+contact, once older than ``theta_c``, holds a bounded torque that a small drop of the WOB releases. Where
+``theta / (theta + theta_c)`` is below :data:`WOB_LAW_KNEE` a quadratic through 0 takes over, as for the WOB
+law: ``r^p`` has an infinite slope at 0 for ``p < 1``."""
 FAST_MATH = {"contract", "arcp", "nsz", "reassoc"}
 """numba's IEEE-safe fast-math subset: keeps NaN/inf semantics (no 'nnan'/'ninf') so bad states stay visible."""
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def knee_power(x: float, exponent: float) -> float:
+    """``x^exponent`` for ``x >= 0``, with a quadratic through 0 below :data:`WOB_LAW_KNEE`.
+
+    The quadratic matches the power's value and slope at the knee, so the law is C1 and its
+    slope finite at 0 (``x^a`` for ``a < 1`` has none there): a Jacobian or a continuation
+    taken at a fresh contact or at zero WOB stays defined.
+    """
+    k = WOB_LAW_KNEE
+    if x >= k:
+        return x**exponent
+    return k ** (exponent - 1.0) * x * ((2.0 - exponent) + (exponent - 1.0) * x / k)
+
+
+@njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
+def knee_power_slope(x: float, exponent: float) -> float:
+    """``d knee_power / d x`` at ``x >= 0``."""
+    k = WOB_LAW_KNEE
+    if x >= k:
+        return exponent * x ** (exponent - 1.0)
+    return k ** (exponent - 1.0) * ((2.0 - exponent) + 2.0 * (exponent - 1.0) * x / k)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
@@ -56,12 +91,7 @@ def load_of(wob: float, alpha: float, ref: float) -> float:
     """
     if alpha == 1.0:
         return wob
-    x = abs(wob) / ref
-    if x >= WOB_LAW_KNEE:
-        g = x**alpha
-    else:
-        k = WOB_LAW_KNEE
-        g = k ** (alpha - 1.0) * x * ((2.0 - alpha) + (alpha - 1.0) * x / k)
+    g = knee_power(abs(wob) / ref, alpha)
     return ref * g if wob >= 0.0 else -(ref * g)
 
 
@@ -70,11 +100,7 @@ def load_slope(wob: float, alpha: float, ref: float) -> float:
     """``d load_of / d wob``: the WOB law's slope at ``wob`` (1 for the proportional law)."""
     if alpha == 1.0:
         return 1.0
-    x = abs(wob) / ref
-    k = WOB_LAW_KNEE
-    if x >= k:
-        return alpha * x ** (alpha - 1.0)
-    return k ** (alpha - 1.0) * ((2.0 - alpha) + 2.0 * (alpha - 1.0) * x / k)
+    return knee_power_slope(abs(wob) / ref, alpha)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
@@ -103,30 +129,36 @@ def stribeck_decay(s: float, delta: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
-def ageing_factor(theta: float, age_rate: float, form: float = 0.0) -> float:
+def ageing_factor(theta: float, age_rate: float, form: float = 0.0, exponent: float = 1.0) -> float:
     """Memory term of the friction coefficient (multiplied by ``b``) at contact age ``theta``.
 
     ``form`` :data:`AGEING_LOG` (Dieterich's) ``ln(1 + theta / theta_c)``,
-    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)`` or :data:`AGEING_DELAYED`
-    ``1 - exp(-(theta / theta_c)^2)``; ``age_rate`` is ``1 / theta_c``. A contact age below 0
-    (a state set by hand, or a step of a predictor) counts as 0.
+    :data:`AGEING_SATURATING` ``1 - exp(-theta / theta_c)``, :data:`AGEING_DELAYED`
+    ``1 - exp(-(theta / theta_c)^2)`` or :data:`AGEING_POWER` ``(theta / (theta + theta_c))^p``
+    (``exponent`` is ``p``, unused by the other forms); ``age_rate`` is ``1 / theta_c``. A
+    contact age below 0 (a state set by hand, or a step of a predictor) counts as 0.
     """
     r = max(theta, 0.0) * age_rate
     if form == AGEING_SATURATING:
         return -np.expm1(-r)
     if form == AGEING_DELAYED:
         return -np.expm1(-r * r)
+    if form == AGEING_POWER:
+        return knee_power(r / (1.0 + r), exponent)
     return np.log1p(r)
 
 
 @njit(cache=True, error_model="numpy", fastmath=FAST_MATH, inline="always")
-def ageing_slope(theta: float, age_rate: float, form: float = 0.0) -> float:
+def ageing_slope(theta: float, age_rate: float, form: float = 0.0, exponent: float = 1.0) -> float:
     """Slope of :func:`ageing_factor` in theta (1/s), taken at ``max(theta, 0)``: its slope from above at 0."""
     r = max(theta, 0.0) * age_rate
     if form == AGEING_SATURATING:
         return age_rate * np.exp(-r)
     if form == AGEING_DELAYED:
         return 2.0 * r * age_rate * np.exp(-r * r)
+    if form == AGEING_POWER:
+        s = 1.0 + r
+        return age_rate * knee_power_slope(r / s, exponent) / (s * s)
     return age_rate / (1.0 + r)
 
 

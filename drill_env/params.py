@@ -194,9 +194,18 @@ class ModelParams:
         "logarithmic",
         "how the memory grows with the contact's age: 'logarithmic' (Dieterich's, b ln(1 + theta / theta_c), "
         "without bound), 'saturating' (b (1 - exp(-theta / theta_c)): the contact's strength levels off at "
-        "mu_sb + b within a few theta_c) or 'delayed' (b (1 - exp(-(theta / theta_c)^2)): hardly any gain in a "
-        "contact younger than a fraction of theta_c, then levelling off at mu_sb + b)",
-        ("logarithmic", "saturating", "delayed"),
+        "mu_sb + b within a few theta_c), 'delayed' (b (1 - exp(-(theta / theta_c)^2)): hardly any gain in a "
+        "contact younger than a fraction of theta_c, then levelling off at mu_sb + b) or 'power' "
+        "(b (theta / (theta + theta_c))^p, p the ageing_exponent: a young contact's strength grows as the p-th "
+        "power of its age, steeply for a short stick, and levels off at mu_sb + b once older than theta_c)",
+        ("logarithmic", "saturating", "delayed", "power"),
+    )
+    ageing_exponent: float = _num(
+        0.2,
+        "-",
+        "exponent p of the 'power' memory b (theta / (theta + theta_c))^p: how steeply a young contact's "
+        "strength grows with its age (unused by the other ageing laws)",
+        hi=2.0,
     )
     memory_slip: float = _num(
         0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3

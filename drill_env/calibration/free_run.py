@@ -35,7 +35,7 @@ from drill_env.calibration.closed_loop import (
     whole_record_wob,
 )
 from drill_env.calibration.fit_data import FitData, record_blocks, record_windows
-from drill_env.calibration.laws import MEMORY_PARAMETERS, REPLAY_PARAMETERS, FreeParameter
+from drill_env.calibration.laws import MEMORY_PARAMETERS, REPLAY_PARAMETERS, FreeParameter, memory_parameters
 from drill_env.calibration.metrics import STALL_MIN_S, drive_line, stall_phases
 from drill_env.calibration.rig_model import TOP_COUPLING_NAMES, TOP_COUPLING_PARAMETERS
 from drill_env.calibration.signals import STICK_FILTER_HZ, lowpass
@@ -143,7 +143,7 @@ def structure_parameters(
     """The free parameters of ``structure`` on ``bit_side``: the drive's and the moved bit-side fields.
 
     Each bit-side field's bounds are :data:`BIT_SIDE_SPREAD` about its replay value (within
-    its prior). A law with memory adds its three fields, a WOB law its exponent.
+    its prior). A law with memory adds its three fields (four for a power-law memory), a WOB law its exponent.
     ``memory_spread``: the memory's fields' own factor instead (within their prior): a
     replay sees the memory only through sticks of 0.03-0.08 s, so a free run that fits how
     the break-away grows with the stick's age (``statistics="window+age"``) may need to
@@ -154,7 +154,7 @@ def structure_parameters(
     fields = list(structure.fields)
     if set(fields) - {"wob_torque_gain", DRIVE_LIMIT.name, *TOP_COUPLING_NAMES}:  # the bit side moves all its law
         if bit_side.contact_ageing > 0:
-            fields += list(MEMORY_PARAMETERS)
+            fields += list(memory_parameters(bit_side.ageing_law))
         if bit_side.wob_exponent != 1.0:
             fields.append("wob_exponent")
         if bit_side.stribeck_exponent != 1.0:
@@ -179,6 +179,10 @@ def structure_parameters(
         if name == "wob_exponent":
             lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
             out.append(FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
+            continue
+        if name == "ageing_exponent":  # an exponent, moved by a step, not a factor
+            lo, hi = max(value - 0.5, base.lo), min(value + 0.5, base.hi)
+            out.append(FreeParameter(name, lo, hi, "linear", "-", base.doc))
             continue
         if name == "stribeck_exponent":
             lo, hi = max(value - 1.0, 1.0), min(value + 1.0, 4.0)

@@ -22,6 +22,7 @@ __all__ = [
     "FreeParameter",
     "LAWS",
     "MEMORY_PARAMETERS",
+    "memory_parameters",
     "REPLAY_PARAMETERS",
     "apply_values",
     "check_hold",
@@ -75,12 +76,20 @@ REPLAY_PARAMETERS: tuple[FreeParameter, ...] = (
     FreeParameter("contact_ageing", 1e-4, 0.5, "log", "-", "friction gained per e-fold of contact age (memory b)"),
     FreeParameter("ageing_time", 1e-3, 10.0, "log", "s", "contact age theta_c of the memory term's onset"),
     FreeParameter("memory_slip", 1e-3, 10.0, "log", "rad", "slip distance D_c that renews the contact"),
+    FreeParameter("ageing_exponent", 0.1, 1.5, "linear", "-", "exponent p of a power-law memory's growth"),
 )
 """Parameters the replay fits (the Stribeck exponent for the generalised law, the WOB's for a WOB law,
-the memory's three for a law with memory)."""
+the memory's three for a law with memory, and a power-law memory's exponent)."""
 
-MEMORY_PARAMETERS = ("contact_ageing", "ageing_time", "memory_slip")
-"""The fields of friction with memory (:data:`REPLAY_PARAMETERS` that a memoryless law leaves out)."""
+MEMORY_PARAMETERS = ("contact_ageing", "ageing_time", "memory_slip", "ageing_exponent")
+"""The fields of friction with memory (:data:`REPLAY_PARAMETERS` that a memoryless law leaves out; the
+exponent only a power-law memory has, :func:`memory_parameters`)."""
+
+
+def memory_parameters(ageing_law: str) -> tuple[str, ...]:
+    """The memory's fields a law with ``ageing_law`` fits: ``b``, ``theta_c``, ``D_c``, and ``p`` for ``'power'``."""
+    return MEMORY_PARAMETERS if ageing_law == "power" else MEMORY_PARAMETERS[:3]
+
 
 LAWS: dict[str, dict[str, Any]] = {
     "exponential": {
@@ -150,6 +159,14 @@ LAWS: dict[str, dict[str, Any]] = {
         "ageing": "saturating",
         "doc": "the generalised exponent, the WOB law and a memory that saturates together",
     },
+    "generalised-wob-power": {
+        "delta": None,
+        "wob": True,
+        "memory": True,
+        "ageing": "power",
+        "doc": "the generalised exponent, the WOB law and a power-law memory: + b (theta / (theta + theta_c))^p, "
+        "a young contact strengthening as the p-th power of its age and an old one holding up to mu_s + b",
+    },
     "generalised-wob-delayed": {
         "delta": None,
         "wob": True,
@@ -177,6 +194,8 @@ def law_parameters(law: str) -> tuple[FreeParameter, ...]:
         skip.add("wob_exponent")
     if not LAWS[law]["memory"]:
         skip.update(MEMORY_PARAMETERS)
+    elif LAWS[law].get("ageing") != "power":
+        skip.add("ageing_exponent")
     return tuple(p for p in REPLAY_PARAMETERS if p.name not in skip)
 
 

@@ -112,7 +112,7 @@ def _rk4_driven(
 @njit(cache=True, error_model="numpy", inline="always")
 def _margin(yr: float, x: float, yb: float, theta: float, c: K.FieldConstants, mu_s: float, ageing: float) -> float:
     """Break-away margin ``static_torque - reaction_torque`` (the kernels' expressions, on scalars)."""
-    tau_s = static_torque_of(c.rbw, mu_s, ageing, K.ageing_factor(theta, c.age_rate, c.age_form))
+    tau_s = static_torque_of(c.rbw, mu_s, ageing, K.ageing_factor(theta, c.age_rate, c.age_form, c.age_exp))
     return tau_s - shaft_torque(x, yr, yb, c.kb, c.cb, c.crb)
 
 

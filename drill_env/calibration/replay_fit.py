@@ -161,6 +161,10 @@ def _equation_error_start(data: FitData, mask: np.ndarray, law: str, template: M
         # a weak memory to start from: 1 % per e-fold of age, from a tenth of a second on,
         # renewed over a tenth of a radian (the fit moves them; the screen tries others)
         out.update(contact_ageing=0.01, ageing_time=0.1, memory_slip=0.1)
+        if LAWS[law].get("ageing") == "power":
+            # a power-law memory's b is its cap: a few % of the load, reached past 0.3 s of
+            # contact, growing as the age's square root while younger
+            out.update(contact_ageing=0.05, ageing_time=0.3, ageing_exponent=0.5)
     return out
 
 

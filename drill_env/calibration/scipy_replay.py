@@ -51,6 +51,9 @@ def scipy_replay(
         x = max(age, 0.0) / q.ageing_time  # written out here, not the params' or the kernels'
         if q.ageing_law == "delayed":
             return q.contact_ageing * (1.0 - math.exp(-x * x))
+        if q.ageing_law == "power":  # r^p, r = x / (1 + x); below the knee 0.05 the quadratic with r^p's value, slope
+            p, k, r = q.ageing_exponent, 0.05, x / (1.0 + x)
+            return q.contact_ageing * (r**p if r >= k else k**p * (r / k) * ((2.0 - p) + (p - 1.0) * r / k))
         return q.contact_ageing * (1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x))
 
     def law(w: float, s: float, age: float) -> float:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 import drill_env.bit_laws as bit_laws
-from drill_env.bit_laws import AGEING_DELAYED, AGEING_LOG, AGEING_SATURATING, WOB_LAW_KNEE
+from drill_env.bit_laws import AGEING_DELAYED, AGEING_LOG, AGEING_POWER, AGEING_SATURATING, WOB_LAW_KNEE
 from drill_env.dynamics.state import StateIndex
 from drill_env.params import ModelParams
 
@@ -156,20 +156,26 @@ def ageing_factor(params: ModelParams, contact_age: float) -> float:
     """The memory term's growth ``g(theta)`` at ``contact_age`` (s), multiplied by ``b`` in the coefficient.
 
     ``ln(1 + theta / theta_c)`` (``ageing_law='logarithmic'``), ``1 - exp(-theta / theta_c)``
-    (``'saturating'``) or ``1 - exp(-(theta / theta_c)^2)`` (``'delayed'``); an age below 0 counts
+    (``'saturating'``), ``1 - exp(-(theta / theta_c)^2)`` (``'delayed'``) or ``(theta / (theta + theta_c))^p``
+    (``'power'``, ``p`` the ``ageing_exponent``; a quadratic where the ratio is below 0.05); an age below 0 counts
     as 0 (:func:`drill_env.bit_laws.ageing_factor`).
     """
-    return float(bit_laws.ageing_factor(contact_age, 1.0 / params.ageing_time, ageing_form(params)))
+    return float(
+        bit_laws.ageing_factor(contact_age, 1.0 / params.ageing_time, ageing_form(params), params.ageing_exponent)
+    )
 
 
 def ageing_slope(params: ModelParams, contact_age: float) -> float:
     """Slope of :func:`ageing_factor` in theta (1/s), at ``max(contact_age, 0)`` (the kernels' law)."""
-    return float(bit_laws.ageing_slope(contact_age, 1.0 / params.ageing_time, ageing_form(params)))
+    return float(
+        bit_laws.ageing_slope(contact_age, 1.0 / params.ageing_time, ageing_form(params), params.ageing_exponent)
+    )
 
 
 def ageing_form(params: ModelParams) -> int:
-    """The memory's growth as the kernels code it: ``AGEING_LOG``, ``AGEING_SATURATING`` or ``AGEING_DELAYED``."""
-    return {"saturating": AGEING_SATURATING, "delayed": AGEING_DELAYED}.get(params.ageing_law, AGEING_LOG)
+    """The memory's growth as the kernels code it: an ``AGEING_*`` code of :mod:`drill_env.bit_laws`."""
+    codes = {"saturating": AGEING_SATURATING, "delayed": AGEING_DELAYED, "power": AGEING_POWER}
+    return codes.get(params.ageing_law, AGEING_LOG)
 
 
 def static_friction_coefficient(params: ModelParams, contact_age: float = 0.0) -> float:

@@ -64,6 +64,7 @@ def pack(params: ModelParams) -> np.ndarray:
     head[K.P_WGAIN] = params.wob_torque_gain
     head[K.P_AGE_FORM] = bit.ageing_form(params)
     head[K.P_ILIM] = params.armature_resistance * params.current_limit
+    head[K.P_AGE_EXP] = params.ageing_exponent
     return np.concatenate([head, 1.0 / np.asarray(chain.inertia), chain.stiffness, chain.damping]).astype(np.float64)
 
 
@@ -184,7 +185,8 @@ class Trajectory:
         # the memory's share of the torque at each sample's contact age (0 without memory)
         load = self.params.R_b * np.array([bit.bit_load(self.params, float(w)) for w in wob])
         age = self.states[:, self.index.contact_age]
-        memory = load * p[K.P_AGEING] * np.array([K.ageing_factor(a, p[K.P_AGE_RATE], p[K.P_AGE_FORM]) for a in age])
+        growth = [K.ageing_factor(a, p[K.P_AGE_RATE], p[K.P_AGE_FORM], p[K.P_AGE_EXP]) for a in age]
+        memory = load * p[K.P_AGEING] * np.array(growth)
         static = self.params.mu_sb * load + memory
         out = np.empty(len(self.t))
         for k, z in enumerate(self.states):

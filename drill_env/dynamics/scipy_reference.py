@@ -31,6 +31,9 @@ def _aged(q: ModelParams, theta: float) -> float:
     x = max(theta, 0.0) / q.ageing_time
     if q.ageing_law == "delayed":
         return 1.0 - math.exp(-x * x)
+    if q.ageing_law == "power":  # r^p, r = x / (1 + x); below r = 0.05 the quadratic with r^p's value and slope there
+        p, k, r = q.ageing_exponent, 0.05, x / (1.0 + x)
+        return r**p if r >= k else k**p * (r / k) * ((2.0 - p) + (p - 1.0) * r / k)
     return 1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x)
 
 

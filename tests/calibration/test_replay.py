@@ -20,14 +20,15 @@ DT = 1e-3
         ("rig-calibrated-memory", 620.0),
         ("rig-calibrated:saturating", 620.0),
         ("rig-calibrated:delayed", 620.0),
+        ("rig-calibrated:power", 620.0),
     ],
 )
 def test_replay_matches_solve_ivp_with_events(model, wob):
-    """The kernel's replay (a WOB law, and friction with memory, logarithmic, saturating or delayed) against SciPy."""
+    """The kernel's replay (a WOB law; friction with memory, logarithmic, saturating, delayed, power) against SciPy."""
     name, _, law = model.partition(":")
     q = preset(name)
     if law:  # a memory that levels off at b = 0.05 within a few 20 ms of contact
-        q = q.replace(ageing_law=law, contact_ageing=0.05, ageing_time=0.02, memory_slip=0.4)
+        q = q.replace(ageing_law=law, contact_ageing=0.05, ageing_time=0.02, memory_slip=0.4, ageing_exponent=0.4)
     t = np.arange(0.0, 3.0, DT)
     top = 8.0 + 5.0 * np.sin(2 * np.pi * 2.6 * t)
     wobs = wob * (1.0 + 0.05 * np.sin(2 * np.pi * 2.6 * t + 1.0))  # the WOB swings with the cycle too

@@ -41,6 +41,7 @@ from __future__ import annotations
 from drill_env.bit_laws import (  # noqa: F401
     AGEING_DELAYED,
     AGEING_LOG,
+    AGEING_POWER,
     AGEING_SATURATING,
     WOB_LAW_KNEE,
     ageing_factor,
@@ -69,6 +70,7 @@ from drill_env.dynamics.kernels.constants import (  # noqa: F401
     LAW_KARNOPP,
     LAW_PAPER,
     MAX_EVENTS_PER_STEP,
+    P_AGE_EXP,
     P_AGE_FORM,
     P_AGE_RATE,
     P_AGEING,

@@ -29,9 +29,10 @@ P_AGEING = 19  # contact ageing b: friction coefficient gained per e-fold of con
 P_AGE_RATE = 20  # 1 / theta_c (1/s)
 P_SLIP_RATE = 21  # 1 / D_c (1/rad)
 P_WGAIN = 22  # WOB's response to the torque on bit beta (N per N m; 0: the WOB is the command's)
-P_AGE_FORM = 23  # the memory's growth with the contact's age: AGEING_LOG or AGEING_SATURATING
+P_AGE_FORM = 23  # the memory's growth with the contact's age: an AGEING_* code of drill_env.bit_laws
 P_ILIM = 24  # R i_max: the armature voltage drop at the drive's current limit (V; 0: no limit)
-P_CHAIN = 25  # 1/J of each disk, then stiffnesses, then dampings
+P_AGE_EXP = 25  # exponent p of the power-law memory (AGEING_POWER; unused by the other forms)
+P_CHAIN = 26  # 1/J of each disk, then stiffnesses, then dampings
 
 LAW_PAPER = 0
 LAW_KARNOPP = 1

@@ -22,6 +22,7 @@ from drill_env.dynamics.kernels.constants import (
     BAND_FWD,
     DRIVE_DC_MOTOR,
     LAW_PAPER,
+    P_AGE_EXP,
     P_AGE_FORM,
     P_AGE_RATE,
     P_AGEING,
@@ -116,7 +117,8 @@ FieldConstants = namedtuple(
         "rbwa",  # R_b * W_b * b: torque per unit of the ageing factor
         "age_rate",  # 1 / theta_c
         "slip_rate",  # 1 / D_c
-        "age_form",  # AGEING_LOG, AGEING_SATURATING or AGEING_DELAYED
+        "age_form",  # an AGEING_* code of drill_env.bit_laws
+        "age_exp",  # exponent p of the power-law memory
         "wresp",  # True when the WOB answers the torque on bit (wob_torque_gain != 0)
         "wset",  # WOB setpoint (N), ctrl[1]
         "wgain",  # beta: N of WOB per N m of torque on bit
@@ -173,6 +175,7 @@ def field_constants(p: np.ndarray, ctrl: np.ndarray, n: int) -> FieldConstants:
         p[P_AGE_RATE],
         p[P_SLIP_RATE],
         p[P_AGE_FORM],
+        p[P_AGE_EXP],
         p[P_WGAIN] != 0.0,
         ctrl[1],
         p[P_WGAIN],
@@ -226,7 +229,7 @@ def hoisted_field(z: np.ndarray, mode: int, p: np.ndarray, c: FieldConstants, dz
         e = 0.0
     # the memory: its torque and the contact age's rate (scalars; zero without memory)
     if c.mem:
-        age_f = ageing_factor(theta, c.age_rate, c.age_form)
+        age_f = ageing_factor(theta, c.age_rate, c.age_form, c.age_exp)
         # the slip speed |w| with the mode's sign: in forward (backward) slip the speed's
         # own (negated) value, so the field stays smooth through w = 0 where a step's
         # stages or a grazing orbit's Newton iterate cross it before the switch
@@ -336,7 +339,7 @@ def _guard_values(z: np.ndarray, mode: int, c: FieldConstants) -> tuple[int, flo
         tau_s = c.tau_s
         rbwa = c.rbwa
     if c.mem:  # the static torque grows with the contact's age
-        tau_s += rbwa * ageing_factor(theta, c.age_rate, c.age_form)
+        tau_s += rbwa * ageing_factor(theta, c.age_rate, c.age_form, c.age_exp)
     dv = c.dv
     n_g = 1
     g1 = 0.0
@@ -412,7 +415,7 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         jac[ia, ib] = -theta * p[P_SLIP_RATE] * sign
         if mode == SLIP_POS or mode == SLIP_NEG or mode == BAND_FWD or mode == BAND_BWD:
             # the bit torque's memory term +-R_b W b g(theta)
-            slope_g = ageing_slope(theta, p[P_AGE_RATE], p[P_AGE_FORM])
+            slope_g = ageing_slope(theta, p[P_AGE_RATE], p[P_AGE_FORM], p[P_AGE_EXP])
             dt_dtheta = p[P_RB] * bit_load(p, bit_wob(z, p, ctrl[1])) * ageing * slope_g
             sign = 1.0 if mode == SLIP_POS or mode == BAND_FWD else -1.0
             jac[ib, ia] = -sign * dt_dtheta * p[j0 + n - 1]
@@ -444,7 +447,7 @@ def jacobian(z: np.ndarray, mode: int, p: np.ndarray, ctrl: np.ndarray, jac: np.
         if gain != 0.0 and wob > 0.0:
             # the WOB answers the torque on bit: T_b's load moves with tau_r = -k_b x_b + c_b (y_r - y_b) - c_rb y_b
             ib = 2 * n - 2
-            age = ageing_factor(z[2 * n + 1], p[P_AGE_RATE], p[P_AGE_FORM]) * p[P_AGEING]
+            age = ageing_factor(z[2 * n + 1], p[P_AGE_RATE], p[P_AGE_FORM], p[P_AGE_EXP]) * p[P_AGEING]
             if mode == SLIP_POS or mode == SLIP_NEG:
                 w = z[ib] if mode == SLIP_POS else -z[ib]
                 mu = p[P_MUC] + (p[P_MUS] - p[P_MUC]) * stribeck_decay(p[P_LAMBDA] * w, p[P_DELTA]) + age

@@ -7,8 +7,10 @@ from numba import njit
 
 from drill_env.bit_laws import (
     AGEING_DELAYED,
+    AGEING_POWER,
     AGEING_SATURATING,
     ageing_factor,
+    knee_power,
     load_of,
     responding_wob,
     shaft_torque,
@@ -17,6 +19,7 @@ from drill_env.bit_laws import (
 )
 from drill_env.dynamics.kernels.constants import (
     _FAST,
+    P_AGE_EXP,
     P_AGE_FORM,
     P_AGE_RATE,
     P_AGEING,
@@ -112,6 +115,8 @@ def steady_memory_torque(speed: float, p: np.ndarray, wob: float) -> float:
         g = -np.expm1(-ratio)
     elif form == AGEING_DELAYED:
         g = -np.expm1(-ratio * ratio)
+    elif form == AGEING_POWER:
+        g = knee_power(ratio / (1.0 + ratio), p[P_AGE_EXP])
     else:
         g = np.log1p(ratio)
     return p[P_RB] * bit_load(p, wob) * ageing * g
@@ -123,7 +128,8 @@ def static_torque(z: np.ndarray, p: np.ndarray, wob: float) -> float:
     n = int(p[P_N])
     theta = z[2 * n + 1]
     load = p[P_RB] * bit_load(p, bit_wob(z, p, wob))
-    return static_torque_of(load, p[P_MUS], p[P_AGEING], ageing_factor(theta, p[P_AGE_RATE], p[P_AGE_FORM]))
+    growth = ageing_factor(theta, p[P_AGE_RATE], p[P_AGE_FORM], p[P_AGE_EXP])
+    return static_torque_of(load, p[P_MUS], p[P_AGEING], growth)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FAST, inline="always")
