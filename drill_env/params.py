@@ -205,7 +205,7 @@ class ModelParams:
         "-",
         "exponent p of the 'power' memory b (theta / (theta + theta_c))^p: how steeply a young contact's "
         "strength grows with its age (unused by the other ageing laws)",
-        hi=2.0,
+        hi=5.0,
     )
     memory_slip: float = _num(
         0.05, "rad", "bit rotation D_c over which sliding renews the contact (the memory's slip distance)", hi=1.0e3

@@ -180,9 +180,10 @@ def structure_parameters(
             lo, hi = max(value - 0.5, 0.1), min(value + 0.5, 3.0)
             out.append(FreeParameter(name, lo, hi, "linear", "-", "exponent of the WOB in the bit torque"))
             continue
-        if name == "ageing_exponent":  # an exponent, moved by a step, not a factor
-            lo, hi = max(value - 0.5, base.lo), min(value + 0.5, base.hi)
-            out.append(FreeParameter(name, lo, hi, "linear", "-", base.doc))
+        if name == "ageing_exponent":
+            # over its whole prior: a replay sees the growth only through sticks of 0.03-0.08 s,
+            # and on the 36 s record its fit runs to the prior's end (p = 2)
+            out.append(base)
             continue
         if name == "stribeck_exponent":
             lo, hi = max(value - 1.0, 1.0), min(value + 1.0, 4.0)

@@ -76,7 +76,7 @@ REPLAY_PARAMETERS: tuple[FreeParameter, ...] = (
     FreeParameter("contact_ageing", 1e-4, 0.5, "log", "-", "friction gained per e-fold of contact age (memory b)"),
     FreeParameter("ageing_time", 1e-3, 10.0, "log", "s", "contact age theta_c of the memory term's onset"),
     FreeParameter("memory_slip", 1e-3, 10.0, "log", "rad", "slip distance D_c that renews the contact"),
-    FreeParameter("ageing_exponent", 0.1, 1.5, "linear", "-", "exponent p of a power-law memory's growth"),
+    FreeParameter("ageing_exponent", 0.1, 2.0, "linear", "-", "exponent p of a power-law memory's growth"),
 )
 """Parameters the replay fits (the Stribeck exponent for the generalised law, the WOB's for a WOB law,
 the memory's three for a law with memory, and a power-law memory's exponent)."""
