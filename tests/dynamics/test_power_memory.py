@@ -113,3 +113,31 @@ def test_a_bad_exponent_is_refused_by_name():
         FIELD.replace(ageing_exponent=0.0)
     with pytest.raises(ValueError, match="ageing_exponent"):
         FIELD.replace(ageing_exponent=math.inf)
+
+
+def _power_rig():
+    """The memory rig with a power-law memory: a fresh contact holds 90 % of its strength at 0.1 s."""
+    q = preset("rig-calibrated-memory")
+    total = bit.static_friction_coefficient(q, 0.1)
+    b = 0.1 * total / 0.5**0.5  # the memory's 10 % at 0.1 s of contact, theta_c = 0.1 s
+    return q.replace(ageing_law="power", ageing_exponent=0.5, ageing_time=0.1, mu_sb=0.9 * total, contact_ageing=b)
+
+
+def test_the_continuations_stick_slip_cycles_are_the_simulated_ones():
+    """Cycles continued in the WOB through the power-law memory repeat with the simulated period."""
+    from drill_env.continuation import ContinuationSystem
+    from drill_env.continuation.cycles import stick_slip_cycles, stick_slip_guess_from_simulation
+
+    q = _power_rig()
+    system = ContinuationSystem(q, "wob")
+    assert system.contact_age == system.dim - 1
+    guess = stick_slip_guess_from_simulation(system, 600.0, t_end=20.0)
+    ss = stick_slip_cycles(system, guess, 600.0, +1.0, (0.0, 800.0))
+    values = np.array([ss.value(pt) for pt in ss.branch.points])
+    assert values.max() > 700.0
+    for target in (600.0, 650.0, 700.0):
+        pt = ss.branch.points[int(np.argmin(np.abs(values - target)))]
+        t_sl, t_st = ss.durations(pt)
+        traj = simulate(q, 30.0, wob=ss.value(pt))
+        entries = [e.t for e in traj.events if e.kind == "slip->stick" and e.t > 15.0]
+        assert np.diff(entries)[-5:] == pytest.approx(t_sl + t_st, rel=1e-5)
