@@ -75,6 +75,7 @@ nav:
       - The rig fitted on 16 s: calibration_16s.md
       - The free-running rig's structures: free_run_results.md
       - "The free-running rig: toward the stall": free_run_stall.md
+      - "The free-running rig: a power-law memory": free_run_power.md
       - Training benchmarks: benchmarks_training.md
       - Tier benchmarks: benchmarks_tiers.md
   - Changelog: changelog.md

@@ -876,7 +876,7 @@ def test_the_surface_recurrent_policys_sentences_are_the_compare_run():
     assert policy["mismatch"]["success_iqm"] < _tier_row(result, "mismatch", "soft-torque")["success_rate"]
 
 
-FREE_RUN_PAGES = ("free_run_results.md", "free_run_stall.md")
+FREE_RUN_PAGES = ("free_run_results.md", "free_run_stall.md", "free_run_power.md")
 UNSHIPPED_FITS = {"rig-free-slow.yaml"}
 """Free-run fits whose validate runs have no result file (the fit is not shipped; free-run takes an hour)."""
 

@@ -164,6 +164,47 @@ def _stick_to_stall(v: dict) -> float:
     return v["whole_record"]["stalls"]["measured"][0][0] - v["whole_record"]["long_sticks"]["measured"][0][0]
 
 
+def _power_replay(r: dict) -> tuple:
+    """The power law's replay against the logarithmic memory's: each block's held-out cost ratio, lowest and highest."""
+    power, log = (
+        next(law for law in r["laws"] if law["law"] == n) for n in ("generalised-wob-power", "exponential-wob-ageing")
+    )
+    ratios = [b / a for a, b in zip(power["heldout_cost_per_fold"], log["heldout_cost_per_fold"])]
+    _check(min(ratios) > 1.0, ratios)  # "each held-out block better"
+    return min(ratios), max(ratios)
+
+
+def _measured_before(*runs: dict) -> int:
+    """The most held-out windows a cross-validation fed the record's WOB met before the power-law memory."""
+    fed = [
+        r for r in runs if "--wob measured" in r["provenance"]["command"] and "power" not in r["provenance"]["command"]
+    ]
+    return max(s["heldout_met"] for r in fed for s in r["structures"].values())
+
+
+def _power_folds(*runs: dict) -> tuple:
+    """The power-law fits' 0-12 s fold: its stick fractions and the rig's; each fold's growth with age, the rig's."""
+    folds = [f for r in runs for f in r["structures"]["drive+bit"]["folds"]]
+    first = [w for f in folds if f["predict_s"][0] == 0.0 for w in f["windows"]]
+    grown = [f["age"]["predicted"]["age_exponent"] for f in folds]
+    rig = [f["age"]["measured"]["age_exponent"] for f in folds]
+    return (
+        _span([w["predicted"]["stick_fraction"] for w in first], ".2f"),
+        _span([w["measured"]["stick_fraction"] for w in first], ".2f"),
+        min(grown),
+        max(grown),
+        min(rig),
+        max(rig),
+    )
+
+
+def _power_validate(m: dict, h: dict) -> tuple:
+    """The power-law fit run free: windows met fed the WOB, its stall margin and the rig's stall, windows met held."""
+    first = _margin(m)
+    (a, b), *_ = first["stalls"]
+    return (_met(m), 100 * (first["scale"] - 1), a, b - a, *_stall(m), NUMBERS[_met(h)])
+
+
 def _age_wide_held(r: dict) -> tuple:
     """The wide-memory held fit: folds whose fits stick too seldom to regress, the others' growth, windows met."""
     entry = r["structures"]["drive+bit"]
@@ -637,6 +678,60 @@ ROWS: dict[str, Row] = {
         _age_wide_held,
         "{} of the three folds' fits and the whole record's stick too seldom to regress; the other two grow by "
         "`d^{:.3f}` and `d^{:.3f}`. They meet {} of the 9 held-out windows and {} in sample",
+    ),
+    "power-twice-as-long": (
+        "free_run_power.md",
+        (CL,),
+        lambda v: (
+            100 * (2 ** _breakaway(v)["regular"]["age"]["age_exponent"] - 1),
+            _breakaway(v)["regular"]["age"]["age_exponent"],
+        ),
+        "a stick twice as long breaks away about {:.0f} % higher (`T_b ~ d^{:.3f}`,",
+    ),
+    "power-replay": (
+        "free_run_power.md",
+        ("calibrate-power-replay",),
+        _power_replay,
+        "its held-out cost {:.2f} to {:.2f} times lower per block",
+    ),
+    "power-replay-bounds": (
+        "free_run_power.md",
+        ("calibrate-power-replay",),
+        lambda r: tuple(
+            next(law for law in r["laws"] if law["law"] == "generalised-wob-power")["values"][k]
+            for k in ("ageing_exponent", "J_b")
+        ),
+        "Its exponent runs to the prior's end (`p` {:.2f}) and the bit's inertia to its own (`J_b` {:.1e})",
+    ),
+    "power-cv": (
+        "free_run_power.md",
+        ("free-run-power-measured",),
+        lambda r: (
+            r["structures"]["drive+bit"]["heldout_met"],
+            *(f["met"] for f in r["structures"]["drive+bit"]["folds"]),
+        ),
+        "The replay's start meets {} of the 9 held-out windows fed the record's WOB ({} / {} / {} per fold)",
+    ),
+    "power-cv-before": (
+        "free_run_power.md",
+        FREE_RUNS,
+        _measured_before,
+        "more than any cross-validation before it fed that way ({} of 9 at best,",
+    ),
+    "power-folds": (
+        "free_run_power.md",
+        ("free-run-power-measured", "free-run-power-onset-measured"),
+        _power_folds,
+        "The 0–12 s fold, fitted on the later seconds, sticks {} of the time where the rig sticks {}. No fold stalls, "
+        "and none ages as the rig does: the folds' free runs grow their break-away by `d^{:.3f}` to `d^{:.3f}`, the "
+        "rig by `d^{:.3f}` to `d^{:.3f}`.",
+    ),
+    "power-validate": (
+        "free_run_power.md",
+        ("validate-free-power-replay-measured", "validate-free-power-replay-held"),
+        _power_validate,
+        "Fed the record's WOB it meets {} of 9 windows and stalls with {:.0f} % more friction, at {:.2f} s for "
+        "{:.2f} s (the rig: {:.2f} s, {:.2f} s). With the WOB held it meets {}:",
     ),
     "free-sticks-at-its-wob": (
         "free_run.md",
@@ -1124,7 +1219,7 @@ def test_the_page_quotes_the_figure_its_result_file_gives(page, files, values, t
 def test_every_row_reads_committed_result_files():
     """Each row's files are in results/, and every page the rows check is one of the free-run or calibration pages."""
     pages = {"free_run.md", "free_run_results.md", "free_run_stall.md", "calibration_results.md"}
-    pages |= {"calibration_memory.md"}
+    pages |= {"calibration_memory.md", "free_run_power.md"}
     assert len(FREE_RUNS) >= 5
     for page, files, _, _ in ROWS.values():
         assert page in pages

@@ -11,6 +11,7 @@ from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, equilibrium_state, pack, simulate
 from drill_env.dynamics.scipy_reference import simulate_reference
 from drill_env.params import preset
+from tests.dynamics.references import assert_cycles_repeat_with_their_period
 
 # a field string whose sticks age the contact: 1 % more friction per e-fold of contact age
 AGEING = {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5}
@@ -138,13 +139,7 @@ def test_stick_slip_cycles_with_memory_are_the_simulated_ones_and_end_where_the_
     system = ContinuationSystem(q, "wob")
     guess = stick_slip_guess_from_simulation(system, 700.0, t_end=20.0)
     ss = stick_slip_cycles(system, guess, 700.0, +1.0, (0.0, 1000.0))
-    values = np.array([ss.value(pt) for pt in ss.branch.points])
-    for target in (700.0, 760.0, 820.0):
-        pt = ss.branch.points[int(np.argmin(np.abs(values - target)))]
-        t_sl, t_st = ss.durations(pt)
-        traj = simulate(q, 30.0, wob=ss.value(pt))
-        entries = [e.t for e in traj.events if e.kind == "slip->stick" and e.t > 15.0]
-        assert np.diff(entries)[-5:] == pytest.approx(t_sl + t_st, rel=1e-5)
+    assert_cycles_repeat_with_their_period(q, ss, (700.0, 760.0, 820.0))
     assert "break-away turned tangential" in ss.branch.stop_reason
     end = ss.branch.points[-1]
     x0 = system.full(ss.start_state(end.u))  # the last cycle's break-away state

@@ -9,9 +9,9 @@ from drill_env import bit_laws
 from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, pack, simulate
-from drill_env.dynamics.scipy_reference import simulate_reference
 from drill_env.params import preset
 from tests.dynamics.finite_differences import field_jacobian
+from tests.dynamics.references import assert_cycles_repeat_with_their_period, assert_switches_match_scipy
 
 # a contact that gains up to 1 % of the load, growing as the age's 0.3th power while younger than 0.5 s
 POWER = {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5, "ageing_law": "power", "ageing_exponent": 0.3}
@@ -34,11 +34,7 @@ def run():
 
 
 def test_switches_and_contact_age_match_scipy(run):
-    q, traj = run
-    ref = simulate_reference(q, 150.0, rtol=1e-11, atol=1e-11)
-    assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 20
-    np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-5)
-    assert traj.states[-1, IDX.contact_age] == pytest.approx(ref.final_state[7], rel=1e-5)
+    assert_switches_match_scipy(*run, 150.0)
 
 
 def test_the_aged_break_away_is_the_power_of_the_age_and_never_more_than_mu_s_plus_b(run):
@@ -133,11 +129,5 @@ def test_the_continuations_stick_slip_cycles_are_the_simulated_ones():
     assert system.contact_age == system.dim - 1
     guess = stick_slip_guess_from_simulation(system, 600.0, t_end=20.0)
     ss = stick_slip_cycles(system, guess, 600.0, +1.0, (0.0, 800.0))
-    values = np.array([ss.value(pt) for pt in ss.branch.points])
-    assert values.max() > 700.0
-    for target in (600.0, 650.0, 700.0):
-        pt = ss.branch.points[int(np.argmin(np.abs(values - target)))]
-        t_sl, t_st = ss.durations(pt)
-        traj = simulate(q, 30.0, wob=ss.value(pt))
-        entries = [e.t for e in traj.events if e.kind == "slip->stick" and e.t > 15.0]
-        assert np.diff(entries)[-5:] == pytest.approx(t_sl + t_st, rel=1e-5)
+    assert max(ss.value(pt) for pt in ss.branch.points) > 700.0
+    assert_cycles_repeat_with_their_period(q, ss, (600.0, 650.0, 700.0))

@@ -8,9 +8,9 @@ import pytest
 from drill_env.dynamics import bit
 from drill_env.dynamics import kernels as K
 from drill_env.dynamics.model import StateIndex, controls, pack, simulate
-from drill_env.dynamics.scipy_reference import simulate_reference
 from drill_env.params import preset
 from tests.dynamics.finite_differences import field_jacobian
+from tests.dynamics.references import assert_switches_match_scipy
 
 # the contact's strength rises by 1 % of the load within a few 0.5 s of contact, then levels off
 SATURATING = {"contact_ageing": 0.01, "ageing_time": 0.5, "memory_slip": 0.5, "ageing_law": "saturating"}
@@ -39,11 +39,7 @@ def _sticks(traj):
 
 
 def test_switches_and_contact_age_match_scipy(run):
-    q, traj = run
-    ref = simulate_reference(q, 150.0, rtol=1e-11, atol=1e-11)
-    assert [e.kind for e in traj.events] == ref.event_kind and len(ref.event_t) > 20
-    np.testing.assert_allclose([e.t for e in traj.events], ref.event_t, rtol=1e-5)
-    assert traj.states[-1, IDX.contact_age] == pytest.approx(ref.final_state[7], rel=1e-5)
+    assert_switches_match_scipy(*run, 150.0)
 
 
 def test_the_aged_break_away_is_the_law_and_never_more_than_mu_s_plus_b(run, law):
