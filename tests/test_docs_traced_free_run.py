@@ -726,6 +726,26 @@ ROWS: dict[str, Row] = {
         "and none ages as the rig does: the folds' free runs grow their break-away by `d^{:.3f}` to `d^{:.3f}`, the "
         "rig by `d^{:.3f}` to `d^{:.3f}`.",
     ),
+    "power-held": (
+        "free_run_power.md",
+        ("free-run-power-held", *FREE_RUNS),
+        lambda h, *runs: (
+            h["structures"]["drive+bit"]["heldout_met"],
+            max(
+                s["heldout_met"]
+                for r in runs
+                if "--wob held" in r["provenance"]["command"] and r is not h
+                for s in r["structures"].values()
+                if "power" not in r["provenance"]["command"]
+            ),
+            # a fold's -0.0002 is the page's 0.000 (round, then + 0.0 drops the sign of a -0.0)
+            round(min(f["age"]["predicted"]["age_exponent"] for f in h["structures"]["drive+bit"]["folds"]), 3) + 0.0,
+            max(f["age"]["predicted"]["age_exponent"] for f in h["structures"]["drive+bit"]["folds"]),
+        ),
+        "Held, the power law meets {} of 9 too, fewer than the {} of 9 the current-limited drive met held "
+        "([free_run_stall.md](free_run_stall.md)), and its fits give the memory up: their free runs grow the "
+        "break-away by `d^{:.3f}` to `d^{:.3f}`.",
+    ),
     "power-validate": (
         "free_run_power.md",
         ("validate-free-power-replay-measured", "validate-free-power-replay-held"),
