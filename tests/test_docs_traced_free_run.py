@@ -174,10 +174,10 @@ def _power_replay(r: dict) -> tuple:
     return min(ratios), max(ratios)
 
 
-def _measured_before(*runs: dict) -> int:
-    """The most held-out windows a cross-validation fed the record's WOB met before the power-law memory."""
+def _best_before(feed: str, *runs: dict) -> int:
+    """The most held-out windows a cross-validation fed the WOB ``feed`` way met before the power-law memory."""
     fed = [
-        r for r in runs if "--wob measured" in r["provenance"]["command"] and "power" not in r["provenance"]["command"]
+        r for r in runs if f"--wob {feed}" in r["provenance"]["command"] and "power" not in r["provenance"]["command"]
     ]
     return max(s["heldout_met"] for r in fed for s in r["structures"].values())
 
@@ -715,7 +715,7 @@ ROWS: dict[str, Row] = {
     "power-cv-before": (
         "free_run_power.md",
         FREE_RUNS,
-        _measured_before,
+        lambda *runs: _best_before("measured", *runs),
         "more than any cross-validation before it fed that way ({} of 9 at best,",
     ),
     "power-folds": (
@@ -731,13 +731,7 @@ ROWS: dict[str, Row] = {
         ("free-run-power-held", *FREE_RUNS),
         lambda h, *runs: (
             h["structures"]["drive+bit"]["heldout_met"],
-            max(
-                s["heldout_met"]
-                for r in runs
-                if "--wob held" in r["provenance"]["command"] and r is not h
-                for s in r["structures"].values()
-                if "power" not in r["provenance"]["command"]
-            ),
+            _best_before("held", *runs),
             # a fold's -0.0002 is the page's 0.000 (round, then + 0.0 drops the sign of a -0.0)
             round(min(f["age"]["predicted"]["age_exponent"] for f in h["structures"]["drive+bit"]["folds"]), 3) + 0.0,
             max(f["age"]["predicted"]["age_exponent"] for f in h["structures"]["drive+bit"]["folds"]),

@@ -88,7 +88,7 @@ exponent only a power-law memory has, :func:`memory_parameters`)."""
 
 def memory_parameters(ageing_law: str) -> tuple[str, ...]:
     """The memory's fields a law with ``ageing_law`` fits: ``b``, ``theta_c``, ``D_c``, and ``p`` for ``'power'``."""
-    return MEMORY_PARAMETERS if ageing_law == "power" else MEMORY_PARAMETERS[:3]
+    return tuple(n for n in MEMORY_PARAMETERS if n != "ageing_exponent" or ageing_law == "power")
 
 
 LAWS: dict[str, dict[str, Any]] = {
@@ -192,10 +192,8 @@ def law_parameters(law: str) -> tuple[FreeParameter, ...]:
         skip.add("stribeck_exponent")
     if not LAWS[law]["wob"]:
         skip.add("wob_exponent")
-    if not LAWS[law]["memory"]:
-        skip.update(MEMORY_PARAMETERS)
-    elif LAWS[law].get("ageing") != "power":
-        skip.add("ageing_exponent")
+    kept = memory_parameters(LAWS[law].get("ageing", "logarithmic")) if LAWS[law]["memory"] else ()
+    skip.update(set(MEMORY_PARAMETERS) - set(kept))
     return tuple(p for p in REPLAY_PARAMETERS if p.name not in skip)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from drill_env.dynamics import bit
+from drill_env.dynamics.scipy_reference import memory_growth
 from drill_env.params import ModelParams
 
 __all__ = ["scipy_replay"]
@@ -48,13 +49,7 @@ def scipy_replay(
     def memory(age: float) -> float:
         if not q.memory:
             return 0.0
-        x = max(age, 0.0) / q.ageing_time  # written out here, not the params' or the kernels'
-        if q.ageing_law == "delayed":
-            return q.contact_ageing * (1.0 - math.exp(-x * x))
-        if q.ageing_law == "power":  # r^p, r = x / (1 + x); below the knee 0.05 the quadratic with r^p's value, slope
-            p, k, r = q.ageing_exponent, 0.05, x / (1.0 + x)
-            return q.contact_ageing * (r**p if r >= k else k**p * (r / k) * ((2.0 - p) + (p - 1.0) * r / k))
-        return q.contact_ageing * (1.0 - math.exp(-x) if q.ageing_law == "saturating" else math.log(1.0 + x))
+        return q.contact_ageing * memory_growth(q, age)  # SciPy's write-out, not the params' or the kernels'
 
     def law(w: float, s: float, age: float) -> float:
         decay = math.exp(-(abs(q.lambda_b * w) ** q.stribeck_exponent))

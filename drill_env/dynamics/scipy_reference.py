@@ -23,10 +23,10 @@ from scipy.integrate import solve_ivp
 
 from drill_env.params import ModelParams
 
-__all__ = ["ReferenceRun", "simulate_reference", "settled_period", "slip_field", "stick_field"]
+__all__ = ["ReferenceRun", "memory_growth", "simulate_reference", "settled_period", "slip_field", "stick_field"]
 
 
-def _aged(q: ModelParams, theta: float) -> float:
+def memory_growth(q: ModelParams, theta: float) -> float:
     """The memory's growth with the contact's age, written out here (not the kernels' or the params')."""
     x = max(theta, 0.0) / q.ageing_time
     if q.ageing_law == "delayed":
@@ -51,7 +51,7 @@ def slip_field(q: ModelParams, wob: float, u: float):  # noqa: ANN201 - a closur
         memory = []
         if len(z) == 8:  # friction with memory: Dieterich's ageing law
             theta = z[7]
-            t_sl += q.R_b * load * q.contact_ageing * _aged(q, theta)
+            t_sl += q.R_b * load * q.contact_ageing * memory_growth(q, theta)
             memory = [1.0 - theta * abs(y_b) / q.memory_slip]
         return [
             (u - q.c_rt * y_t + q.k_p * x_p + q.c_p * (y_p - y_t)) / q.J_t,
@@ -148,7 +148,7 @@ def simulate_reference(
         # the stuck bit's WOB: the setpoint plus gain x the torque the shaft holds it with
         w = max(wob + q.wob_torque_gain * (q.c_b * z[4] - q.k_b * z[5]), 0.0)
         load = q.R_b * (w if q.wob_exponent == 1.0 else q.wob_reference * (w / q.wob_reference) ** q.wob_exponent)
-        aged = q.contact_ageing * _aged(q, z[7]) if memory else 0.0
+        aged = q.contact_ageing * memory_growth(q, z[7]) if memory else 0.0
         return load * (q.mu_sb + aged)
 
     f_sl = with_drive(lambda u: slip_field(q, wob, u))
