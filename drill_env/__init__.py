@@ -17,6 +17,12 @@ import os
 # when OpenMP starts, so it is set on import; a user's own setting wins.
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
+# Before any kernel loads: a cache compiled from other sources would run stale machine code
+# (kernel_cache says why), silently; the check costs about 2 ms.
+from drill_env.kernel_cache import clear_stale_cache  # noqa: E402
+
+clear_stale_cache()
+
 from drill_env.envs import register_envs  # noqa: E402
 from drill_env.lazy import lazy_attributes  # noqa: E402
 

@@ -11,59 +11,16 @@ links (the simulator's and the env step's are separate entry points anyway).
 
 from __future__ import annotations
 
-import hashlib
-import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
-from pathlib import Path
 
 import numpy as np
 
+from drill_env.kernel_cache import clear_stale_cache
+
 __all__ = ["GROUPS", "clear_stale_cache", "compile_kernels"]
-
-_STAMP = ".kernel-sources"
-"""File (in ``drill_env/__pycache__``) holding the hash of the sources the cache was compiled from."""
-
-
-def _package() -> Path:
-    return Path(__file__).resolve().parent
-
-
-def clear_stale_cache() -> bool:
-    """Drop the package's numba cache when any of its sources changed since it was compiled.
-
-    Numba keys a cached kernel on its own file only, and inlines other files' kernels and
-    constants into it: after a change of :mod:`drill_env.dynamics.kernels` (a new packed
-    parameter, say) the env step kernel would load stale machine code, with the old
-    offsets, and read the wrong parameters. A hash over every source of the package
-    catches that. Returns whether anything was dropped. With ``NUMBA_CACHE_DIR`` set the
-    cache lives elsewhere and is left alone.
-    """
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return False
-    root = _package()
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
-    stamp = root / "__pycache__" / _STAMP
-    current = digest.hexdigest()
-    if stamp.exists() and stamp.read_text().strip() == current:
-        return False
-    dropped = False
-    try:
-        for pattern in ("*.nbi", "*.nbc"):
-            for path in root.rglob(f"__pycache__/{pattern}"):
-                path.unlink(missing_ok=True)
-                dropped = True
-        stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(current + "\n")
-    except OSError:
-        # an install the user cannot write to (numba then caches nowhere here either)
-        return dropped
-    return dropped
 
 
 def _simulator() -> None:
@@ -148,12 +105,13 @@ def compile_kernels(jobs: int = 2, quiet: bool = False) -> dict[str, float]:
 
     ``jobs`` worker processes (at most one per group). Run it again after changing a
     kernel's source: when any source changed, the cache is dropped first
-    (:func:`clear_stale_cache`) and everything compiles afresh.
+    (:func:`~drill_env.kernel_cache.clear_stale_cache`, which ``import drill_env`` runs too)
+    and everything compiles afresh.
     """
     if jobs < 1:
         raise ValueError(f"jobs = {jobs} must be >= 1")
     t0 = time.perf_counter()
-    if clear_stale_cache() and not quiet:
+    if clear_stale_cache() and not quiet:  # import drill_env checked already, unless a source changed since
         print("the package's sources changed since the last compile: its numba cache was dropped", flush=True)
     if not quiet:
         groups = "; ".join(GROUPS)

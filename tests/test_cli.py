@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -231,7 +232,7 @@ def test_compile_runs_and_names_bad_input(capsys):
 
 def test_a_changed_source_drops_the_numba_cache(tmp_path, monkeypatch):
     """Numba keys a cache on one file; a change anywhere in the package must drop all of it."""
-    from drill_env import warmup
+    from drill_env import kernel_cache
 
     pkg = tmp_path / "pkg"
     (pkg / "sub" / "__pycache__").mkdir(parents=True)
@@ -240,13 +241,37 @@ def test_a_changed_source_drops_the_numba_cache(tmp_path, monkeypatch):
     (pkg / "sub" / "step.py").write_text("x = 1\n")
     cached = pkg / "sub" / "__pycache__" / "step.f-1.py311.nbi"
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
-    monkeypatch.setattr(warmup, "_package", lambda: pkg)
+    monkeypatch.setattr(kernel_cache, "_package", lambda: pkg)
     cached.write_text("stale")
-    assert warmup.clear_stale_cache() and not cached.exists()  # no stamp yet: dropped
+    assert kernel_cache.clear_stale_cache() and not cached.exists()  # no stamp yet: dropped
     cached.write_text("fresh")
-    assert not warmup.clear_stale_cache() and cached.exists()  # same sources: kept
+    assert not kernel_cache.clear_stale_cache() and cached.exists()  # same sources: kept
     (pkg / "kernels.py").write_text("P_CHAIN = 19\n")  # another file than the cached one
-    assert warmup.clear_stale_cache() and not cached.exists()
+    assert kernel_cache.clear_stale_cache() and not cached.exists()
+    assert not list(pkg.rglob(".kernel-sources.*"))  # the stamp's partial file renamed, not left
+
+
+def test_import_drops_a_cache_compiled_from_other_sources(tmp_path):
+    """``import drill_env`` itself drops a stale cache: a kernel run on it reads the wrong parameters."""
+    import shutil
+
+    import drill_env
+
+    copy = tmp_path / "drill_env"
+    shutil.copytree(Path(drill_env.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    cached = copy / "dynamics" / "__pycache__" / "model.simulate-1.py311.nbi"
+    cached.parent.mkdir()
+    cached.write_text("compiled from other sources")
+    (copy / "__pycache__").mkdir()
+    (copy / "__pycache__" / ".kernel-sources").write_text("a hash of other sources\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    probe = "import drill_env, sys; sys.exit(0 if drill_env.__file__.startswith(sys.argv[1]) else 3)"
+    done = subprocess.run(
+        [sys.executable, "-c", probe, str(copy)], cwd=tmp_path, env={**env, "PYTHONPATH": str(tmp_path)}, check=False
+    )
+    assert done.returncode == 0  # the copy was imported, not the installed package
+    assert not cached.exists()
+    assert (copy / "__pycache__" / ".kernel-sources").read_text() != "a hash of other sources\n"
 
 
 def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):

@@ -19,6 +19,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "drill_env.lazy",
         "drill_env.errors",
         "drill_env.version",
+        "drill_env.kernel_cache",
     ),  # ground floor
     ("drill_env.bit_laws",),  # the bit's laws on plain numbers, which the parameters and the kernels both evaluate
     ("drill_env.params", "drill_env.well"),  # the parameters: the lumped model's and a well's
