@@ -157,6 +157,35 @@ def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path | N
     return rate, rate * gradient_steps / n_envs
 
 
+def offpolicy_rate_threads(algo: str, steps: int, threads: int, config: Path | None = None) -> tuple[float, float]:
+    """:func:`offpolicy_rate` on sbx with ``threads`` for XLA, numba and torch, in a process of its own.
+
+    XLA sizes its thread pool once, when JAX starts (:func:`~agents.threads.configure_threads`),
+    and the bench's own process has started it at one thread: so a fresh interpreter, as
+    ``train.py --threads N`` runs. Returns (env steps/s, gradient steps/s).
+    """
+    import json
+    import subprocess
+    import sys
+
+    config = config or offpolicy_config(algo)
+    code = (
+        "import json, sys\n"
+        "from agents.threads import configure_threads\n"
+        f"configure_threads({int(threads)})\n"
+        "from agents.bench import offpolicy_rate\n"
+        f"print(json.dumps(offpolicy_rate('sbx', {int(steps)}, {algo!r}, {str(config)!r})))\n"
+    )
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, (str(root), os.environ.get("PYTHONPATH"))))}
+    env.pop("XLA_FLAGS", None)  # the bench's own one-thread pool must not carry over
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False, env=env, cwd=root)
+    if done.returncode != 0:
+        raise RuntimeError(f"the {threads}-thread {algo} rate's process failed:\n{done.stderr[-2000:]}")
+    env_rate, gradient_rate = json.loads(done.stdout.strip().splitlines()[-1])
+    return float(env_rate), float(gradient_rate)
+
+
 def _entry_rate(config: Path, env_id: str, steps: int, library: str = "sb3") -> tuple[float, int]:
     """Env-steps/s of a shipped PPO entry on ``env_id`` (one thread each), and its training length.
 
@@ -206,6 +235,15 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
         sac = {lib: offpolicy_rate(lib, sac_steps, "sac", offpolicy["sac"]) for lib in ("sb3", "sbx")}
         # quick (smoke) runs leave them out: each JAX algorithm compiles its own update
         others = {} if quick else {a: offpolicy_rate("sbx", sac_steps, a, offpolicy[a]) for a, _ in OFFPOLICY_ROWS}
+        # each seed's wall time on every core: train.py --threads <cores> (a process each, for XLA's pool)
+        threaded = (
+            {}
+            if quick or cores < 2
+            else {
+                a: offpolicy_rate_threads(a, sac_steps, cores, offpolicy[a])
+                for a in ("sac", *(a for a, _ in OFFPOLICY_ROWS))
+            }
+        )
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
@@ -213,6 +251,7 @@ def run_training_bench(quick: bool = False) -> dict[str, Any]:
     figures = {
         "sac_steps_per_s": {lib: {"env": e, "gradient": g} for lib, (e, g) in sac.items()},
         "offpolicy_sbx_steps_per_s": {algo: {"env": e, "gradient": g} for algo, (e, g) in others.items()},
+        "offpolicy_sbx_threaded_steps_per_s": {algo: {"env": e, "gradient": g} for algo, (e, g) in threaded.items()},
         "offpolicy_configs": {algo: config.name for algo, config in offpolicy.items()},
         "rig_steps_per_s": {f"{env_id} {config}": rate for (config, env_id), (rate, _) in rigs.items()},
         "previous_config_steps_per_s": old,
@@ -313,5 +352,16 @@ def training_report_lines(figures: dict[str, Any]) -> list[str]:
         lines.append(
             f"| {label} | {rates['env']:,.0f} | {rates['gradient']:,.0f} | "
             f"{rates['env'] / sac['sb3']['env']:.2f}x | {length / rates['env'] / 60:.1f} min (target 15 min) |"
+        )
+    threaded = figures.get("offpolicy_sbx_threaded_steps_per_s") or {}  # figures written before lack these rows
+    names = {"sac": "SAC", **dict(OFFPOLICY_ROWS)}
+    for algo, rates in threaded.items():
+        config = CONFIGS / configs[algo]
+        one = sac["sbx"] if algo == "sac" else figures["offpolicy_sbx_steps_per_s"][algo]
+        lines.append(
+            f"| {names[algo]}, sbx (JAX), configs/{config.name}, {cores} threads (train.py --threads {cores}) "
+            f"| {rates['env']:,.0f} | {rates['gradient']:,.0f} | {rates['env'] / sac['sb3']['env']:.2f}x "
+            f"({rates['env'] / one['env']:.2f}x one thread) | {_training_length(config) / rates['env'] / 60:.1f} min "
+            "(target 15 min) |"
         )
     return lines

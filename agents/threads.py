@@ -17,8 +17,12 @@ def configure_threads(threads: int | None) -> int:
     (a second run, a test suite) threaded torch and numba collapse to a third of the
     single-threaded rate. One thread each also lets two runs share two cores.
 
-    XLA reads its thread pool size once, when JAX starts, so this sets ``XLA_FLAGS``
-    before anything imports JAX; a process that already imported it keeps its pool.
+    XLA reads its threading once, when JAX starts, so this sets ``XLA_FLAGS`` before
+    anything imports JAX; a process that already imported it keeps its pool. XLA has no
+    flag for a pool of N threads: one thread is Eigen's multithreading off (the recipe of
+    JAX's issues 743 and 1539), and more than one leaves XLA its own pool, one thread a
+    core. (A bare ``intra_op_parallelism_threads=N`` as the whole of ``XLA_FLAGS``, as
+    this wrote before, is read as a flag file's name, and JAX aborts at start.)
     """
     import os
     import sys
@@ -31,9 +35,10 @@ def configure_threads(threads: int | None) -> int:
         raise ParameterError("threads", f"{{name}} {n} is out of range: allowed 1..{numba.config.NUMBA_NUM_THREADS}")
     torch.set_num_threads(n)
     numba.set_num_threads(n)
-    if "jax" not in sys.modules:
+    if n == 1 and "jax" not in sys.modules:
         flags = os.environ.get("XLA_FLAGS", "")
-        if "intra_op_parallelism_threads" not in flags:
-            eigen = " --xla_cpu_multi_thread_eigen=false" if n == 1 else ""
-            os.environ["XLA_FLAGS"] = f"{flags}{eigen} intra_op_parallelism_threads={n}".strip()
+        if "xla_cpu_multi_thread_eigen" not in flags:
+            os.environ["XLA_FLAGS"] = (
+                f"{flags} --xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1".strip()
+            )
     return n

@@ -1,3 +1,4 @@
+import os
 import shutil
 import subprocess
 import sys
@@ -296,3 +297,23 @@ def test_without_a_config_a_run_takes_the_best_shipped_entry_for_its_env():
     got, why = default_config("drill_env/DrillString-v0", "sac", "sb3")
     assert Path(got).name == "sac.yml" and "--library sbx" in why and "sac_integral.yml" in why
     assert default_config("drill_env/DrillRig-v0", "tqc", "sbx") == (str(ROOT / "configs" / "tqc.yml"), None)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_jax_starts_with_every_thread_count(threads):
+    """``train.py --threads N --library sbx``: the XLA flags set before JAX starts must be ones XLA reads."""
+    code = (
+        "import os, sys\n"
+        "from agents.threads import configure_threads\n"
+        f"configure_threads({threads})\n"
+        "import jax, jax.numpy as jnp\n"
+        "assert float(jax.jit(lambda x: (x * x).sum())(jnp.arange(4.0))) == 14.0\n"
+        "print(os.environ.get('XLA_FLAGS', ''))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", "NUMBA_NUM_THREADS")}
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env, check=False, timeout=300
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    # one thread: Eigen's multithreading off; more: XLA's own pool, no flag
+    assert ("xla_cpu_multi_thread_eigen=false" in done.stdout) == (threads == 1)
