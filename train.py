@@ -42,6 +42,9 @@ from agents.zoo import default_config, linear_schedule, load_hyperparams, parse_
 from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
+# (algorithm, library) pairs whose optimisers keep their first learning rate (sbx 0.28's CrossQ
+# calls no learning-rate update), so a schedule would be silently ignored
+CONSTANT_LEARNING_RATE = (("crossq", "sbx"),)
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 # a checkpoint every this many evaluations' steps: SB3's save writes every attribute as JSON
 # (0.3 s a save), which at every evaluation took a sixth of a 1M-step run; Ctrl-C saves anyway
@@ -103,6 +106,29 @@ def wrapper_keys(hp: dict[str, Any]) -> tuple[int, str | None, float]:
     return (frame_stack, *check_residual(residual, scale))
 
 
+def schedules(args: TrainArgs, hp: dict[str, Any]) -> dict[str, Any]:
+    """The rl-zoo's linear schedules among ``hp``'s rates: ``"lin_3e-4"`` decays from 3e-4 to 0 over training.
+
+    Refused by name where the string is no number, and where the algorithm would ignore it.
+    """
+    out: dict[str, Any] = {}
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(hp.get(key), str) and hp[key].startswith("lin_"):
+            try:
+                start = float(hp[key][4:])
+            except ValueError:
+                raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
+            if key == "learning_rate" and (args.algo, args.library) in CONSTANT_LEARNING_RATE:
+                # sbx's CrossQ builds its optimisers at the first rate and never updates them: a
+                # schedule would train as a constant and say otherwise (its run matched one at 1e-3)
+                raise ValueError(
+                    f"learning_rate = {hp[key]!r}: {args.algo} on {args.library} keeps its first learning rate all "
+                    "through training; give a number"
+                )
+            out[key] = linear_schedule(start)
+    return out
+
+
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
@@ -117,14 +143,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     for key in ("frame_stack", "residual", "residual_scale"):
         hp.pop(key, None)
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
-    for key in ("learning_rate", "clip_range"):
-        # the rl-zoo's linear schedules: "lin_3e-4" decays from 3e-4 to 0 over training
-        if isinstance(hp.get(key), str) and hp[key].startswith("lin_"):
-            try:
-                start = float(hp[key][4:])
-            except ValueError:
-                raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
-            hp[key] = linear_schedule(start)
+    hp.update(schedules(args, hp))
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
     if isinstance(policy_kwargs, str):
@@ -245,7 +264,8 @@ def train(args: TrainArgs) -> Path:
         raise ValueError(f"--eval-freq = {args.eval_freq} must be >= 1 (env steps between evaluations)")
     if args.eval_episodes < 1:
         raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
-    wrapper_keys(hp)  # a bad key is said before the run folder is made
+    wrapper_keys(hp)  # a bad key or rate is said before the run folder is made
+    schedules(args, hp)
     done = saved_steps(run) if args.resume else None
     if done is not None and done >= total:  # said before torch loads, and nothing is rewritten
         print(

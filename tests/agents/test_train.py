@@ -133,6 +133,20 @@ def test_bad_input_is_named(tmp_path):
     assert not (tmp_path / "never").exists()
 
 
+def test_a_learning_rate_schedule_crossq_on_jax_would_ignore_is_refused(tmp_path):
+    """sbx's CrossQ never updates its optimisers' rate: ``lin_1e-3`` would train at 1e-3 throughout."""
+    config = tmp_path / "crossq.yml"
+    entry = yaml.safe_load((ROOT / "configs" / "crossq_integral.yml").read_text())["drill_env/DrillString-v0"]
+    config.write_text(yaml.safe_dump({"default": {**entry, "learning_rate": "lin_1e-3"}}))
+    res = run("--algo", "crossq", "--library", "sbx", "--config", str(config), "--out", str(tmp_path / "run"))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines()[-1] == (
+        "train.py: error: learning_rate = 'lin_1e-3': crossq on sbx keeps its first learning rate all through "
+        "training; give a number"
+    )
+    assert not (tmp_path / "run").exists()  # refused before the run folder is made
+
+
 def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path, capsys):
     hp = yaml.safe_load((ROOT / "configs" / "ppo.yml").read_text())["default"]
     config = tmp_path / "ppo.yml"
