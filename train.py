@@ -42,9 +42,6 @@ from agents.zoo import default_config, linear_schedule, load_hyperparams, parse_
 from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
-# (algorithm, library) pairs whose optimisers keep their first learning rate (sbx 0.28's CrossQ
-# calls no learning-rate update), so a schedule would be silently ignored
-CONSTANT_LEARNING_RATE = (("crossq", "sbx"),)
 MAX_EVAL_ENVS = 16  # evaluation episodes run side by side, at most this many at once
 # a checkpoint every this many evaluations' steps: SB3's save writes every attribute as JSON
 # (0.3 s a save), which at every evaluation took a sixth of a 1M-step run; Ctrl-C saves anyway
@@ -109,7 +106,7 @@ def wrapper_keys(hp: dict[str, Any]) -> tuple[int, str | None, float]:
 def schedules(args: TrainArgs, hp: dict[str, Any]) -> dict[str, Any]:
     """The rl-zoo's linear schedules among ``hp``'s rates: ``"lin_3e-4"`` decays from 3e-4 to 0 over training.
 
-    Refused by name where the string is no number, and where the algorithm would ignore it.
+    Refused by name where the string is no number.
     """
     out: dict[str, Any] = {}
     for key in ("learning_rate", "clip_range"):
@@ -118,13 +115,6 @@ def schedules(args: TrainArgs, hp: dict[str, Any]) -> dict[str, Any]:
                 start = float(hp[key][4:])
             except ValueError:
                 raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
-            if key == "learning_rate" and (args.algo, args.library) in CONSTANT_LEARNING_RATE:
-                # sbx's CrossQ builds its optimisers at the first rate and never updates them: a
-                # schedule would train as a constant and say otherwise (its run matched one at 1e-3)
-                raise ValueError(
-                    f"learning_rate = {hp[key]!r}: {args.algo} on {args.library} keeps its first learning rate all "
-                    "through training; give a number"
-                )
             out[key] = linear_schedule(start)
     return out
 

@@ -34,7 +34,7 @@ _CLASSES: dict[tuple[str, str], tuple[str, str]] = {
     ("ppo", "sbx"): ("sbx", "PPO"),
     ("sac", "sbx"): ("sbx", "SAC"),
     ("tqc", "sbx"): ("sbx", "TQC"),
-    ("crossq", "sbx"): ("sbx", "CrossQ"),
+    ("crossq", "sbx"): ("agents.sbx_crossq", "CrossQ"),  # sbx's, its learning rate following a schedule
 }
 ALGOS = ("ppo", "sac", "ppo_lstm", "tqc", "crossq")
 """rl-zoo names: ``ppo_lstm`` is sb3-contrib's RecurrentPPO, ``tqc`` and ``crossq`` are off-policy like SAC."""

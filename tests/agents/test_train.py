@@ -2,12 +2,20 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 import yaml
 
 ROOT = Path(__file__).parents[2]
+
+
+def jax_leaves(tree):
+    """The arrays of a JAX pytree (a network's parameters), in order."""
+    import jax
+
+    return jax.tree_util.tree_leaves(tree)
 
 
 def run(*args):
@@ -133,18 +141,31 @@ def test_bad_input_is_named(tmp_path):
     assert not (tmp_path / "never").exists()
 
 
-def test_a_learning_rate_schedule_crossq_on_jax_would_ignore_is_refused(tmp_path):
-    """sbx's CrossQ never updates its optimisers' rate: ``lin_1e-3`` would train at 1e-3 throughout."""
-    config = tmp_path / "crossq.yml"
-    entry = yaml.safe_load((ROOT / "configs" / "crossq_integral.yml").read_text())["drill_env/DrillString-v0"]
-    config.write_text(yaml.safe_dump({"default": {**entry, "learning_rate": "lin_1e-3"}}))
-    res = run("--algo", "crossq", "--library", "sbx", "--config", str(config), "--out", str(tmp_path / "run"))
-    assert res.returncode == 2
-    assert res.stderr.strip().splitlines()[-1] == (
-        "train.py: error: learning_rate = 'lin_1e-3': crossq on sbx keeps its first learning rate all through "
-        "training; give a number"
-    )
-    assert not (tmp_path / "run").exists()  # refused before the run folder is made
+def test_crossq_on_jax_follows_a_learning_rate_schedule():
+    """sbx's own CrossQ keeps its first rate; ours sets the schedule's value before each update, as sbx's SAC."""
+    import gymnasium as gym
+    import numpy as np
+
+    from agents.algorithms import algorithm_class
+    from agents.zoo import linear_schedule
+
+    env = gym.make("Pendulum-v1")
+    crossq = algorithm_class("crossq", "sbx")
+    model = crossq("MlpPolicy", env, learning_rate=linear_schedule(1e-3), learning_starts=50, seed=0)
+    model.learn(200)
+    actor, critic = model.policy.actor_state.opt_state, model.policy.qf_state.opt_state
+    # the last update's progress remaining is 1 / 200 or less: the rate has decayed from 1e-3 to about 0
+    for state in (actor, critic):
+        assert 0.0 <= float(state.hyperparams["learning_rate"]) <= 1e-3 / 200
+        assert np.isclose(float(state.hyperparams["b1"]), 0.5)  # CrossQ's Adam, as sbx sets it unwrapped
+    constant = crossq("MlpPolicy", env, learning_rate=1e-3, learning_starts=50, seed=0)
+    assert not hasattr(constant.policy.actor_state.opt_state, "hyperparams")  # unchanged for a number
+    saved = model.policy.actor_state.params
+    with tempfile.TemporaryDirectory() as d:
+        model.save(f"{d}/m.zip")
+        back = crossq.load(f"{d}/m.zip", env=env)
+    assert all(np.allclose(a, b) for a, b in zip(jax_leaves(saved), jax_leaves(back.policy.actor_state.params)))
+    back.learn(100, reset_num_timesteps=False)  # a loaded run trains on
 
 
 def test_frame_stacked_surface_only_run_evaluates_on_its_own_env(tmp_path, capsys):
