@@ -16,7 +16,10 @@ curriculum callback raises the reset level as the training success rate rises.
 Besides the rl-zoo's keys, a config may hold ``frame_stack`` (the last N observations,
 stacked after normalising) and ``residual: <controller>`` with ``residual_scale``: the
 policy then learns a correction added to that classical controller's action
-(agents.residual; configs/ppo_rig_residual.yml).
+(agents.residual; configs/ppo_rig_residual.yml), and ``select_best: success``: the best
+model is the one that succeeds in the most evaluation episodes, by the benchmark's rule on
+their last steps, the return breaking ties (``return``, the default, is SB3's rule: the
+highest mean return, which a policy can earn in the transient and lose in the tail).
 """
 
 from __future__ import annotations
@@ -130,7 +133,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     hp.pop("n_timesteps", None)
     normalize = hp.pop("normalize", True)
     frame_stack, residual, residual_scale = wrapper_keys(hp)
-    for key in ("frame_stack", "residual", "residual_scale"):
+    for key in ("frame_stack", "residual", "residual_scale", "select_best"):
         hp.pop(key, None)
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
     hp.update(schedules(args, hp))
@@ -193,8 +196,22 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     return model, venv, eval_venv
 
 
-def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> Any:
-    """Evaluation (best model), checkpoints and the curriculum; frequencies in env steps."""
+def select_best(hp: dict[str, Any]) -> str:
+    """The zoo key ``select_best``: how the best model is chosen (``agents.eval_callback.SELECT_BEST``), checked.
+
+    ``"return"`` (the default, SB3's rule) or ``"success"``: the most evaluation episodes
+    that succeed by the benchmark's rule, the return breaking ties.
+    """
+    from agents.eval_callback import SELECT_BEST
+
+    select = hp.get("select_best", "return")
+    if select not in SELECT_BEST:
+        raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
+    return str(select)
+
+
+def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int, select: str = "return") -> Any:
+    """Evaluation (best model, chosen by ``select``), checkpoints and the curriculum; frequencies in env steps."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from agents.curriculum import CurriculumCallback
@@ -210,6 +227,9 @@ def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int) -> A
         deterministic=True,
         verbose=0,
         episode_seed=eval_seed(args.seed),
+        select=select,
+        # the env's own success window, as the evaluation judges an episode
+        tail_steps=getattr(eval_venv.get_attr("cfg")[0], "success_tail_steps", None) if select == "success" else None,
     )
     ckpt_cb = CheckpointCallback(
         save_freq=max(1, CHECKPOINT_EVALS * args.eval_freq // n_envs),
@@ -256,6 +276,7 @@ def train(args: TrainArgs) -> Path:
         raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
     wrapper_keys(hp)  # a bad key or rate is said before the run folder is made
     schedules(args, hp)
+    select = select_best(hp)
     done = saved_steps(run) if args.resume else None
     if done is not None and done >= total:  # said before torch loads, and nothing is rewritten
         print(
@@ -269,7 +290,7 @@ def train(args: TrainArgs) -> Path:
     atomic_write_text(run / "config.yml", yaml.safe_dump({args.env: hp}, sort_keys=False))
     atomic_write_text(run / "args.yml", yaml.safe_dump(asdict(args), sort_keys=False))
     model, venv, eval_venv = build(args, hp, run)
-    callbacks = make_callbacks(args, run, eval_venv, venv.num_envs)
+    callbacks = make_callbacks(args, run, eval_venv, venv.num_envs, select)
     remaining = total - model.num_timesteps if args.resume else total
     if remaining <= 0:
         print(

@@ -7,7 +7,7 @@ from collections import deque
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.metrics import tail_success
+from agents.metrics import TailJudge
 
 __all__ = ["CurriculumCallback"]
 
@@ -31,32 +31,19 @@ class CurriculumCallback(BaseCallback):
         self.max_level = max_level
         self.level = 0
         self.results: deque[bool] = deque(maxlen=window)
-        self._tails: list[deque] = []
+        self._judge: TailJudge | None = None
 
     def _on_training_start(self) -> None:
         cfg = self.training_env.get_attr("cfg")[0]
         self.level = int(cfg.curriculum_level)
         if self.tail_steps is None:
             self.tail_steps = cfg.success_tail_steps
-        self._tails = [deque(maxlen=self.tail_steps) for _ in range(self.training_env.num_envs)]
+        self._judge = TailJudge(self.training_env.num_envs, self.tail_steps)
 
     def _on_step(self) -> bool:
-        infos = self.locals["infos"]
-        dones = self.locals["dones"]
-        for i, info in enumerate(infos):
-            self._tails[i].append(
-                (
-                    info["stick_fraction"],
-                    info["wob"],
-                    info["wob_target"],
-                    info["mean_bit_speed"],
-                    info["bit_speed_target"],
-                )
-            )
-            if dones[i]:
-                tail = np.array(self._tails[i])
-                self.results.append(tail_success(tail[:, 0], tail[:, 1], tail[0, 2], tail[:, 3], tail[0, 4]))
-                self._tails[i].clear()
+        assert self._judge is not None
+        for _, success in self._judge.step(self.locals["infos"], self.locals["dones"]):
+            self.results.append(success)
         if len(self.results) == self.window and np.mean(self.results) >= self.threshold and self.level < self.max_level:
             self.level += 1
             self.training_env.set_attr("curriculum_level", self.level)

@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import EvalCallback
 
-__all__ = ["DirectEvalCallback", "evaluate_episodes", "mean_actions"]
+from agents.metrics import TailJudge
+
+__all__ = ["SELECT_BEST", "DirectEvalCallback", "evaluate_episodes", "judged_episodes", "mean_actions"]
+
+SELECT_BEST = ("return", "success")
+"""How the best model is chosen: the highest mean return (SB3's rule), or the most episodes that
+succeed by the evaluation's rule, the mean return breaking ties."""
 
 
 def _direct(policy: Any) -> bool:
@@ -89,6 +95,20 @@ def evaluate_episodes(
 ) -> tuple[list[float], list[int]]:
     """Returns and lengths of ``n_eval_episodes`` episodes of a ``VecMonitor``-wrapped vector env.
 
+    :func:`judged_episodes` without the success rule; see it for the order.
+    """
+    rewards, lengths, _ = judged_episodes(predictor, env, n_eval_episodes, deterministic)
+    return rewards, lengths
+
+
+def judged_episodes(
+    predictor: Any, env: Any, n_eval_episodes: int, deterministic: bool = True, tail_steps: int | None = None
+) -> tuple[list[float], list[int], list[bool]]:
+    """Returns, lengths and (with ``tail_steps``) successes of ``n_eval_episodes`` episodes.
+
+    Success is the evaluation's rule on each episode's last ``tail_steps`` steps
+    (:class:`~agents.metrics.TailJudge`); without ``tail_steps`` the list is empty.
+
     What ``evaluate_policy(..., return_episode_rewards=True)`` returns, in its order: the
     episodes divided among the envs as it divides them (env ``i`` plays
     ``(n_eval_episodes + i) // n_envs``), each episode's return and length from the
@@ -104,6 +124,8 @@ def evaluate_episodes(
     counts = np.zeros(n_envs, dtype=int)
     rewards: list[float] = []
     lengths: list[int] = []
+    successes: list[bool] = []
+    judge = TailJudge(n_envs, tail_steps) if tail_steps else None
     observations = env.reset()
     states = None
     starts = np.ones(n_envs, dtype=bool)
@@ -114,13 +136,16 @@ def evaluate_episodes(
         observations, _, dones, infos = env.step(actions)
         counting = counts < targets
         starts = np.where(counting, dones, starts)  # an env past its share keeps its last start flag, as SB3's
+        judged = dict(judge.step(infos, dones)) if judge is not None else {}
         for i in np.flatnonzero(dones & counting):
             episode = infos[i].get("episode")
             if episode is not None:  # a monitor's true end of an episode
                 rewards.append(float(episode["r"]))
                 lengths.append(int(episode["l"]))
+                if judge is not None:
+                    successes.append(judged[i])
                 counts[i] += 1
-    return rewards, lengths
+    return rewards, lengths, successes
 
 
 class DirectEvalCallback(EvalCallback):
@@ -131,14 +156,32 @@ class DirectEvalCallback(EvalCallback):
     ``VecMonitor``-wrapped (``train.py``'s is), so that episode returns are the raw rewards.
     """
 
-    def __init__(self, eval_env: Any, *args: Any, episode_seed: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        eval_env: Any,
+        *args: Any,
+        episode_seed: int | None = None,
+        select: str = "return",
+        tail_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
         """SB3's ``EvalCallback`` arguments; ``episode_seed`` reseeds the eval env before every evaluation.
 
         With a seed every evaluation plays the same episodes; ``None`` carries the env's
-        random stream on, as SB3's callback does.
+        random stream on, as SB3's callback does. ``select`` (:data:`SELECT_BEST`):
+        ``"success"`` keeps the model that succeeds in the most evaluation episodes, judged
+        on their last ``tail_steps`` steps (the env's success window), the mean return
+        breaking ties; the successes go to ``evaluations.npz`` and ``eval/success_rate``.
         """
+        if select not in SELECT_BEST:
+            raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
+        if select == "success" and not tail_steps:
+            raise ValueError("select_best = 'success' needs the env's success window (tail_steps)")
         super().__init__(eval_env, *args, **kwargs)
         self.episode_seed = episode_seed
+        self.select = select
+        self.tail_steps = tail_steps if select == "success" else None
+        self.best_success = -1.0
 
     def _on_step(self) -> bool:
         from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -150,30 +193,43 @@ class DirectEvalCallback(EvalCallback):
         if self.episode_seed is not None:
             self.eval_env.seed(self.episode_seed)  # the same episodes as every evaluation before
         predictor = _MeanPredictor(self.model) if _direct(self.model.policy) else self.model
-        episode_rewards, episode_lengths = evaluate_episodes(
-            predictor, self.eval_env, self.n_eval_episodes, self.deterministic
+        episode_rewards, episode_lengths, successes = judged_episodes(
+            predictor, self.eval_env, self.n_eval_episodes, self.deterministic, self.tail_steps
         )
+        if successes:
+            self.evaluations_successes.append(successes)
         if self.log_path is not None:
             self.evaluations_timesteps.append(self.num_timesteps)
             self.evaluations_results.append(episode_rewards)
             self.evaluations_length.append(episode_lengths)
+            extra = {"successes": self.evaluations_successes} if successes else {}
             np.savez(
                 self.log_path,
                 timesteps=self.evaluations_timesteps,
                 results=self.evaluations_results,
                 ep_lengths=self.evaluations_length,
+                **extra,
             )
         mean_reward = float(np.mean(episode_rewards))
         self.last_mean_reward = mean_reward
         self.logger.record("eval/mean_reward", mean_reward)
         self.logger.record("eval/mean_ep_length", float(np.mean(episode_lengths)))
+        success = float(np.mean(successes)) if successes else -1.0
+        if successes:
+            self.logger.record("eval/success_rate", success)
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)
         continue_training = True
-        if mean_reward > self.best_mean_reward:
+        if self.select == "success":
+            # the benchmark's own measure first: a return earned in the transient must not buy a worse tail
+            better = (success, mean_reward) > (self.best_success, self.best_mean_reward)
+        else:
+            better = mean_reward > self.best_mean_reward
+        if better:
             if self.best_model_save_path is not None:
                 self.model.save(os.path.join(self.best_model_save_path, "best_model"))
             self.best_mean_reward = mean_reward
+            self.best_success = success
             if self.callback_on_new_best is not None:
                 continue_training = self.callback_on_new_best.on_step()
         if self.callback is not None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from drill_env.envs.config import SUCCESS_SPEED_TOL, SUCCESS_WOB_TOL
 
-__all__ = ["EpisodeTrace", "ssi_windows", "tail_success", "episode_metrics"]
+__all__ = ["EpisodeTrace", "TailJudge", "ssi_windows", "tail_success", "episode_metrics"]
 
 
 @dataclass
@@ -56,6 +56,37 @@ def tail_success(stick: np.ndarray, wob: np.ndarray, wob_target: float, speed: n
         and abs(wob.mean() - wob_target) <= SUCCESS_WOB_TOL * wob_target
         and abs(speed.mean() - speed_target) <= SUCCESS_SPEED_TOL * speed_target
     )
+
+
+class TailJudge:
+    """:func:`tail_success` of each episode a vector env ends, from its per-step ``info``.
+
+    Keeps each env's last ``tail_steps`` steps (stick fraction, WOB and its target, mean bit
+    speed and its target, as the lumped and rig envs report them); :meth:`step` takes one
+    vector step's infos and dones and returns ``(env index, success)`` for every episode that
+    ended in it, judged on its own last steps as the evaluation judges it.
+    """
+
+    KEYS = ("stick_fraction", "wob", "wob_target", "mean_bit_speed", "bit_speed_target")
+    """The info entries the rule reads."""
+
+    def __init__(self, n_envs: int, tail_steps: int) -> None:
+        from collections import deque
+
+        if tail_steps < 1:
+            raise ValueError(f"tail_steps = {tail_steps} must be >= 1")
+        self._tails = [deque(maxlen=tail_steps) for _ in range(n_envs)]
+
+    def step(self, infos: list[dict], dones: np.ndarray) -> list[tuple[int, bool]]:
+        """Record one vector step; the ended episodes' ``(env index, success)``."""
+        ended = []
+        for i, info in enumerate(infos):
+            self._tails[i].append(tuple(info[k] for k in self.KEYS))
+            if dones[i]:
+                tail = np.array(self._tails[i])
+                ended.append((i, tail_success(tail[:, 0], tail[:, 1], tail[0, 2], tail[:, 3], tail[0, 4])))
+                self._tails[i].clear()
+        return ended
 
 
 def episode_metrics(trace: EpisodeTrace, tail_s: float = 30.0) -> dict[str, float | bool]:

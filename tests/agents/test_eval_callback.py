@@ -140,3 +140,114 @@ def test_every_evaluation_plays_the_same_episodes(ppo_on_the_field_string, tmp_p
         returns.append(callback.evaluations_results[-1])
     assert len(returns[0]) == 2
     assert (returns[0] == returns[1]) is (episode_seed is not None)
+
+
+class Hold:
+    """Zero actions: the nominal drive voltage and the target WOB."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(observation), 2), dtype=np.float32), None
+
+
+def test_judged_episodes_judge_each_episode_by_the_evaluations_rule(ppo_on_the_field_string):
+    """Each episode's success, from the same steps replayed by hand through ``tail_success``."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from agents.eval_callback import judged_episodes
+    from agents.metrics import tail_success
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    model, _ = ppo_on_the_field_string
+    tail = 8
+
+    def env():
+        raw = make_sb3_vec_env("drill_env/DrillString-v0", num_envs=2, episode_seconds=5.0)
+        out = VecNormalize(VecMonitor(raw), training=False, norm_reward=False)
+        out.seed(5)
+        return out
+
+    # the hand replay: zero actions (the nominal drive, the target WOB), every step's info kept
+    rewards, lengths, successes = judged_episodes(Hold(), env(), 4, tail_steps=tail)
+    assert len(rewards) == len(successes) == 4
+    by_hand, venv = [], env()
+    venv.reset()
+    steps: list[list[dict]] = [[], []]
+    counts = [0, 0]
+    while min(counts) < 2:
+        _, _, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+        for i in range(2):
+            steps[i].append(infos[i])
+            if dones[i]:
+                if counts[i] < 2:
+                    t = steps[i][-tail:]
+                    col = {k: np.array([s[k] for s in t]) for k in ("stick_fraction", "wob", "mean_bit_speed")}
+                    by_hand.append(
+                        (
+                            counts[i] * 2 + i,
+                            tail_success(
+                                col["stick_fraction"],
+                                col["wob"],
+                                t[0]["wob_target"],
+                                col["mean_bit_speed"],
+                                t[0]["bit_speed_target"],
+                            ),
+                        )
+                    )
+                    counts[i] += 1
+                steps[i] = []
+    # judged_episodes lists episodes as they end: both envs end together (equal lengths), env 0 first
+    assert successes == [s for _, s in sorted(by_hand)]
+    assert rewards == evaluate_returns(env(), 4)
+    _, _, none = judged_episodes(Hold(), env(), 2)
+    assert none == []  # without a success window nothing is judged
+
+
+def evaluate_returns(venv, n):
+    """The same episodes' returns through SB3's evaluate_policy with zero actions."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    returns, _ = evaluate_policy(Hold(), venv, n_eval_episodes=n, return_episode_rewards=True, warn=False)
+    return [float(r) for r in returns]
+
+
+@pytest.mark.parametrize(("select", "saved_at"), [("return", [0]), ("success", [0, 1, 2])])
+def test_the_best_model_is_chosen_by_success_then_return_or_by_return(tmp_path, monkeypatch, select, saved_at):
+    """Scripted evaluations (return, success): 10 / half, 5 / all, 8 / all. SB3's rule keeps the first."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    import agents.eval_callback as ec
+    from drill_env.envs.sb3 import make_sb3_vec_env
+
+    script = iter(
+        [([10.0, 10.0], [1, 1], [True, False]), ([5.0, 5.0], [1, 1], [True, True]), ([8.0, 8.0], [1, 1], [True, True])]
+    )
+    monkeypatch.setattr(ec, "judged_episodes", lambda *a, **k: next(script))
+
+    class Model:
+        """What the callback asks of a model: its normaliser (none), a logger, and save."""
+
+        def __init__(self):
+            self.saves: list[int] = []
+            self.policy = None  # not a PPO actor: the callback asks the model itself
+            self.logger = type("Logger", (), {"record": lambda *a, **k: None, "dump": lambda *a, **k: None})()
+
+        def get_vec_normalize_env(self):
+            return None
+
+        def save(self, path):
+            self.saves.append(callback.n_calls - 1)
+
+    env = VecMonitor(make_sb3_vec_env("drill_env/DrillString-v0", num_envs=1))
+    callback = ec.DirectEvalCallback(
+        env, n_eval_episodes=2, eval_freq=1, best_model_save_path=str(tmp_path), select=select, tail_steps=4
+    )
+    model = Model()
+    callback.model = model
+    for _ in range(3):
+        callback.n_calls += 1
+        callback._on_step()
+    assert model.saves == saved_at
+    with pytest.raises(ValueError, match="select_best = 'speed' is not allowed: one of 'return', 'success'"):
+        ec.DirectEvalCallback(env, select="speed")
+    with pytest.raises(ValueError, match="needs the env's success window"):
+        ec.DirectEvalCallback(env, select="success")

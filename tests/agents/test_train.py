@@ -141,6 +141,17 @@ def test_bad_input_is_named(tmp_path):
     assert not (tmp_path / "never").exists()
 
 
+def test_a_best_model_rule_other_than_return_or_success_is_refused(tmp_path):
+    config = tmp_path / "ppo.yml"
+    config.write_text(yaml.safe_dump({"default": {"n_timesteps": 1000, "select_best": "speed"}}))
+    res = run("--config", str(config), "--out", str(tmp_path / "run"))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines()[-1] == (
+        "train.py: error: select_best = 'speed' is not allowed: one of 'return', 'success'"
+    )
+    assert not (tmp_path / "run").exists()
+
+
 def test_crossq_on_jax_follows_a_learning_rate_schedule():
     """sbx's own CrossQ keeps its first rate; ours sets the schedule's value before each update, as sbx's SAC."""
     import gymnasium as gym
