@@ -18,8 +18,9 @@ stacked after normalising) and ``residual: <controller>`` with ``residual_scale`
 policy then learns a correction added to that classical controller's action
 (agents.residual; configs/ppo_rig_residual.yml), and ``select_best: success``: the best
 model is the one that succeeds in the most evaluation episodes, by the benchmark's rule on
-their last steps, the return breaking ties (``return``, the default, is SB3's rule: the
-highest mean return, which a policy can earn in the transient and lose in the tail).
+their last steps, the return breaking ties, or ``select_best: final``: the model at the end of
+training (``return``, the default, is SB3's rule: the highest mean return, which a policy
+can earn in the transient and lose in the tail).
 """
 
 from __future__ import annotations
@@ -199,8 +200,9 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
 def select_best(hp: dict[str, Any]) -> str:
     """The zoo key ``select_best``: how the best model is chosen (``agents.eval_callback.SELECT_BEST``), checked.
 
-    ``"return"`` (the default, SB3's rule) or ``"success"``: the most evaluation episodes
-    that succeed by the benchmark's rule, the return breaking ties.
+    ``"return"`` (the default, SB3's rule), ``"success"``: the most evaluation episodes
+    that succeed by the benchmark's rule, the return breaking ties, or ``"final"``: the model
+    at the end of training (the periodic evaluations still run, for the curves).
     """
     from agents.eval_callback import SELECT_BEST
 
@@ -315,7 +317,8 @@ def train(args: TrainArgs) -> Path:
         interrupted = True
     finally:
         save_run(model, run)
-    if not (run / "best_model.zip").exists():
+    if select == "final" or not (run / "best_model.zip").exists():
+        # "final": the model at the end of training is the one kept (a rate decayed to 0 has converged)
         _atomic_save(lambda tmp: model.save(tmp), run / "best_model.zip")
     print(f"run folder: {run} ({model.num_timesteps} steps)")
     if interrupted:

@@ -35,9 +35,10 @@ from agents.metrics import TailJudge
 
 __all__ = ["SELECT_BEST", "DirectEvalCallback", "evaluate_episodes", "judged_episodes", "mean_actions"]
 
-SELECT_BEST = ("return", "success")
-"""How the best model is chosen: the highest mean return (SB3's rule), or the most episodes that
-succeed by the evaluation's rule, the mean return breaking ties."""
+SELECT_BEST = ("return", "success", "final")
+"""How the best model is chosen: the highest mean return (SB3's rule); the most episodes that
+succeed by the evaluation's rule, the mean return breaking ties; or the model at the end of
+training (``train.py`` writes it; the callback then saves none)."""
 
 
 def _direct(policy: Any) -> bool:
@@ -172,6 +173,7 @@ class DirectEvalCallback(EvalCallback):
         ``"success"`` keeps the model that succeeds in the most evaluation episodes, judged
         on their last ``tail_steps`` steps (the env's success window), the mean return
         breaking ties; the successes go to ``evaluations.npz`` and ``eval/success_rate``.
+        ``"final"`` saves no best model (``train.py`` keeps the last one).
         """
         if select not in SELECT_BEST:
             raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
@@ -220,7 +222,9 @@ class DirectEvalCallback(EvalCallback):
         self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         self.logger.dump(self.num_timesteps)
         continue_training = True
-        if self.select == "success":
+        if self.select == "final":
+            better = False  # the run's last model is kept, by train.py
+        elif self.select == "success":
             # the benchmark's own measure first: a return earned in the transient must not buy a worse tail
             better = (success, mean_reward) > (self.best_success, self.best_mean_reward)
         else:

@@ -210,7 +210,7 @@ def evaluate_returns(venv, n):
     return [float(r) for r in returns]
 
 
-@pytest.mark.parametrize(("select", "saved_at"), [("return", [0]), ("success", [0, 1, 2])])
+@pytest.mark.parametrize(("select", "saved_at"), [("return", [0]), ("success", [0, 1, 2]), ("final", [])])
 def test_the_best_model_is_chosen_by_success_then_return_or_by_return(tmp_path, monkeypatch, select, saved_at):
     """Scripted evaluations (return, success): 10 / half, 5 / all, 8 / all. SB3's rule keeps the first."""
     from stable_baselines3.common.vec_env import VecMonitor
@@ -247,7 +247,7 @@ def test_the_best_model_is_chosen_by_success_then_return_or_by_return(tmp_path, 
         callback.n_calls += 1
         callback._on_step()
     assert model.saves == saved_at
-    with pytest.raises(ValueError, match="select_best = 'speed' is not allowed: one of 'return', 'success'"):
+    with pytest.raises(ValueError, match="select_best = 'speed' is not allowed: one of 'return', 'success', 'final'"):
         ec.DirectEvalCallback(env, select="speed")
     with pytest.raises(ValueError, match="needs the env's success window"):
         ec.DirectEvalCallback(env, select="success")

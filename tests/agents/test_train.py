@@ -5,6 +5,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -147,9 +148,26 @@ def test_a_best_model_rule_other_than_return_or_success_is_refused(tmp_path):
     res = run("--config", str(config), "--out", str(tmp_path / "run"))
     assert res.returncode == 2
     assert res.stderr.strip().splitlines()[-1] == (
-        "train.py: error: select_best = 'speed' is not allowed: one of 'return', 'success'"
+        "train.py: error: select_best = 'speed' is not allowed: one of 'return', 'success', 'final'"
     )
     assert not (tmp_path / "run").exists()
+
+
+def test_select_best_final_keeps_the_last_model(tmp_path):
+    """``select_best: final``: best_model.zip is the model at the end, not an earlier evaluation's."""
+    import torch
+    from stable_baselines3 import PPO
+
+    config = tmp_path / "ppo.yml"
+    entry = {"n_envs": 4, "n_steps": 256, "batch_size": 256, "n_timesteps": 4096, "select_best": "final"}
+    config.write_text(yaml.safe_dump({"default": entry}))
+    out = tmp_path / "run"
+    res = run("--config", str(config), "--eval-freq", "1024", "--eval-episodes", "1", "--out", str(out), "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    final, best = PPO.load(out / "model.zip"), PPO.load(out / "best_model.zip")
+    for a, b in zip(final.policy.state_dict().values(), best.policy.state_dict().values()):
+        assert torch.equal(a, b)
+    assert len(np.load(out / "evaluations.npz")["timesteps"]) >= 3  # the evaluations still ran
 
 
 def test_crossq_on_jax_follows_a_learning_rate_schedule():
