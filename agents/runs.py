@@ -94,6 +94,8 @@ def read_run(folder: str | Path) -> RunRecord:
             label += f", {float(env_kwargs['episode_seconds']):g} s training episodes"
         if env_kwargs.get("reward"):
             label += ", trained on reward weights of its own"
+        if hp.get("select_best", "return") != "return":
+            label += f", {hp['select_best']} model kept"
         if env_kwargs.get("well"):  # the wave tier's well, when not the default one
             label += f", {env_kwargs['well']}"
         if env_kwargs.get("mode") == "setpoint":  # the wave tier's advisory mode: the drive it sets

@@ -259,6 +259,9 @@ def test_run_label_names_algorithm_network_seed_and_budget(tmp_path):
     hp = {"n_timesteps": 3e5, "policy_kwargs": "dict(net_arch=[256, 256])"}
     (tmp_path / "config.yml").write_text(yaml.safe_dump({"drill_env/DrillString-v0": hp}))
     assert read_run(tmp_path).label == "SAC [256, 256] seed 3 (300k steps)"
+    hp.update(learning_rate="lin_1e-3", select_best="final")
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({"drill_env/DrillString-v0": hp}))
+    assert read_run(tmp_path).label == ("SAC [256, 256] seed 3 (300k steps), final model kept")
     assert read_run(tmp_path / "missing").label == str(tmp_path / "missing")
 
 
