@@ -129,7 +129,7 @@ BEST_CONFIGS: dict[tuple[str, str, str], str] = {
     ("drill_env/DrillString-v0", "ppo", "sb3"): "ppo_integral.yml",  # ppo.yml: the nominal plant only
     ("drill_env/DrillString-v0", "ppo", "sbx"): "ppo_integral_sbx.yml",  # make train's (ppo_sbx.yml: nominal plant)
     ("drill_env/DrillString-v0", "ppo_lstm", "sb3"): "ppo_lstm_robust.yml",
-    ("drill_env/DrillString-v0", "sac", "sbx"): "sac_integral.yml",  # sac_sbx.yml: the nominal plant
+    ("drill_env/DrillString-v0", "sac", "sbx"): "sac_integral_decay.yml",  # sac_integral.yml: a constant rate
     ("drill_env/DrillString-v0", "tqc", "sbx"): "tqc_integral.yml",  # *_sbx.yml: the nominal plant
     ("drill_env/DrillString-v0", "crossq", "sbx"): "crossq_integral.yml",
     ("drill_env/DrillRig-v0", "ppo", "sb3"): "ppo_rig.yml",

@@ -1468,3 +1468,26 @@ def test_the_sac_sentence_is_its_file():
     assert "One seed reaches the 95 % target on the window tier; the others do not" in flat
     assert len(others) == 10 and max(others) < 0.95
     assert "no seed holds the mismatch or drift tiers" in flat
+
+
+def test_the_decaying_rate_sac_sentences_are_their_files():
+    """agents_surface.md: SAC with the decaying rate, every seed at 95 % or more, IQMs against the constant rate's."""
+    flat = _flat("docs/agents_surface.md")
+    decay, constant = _load("field-sac-integral-decay"), _load("field-sac-integral")
+    window = {int(re.search(r"seed (\d+)", r["method"]).group(1)): r for r in _runs(decay) if r["tier"] == "window"}
+    assert sorted(window) == [0, 1, 2, 3, 4] and min(r["success_rate"] for r in window.values()) >= 0.95
+    assert all(r["method"].endswith(", final model kept") for r in _runs(decay))
+    assert "Every seed holds the window at 95 % or more" in flat
+    tiers = ("window", "mismatch", "drift")
+    new = {s["tier"]: s["success_iqm"] for s in decay["summary"] if s["seeds"] == 5}
+    old = {s["tier"]: _pct(s["success_iqm"]) for s in constant["summary"] if s["seeds"] == 5}
+    assert {new[t] for t in tiers} == {1.0} and "the interquartile means are 100 % on all" in flat
+    assert "against {}, {} and {} at the constant rate".format(*(old[t] for t in tiers)) in flat
+    (seed,) = [s for s, r in window.items() if r["success_rate"] < 1.0]
+    assert f"(seed {seed}'s one)" in flat
+    episodes = _load(f"evaluate-sac-integral-decay-{seed}-window")
+    assert episodes["policy"] == f"runs/sac-integral-decay-{seed}/best_model.zip"
+    assert episodes["aggregate"]["success_rate"] == window[seed]["success_rate"]
+    (failed,) = [e for e in episodes["per_episode"] if not e["success"]]
+    assert failed["wob"] == max(e["wob"] for e in episodes["per_episode"]) and failed["tail_speed_error"] > 0.05
+    assert "is the tier's highest WOB again, turned too fast" in flat

@@ -178,19 +178,24 @@ def _none_of_the_three(*results: dict) -> str:
 
 
 def _integral_best(*results: dict) -> str:
-    """Each algorithm's integral config is its sbx default and the better of its two across the tiers (mean IQM)."""
+    """TQC's and CrossQ's integral configs are their sbx defaults and beat their nominal ones (mean IQM over the
+    tiers); SAC's default is the decaying rate's, which beats its integral config, which beats its nominal one."""
     from agents.zoo import BEST_CONFIGS
 
-    files = dict(zip(OFFPOLICY_FILES, results))
+    *offpolicy, decay = results
+    files = dict(zip(OFFPOLICY_FILES, offpolicy))
     better = []
     for algo in ALGORITHMS:
-        assert BEST_CONFIGS[("drill_env/DrillString-v0", algo.lower(), "sbx")] == f"{algo.lower()}_integral.yml"
+        default = f"{algo.lower()}_integral{'_decay' if algo == 'SAC' else ''}.yml"
+        assert BEST_CONFIGS[("drill_env/DrillString-v0", algo.lower(), "sbx")] == default
         nominal, integral = _nominal_and_integral(files, algo)
         better.append(sum(integral.values()) > sum(nominal.values()))
+    decayed = {t: _five(decay, t, "SAC")["success_iqm"] for t in TIERS}
+    better.append(sum(decayed.values()) > sum(_nominal_and_integral(files, "SAC")[1].values()))
     return _given(
         all(better),
-        "Each one's integral config is `train.py --library sbx`'s default, the best it has shipped across the "
-        "three tiers.",
+        "TQC's and CrossQ's integral configs are `train.py --library sbx`'s defaults, the best each has shipped "
+        "across the three tiers; SAC's is the next one.",
     )
 
 
@@ -241,7 +246,7 @@ ROWS: list[tuple[str, str, tuple[str, ...], Callable[..., str]]] = [
     ),
     ("offpolicy-gain", "docs/agents_surface.md", OFFPOLICY_FILES, _offpolicy_gain),
     ("offpolicy-none", "docs/agents_surface.md", OFFPOLICY_FILES, _none_of_the_three),
-    ("offpolicy-best", "docs/agents_surface.md", OFFPOLICY_FILES, _integral_best),
+    ("offpolicy-best", "docs/agents_surface.md", (*OFFPOLICY_FILES, "field-sac-integral-decay"), _integral_best),
     ("tqc-none", "docs/agents_surface.md", ("field-offpolicy",), _tqc_none),
     (
         "offpolicy-over-speed",

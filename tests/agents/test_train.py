@@ -362,7 +362,7 @@ def test_without_a_config_a_run_takes_the_best_shipped_entry_for_its_env():
         assert Path(got).name == name and name in why
     assert Path(default_config("drill_env/DrillRig-v0", "ppo", "sb3")[0]).name == "ppo_rig.yml"
     got, why = default_config("drill_env/DrillString-v0", "sac", "sb3")
-    assert Path(got).name == "sac.yml" and "--library sbx" in why and "sac_integral.yml" in why
+    assert Path(got).name == "sac.yml" and "--library sbx" in why and "sac_integral_decay.yml" in why
     assert default_config("drill_env/DrillRig-v0", "tqc", "sbx") == (str(ROOT / "configs" / "tqc.yml"), None)
 
 
