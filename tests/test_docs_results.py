@@ -1483,6 +1483,14 @@ def test_the_decaying_rate_sac_sentences_are_their_files():
     old = {s["tier"]: _pct(s["success_iqm"]) for s in constant["summary"] if s["seeds"] == 5}
     assert {new[t] for t in tiers} == {1.0} and "the interquartile means are 100 % on all" in flat
     assert "against {}, {} and {} at the constant rate".format(*(old[t] for t in tiers)) in flat
+    tqc = _load("field-offpolicy-integral")
+    tqc_window = [r["success_rate"] for r in _runs(tqc) if r["tier"] == "window" and r["method"].startswith("TQC")]
+    tqc_iqm = {
+        s["tier"]: s["success_iqm"] for s in tqc["summary"] if s["seeds"] == 5 and s["variant"].startswith("TQC")
+    }
+    assert len(tqc_window) == 5 and min(tqc_window) >= 0.95 and min(tqc_iqm["mismatch"], tqc_iqm["drift"]) >= 0.9
+    assert min(new["mismatch"], new["drift"]) >= 0.9
+    assert "SAC now meets the benchmark's off-policy target (95 % on every seed, 90 % on both changed" in flat
     (seed,) = [s for s, r in window.items() if r["success_rate"] < 1.0]
     assert f"(seed {seed}'s one)" in flat
     episodes = _load(f"evaluate-sac-integral-decay-{seed}-window")
