@@ -42,7 +42,7 @@ import yaml
 import drill_env  # noqa: F401  (registers the ids)
 from agents.algorithms import ALGOS, LIBRARIES, algorithm_class, check_algorithm, device_kwargs
 from agents.threads import configure_threads
-from agents.zoo import default_config, linear_schedule, load_hyperparams, parse_policy_kwargs
+from agents.zoo import default_config, load_hyperparams, parse_policy_kwargs, rate_schedules
 from drill_env.cli_support import error_text
 from drill_env.io import INTERRUPTED, atomic_write_text
 
@@ -107,22 +107,6 @@ def wrapper_keys(hp: dict[str, Any]) -> tuple[int, str | None, float]:
     return (frame_stack, *check_residual(residual, scale))
 
 
-def schedules(args: TrainArgs, hp: dict[str, Any]) -> dict[str, Any]:
-    """The rl-zoo's linear schedules among ``hp``'s rates: ``"lin_3e-4"`` decays from 3e-4 to 0 over training.
-
-    Refused by name where the string is no number.
-    """
-    out: dict[str, Any] = {}
-    for key in ("learning_rate", "clip_range"):
-        if isinstance(hp.get(key), str) and hp[key].startswith("lin_"):
-            try:
-                start = float(hp[key][4:])
-            except ValueError:
-                raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
-            out[key] = linear_schedule(start)
-    return out
-
-
 def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any]:
     """Model, training VecEnv and evaluation VecEnv from the hyperparameters."""
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
@@ -137,7 +121,7 @@ def build(args: TrainArgs, hp: dict[str, Any], run: Path) -> tuple[Any, Any, Any
     for key in ("frame_stack", "residual", "residual_scale", "select_best"):
         hp.pop(key, None)
     env_kwargs = {**(hp.pop("env_kwargs", {}) or {}), **(args.env_kwargs or {})}
-    hp.update(schedules(args, hp))
+    hp.update(rate_schedules(hp))
     policy = hp.pop("policy", "MlpPolicy")
     policy_kwargs = hp.pop("policy_kwargs", None)
     if isinstance(policy_kwargs, str):
@@ -277,7 +261,7 @@ def train(args: TrainArgs) -> Path:
     if args.eval_episodes < 1:
         raise ValueError(f"--eval-episodes = {args.eval_episodes} must be >= 1")
     wrapper_keys(hp)  # a bad key or rate is said before the run folder is made
-    schedules(args, hp)
+    rate_schedules(hp)
     select = select_best(hp)
     done = saved_steps(run) if args.resume else None
     if done is not None and done >= total:  # said before torch loads, and nothing is rewritten

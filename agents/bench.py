@@ -127,7 +127,7 @@ def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path | N
 
     import drill_env  # noqa: F401  (registration)
     from agents.algorithms import algorithm_class, device_kwargs
-    from agents.zoo import load_hyperparams, parse_policy_kwargs
+    from agents.zoo import load_hyperparams, parse_policy_kwargs, rate_schedules
     from drill_env.envs.sb3 import make_sb3_vec_env
 
     config = config or offpolicy_config(algo)
@@ -137,7 +137,7 @@ def offpolicy_rate(library: str, steps: int, algo: str = "sac", config: Path | N
     venv = VecNormalize(VecMonitor(raw), gamma=float(hp["gamma"]))
     venv.seed(0)
     keys = ("learning_rate", "batch_size", "gamma", "tau", "train_freq", "gradient_steps")
-    kwargs = {k: hp[k] for k in keys if k in hp}
+    kwargs = {**{k: hp[k] for k in keys if k in hp}, **rate_schedules(hp)}  # a "lin_" rate, as train.py reads it
     device = device_kwargs(library)
     model = algorithm_class(algo, library)(
         "MlpPolicy",

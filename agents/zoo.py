@@ -12,6 +12,7 @@ __all__ = [
     "CONFIGS",
     "default_config",
     "linear_schedule",
+    "rate_schedules",
     "load_hyperparams",
     "parse_policy_kwargs",
     "read_yaml_mapping",
@@ -123,6 +124,22 @@ class linear_schedule:  # noqa: N801  (named like the rl-zoo's helper; a class s
     def __call__(self, progress_remaining: float) -> float:
         """Value at ``progress_remaining`` (1 at the start of training, 0 at the end)."""
         return progress_remaining * self.start
+
+
+def rate_schedules(hp: dict[str, Any]) -> dict[str, Any]:
+    """``hp``'s rates given as the rl-zoo's linear schedules, as schedules: ``"lin_3e-4"`` decays from 3e-4 to 0.
+
+    ``learning_rate`` and ``clip_range``; ``ValueError`` naming the key where the string is no number.
+    """
+    out: dict[str, Any] = {}
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(hp.get(key), str) and hp[key].startswith("lin_"):
+            try:
+                start = float(hp[key][4:])
+            except ValueError:
+                raise ValueError(f"{key} = {hp[key]!r}: expected lin_<number>, e.g. lin_3e-4") from None
+            out[key] = linear_schedule(start)
+    return out
 
 
 BEST_CONFIGS: dict[tuple[str, str, str], str] = {
