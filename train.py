@@ -188,12 +188,9 @@ def select_best(hp: dict[str, Any]) -> str:
     that succeed by the benchmark's rule, the return breaking ties, or ``"final"``: the model
     at the end of training (the periodic evaluations still run, for the curves).
     """
-    from agents.eval_callback import SELECT_BEST
+    from agents.eval_callback import check_select_best
 
-    select = hp.get("select_best", "return")
-    if select not in SELECT_BEST:
-        raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
-    return str(select)
+    return check_select_best(hp.get("select_best", "return"))
 
 
 def make_callbacks(args: TrainArgs, run: Path, eval_venv: Any, n_envs: int, select: str = "return") -> Any:

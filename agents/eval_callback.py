@@ -33,12 +33,26 @@ from stable_baselines3.common.callbacks import EvalCallback
 
 from agents.metrics import TailJudge
 
-__all__ = ["SELECT_BEST", "DirectEvalCallback", "evaluate_episodes", "judged_episodes", "mean_actions"]
+__all__ = [
+    "SELECT_BEST",
+    "DirectEvalCallback",
+    "check_select_best",
+    "evaluate_episodes",
+    "judged_episodes",
+    "mean_actions",
+]
 
 SELECT_BEST = ("return", "success", "final")
 """How the best model is chosen: the highest mean return (SB3's rule); the most episodes that
 succeed by the evaluation's rule, the mean return breaking ties; or the model at the end of
 training (``train.py`` writes it; the callback then saves none)."""
+
+
+def check_select_best(select: str) -> str:
+    """``select`` if it is one of :data:`SELECT_BEST`, else ``ValueError`` naming the key and the allowed values."""
+    if select not in SELECT_BEST:
+        raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
+    return str(select)
 
 
 def _direct(policy: Any) -> bool:
@@ -175,8 +189,7 @@ class DirectEvalCallback(EvalCallback):
         breaking ties; the successes go to ``evaluations.npz`` and ``eval/success_rate``.
         ``"final"`` saves no best model (``train.py`` keeps the last one).
         """
-        if select not in SELECT_BEST:
-            raise ValueError(f"select_best = {select!r} is not allowed: one of {', '.join(map(repr, SELECT_BEST))}")
+        check_select_best(select)
         if select == "success" and not tail_steps:
             raise ValueError("select_best = 'success' needs the env's success window (tail_steps)")
         super().__init__(eval_env, *args, **kwargs)
